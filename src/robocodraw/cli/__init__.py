@@ -1,0 +1,1 @@
+"""The ``robocodraw`` command line: one thin module per command over the stage functions."""

@@ -1,0 +1,48 @@
+"""Entry point of the ``robocodraw`` command: global options and error handling."""
+
+from __future__ import annotations
+
+import sys
+
+import click
+
+from robocodraw import __version__
+from robocodraw.cli.output import VERBOSITY, error
+from robocodraw.errors import RobocodrawError
+
+
+class _Group(click.Group):
+    """A click group that turns :class:`RobocodrawError` (and Ctrl-C) into one line and exit status 2."""
+
+    def invoke(self, ctx: click.Context):
+        try:
+            return super().invoke(ctx)
+        except RobocodrawError as exc:
+            error(str(exc))
+            sys.exit(2)
+        except KeyboardInterrupt:
+            error("interrupted")
+            sys.exit(130)
+
+
+@click.group(cls=_Group, context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(__version__, prog_name="robocodraw")
+@click.option("-v", "--verbose", is_flag=True, help="Print details of each stage.")
+@click.option("-q", "--quiet", is_flag=True, help="Print nothing but errors.")
+def cli(verbose: bool, quiet: bool) -> None:
+    """Turn a face photo into a cartoon avatar and draw it with a robot arm or pen plotter."""
+    VERBOSITY.level = 0 if quiet else 2 if verbose else 1
+
+
+def _register() -> None:
+    from robocodraw.cli.sketch import sketch
+
+    cli.add_command(sketch)
+
+
+_register()
+
+
+def main() -> None:
+    """Run the command line (console script ``robocodraw``)."""
+    cli(prog_name="robocodraw")

@@ -1,0 +1,30 @@
+"""Shared test fixtures: paths to ../shared and a command-line runner."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parent.parent
+SHARED = REPO.parent / "shared"
+
+
+@pytest.fixture(scope="session")
+def shared_dir() -> Path:
+    """The read-only ``../shared`` folder; tests that need it are skipped without it."""
+    if not SHARED.exists():
+        pytest.skip("../shared is not present")
+    return SHARED
+
+
+def run_cli(*args: str, timeout: float = 300) -> subprocess.CompletedProcess:
+    """Run ``python -m robocodraw ARGS`` in a subprocess and return the completed process."""
+    return subprocess.run(
+        [sys.executable, "-m", "robocodraw", *map(str, args)],
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+    )
