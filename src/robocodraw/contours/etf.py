@@ -1,0 +1,128 @@
+"""Edge Tangent Flow (Kang, Lee & Chui 2007): a smooth field of edge tangents."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from robocodraw.errors import RobocodrawError
+
+
+@dataclass(frozen=True)
+class ETFConfig:
+    """Parameters of the Edge Tangent Flow.
+
+    Attributes
+    ----------
+    radius : int
+        Radius μ of the disk that each refinement pass averages over (w_s), in pixels.
+    passes : int
+        Number of refinement passes (Kang et al. use 2–3).
+    eta : float
+        Steepness η of the magnitude weight w_m = (1 + tanh(η (ĝ(y) − ĝ(x)))) / 2.
+    presmooth : float
+        σ of a Gaussian applied before the Sobel gradients (0 = none).
+    """
+
+    radius: int = 5
+    passes: int = 3
+    eta: float = 1.0
+    presmooth: float = 0.0
+
+    def __post_init__(self) -> None:
+        if self.radius < 1 or self.passes < 0 or self.eta <= 0 or self.presmooth < 0:
+            raise RobocodrawError("ETF needs radius >= 1, passes >= 0, eta > 0 and presmooth >= 0")
+
+
+@dataclass
+class TangentField:
+    """Unit edge tangents ``(tx, ty)`` (x = column, y = row) and the normalised gradient magnitude.
+
+    Pixels without any gradient have a zero tangent.
+    """
+
+    tx: np.ndarray
+    ty: np.ndarray
+    magnitude: np.ndarray
+
+
+def _disk_offsets(radius: int) -> list[tuple[int, int]]:
+    r = int(radius)
+    return [(dy, dx) for dy in range(-r, r + 1) for dx in range(-r, r + 1) if dx * dx + dy * dy <= r * r]
+
+
+def edge_tangent_flow(gray: np.ndarray, config: ETFConfig = ETFConfig()) -> TangentField:
+    """Compute the Edge Tangent Flow of a grayscale image.
+
+    Tangents start as the Sobel gradient rotated by 90°; each pass replaces a tangent by
+    the sum over a disk of radius μ of ``φ w_m w_d t(y)``, where ``w_d = |t(x)·t(y)|``,
+    ``φ = sign(t(x)·t(y))`` (so opposite tangents reinforce instead of cancelling) and
+    ``w_m`` favours neighbours with a stronger gradient, then renormalises.
+
+    Parameters
+    ----------
+    gray : ndarray, shape (H, W)
+        Image; uint8 (0–255) or float (0–1).
+    config : ETFConfig
+        Radius, passes and weights.
+
+    Returns
+    -------
+    TangentField
+    """
+    img = _as_unit_float(gray)
+    if config.presmooth > 0:
+        img = cv2.GaussianBlur(img, (0, 0), config.presmooth)
+    gx = cv2.Sobel(img, cv2.CV_32F, 1, 0, ksize=3)
+    gy = cv2.Sobel(img, cv2.CV_32F, 0, 1, ksize=3)
+    mag = np.sqrt(gx * gx + gy * gy)
+    top = float(mag.max())
+    norm = mag / top if top > 0 else mag
+    with np.errstate(invalid="ignore", divide="ignore"):
+        inv = np.where(mag > 1e-6, 1.0 / np.maximum(mag, 1e-12), 0.0).astype(np.float32)
+    tx, ty = -gy * inv, gx * inv
+    for _ in range(config.passes):
+        tx, ty = _refine(tx, ty, norm, config)
+    return TangentField(tx, ty, norm)
+
+
+def _refine(tx: np.ndarray, ty: np.ndarray, norm: np.ndarray, config: ETFConfig):
+    r = config.radius
+    h, w = tx.shape
+    pad = lambda a: cv2.copyMakeBorder(a, r, r, r, r, cv2.BORDER_CONSTANT, value=0)  # noqa: E731
+    ptx, pty = pad(tx), pad(ty)
+    # tanh(η(a − b)) = (A − B) / (1 − A B) with A = tanh(η a), B = tanh(η b): one tanh per pass.
+    pth = pad(np.tanh(config.eta * norm).astype(np.float32))
+    th = pth[r : r + h, r : r + w]
+    acc_x = np.zeros_like(tx)
+    acc_y = np.zeros_like(ty)
+    for dy, dx in _disk_offsets(r):
+        sl = (slice(r + dy, r + dy + h), slice(r + dx, r + dx + w))
+        sx, sy, st = ptx[sl], pty[sl], pth[sl]
+        dot = tx * sx + ty * sy
+        wm = 1.0 + (st - th) / (1.0 - st * th)
+        weight = wm * dot
+        acc_x += weight * sx
+        acc_y += weight * sy
+    length = np.sqrt(acc_x * acc_x + acc_y * acc_y)
+    inv = np.where(length > 1e-9, 1.0 / np.maximum(length, 1e-12), 0.0).astype(np.float32)
+    return acc_x * inv, acc_y * inv
+
+
+def _as_unit_float(gray: np.ndarray) -> np.ndarray:
+    """A 2-D float32 image in [0, 1] (uint8 and uint16 are scaled, floats taken as they are)."""
+    arr = np.asarray(gray)
+    if arr.ndim != 2 or arr.size == 0:
+        raise RobocodrawError(f"expected a non-empty 2-D grayscale image, got shape {arr.shape}")
+    if arr.dtype == np.uint8:
+        return arr.astype(np.float32) / 255.0
+    if arr.dtype == np.uint16:
+        return arr.astype(np.float32) / 65535.0
+    if arr.dtype == bool:
+        return arr.astype(np.float32)
+    out = arr.astype(np.float32)
+    if not np.isfinite(out).all():
+        raise RobocodrawError("grayscale image has NaN or infinite values")
+    return out

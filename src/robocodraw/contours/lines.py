@@ -1,0 +1,50 @@
+"""One call from a grayscale image to its binary line image: edges (FDoG or XDoG) plus optional shading."""
+
+from __future__ import annotations
+
+import enum
+
+import numpy as np
+
+from robocodraw.contours.fdog import FDoGConfig, fdog
+from robocodraw.contours.shading import HatchConfig, hatch_shading
+from robocodraw.contours.xdog import XDoGConfig, xdog
+
+
+class EdgeMethod(enum.Enum):
+    """Which line filter draws the contours."""
+
+    FDOG = "fdog"
+    XDOG = "xdog"
+
+
+def line_image(
+    gray: np.ndarray,
+    edges: EdgeMethod = EdgeMethod.FDOG,
+    shading: bool = False,
+    fdog_config: FDoGConfig = FDoGConfig(),
+    xdog_config: XDoGConfig = XDoGConfig(),
+    hatch_config: HatchConfig = HatchConfig(),
+) -> np.ndarray:
+    """Binary line image of a grayscale picture.
+
+    Parameters
+    ----------
+    gray : ndarray, shape (H, W)
+        uint8 (0–255) or float (0–1) image.
+    edges : EdgeMethod
+        FDoG (flow-based, smooth coherent lines) or XDoG (fast, isotropic).
+    shading : bool
+        Also fill dark regions with hatch lines.
+    fdog_config, xdog_config, hatch_config
+        Parameters of each part.
+
+    Returns
+    -------
+    ndarray of bool, shape (H, W)
+        True on line pixels.
+    """
+    lines = fdog(gray, fdog_config) if EdgeMethod(edges) is EdgeMethod.FDOG else xdog(gray, xdog_config)
+    if shading:
+        lines = lines | hatch_shading(gray, hatch_config)
+    return lines
