@@ -1,0 +1,195 @@
+"""Commands that drive a robot or plotter: run, resume, estimate, calibrate, export."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import click
+
+from robocodraw.cli.output import debug, info, progress_bar
+from robocodraw.errors import RobocodrawError
+
+ROBOT_HELP = "Backend: sim (simulator), urscript:FILE (write a URScript program), ur:IP (a real UR robot)."
+
+
+def _confirm_motion(spec: str, yes: bool, estimate_s: float) -> None:
+    """A real robot moves only after the operator says so (or --yes)."""
+    if not spec.startswith("ur:") or yes:
+        return
+    if not sys.stdin.isatty():
+        raise RobocodrawError(f"the robot at {spec[3:]} would move: run interactively to confirm, or pass --yes")
+    message = f"The UR robot at {spec[3:]} will move now (about {estimate_s:.0f} s). Is the workspace clear and the e-stop at hand?"
+    if not click.confirm(message, default=False):
+        raise RobocodrawError("cancelled by the operator; nothing moved")
+
+
+def _execute(job, spec: str, speed: float, yes: bool, preview: bool) -> None:
+    """Run a job's unfinished strokes on the backend ``spec`` with a progress bar, then preview (sim)."""
+    from robocodraw.robot.backends import SimBackend, URScriptBackend, parse_robot
+    from robocodraw.robot.board import image_to_board
+    from robocodraw.robot.job import job_program, run_job
+    from robocodraw.robot.preview import render_preview
+    from robocodraw.robot.program import estimate_time
+
+    first = job.strokes_done
+    estimate = estimate_time(job_program(job), job.config.motion)
+    info(f"{len(job.plan.strokes) - first} strokes to draw on {spec}: estimated {estimate.summary()}")
+    backend = parse_robot(spec, job.config.motion, speed, job.config.pen.lift_m)
+    if isinstance(backend, URScriptBackend):
+        backend.estimate_s = estimate.total_s
+    _confirm_motion(spec, yes, estimate.total_s)
+    total = len(job.plan.strokes)
+    try:
+        with progress_bar("drawing", total) as update:
+            update(first, total)
+            run_job(job, backend, robot=spec, on_progress=update)
+    finally:
+        if isinstance(backend, SimBackend) and preview:
+            done_before = [image_to_board(s, job.plan.width, job.plan.height, job.config.board, job.config.layout) for s in job.plan.strokes[:first]]
+            files = render_preview(backend.trace, job.config.board, job.dir, already_drawn=done_before)
+            debug("preview: " + ", ".join(str(f) for f in files))
+    if isinstance(backend, URScriptBackend):
+        info(f"wrote {backend.path} (URScript, {total - first} strokes); job state in {job.path}")
+    else:
+        info(f"done: {total} of {total} strokes drawn; job state in {job.path}")
+
+
+@click.command("run")
+@click.argument("plan_dir", type=click.Path(path_type=Path))
+@click.option("--robot", "spec", default="sim", show_default=True, help=ROBOT_HELP)
+@click.option("--board", "board_file", type=click.Path(path_type=Path), help="Board TOML file (default: the built-in board).")
+@click.option("--out", "out_dir", required=True, type=click.Path(path_type=Path), help="Job folder: job.json, previews.")
+@click.option("--dry-run", is_flag=True, help="Check the plan and print what would happen; move nothing, write nothing.")
+@click.option("--yes", is_flag=True, help="Do not ask before a real robot moves.")
+@click.option("--speed", default=1.0, show_default=True, type=float, help="Simulator speed: 1 real time, 10 ten times faster, 0 as fast as possible.")
+@click.option("--no-preview", is_flag=True, help="Skip the simulator's GIF/PNG preview.")
+def run(plan_dir: Path, spec: str, board_file: Path | None, out_dir: Path, dry_run: bool, yes: bool, speed: float, no_preview: bool) -> None:
+    """Draw a plan (plan.json or strokes.json, or a folder holding one) on a backend."""
+    from robocodraw.robot.backends import parse_robot
+    from robocodraw.robot.board import load_board
+    from robocodraw.robot.job import new_job
+    from robocodraw.robot.plan import load_plan
+    from robocodraw.robot.program import build_program, check_program, estimate_time
+
+    plan = load_plan(plan_dir)
+    config = load_board(board_file)
+    parse_robot(spec, config.motion, speed)  # refuse a bad --robot before anything else
+    program = build_program(plan, config)
+    check_program(program)
+    if dry_run:
+        estimate = estimate_time(program, config.motion)
+        b = config.board
+        info(f"plan: {plan.source}, {len(plan.strokes)} strokes, {plan.width}×{plan.height} px, {program.px_to_m * 1000:.3f} mm per px")
+        info(f"board: {b.width_m:.3f} × {b.height_m:.3f} m at {tuple(round(v, 4) for v in b.origin)} m; all poses inside the board and z limits")
+        info(f"would run on {spec}: {len(program.moves)} moves; estimated {estimate.summary()}")
+        return
+    job = new_job(out_dir, plan, config, spec)
+    _execute(job, spec, speed, yes, not no_preview)
+
+
+@click.command("resume")
+@click.argument("job_dir", type=click.Path(path_type=Path))
+@click.option("--robot", "spec", default=None, help=ROBOT_HELP + " Default: the job's.")
+@click.option("--yes", is_flag=True, help="Do not ask before a real robot moves.")
+@click.option("--speed", default=1.0, show_default=True, type=float, help="Simulator speed (0: as fast as possible).")
+@click.option("--no-preview", is_flag=True, help="Skip the simulator's GIF/PNG preview.")
+def resume(job_dir: Path, spec: str | None, yes: bool, speed: float, no_preview: bool) -> None:
+    """Continue an interrupted run from its first unfinished stroke."""
+    from robocodraw.robot.job import load_job
+
+    job = load_job(job_dir)
+    if job.strokes_done >= len(job.plan.strokes):
+        info(f"{job_dir}: all {len(job.plan.strokes)} strokes are already drawn")
+        return
+    info(f"resuming at stroke {job.strokes_done} of {len(job.plan.strokes)} (last run: {job.status}{', ' + job.reason if job.reason else ''})")
+    _execute(job, spec or job.robot, speed, yes, not no_preview)
+
+
+@click.command("estimate")
+@click.argument("plan_dir", type=click.Path(path_type=Path))
+@click.option("--board", "board_file", type=click.Path(path_type=Path), help="Board TOML file (default: the built-in board).")
+def estimate(plan_dir: Path, board_file: Path | None) -> None:
+    """Print the estimated drawing time of a plan and its breakdown."""
+    from robocodraw.robot.board import load_board
+    from robocodraw.robot.plan import load_plan
+    from robocodraw.robot.program import build_program, check_program, estimate_time
+
+    plan = load_plan(plan_dir)
+    config = load_board(board_file)
+    program = build_program(plan, config)
+    check_program(program)
+    info(f"estimated {estimate_time(program, config.motion).summary()}")
+
+
+@click.command("calibrate")
+@click.option("--robot", "spec", default=None, help="ur:IP: teach the three board points with the arm in teach mode.")
+@click.option("--from-poses", "poses", nargs=3, default=None, help="Three points x,y,z (metres, base frame): origin, +x point, +y point.")
+@click.option("--board", "base_file", type=click.Path(path_type=Path), help="Board file whose layout, pen and motion settings to keep.")
+@click.option("--out", "out_file", default="board.toml", show_default=True, type=click.Path(path_type=Path), help="Board TOML file to write.")
+@click.option("--yes", is_flag=True, help="Do not ask before putting the arm in teach mode or saving.")
+def calibrate(spec: str | None, poses: tuple[str, str, str] | None, base_file: Path | None, out_file: Path, yes: bool) -> None:
+    """Make a board file from three points: the origin corner, a point along +x, a point on the +y side."""
+    from robocodraw.robot.board import load_board, save_board
+    from robocodraw.robot.calibrate import calibrated_config, parse_point, teach_points
+
+    if (spec is None) == (poses is None):
+        raise RobocodrawError("give either --robot ur:IP (teach the points) or --from-poses P0 P1 P2")
+    base = load_board(base_file)
+    if poses is not None:
+        points = [parse_point(p) for p in poses]
+        source = "points given with --from-poses"
+    else:
+        from robocodraw.robot.backends import connect_ur
+
+        if not spec.startswith("ur:") or len(spec) <= 3:
+            raise RobocodrawError(f"calibrate needs --robot ur:IP, got '{spec}'")
+        host = spec[3:]
+        if not yes and not click.confirm(f"Put the UR robot at {host} in teach (freedrive) mode? Hold the arm: it can sag when released", default=False):
+            raise RobocodrawError("cancelled by the operator; nothing moved")
+        ctrl, recv = connect_ur(host)
+        try:
+            points = teach_points(ctrl, recv, lambda text: click.prompt(text, default="", show_default=False, prompt_suffix=" "))
+        finally:
+            ctrl.disconnect()
+            recv.disconnect()
+        source = f"points taught on {host}"
+    config = calibrated_config(points, base)
+    b = config.board
+    info(f"board {b.width_m * 1000:.1f} × {b.height_m * 1000:.1f} mm, origin {tuple(round(v, 4) for v in b.origin)} m, normal {tuple(round(v, 3) for v in b.rotation[:, 2])}")
+    if spec is not None and not yes and not click.confirm(f"Save {out_file}?", default=True):
+        raise RobocodrawError("not saved")
+    save_board(config, out_file, comment=source)
+    info(f"wrote {out_file}")
+
+
+@click.command("export")
+@click.argument("plan_file", type=click.Path(path_type=Path))
+@click.option("--format", "fmt", required=True, type=click.Choice(["svg", "gcode", "hpgl"]), help="Plotter file format.")
+@click.option("--out", "out_file", required=True, type=click.Path(path_type=Path), help="File to write.")
+@click.option("--page", default="a4", show_default=True, help="Page: a6..a0, letter, legal, tabloid, or WIDTHxHEIGHT in mm.")
+@click.option("--landscape", is_flag=True, help="Landscape page.")
+@click.option("--size-mm", type=float, default=None, help="Longer side of the drawing (default: fit the page).")
+@click.option("--margin-mm", type=float, default=15.0, show_default=True, help="Page margin.")
+@click.option("--pen-up", default="G0 Z5", show_default=True, help="G-code: pen up command (\\n separates lines).")
+@click.option("--pen-down", default="G1 Z0 F1000", show_default=True, help="G-code: pen down command.")
+@click.option("--draw-feed", type=float, default=2000.0, show_default=True, help="G-code: drawing feed, mm/min.")
+@click.option("--travel-feed", type=float, default=5000.0, show_default=True, help="G-code: pen-up feed, mm/min.")
+@click.option("--dwell", type=float, default=0.1, show_default=True, help="G-code: pause after pen up/down, seconds.")
+@click.option("--device", default="hp7475a", show_default=True, help="HPGL: vpype plotter device.")
+def export(plan_file: Path, fmt: str, out_file: Path, page: str, landscape: bool, size_mm: float | None, margin_mm: float,
+           pen_up: str, pen_down: str, draw_feed: float, travel_feed: float, dwell: float, device: str) -> None:
+    """Export a plan (plan.json or strokes.json) for a pen plotter, in its drawing order."""
+    from robocodraw.robot.export import ExportFormat, GcodeSettings, PageLayout, export_plan
+    from robocodraw.robot.plan import load_plan
+
+    if draw_feed <= 0 or travel_feed <= 0 or dwell < 0 or margin_mm < 0 or (size_mm is not None and size_mm <= 0):
+        raise RobocodrawError("feeds and --size-mm must be positive, --dwell and --margin-mm not negative")
+    plan = load_plan(plan_file)
+    layout = PageLayout(page, landscape, size_mm, margin_mm)
+    gcode = GcodeSettings(pen_up, pen_down, draw_feed, travel_feed, dwell)
+    path = export_plan(plan, ExportFormat(fmt), out_file, layout, gcode, device)
+    info(f"wrote {path} ({fmt}, {len(plan.strokes)} strokes)")
+
+
+COMMANDS = (run, resume, estimate, calibrate, export)

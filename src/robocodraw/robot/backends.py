@@ -1,0 +1,317 @@
+"""Where a program runs: a simulator, a URScript file, or a real UR robot over RTDE.
+
+Every backend has ``connect()``, ``execute(program, stroke_done)`` (blocks; calls
+``stroke_done(k)`` as stroke ``k`` is finished; raises :class:`RobotFault` or
+``KeyboardInterrupt``), ``stop()`` (stop the arm and lift the pen where possible; never
+raises) and ``close()``.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import time
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
+from enum import Enum
+from pathlib import Path
+
+import numpy as np
+
+from robocodraw.errors import RobocodrawError
+from robocodraw.robot.motion import MotionModel
+from robocodraw.robot.program import Program, segment_seconds
+from robocodraw.robot.urscript import rtde_path, write_urscript
+
+StrokeDone = Callable[[int], None]
+
+
+class RobotFault(Exception):
+    """The arm stopped during a run: lost connection, protective or emergency stop."""
+
+
+class FaultKind(str, Enum):
+    """Faults the simulator can inject."""
+
+    INTERRUPT = "interrupt"  # as Ctrl-C
+    CONNECTION = "connection"
+    PROTECTIVE_STOP = "protective_stop"
+
+
+@dataclass
+class SimFault:
+    """Inject a fault when the simulated pen is ``fraction`` of the way through stroke ``at_stroke``."""
+
+    at_stroke: int
+    kind: FaultKind = FaultKind.CONNECTION
+    fraction: float = 0.5
+
+
+@dataclass
+class SimTrace:
+    """What the simulated tool did: positions (board ``(u, v, z)``) at times (seconds)."""
+
+    times: list[float] = field(default_factory=list)
+    points: list[np.ndarray] = field(default_factory=list)
+
+
+class SimBackend:
+    """A simulated arm: follows the program with the motion model's timing.
+
+    Parameters
+    ----------
+    motion : MotionModel
+        Timing of every move.
+    speed : float
+        Simulation speed: 1 is real time, 10 ten times faster, 0 as fast as possible.
+    fault : SimFault, optional
+        A fault to inject (tests and demonstrations).
+    lift_m : float
+        How far :meth:`stop` lifts the pen.
+    """
+
+    name = "sim"
+
+    def __init__(self, motion: MotionModel, speed: float = 1.0, fault: SimFault | None = None, lift_m: float = 0.015) -> None:
+        if speed < 0:
+            raise RobocodrawError("--speed must be 0 (as fast as possible) or positive")
+        self.motion, self.speed, self.fault, self.lift_m = motion, speed, fault, lift_m
+        self.trace = SimTrace()
+        self.completed: list[int] = []
+        self.pen_down = False
+
+    def connect(self) -> None:
+        """Nothing to connect to."""
+
+    def execute(self, program: Program, stroke_done: StrokeDone) -> None:
+        """Follow the program, sleeping ``1 / speed`` of the modelled time of each move."""
+        points, _, _, _, index = program.waypoints()
+        seconds = segment_seconds(program, self.motion)
+        fault_at = self._fault_target(program, index)
+        done_after = {j: stroke for stroke, j in program.stroke_ends().items()}
+        clock = self.trace.times[-1] if self.trace.times else 0.0
+        self.trace.times.append(clock)
+        self.trace.points.append(points[0])
+        wall_start, sim_start = time.monotonic(), clock
+        for j in range(len(index)):
+            if j == fault_at:
+                self._raise_fault(program)
+            clock += float(seconds[j])
+            self.trace.times.append(clock)
+            self.trace.points.append(points[j + 1])
+            self.pen_down = points[j + 1][2] <= 0
+            if self.speed > 0:
+                lag = (clock - sim_start) / self.speed - (time.monotonic() - wall_start)
+                if lag > 0.02:
+                    time.sleep(lag)
+            if j in done_after:
+                self.completed.append(done_after[j])
+                stroke_done(done_after[j])
+
+    def _fault_target(self, program: Program, index: np.ndarray) -> int:
+        if self.fault is None:
+            return -1
+        draws = [j for j, i in enumerate(index) if program.moves[i].stroke == self.fault.at_stroke]
+        return draws[min(int(self.fault.fraction * len(draws)), len(draws) - 1)] if draws else -1
+
+    def _raise_fault(self, program: Program) -> None:
+        kind = self.fault.kind
+        self.fault = None  # once
+        if kind is FaultKind.INTERRUPT:
+            raise KeyboardInterrupt
+        raise RobotFault("lost connection to the robot" if kind is FaultKind.CONNECTION else "protective stop")
+
+    def stop(self) -> None:
+        """Stop at once and lift the pen (recorded in the trace)."""
+        if self.pen_down and self.trace.points:
+            here = np.array(self.trace.points[-1], dtype=float)
+            self.trace.times.append(self.trace.times[-1] + 0.3)
+            self.trace.points.append(np.array([here[0], here[1], self.lift_m]))
+            self.pen_down = False
+
+    def close(self) -> None:
+        """Nothing to release."""
+
+
+class URScriptBackend:
+    """Writes the program to a standalone URScript file instead of moving anything."""
+
+    name = "urscript"
+
+    def __init__(self, path: str | os.PathLike, estimate_s: float | None = None) -> None:
+        self.path = Path(path)
+        self.estimate_s = estimate_s
+
+    def connect(self) -> None:
+        """Check the output folder can be written."""
+        if self.path.is_dir():
+            raise RobocodrawError(f"{self.path} is a directory; give a file name for the URScript program")
+
+    def execute(self, program: Program, stroke_done: StrokeDone) -> None:
+        """Write the file; no stroke is reported done (nothing was drawn)."""
+        write_urscript(program, self.path, self.estimate_s)
+
+    def stop(self) -> None:
+        """Nothing moves."""
+
+    def close(self) -> None:
+        """Nothing to release."""
+
+
+@contextlib.contextmanager
+def _quiet_native_output() -> Iterator[None]:
+    """Silence what the ur-rtde C++ library prints on failed connections (fds 1 and 2)."""
+    saved = [os.dup(1), os.dup(2)]
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(devnull, 1)
+        os.dup2(devnull, 2)
+        yield
+    finally:
+        os.dup2(saved[0], 1)
+        os.dup2(saved[1], 2)
+        for fd in saved + [devnull]:
+            os.close(fd)
+
+
+def _one_line(exc: BaseException) -> str:
+    return " ".join(str(exc).split()) or type(exc).__name__
+
+
+def connect_ur(host: str):
+    """Connect ``RTDEReceiveInterface`` and ``RTDEControlInterface`` to a UR robot that can move.
+
+    Returns
+    -------
+    (RTDEControlInterface, RTDEReceiveInterface)
+
+    Raises
+    ------
+    RobocodrawError
+        Unreachable robot, not in remote control, protective or emergency stop, not running.
+    """
+    import rtde_control
+    import rtde_receive
+
+    try:
+        with _quiet_native_output():
+            recv = rtde_receive.RTDEReceiveInterface(host)
+    except RuntimeError as exc:
+        raise RobocodrawError(f"cannot reach the UR robot at {host} ({_one_line(exc)}): check the address, the network and that the controller is on") from None
+    try:
+        if recv.isEmergencyStopped():
+            raise RobocodrawError(f"the UR robot at {host} is emergency-stopped: release the stop and restart it on the pendant")
+        if recv.isProtectiveStopped():
+            raise RobocodrawError(f"the UR robot at {host} is in a protective stop: clear it on the pendant, then resume")
+        mode = recv.getRobotMode()
+        if mode != 7:  # ROBOT_MODE_RUNNING
+            raise RobocodrawError(f"the UR robot at {host} is not running (robot mode {mode}): power it on and release the brakes")
+        try:
+            with _quiet_native_output():
+                ctrl = rtde_control.RTDEControlInterface(host)
+        except RuntimeError as exc:
+            raise RobocodrawError(
+                f"cannot take control of the UR robot at {host} ({_one_line(exc)}): on an e-Series robot switch the pendant to Remote Control"
+            ) from None
+    except RobocodrawError:
+        with contextlib.suppress(Exception):
+            recv.disconnect()
+        raise
+    return ctrl, recv
+
+
+class URBackend:
+    """A real UR robot through ``ur-rtde``: the whole program as one asynchronous path.
+
+    Parameters
+    ----------
+    host : str
+        Robot address.
+    lift_m : float
+        How far to lift the pen after a stop.
+    poll_s : float
+        Progress polling period.
+    """
+
+    name = "ur"
+
+    def __init__(self, host: str, lift_m: float = 0.015, poll_s: float = 0.05) -> None:
+        self.host, self.lift_m, self.poll_s = host, lift_m, poll_s
+        self.ctrl = self.recv = None
+        self.board = None
+
+    def connect(self) -> None:
+        """Connect both interfaces and check the robot can move (see :func:`connect_ur`)."""
+        self.ctrl, self.recv = connect_ur(self.host)
+
+    def execute(self, program: Program, stroke_done: StrokeDone) -> None:
+        """Send the path asynchronously and report strokes as the controller's progress passes them."""
+        self.board = program.board
+        path = rtde_path(program)
+        last_entry = {stroke: j + 1 for stroke, j in program.stroke_ends().items()}  # entry 0 is the start move
+        pending = sorted(last_entry)
+        try:
+            if not self.ctrl.movePath(path, True):
+                raise RobotFault("the controller refused the path")
+            while True:
+                status = self.ctrl.getAsyncOperationProgressEx()
+                self._check_motion()
+                progress = status.progress()
+                while pending and progress > last_entry[pending[0]]:
+                    stroke_done(pending.pop(0))
+                if not status.isAsyncOperationRunning():
+                    break
+                time.sleep(self.poll_s)
+            self._check_motion()
+        except RuntimeError as exc:
+            raise RobotFault(f"lost connection to the robot ({_one_line(exc)})") from None
+        for stroke in pending:
+            stroke_done(stroke)
+
+    def _check_motion(self) -> None:
+        if not (self.ctrl.isConnected() and self.recv.isConnected()):
+            raise RobotFault("lost connection to the robot")
+        if self.recv.isEmergencyStopped():
+            raise RobotFault("emergency stop")
+        if self.recv.isProtectiveStopped():
+            raise RobotFault("protective stop")
+
+    def stop(self) -> None:
+        """``stopL``, then lift the pen along the board normal when the arm can still move."""
+        if self.ctrl is None:
+            return
+        try:
+            self.ctrl.stopL(2.0)
+            if self.recv.isProtectiveStopped() or self.recv.isEmergencyStopped() or self.board is None:
+                return
+            pose = np.asarray(self.recv.getActualTCPPose(), dtype=float)
+            pose[:3] += self.board.rotation[:, 2] * self.lift_m
+            self.ctrl.moveL(list(pose), 0.05, 0.5)
+        except Exception:  # noqa: BLE001 - best effort after a fault; the job file records progress
+            pass
+
+    def close(self) -> None:
+        """Stop the control script and disconnect."""
+        for iface, finish in ((self.ctrl, "stopScript"), (self.ctrl, "disconnect"), (self.recv, "disconnect")):
+            if iface is not None:
+                with contextlib.suppress(Exception):
+                    getattr(iface, finish)()
+        self.ctrl = self.recv = None
+
+
+def parse_robot(spec: str, motion: MotionModel, speed: float = 1.0, lift_m: float = 0.015):
+    """The backend named by ``--robot``: ``sim``, ``urscript:FILE`` or ``ur:IP``.
+
+    Raises
+    ------
+    RobocodrawError
+        For any other spelling.
+    """
+    kind, _, arg = spec.partition(":")
+    if kind == "sim" and not arg:
+        return SimBackend(motion, speed, lift_m=lift_m)
+    if kind == "urscript" and arg:
+        return URScriptBackend(arg)
+    if kind == "ur" and arg:
+        return URBackend(arg, lift_m)
+    raise RobocodrawError(f"unknown robot '{spec}': use sim, urscript:FILE or ur:IP")

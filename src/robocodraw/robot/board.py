@@ -1,0 +1,314 @@
+"""The drawing board: its frame in the robot base, its rectangle, pen settings, and the TOML board file.
+
+Board coordinates are ``(u, v, z)`` in metres: ``u`` along the board's +x edge, ``v`` along its
++y edge, ``z`` along the board normal (``x × y``), positive away from the surface towards the
+pen. The pen touches the paper at ``z = 0``; it presses to ``z = -depth`` and travels at
+``z = +lift``. The tool z axis points into the board (perpendicular to it).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import tomllib
+from dataclasses import asdict, dataclass, field, fields
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from robocodraw.errors import RobocodrawError
+from robocodraw.files import write_atomic
+from robocodraw.robot.motion import MotionModel
+
+
+@dataclass
+class Board:
+    """The drawing plane and its safety limits.
+
+    Attributes
+    ----------
+    origin : tuple of 3 floats
+        Board corner (``u = v = 0``) in the robot base frame, metres.
+    x_axis, y_axis : tuple of 3 floats
+        Unit vectors of the board's +x and +y edges in the base frame (orthonormal).
+    width_m, height_m : float
+        Size of the usable rectangle ``0 <= u <= width_m``, ``0 <= v <= height_m``.
+    z_min_m, z_max_m : float
+        Allowed range of ``z`` (negative: pressing into the board).
+    max_speed, max_accel : float
+        Caps on every move's tool speed (m/s) and acceleration (m/s²).
+    """
+
+    origin: tuple[float, float, float] = (-0.15, -0.60, 0.0)
+    x_axis: tuple[float, float, float] = (1.0, 0.0, 0.0)
+    y_axis: tuple[float, float, float] = (0.0, 1.0, 0.0)
+    width_m: float = 0.30
+    height_m: float = 0.30
+    z_min_m: float = -0.005
+    z_max_m: float = 0.08
+    max_speed: float = 0.5
+    max_accel: float = 2.0
+
+    def __post_init__(self) -> None:
+        self.origin = _vec3(self.origin, "origin")
+        x, y = np.array(_vec3(self.x_axis, "x_axis")), np.array(_vec3(self.y_axis, "y_axis"))
+        if abs(np.linalg.norm(x) - 1) > 1e-6 or abs(np.linalg.norm(y) - 1) > 1e-6 or abs(x @ y) > 1e-6:
+            raise RobocodrawError("board x_axis and y_axis must be orthogonal unit vectors")
+        if not (self.width_m > 0 and self.height_m > 0):
+            raise RobocodrawError("board width_m and height_m must be positive")
+        if not self.z_min_m <= 0 < self.z_max_m:
+            raise RobocodrawError("board z limits must satisfy z_min_m <= 0 < z_max_m")
+        if not (self.max_speed > 0 and self.max_accel > 0):
+            raise RobocodrawError("board max_speed and max_accel must be positive")
+
+    @property
+    def rotation(self) -> np.ndarray:
+        """3×3 matrix whose columns are the board x, y and normal axes in the base frame."""
+        x, y = np.asarray(self.x_axis), np.asarray(self.y_axis)
+        return np.column_stack([x, y, np.cross(x, y)])
+
+    def to_base(self, uvz: np.ndarray) -> np.ndarray:
+        """Board ``(n, 3)`` points to base-frame positions ``(n, 3)``."""
+        return np.asarray(self.origin) + np.asarray(uvz, dtype=float) @ self.rotation.T
+
+    def from_base(self, xyz: np.ndarray) -> np.ndarray:
+        """Base-frame positions ``(n, 3)`` to board ``(u, v, z)`` points."""
+        return (np.asarray(xyz, dtype=float) - np.asarray(self.origin)) @ self.rotation
+
+    def tool_rotvec(self) -> np.ndarray:
+        """Rotation vector (UR axis-angle) of a tool whose z axis points into the board."""
+        from scipy.spatial.transform import Rotation
+
+        x, y, n = self.rotation.T
+        return Rotation.from_matrix(np.column_stack([x, -y, -n])).as_rotvec()
+
+    def poses(self, uvz: np.ndarray) -> np.ndarray:
+        """UR poses ``(n, 6)`` ``[x, y, z, rx, ry, rz]`` for board points, tool perpendicular to the board."""
+        xyz = self.to_base(np.asarray(uvz, dtype=float).reshape(-1, 3))
+        return np.hstack([xyz, np.tile(self.tool_rotvec(), (len(xyz), 1))])
+
+
+@dataclass
+class Layout:
+    """Where the drawing goes on the board.
+
+    Attributes
+    ----------
+    size_m : float
+        Length of the drawing's longer side on the board (0.25 m, as the paper).
+    margin_m : float
+        Smallest allowed distance of the drawing box from the board edge.
+    rotation_deg : float
+        Rotation of the drawing about its centre, counter-clockwise on the board.
+    center_m : tuple of 2 floats or None
+        Board point for the drawing's centre; ``None`` centres it on the board.
+    """
+
+    size_m: float = 0.25
+    margin_m: float = 0.02
+    rotation_deg: float = 0.0
+    center_m: tuple[float, float] | None = None
+
+    def __post_init__(self) -> None:
+        if not self.size_m > 0 or self.margin_m < 0:
+            raise RobocodrawError("layout size_m must be positive and margin_m not negative")
+        if self.center_m is not None:
+            self.center_m = tuple(float(c) for c in self.center_m)  # type: ignore[assignment]
+
+
+@dataclass
+class PenSettings:
+    """Pen heights and stroke handling.
+
+    Attributes
+    ----------
+    depth_m : float
+        Pen-down depth below the paper surface (preload into the spring holder).
+    lift_m : float
+        Pen-up height above the paper.
+    lift_threshold_m : float
+        Gaps up to this length between strokes are drawn without lifting the pen.
+    min_spacing_m : float
+        Waypoints of a stroke are thinned to at least this spacing.
+    safe_height_m : float
+        Height of the program's start and end pose above home (the joint move to the start
+        pose happens there, well clear of the paper).
+    """
+
+    depth_m: float = 0.002
+    lift_m: float = 0.015
+    lift_threshold_m: float = 0.003
+    min_spacing_m: float = 0.002
+    safe_height_m: float = 0.05
+
+    def __post_init__(self) -> None:
+        if self.depth_m < 0 or self.lift_m <= 0 or self.lift_threshold_m < 0 or self.min_spacing_m < 0:
+            raise RobocodrawError("pen settings: depth_m, lift_threshold_m, min_spacing_m >= 0 and lift_m > 0")
+        if self.safe_height_m < self.lift_m:
+            raise RobocodrawError("pen settings: safe_height_m must be at least lift_m")
+
+
+@dataclass
+class BoardConfig:
+    """Everything a board file holds: the board, the drawing layout, the pen and the motion settings."""
+
+    board: Board = field(default_factory=Board)
+    layout: Layout = field(default_factory=Layout)
+    pen: PenSettings = field(default_factory=PenSettings)
+    motion: MotionModel = field(default_factory=MotionModel)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Nested plain dict, as in the TOML file (``center_m`` left out when ``None``)."""
+        out = {name: asdict(getattr(self, name)) for name in ("board", "layout", "pen", "motion")}
+        if out["layout"]["center_m"] is None:
+            del out["layout"]["center_m"]
+        for section in out.values():
+            for key, value in section.items():
+                if isinstance(value, tuple):
+                    section[key] = list(value)
+        return out
+
+    @classmethod
+    def from_dict(cls, data: Any, source: str = "board file") -> "BoardConfig":
+        """Build from the nested dict form; unknown sections or keys are refused."""
+        if not isinstance(data, dict):
+            raise RobocodrawError(f"{source}: expected tables [board], [layout], [pen], [motion]")
+        kinds = {"board": Board, "layout": Layout, "pen": PenSettings, "motion": MotionModel}
+        unknown = set(data) - set(kinds)
+        if unknown:
+            raise RobocodrawError(f"{source}: unknown table [{sorted(unknown)[0]}] (known: board, layout, pen, motion)")
+        parts = {}
+        for name, kind in kinds.items():
+            section = data.get(name, {})
+            if not isinstance(section, dict):
+                raise RobocodrawError(f"{source}: [{name}] must be a table")
+            allowed = {f.name for f in fields(kind)}
+            bad = set(section) - allowed
+            if bad:
+                raise RobocodrawError(f"{source}: unknown key '{sorted(bad)[0]}' in [{name}] (known: {', '.join(sorted(allowed))})")
+            try:
+                parts[name] = kind(**section)
+            except (TypeError, ValueError) as exc:
+                raise RobocodrawError(f"{source}: bad value in [{name}]: {exc}") from None
+            except RobocodrawError as exc:
+                raise RobocodrawError(f"{source}: {exc}") from None
+        return cls(**parts)
+
+
+def default_board() -> BoardConfig:
+    """The default board: 0.30 m square in front of the robot base, drawing 0.25 m across.
+
+    The board lies in the base's xy plane (``z = 0``), spanning x from -0.15 to 0.15 m and y
+    from -0.60 to -0.30 m, its +x edge along base +x; the tool points straight down.
+    """
+    return BoardConfig()
+
+
+def frame_from_points(origin: Any, x_point: Any, y_point: Any, min_distance_m: float = 0.05) -> Board:
+    """A board from three taught points: its origin corner, a point along +x, a point on the +y side.
+
+    The board rectangle spans from the origin to the x point's distance along x and to the
+    y point's distance from the x edge along y (teach three corners of the paper).
+
+    Raises
+    ------
+    RobocodrawError
+        If the points are too close together or (nearly) collinear.
+    """
+    p0, p1, p2 = (np.array(_vec3(p, name)) for p, name in ((origin, "origin"), (x_point, "x point"), (y_point, "y point")))
+    ex = p1 - p0
+    width = float(np.linalg.norm(ex))
+    if width < min_distance_m:
+        raise RobocodrawError(f"the x point is only {width * 1000:.1f} mm from the origin; teach points at least {min_distance_m * 1000:.0f} mm apart")
+    ex /= width
+    ey = (p2 - p0) - ((p2 - p0) @ ex) * ex
+    height = float(np.linalg.norm(ey))
+    if height < min_distance_m:
+        raise RobocodrawError(f"the y point is only {height * 1000:.1f} mm from the board's x edge; the three points must not be collinear")
+    ey /= height
+    return Board(origin=tuple(p0), x_axis=tuple(ex), y_axis=tuple(ey), width_m=width, height_m=height)
+
+
+def load_board(path: str | os.PathLike | None) -> BoardConfig:
+    """Read a board TOML file (``None``: the default board).
+
+    Raises
+    ------
+    RobocodrawError
+        If the file is missing, not TOML, or holds an unknown or bad setting.
+    """
+    if path is None:
+        return default_board()
+    path = Path(path)
+    if not path.is_file():
+        raise RobocodrawError(f"board file not found: {path}")
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise RobocodrawError(f"{path} is not a valid TOML board file: {str(exc).splitlines()[0]}") from None
+    return BoardConfig.from_dict(data, source=str(path))
+
+
+def save_board(config: BoardConfig, path: str | os.PathLike, comment: str = "") -> Path:
+    """Write a board TOML file atomically (readable back with :func:`load_board`)."""
+    lines = ["# robocodraw board file: lengths in metres, speeds in m/s, accelerations in m/s²"]
+    if comment:
+        lines.append(f"# {comment}")
+    for section, values in config.to_dict().items():
+        lines.append(f"\n[{section}]")
+        lines.extend(f"{key} = {_toml_value(value)}" for key, value in values.items())
+    return write_atomic(path, "\n".join(lines) + "\n")
+
+
+def _toml_value(value: Any) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (int, float)):
+        return repr(float(value))
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    raise TypeError(f"cannot write {value!r} to TOML")
+
+
+def _vec3(value: Any, name: str) -> tuple[float, float, float]:
+    try:
+        arr = np.asarray(value, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        raise RobocodrawError(f"{name} must be three numbers") from None
+    if arr.shape != (3,) or not np.isfinite(arr).all():
+        raise RobocodrawError(f"{name} must be three finite numbers")
+    return (float(arr[0]), float(arr[1]), float(arr[2]))
+
+
+def layout_transform(width: float, height: float, board: Board, layout: Layout) -> tuple[float, np.ndarray, np.ndarray]:
+    """The affine map from image pixels to board ``(u, v)``: ``uv = A @ (px - c_img) + c_board``.
+
+    Image x (columns) goes to board +u and image y (rows, downwards) to board -v, so the
+    drawing reads upright with the board's +y edge at the top.
+
+    Returns
+    -------
+    px_to_m : float
+        Metres per pixel.
+    matrix : ndarray (2, 2)
+        ``A``, scale times rotation times the y flip.
+    offset : ndarray (2,)
+        Board point of the image centre.
+    """
+    px_to_m = layout.size_m / max(width, height)
+    t = math.radians(layout.rotation_deg)
+    rot = np.array([[math.cos(t), -math.sin(t)], [math.sin(t), math.cos(t)]])
+    matrix = px_to_m * rot @ np.diag([1.0, -1.0])
+    if layout.center_m is None:
+        center = np.array([board.width_m / 2, board.height_m / 2])
+    else:
+        center = np.asarray(layout.center_m, dtype=float)
+    return px_to_m, matrix, center
+
+
+def image_to_board(points_px: np.ndarray, width: float, height: float, board: Board, layout: Layout) -> np.ndarray:
+    """Map ``(n, 2)`` image pixels to board ``(u, v)`` metres with the layout."""
+    _, matrix, center = layout_transform(width, height, board, layout)
+    pts = np.asarray(points_px, dtype=float).reshape(-1, 2) - np.array([width / 2, height / 2])
+    return pts @ matrix.T + center

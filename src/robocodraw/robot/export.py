@@ -1,0 +1,193 @@
+"""Pen-plotter exports of a plan through vpype: SVG in mm on a page, GRBL G-code, HPGL."""
+
+from __future__ import annotations
+
+import io
+import os
+import shlex
+from dataclasses import dataclass
+from enum import Enum
+from pathlib import Path
+
+import numpy as np
+
+from robocodraw.errors import RobocodrawError
+from robocodraw.files import write_atomic
+from robocodraw.robot.plan import PlanStrokes
+
+MM = 96.0 / 25.4  # vpype works in CSS pixels
+GWRITE_PROFILE = "robocodraw_grbl"
+
+
+class ExportFormat(str, Enum):
+    """Plotter file formats."""
+
+    SVG = "svg"
+    GCODE = "gcode"
+    HPGL = "hpgl"
+
+
+@dataclass
+class PageLayout:
+    """Where the drawing goes on the plotter's page.
+
+    Attributes
+    ----------
+    page : str
+        A vpype page name (a4, a3, letter, ...) or ``WIDTHxHEIGHT`` in mm, e.g. ``200x200``.
+    landscape : bool
+        Swap the page's width and height.
+    size_mm : float or None
+        Longer side of the drawing; ``None`` fits the page inside the margins.
+    margin_mm : float
+        Margin on every side.
+    """
+
+    page: str = "a4"
+    landscape: bool = False
+    size_mm: float | None = None
+    margin_mm: float = 15.0
+
+    def page_mm(self) -> tuple[float, float]:
+        """Page width and height in mm."""
+        import vpype
+
+        name = self.page.lower()
+        if name in vpype.PAGE_SIZES:
+            w, h = (v / MM for v in vpype.PAGE_SIZES[name])
+        else:
+            try:
+                w, h = (float(v) for v in name.split("x"))
+            except ValueError:
+                raise RobocodrawError(f"unknown page '{self.page}': use {', '.join(k for k in vpype.PAGE_SIZES if k != 'tight')} or WIDTHxHEIGHT in mm") from None
+            if w <= 0 or h <= 0:
+                raise RobocodrawError(f"page '{self.page}' must have a positive width and height")
+        return (max(w, h), min(w, h)) if self.landscape else (w, h)
+
+
+@dataclass
+class GcodeSettings:
+    """G-code for GRBL-style plotters (absolute mm, origin at the page's bottom-left corner).
+
+    Attributes
+    ----------
+    pen_up, pen_down : str
+        Commands that raise and lower the pen (a servo ``M3 S..``, a Z move, ...).
+    draw_feed, travel_feed : float
+        Feed rates in mm/min for drawing and pen-up moves.
+    dwell_s : float
+        Pause after each pen command (``G4 P..``), 0 for none.
+    """
+
+    pen_up: str = "G0 Z5"
+    pen_down: str = "G1 Z0 F1000"
+    draw_feed: float = 2000.0
+    travel_feed: float = 5000.0
+    dwell_s: float = 0.1
+
+    def profile(self) -> dict[str, object]:
+        """The vpype-gcode ``gwrite`` profile."""
+
+        def command(text: str) -> str:
+            text = text.replace("{", "{{").replace("}", "}}").replace("\\n", "\n").strip()
+            return text + "\n" + (f"G4 P{self.dwell_s:g}\n" if self.dwell_s > 0 else "")
+
+        return {
+            "document_start": "; robocodraw G-code (GRBL, mm)\nG21\nG90\n" + command(self.pen_up),
+            "segment_first": f"G1 X{{x:.3f}} Y{{y:.3f}} F{self.travel_feed:g}\n" + command(self.pen_down),
+            "segment": f"G1 X{{x:.3f}} Y{{y:.3f}} F{self.draw_feed:g}\n",
+            "line_end": command(self.pen_up),
+            "document_end": f"G1 X0 Y0 F{self.travel_feed:g}\nM2\n",
+            "unit": "mm",
+            "vertical_flip": True,
+        }
+
+
+def plan_document(plan: PlanStrokes, layout: PageLayout):
+    """The plan as a one-layer ``vpype.Document`` on the page, in drawing order.
+
+    Raises
+    ------
+    RobocodrawError
+        If the drawing does not fit the page inside the margins.
+    """
+    import vpype
+
+    page_w, page_h = layout.page_mm()
+    room_w, room_h = page_w - 2 * layout.margin_mm, page_h - 2 * layout.margin_mm
+    fit = min(room_w / plan.width, room_h / plan.height)
+    scale = fit if layout.size_mm is None else layout.size_mm / max(plan.width, plan.height)
+    if room_w <= 0 or room_h <= 0 or scale > fit * (1 + 1e-9):
+        raise RobocodrawError(f"the drawing does not fit the {page_w:.0f} × {page_h:.0f} mm page with {layout.margin_mm:g} mm margins; lower --size-mm or --margin-mm")
+    offset = np.array([page_w - scale * plan.width, page_h - scale * plan.height]) / 2
+    lines = vpype.LineCollection()
+    for stroke in plan.strokes:
+        mm = stroke * scale + offset
+        if len(mm) == 1:
+            mm = np.vstack([mm, mm])
+        lines.append((mm[:, 0] + 1j * mm[:, 1]) * MM)
+    document = vpype.Document(page_size=(page_w * MM, page_h * MM))
+    document.add(lines, 1)
+    return document
+
+
+def export_plan(
+    plan: PlanStrokes,
+    fmt: ExportFormat,
+    out: str | os.PathLike,
+    layout: PageLayout | None = None,
+    gcode: GcodeSettings | None = None,
+    hpgl_device: str = "hp7475a",
+) -> Path:
+    """Write the plan for a pen plotter.
+
+    Parameters
+    ----------
+    plan : PlanStrokes
+        Strokes in drawing order (kept: vpype sorting is not applied).
+    fmt : ExportFormat
+        SVG (mm page), G-code (GRBL) or HPGL.
+    out : path-like
+        Output file (written atomically).
+    layout : PageLayout, optional
+        Page and placement (A4 portrait, fitted, 15 mm margins by default).
+    gcode : GcodeSettings, optional
+        Pen commands and feeds for G-code.
+    hpgl_device : str
+        A vpype HPGL device (``hp7475a``, ``hp7440a``, ``dxy``, ...); the page must be one
+        of its paper names.
+
+    Returns
+    -------
+    Path
+        The written file.
+    """
+    import vpype
+
+    layout = layout or PageLayout()
+    document = plan_document(plan, layout)
+    buffer = io.StringIO()
+    if fmt is ExportFormat.SVG:
+        vpype.write_svg(buffer, document, page_size=document.page_size, source_string="robocodraw", set_date=False)
+        return write_atomic(out, buffer.getvalue())
+    if fmt is ExportFormat.HPGL:
+        try:
+            vpype.write_hpgl(buffer, document, page_size=layout.page.lower(), landscape=layout.landscape, center=False, device=hpgl_device, velocity=None, quiet=True)
+        except (ValueError, KeyError) as exc:
+            raise RobocodrawError(f"HPGL for device '{hpgl_device}' on page '{layout.page}' failed: {' '.join(str(exc).split())}") from None
+        return write_atomic(out, buffer.getvalue())
+    return _write_gcode(document, Path(out), gcode or GcodeSettings())
+
+
+def _write_gcode(document, out: Path, settings: GcodeSettings) -> Path:
+    import tempfile
+
+    import vpype
+    import vpype_cli
+
+    vpype.config_manager.config.setdefault("gwrite", {})[GWRITE_PROFILE] = settings.profile()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(dir=out.parent) as tmp:
+        tmp_file = Path(tmp) / out.name
+        vpype_cli.execute(f"gwrite --profile {GWRITE_PROFILE} {shlex.quote(str(tmp_file))}", document=document)
+        return write_atomic(out, tmp_file.read_text())

@@ -1,0 +1,199 @@
+"""A drawing job: the plan, the board and the progress, kept in ``DIR/job.json`` so a run can resume."""
+
+from __future__ import annotations
+
+import os
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from robocodraw.errors import RobocodrawError
+from robocodraw.files import read_json, write_json
+from robocodraw.robot.backends import RobotFault
+from robocodraw.robot.board import BoardConfig
+from robocodraw.robot.plan import PlanStrokes
+from robocodraw.robot.program import Program, build_program, check_program, estimate_time
+
+JOB_FILE = "job.json"
+JOB_VERSION = 1
+
+
+@dataclass
+class Job:
+    """A job folder's state.
+
+    Attributes
+    ----------
+    dir : Path
+        The job folder (``job.json`` and previews live there).
+    plan : PlanStrokes
+        The strokes in drawing order.
+    config : BoardConfig
+        Board, layout, pen and motion used for every run of the job.
+    robot : str
+        The ``--robot`` backend of the last run.
+    strokes_done : int
+        Strokes ``0 .. strokes_done - 1`` (drawing order) are finished.
+    status : str
+        ``new``, ``running``, ``interrupted``, ``written`` (URScript only) or ``done``.
+    reason : str
+        Why the last run stopped early.
+    runs : list of dict
+        One record per run: start, end, first stroke, strokes done, status.
+    """
+
+    dir: Path
+    plan: PlanStrokes
+    config: BoardConfig
+    robot: str
+    strokes_done: int = 0
+    status: str = "new"
+    reason: str = ""
+    runs: list[dict[str, Any]] = field(default_factory=list)
+
+    @property
+    def path(self) -> Path:
+        """The job file."""
+        return self.dir / JOB_FILE
+
+    def save(self) -> Path:
+        """Write ``job.json`` atomically (a crash at any moment leaves a readable file)."""
+        return write_json(
+            self.path,
+            {
+                "version": JOB_VERSION,
+                "status": self.status,
+                "reason": self.reason,
+                "robot": self.robot,
+                "strokes_done": self.strokes_done,
+                "strokes_total": len(self.plan.strokes),
+                "updated": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+                "runs": self.runs,
+                "board": self.config.to_dict(),
+                "plan": self.plan.to_dict(),
+            },
+        )
+
+
+def new_job(job_dir: str | os.PathLike, plan: PlanStrokes, config: BoardConfig, robot: str) -> Job:
+    """Create a job folder for a plan (an existing unfinished job there is refused)."""
+    job_dir = Path(job_dir)
+    if job_dir.exists() and not job_dir.is_dir():
+        raise RobocodrawError(f"--out {job_dir} is a file, expected a folder")
+    if (job_dir / JOB_FILE).exists():
+        old = read_json(job_dir / JOB_FILE, "job file")
+        if isinstance(old, dict) and old.get("status") in ("running", "interrupted"):
+            raise RobocodrawError(f"{job_dir} holds an unfinished job: continue it with 'robocodraw resume {job_dir}' or choose another --out")
+    job = Job(job_dir, plan, config, robot)
+    job.save()
+    return job
+
+
+def load_job(job_dir: str | os.PathLike) -> Job:
+    """Read ``DIR/job.json``.
+
+    Raises
+    ------
+    RobocodrawError
+        If the folder holds no job file or it is malformed.
+    """
+    job_dir = Path(job_dir)
+    data = read_json(job_dir / JOB_FILE, "job file")
+    source = str(job_dir / JOB_FILE)
+    if not isinstance(data, dict) or data.get("version") != JOB_VERSION:
+        raise RobocodrawError(f"{source} is not a robocodraw job file (version {JOB_VERSION})")
+    for key in ("plan", "board", "robot", "strokes_done"):
+        if key not in data:
+            raise RobocodrawError(f"{source}: missing field '{key}'")
+    plan = PlanStrokes.from_dict(data["plan"], source=f"{source} plan")
+    config = BoardConfig.from_dict(data["board"], source=f"{source} board")
+    done = data["strokes_done"]
+    if not isinstance(done, int) or not 0 <= done <= len(plan.strokes):
+        raise RobocodrawError(f"{source}: strokes_done must be a whole number from 0 to {len(plan.strokes)}")
+    return Job(job_dir, plan, config, str(data["robot"]), done, str(data.get("status", "")), str(data.get("reason", "")), list(data.get("runs", [])))
+
+
+def job_program(job: Job) -> Program:
+    """The checked program for the job's unfinished strokes (raises on a refused plan)."""
+    program = build_program(job.plan, job.config, first_stroke=job.strokes_done)
+    check_program(program)
+    return program
+
+
+def run_job(job: Job, backend, robot: str | None = None, on_progress: Callable[[int, int], None] | None = None) -> Job:
+    """Run the job's unfinished strokes on a backend, recording progress after every stroke.
+
+    Parameters
+    ----------
+    job : Job
+        From :func:`new_job` or :func:`load_job`.
+    backend
+        A backend from :mod:`robocodraw.robot.backends` (connected here).
+    robot : str, optional
+        The backend spec to record (default: keep the job's).
+    on_progress : callable, optional
+        ``on_progress(strokes_done, strokes_total)`` after every finished stroke.
+
+    Returns
+    -------
+    Job
+        The job, ``status`` ``done`` (or ``written`` for a URScript file).
+
+    Raises
+    ------
+    RobocodrawError
+        On a refused plan, a failed connection, or an interruption (Ctrl-C, lost
+        connection, protective stop); the arm is stopped, the pen lifted where possible and
+        ``job.json`` says where to resume.
+    """
+    program = job_program(job)
+    estimate = estimate_time(program, job.config.motion)
+    if robot is not None:
+        job.robot = robot
+    total = len(job.plan.strokes)
+    backend.connect()
+    record = {"started": _now(), "first_stroke": job.strokes_done, "robot": job.robot, "estimate_s": round(estimate.total_s, 2)}
+    job.runs.append(record)
+
+    def stroke_done(stroke: int) -> None:
+        job.strokes_done = max(job.strokes_done, stroke + 1)
+        job.save()
+        if on_progress is not None:
+            on_progress(job.strokes_done, total)
+
+    job.status, job.reason = "running", ""
+    job.save()
+    try:
+        backend.execute(program, stroke_done)
+    except (KeyboardInterrupt, RobotFault) as exc:
+        backend.stop()
+        reason = "interrupted (Ctrl-C)" if isinstance(exc, KeyboardInterrupt) else str(exc)
+        _finish(job, record, "interrupted", reason)
+        raise RobocodrawError(
+            f"{reason} after {job.strokes_done} of {total} strokes; the pen was lifted where possible; "
+            f"continue with: robocodraw resume {job.dir}"
+        ) from None
+    except BaseException as exc:
+        backend.stop()
+        _finish(job, record, "interrupted", f"{type(exc).__name__}: {exc}")
+        raise
+    finally:
+        backend.close()
+    if backend.name == "urscript":
+        _finish(job, record, "written", "")
+    else:
+        job.strokes_done = total
+        _finish(job, record, "done", "")
+    return job
+
+
+def _finish(job: Job, record: dict[str, Any], status: str, reason: str) -> None:
+    job.status, job.reason = status, reason
+    record.update(ended=_now(), strokes_done=job.strokes_done, status=status, reason=reason)
+    job.save()
+
+
+def _now() -> str:
+    return time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())

@@ -1,0 +1,127 @@
+"""Reading a drawing plan (``plan.json`` from ``robocodraw plan``, or a bare ``strokes.json``)."""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from robocodraw.drawing import Drawing
+from robocodraw.errors import RobocodrawError
+from robocodraw.files import read_json
+
+
+@dataclass
+class PlanStrokes:
+    """Strokes in drawing order, each already oriented the way it is drawn.
+
+    Attributes
+    ----------
+    width, height : int
+        Image size in pixels.
+    strokes : list of ndarray (n, 2)
+        Drawn strokes in order, image pixels.
+    source_index : list of int
+        Index of each drawn stroke in the input strokes.
+    reversed : list of bool
+        Whether each drawn stroke runs end to start of its input stroke.
+    home : tuple of 2 floats
+        Pen-up start and end point, image pixels (bottom-left corner when not given).
+    source : str
+        Where the plan came from.
+    """
+
+    width: int
+    height: int
+    strokes: list[np.ndarray]
+    source_index: list[int] = field(default_factory=list)
+    reversed: list[bool] = field(default_factory=list)
+    home: tuple[float, float] = (0.0, 0.0)
+    source: str = ""
+
+    def __post_init__(self) -> None:
+        self.strokes = [np.asarray(s, dtype=float).reshape(-1, 2) for s in self.strokes]
+        if not self.source_index:
+            self.source_index = list(range(len(self.strokes)))
+        if not self.reversed:
+            self.reversed = [False] * len(self.strokes)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON form kept in ``job.json`` (drawn order, oriented)."""
+        return {
+            "width": self.width,
+            "height": self.height,
+            "home": list(self.home),
+            "source": self.source,
+            "source_index": list(self.source_index),
+            "reversed": list(self.reversed),
+            "strokes": [np.round(s, 4).tolist() for s in self.strokes],
+        }
+
+    @classmethod
+    def from_dict(cls, data: Any, source: str = "plan") -> "PlanStrokes":
+        """Inverse of :meth:`to_dict` (validated)."""
+        drawing = Drawing.from_dict(data, source=source)
+        try:
+            home = tuple(float(v) for v in data.get("home", (0.0, drawing.height)))
+            index = [int(i) for i in data.get("source_index", [])]
+            rev = [bool(r) for r in data.get("reversed", [])]
+        except (TypeError, ValueError):
+            raise RobocodrawError(f"{source}: bad home, source_index or reversed field") from None
+        return cls(drawing.width, drawing.height, drawing.strokes, index, rev, home, str(data.get("source", source)))
+
+
+def load_plan(path: str | os.PathLike) -> PlanStrokes:
+    """Read a plan: a ``plan.json`` file, a ``strokes.json`` file, or a folder holding one of them.
+
+    ``plan.json`` fields used: ``width``, ``height``, ``strokes`` (input strokes), ``order``
+    (input indices in drawing order), ``reversed`` (per drawn stroke) and ``home``. A bare
+    strokes file is drawn in its own order, no stroke reversed, home at the bottom-left corner.
+
+    Raises
+    ------
+    RobocodrawError
+        One line naming the file and the first bad field.
+    """
+    path = Path(path)
+    if path.is_dir():
+        for name in ("plan.json", "strokes.json"):
+            if (path / name).is_file():
+                path = path / name
+                break
+        else:
+            raise RobocodrawError(f"{path} holds neither plan.json nor strokes.json; run robocodraw plan first")
+    data = read_json(path, "plan file")
+    drawing = Drawing.from_dict(data, source=str(path))
+    home = (0.0, float(drawing.height))
+    if "home" in data:
+        home_raw = np.asarray(data["home"], dtype=object).reshape(-1)
+        if home_raw.shape != (2,) or not all(_is_number(v) for v in home_raw):
+            raise RobocodrawError(f"{path}: 'home' must be [x, y]")
+        home = (float(home_raw[0]), float(home_raw[1]))
+    n = len(drawing.strokes)
+    if "order" not in data:
+        if "reversed" in data:
+            raise RobocodrawError(f"{path}: 'reversed' given without 'order'")
+        return PlanStrokes(drawing.width, drawing.height, drawing.strokes, list(range(n)), [False] * n, home, str(path))
+    order = data["order"]
+    if not isinstance(order, list) or not all(_is_int(i) for i in order):
+        raise RobocodrawError(f"{path}: 'order' must be a list of stroke indices")
+    rev = data.get("reversed", [False] * len(order))
+    if sorted(order) != list(range(n)):
+        raise RobocodrawError(f"{path}: 'order' must list each of the {n} strokes exactly once")
+    if not isinstance(rev, list) or len(rev) != len(order) or not all(isinstance(r, bool) for r in rev):
+        raise RobocodrawError(f"{path}: 'reversed' must be a list of {len(order)} true/false values")
+    strokes = [drawing.strokes[i][::-1].copy() if r else drawing.strokes[i] for i, r in zip(order, rev)]
+    return PlanStrokes(drawing.width, drawing.height, strokes, list(order), list(rev), home, str(path))
+
+
+def _is_int(value: Any) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool)
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and np.isfinite(value)

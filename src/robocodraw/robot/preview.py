@@ -1,0 +1,138 @@
+"""Pictures of a (simulated) run: an animated GIF, an MP4 where imageio-ffmpeg is installed, a final PNG."""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from PIL import Image, ImageDraw
+
+from robocodraw.robot.backends import SimTrace
+from robocodraw.robot.board import Board
+
+INK = (20, 20, 20)
+TRAVEL = (200, 205, 215)  # pen-up moves, faint
+PEN = (220, 40, 40)
+PAPER = (255, 255, 255)
+EDGE = (150, 150, 150)
+
+
+@dataclass
+class PreviewSettings:
+    """Size and pacing of the preview.
+
+    Attributes
+    ----------
+    size_px : int
+        Longer side of the pictures.
+    max_frames : int
+        Frames of the animation at most (spread evenly over the run's time).
+    fps : float
+        Frames per second of the animation.
+    """
+
+    size_px: int = 480
+    max_frames: int = 120
+    fps: float = 12.0
+
+
+def _canvas(board: Board, size_px: int) -> tuple[Image.Image, float]:
+    scale = size_px / max(board.width_m, board.height_m)
+    w, h = max(2, 2 * round(board.width_m * scale / 2)), max(2, 2 * round(board.height_m * scale / 2))
+    img = Image.new("RGB", (w, h), PAPER)
+    ImageDraw.Draw(img).rectangle([0, 0, w - 1, h - 1], outline=EDGE)
+    return img, scale
+
+
+def _px(uv: np.ndarray, scale: float, height: int) -> tuple[float, float]:
+    return float(uv[0] * scale), float(height - 1 - uv[1] * scale)  # board +v is up
+
+
+def render_preview(
+    trace: SimTrace,
+    board: Board,
+    out_dir: str | os.PathLike,
+    already_drawn: list[np.ndarray] | None = None,
+    settings: PreviewSettings | None = None,
+) -> list[Path]:
+    """Write ``preview.gif`` (and ``preview.mp4`` when possible) and ``preview.png``.
+
+    Parameters
+    ----------
+    trace : SimTrace
+        Tool positions over time from :class:`robocodraw.robot.backends.SimBackend`.
+    board : Board
+        Gives the canvas (the board rectangle).
+    out_dir : path-like
+        Destination folder.
+    already_drawn : list of ndarray (n, 2), optional
+        Board ``(u, v)`` polylines finished by earlier runs, drawn from the first frame.
+    settings : PreviewSettings, optional
+
+    Returns
+    -------
+    list of Path
+        The files written.
+    """
+    settings = settings or PreviewSettings()
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    base, scale = _canvas(board, settings.size_px)
+    height = base.height
+    draw = ImageDraw.Draw(base)
+    for line in already_drawn or []:
+        if len(line) > 1:
+            draw.line([_px(p, scale, height) for p in line], fill=INK, width=2)
+    times = np.asarray(trace.times, dtype=float)
+    points = np.asarray(trace.points, dtype=float).reshape(-1, 3)
+    frames: list[Image.Image] = []
+    if len(times) > 1:
+        n_frames = max(2, min(settings.max_frames, math.ceil((times[-1] - times[0]) * settings.fps / 4) + 1))
+        frame_times = np.linspace(times[0], times[-1], n_frames)
+        j = 0
+        for t in frame_times:
+            while j + 1 < len(times) and times[j + 1] <= t:
+                _segment(draw, points[j], points[j + 1], scale, height)
+                j += 1
+            pen = points[j]
+            frame = base.copy()
+            if j + 1 < len(times) and times[j + 1] > times[j]:
+                f = (t - times[j]) / (times[j + 1] - times[j])
+                pen = points[j] + f * (points[j + 1] - points[j])
+                _segment(ImageDraw.Draw(frame), points[j], pen, scale, height)
+            x, y = _px(pen, scale, height)
+            r = 3 if pen[2] <= 0 else 5
+            ImageDraw.Draw(frame).ellipse([x - r, y - r, x + r, y + r], outline=PEN, width=2)
+            frames.append(frame)
+    else:
+        frames.append(base.copy())
+    written = [out_dir / "preview.png", out_dir / "preview.gif"]
+    final = base.copy()
+    final.save(written[0])
+    frames.append(final)
+    duration = int(round(1000 / settings.fps))
+    palette = [f.convert("P", palette=Image.Palette.ADAPTIVE, colors=32) for f in frames]
+    palette[0].save(written[1], save_all=True, append_images=palette[1:], duration=[duration] * (len(palette) - 1) + [2000], loop=0)
+    mp4 = _write_mp4(frames, out_dir / "preview.mp4", settings.fps)
+    return written + ([mp4] if mp4 else [])
+
+
+def _segment(draw: ImageDraw.ImageDraw, a: np.ndarray, b: np.ndarray, scale: float, height: int) -> None:
+    down = a[2] <= 1e-9 and b[2] <= 1e-9
+    draw.line([_px(a, scale, height), _px(b, scale, height)], fill=INK if down else TRAVEL, width=2 if down else 1)
+
+
+def _write_mp4(frames: list[Image.Image], path: Path, fps: float) -> Path | None:
+    """MP4 through imageio's ffmpeg plugin; ``None`` when imageio-ffmpeg is not installed."""
+    try:
+        import imageio.v2 as imageio
+        import imageio_ffmpeg  # noqa: F401
+    except ImportError:
+        return None
+    with imageio.get_writer(path, fps=fps, codec="libx264", quality=7, macro_block_size=2) as writer:
+        for frame in frames:
+            writer.append_data(np.asarray(frame))
+    return path

@@ -1,0 +1,312 @@
+"""Robot programs: linear moves on the board built from a plan, their safety check and time estimate."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from enum import Enum
+
+import numpy as np
+
+from robocodraw.errors import RobocodrawError
+from robocodraw.robot.board import Board, BoardConfig, image_to_board, layout_transform
+from robocodraw.robot.motion import MotionModel, run_segment_seconds
+from robocodraw.robot.plan import PlanStrokes
+
+BLEND_FRACTION = 0.45  # blend radius at most this fraction of each neighbouring segment (UR needs < 0.5)
+
+
+class MoveKind(str, Enum):
+    """What a move does; the pen is up during APPROACH and END (the program starts above home)."""
+
+    APPROACH = "approach"  # pen-up travel to above a stroke's first point
+    LOWER = "lower"  # pen down onto the stroke's first point
+    DRAW = "draw"  # blended pen-down moves through the stroke's waypoints
+    LIFT = "lift"  # pen up after a stroke
+    END = "end"  # back above home
+
+
+@dataclass
+class Move:
+    """Linear moves of one kind to ``targets`` (board ``(u, v, z)`` metres), for one stroke.
+
+    ``stroke`` is the position in the plan's drawing order (-1 for START and END); ``blend``
+    holds the blend radius at each target (0: the arm stops there).
+    """
+
+    kind: MoveKind
+    stroke: int
+    targets: np.ndarray
+    speed: float
+    accel: float
+    blend: np.ndarray = field(default_factory=lambda: np.zeros(0))
+
+    def __post_init__(self) -> None:
+        self.targets = np.asarray(self.targets, dtype=float).reshape(-1, 3)
+        if len(self.blend) != len(self.targets):
+            self.blend = np.zeros(len(self.targets))
+
+
+@dataclass
+class Program:
+    """A complete robot program for strokes ``first_stroke ..`` of a plan.
+
+    Attributes
+    ----------
+    board : Board
+        The board the program is expressed on (``Board.poses`` gives UR poses).
+    start : ndarray (3,)
+        Start point, ``pen.safe_height_m`` above home.
+    moves : list of Move
+    first_stroke, n_strokes : int
+        Drawn-order index of the first stroke drawn here, and the plan's stroke count.
+    source_index : list of int
+        Input-stroke index of each of the plan's drawn strokes (for messages).
+    px_to_m : float
+        Metres per image pixel.
+    """
+
+    board: Board
+    start: np.ndarray
+    moves: list[Move]
+    first_stroke: int
+    n_strokes: int
+    source_index: list[int]
+    px_to_m: float
+
+    def waypoints(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """All targets in order: ``points (N + 1, 3)`` (with the start first), ``blend``,
+        ``speed``, ``accel`` and ``move_index`` (each ``(N,)``)."""
+        points = [np.asarray(self.start, dtype=float).reshape(1, 3)] + [m.targets for m in self.moves]
+        blend = np.concatenate([np.zeros(0)] + [m.blend for m in self.moves])
+        speed = np.concatenate([np.zeros(0)] + [np.full(len(m.targets), m.speed) for m in self.moves])
+        accel = np.concatenate([np.zeros(0)] + [np.full(len(m.targets), m.accel) for m in self.moves])
+        index = np.concatenate([np.zeros(0, dtype=int)] + [np.full(len(m.targets), i) for i, m in enumerate(self.moves)])
+        return np.vstack(points), blend, speed, accel, index
+
+    @property
+    def strokes(self) -> list[int]:
+        """Drawn-order indices of the strokes this program draws."""
+        return sorted({m.stroke for m in self.moves if m.kind is MoveKind.DRAW})
+
+    @property
+    def n_lifts(self) -> int:
+        """Number of pen lifts (pen-up transitions)."""
+        return sum(m.kind is MoveKind.LIFT for m in self.moves)
+
+    def stroke_ends(self) -> dict[int, int]:
+        """For each stroke drawn, the index (into the targets of :meth:`waypoints`) after which it is done.
+
+        That is its lift, or its last waypoint when the next stroke joins it pen-down; a
+        stroke without targets of its own is done with the target before it.
+        """
+        ends: dict[int, int] = {}
+        j = 0
+        for move in self.moves:
+            j += len(move.targets)
+            if move.stroke >= 0:
+                ends[move.stroke] = max(j - 1, ends.get(move.stroke, -1))
+        return ends
+
+    def stroke_name(self, stroke: int) -> str:
+        """How messages name a stroke: drawn position and input index."""
+        return f"stroke {stroke} (input stroke {self.source_index[stroke]})"
+
+
+@dataclass
+class TimeEstimate:
+    """Estimated execution time and its breakdown (seconds) plus path lengths (metres)."""
+
+    total_s: float
+    drawing_s: float
+    travel_s: float
+    lifts_s: float
+    n_strokes: int
+    n_lifts: int
+    n_waypoints: int
+    drawing_m: float
+    travel_m: float
+
+    def summary(self) -> str:
+        """One line for the command line."""
+        return (
+            f"{self.total_s:.1f} s (drawing {self.drawing_s:.1f} s, travel {self.travel_s:.1f} s, "
+            f"lifts {self.lifts_s:.1f} s) for {self.n_strokes} strokes, {self.n_lifts} pen lifts, "
+            f"{self.n_waypoints} waypoints, {self.drawing_m:.2f} m drawn, {self.travel_m:.2f} m pen-up travel"
+        )
+
+
+def thin_polyline(points: np.ndarray, spacing: float) -> np.ndarray:
+    """Drop waypoints closer than ``spacing`` to the last kept one (ends always kept).
+
+    Returns the kept points, without repeated consecutive points; a stroke shorter than the
+    spacing keeps its two ends, a single point stays one point.
+    """
+    pts = np.asarray(points, dtype=float)
+    if len(pts) <= 1:
+        return pts.copy()
+    keep = [0]
+    for i in range(1, len(pts) - 1):
+        if np.hypot(*(pts[i, :2] - pts[keep[-1], :2])) >= spacing:
+            keep.append(i)
+    if len(keep) > 1 and np.hypot(*(pts[-1, :2] - pts[keep[-1], :2])) < spacing:
+        keep[-1] = len(pts) - 1
+    else:
+        keep.append(len(pts) - 1)
+    out = pts[keep]
+    step = np.linalg.norm(np.diff(out, axis=0), axis=1)
+    return out[np.concatenate([[True], step > 1e-12])]
+
+
+def build_program(plan: PlanStrokes, config: BoardConfig, first_stroke: int = 0) -> Program:
+    """Build the robot program that draws ``plan.strokes[first_stroke:]`` on the board.
+
+    Per stroke: pen-up approach above its first point, lower, blended moves through its
+    (thinned) waypoints, lift; a stroke that starts within ``pen.lift_threshold_m`` of the
+    previous one's end is joined pen-down instead. The program starts and ends above home.
+
+    Raises
+    ------
+    RobocodrawError
+        If the drawing with its margins does not fit the board.
+    """
+    board, layout, pen, motion = config.board, config.layout, config.pen, config.motion
+    _check_layout(plan, board, config)
+    px_to_m, _, _ = layout_transform(plan.width, plan.height, board, layout)
+    home = image_to_board(np.asarray(plan.home), plan.width, plan.height, board, layout)[0]
+    start = np.array([home[0], home[1], pen.safe_height_m])
+    moves: list[Move] = []
+    down, up = -pen.depth_m, pen.lift_m
+    current: np.ndarray | None = None  # pen-down position, None when the pen is up
+    for k in range(first_stroke, len(plan.strokes)):
+        uv = thin_polyline(image_to_board(plan.strokes[k], plan.width, plan.height, board, layout), pen.min_spacing_m)
+        gap = np.inf if current is None else float(np.hypot(*(uv[0] - current)))
+        if gap <= pen.lift_threshold_m:
+            targets = uv if gap > 1e-12 else uv[1:]
+        else:
+            if current is not None:
+                moves.append(_move(MoveKind.LIFT, k - 1, current, up, motion.z_speed, motion.z_accel))
+            moves.append(_move(MoveKind.APPROACH, k, uv[:1], up, motion.travel_speed, motion.travel_accel))
+            moves.append(_move(MoveKind.LOWER, k, uv[:1], down, motion.z_speed, motion.z_accel))
+            targets = uv[1:]
+        moves.append(_move(MoveKind.DRAW, k, targets, down, motion.draw_speed, motion.draw_accel))
+        current = uv[-1]
+    if current is not None:
+        moves.append(_move(MoveKind.LIFT, len(plan.strokes) - 1, current, up, motion.z_speed, motion.z_accel))
+    moves.append(_move(MoveKind.END, -1, home, pen.safe_height_m, motion.travel_speed, motion.travel_accel))
+    program = Program(board, start, moves, first_stroke, len(plan.strokes), list(plan.source_index), px_to_m)
+    _set_blends(program, motion)
+    return program
+
+
+def _move(kind: MoveKind, stroke: int, uv: np.ndarray, z: float, speed: float, accel: float) -> Move:
+    uv = np.asarray(uv, dtype=float).reshape(-1, 2)
+    return Move(kind, stroke, np.column_stack([uv, np.full(len(uv), z)]), speed, accel)
+
+
+def _set_blends(program: Program, motion: MotionModel) -> None:
+    """Blend pen-down waypoints that are followed by more pen-down waypoints."""
+    points, _, _, _, index = program.waypoints()
+    n = len(index)
+    if n == 0:
+        return
+    length = np.linalg.norm(np.diff(points, axis=0), axis=1)
+    is_draw = np.array([program.moves[i].kind is MoveKind.DRAW for i in index])
+    blended = np.zeros(n, dtype=bool)
+    blended[:-1] = is_draw[:-1] & is_draw[1:]
+    radius = np.zeros(n)
+    radius[:-1] = np.minimum(motion.blend_radius_m, BLEND_FRACTION * np.minimum(length[:-1], length[1:]))
+    radius = np.where(blended, radius, 0.0)
+    offset = 0
+    for move in program.moves:
+        move.blend = radius[offset : offset + len(move.targets)].copy()
+        offset += len(move.targets)
+
+
+def _check_layout(plan: PlanStrokes, board: Board, config: BoardConfig) -> None:
+    layout = config.layout
+    corners = np.array([[0, 0], [plan.width, 0], [plan.width, plan.height], [0, plan.height]], dtype=float)
+    uv = image_to_board(corners, plan.width, plan.height, board, layout)
+    m = layout.margin_m
+    if uv[:, 0].min() < m - 1e-9 or uv[:, 0].max() > board.width_m - m + 1e-9 or uv[:, 1].min() < m - 1e-9 or uv[:, 1].max() > board.height_m - m + 1e-9:
+        raise RobocodrawError(
+            f"a {layout.size_m:.3f} m drawing (rotated {layout.rotation_deg:g}°) with {m:.3f} m margins does not fit "
+            f"the {board.width_m:.3f} × {board.height_m:.3f} m board; lower layout size_m or margin_m in the board file"
+        )
+
+
+def check_program(program: Program, board: Board | None = None) -> None:
+    """Refuse a program with any pose off the board rectangle or z limits, or an unsafe move.
+
+    Raises
+    ------
+    RobocodrawError
+        Naming the offending stroke (drawn position and input index) and the point.
+    """
+    board = board or program.board
+    tol = 1e-9
+    for target, move in [(np.asarray(program.start).reshape(1, 3), None)] + [(m.targets, m) for m in program.moves]:
+        if not len(target):
+            continue
+        what = "the start pose" if move is None or move.stroke < 0 else program.stroke_name(move.stroke)
+        u, v, z = target.T
+        off = (u < -tol) | (u > board.width_m + tol) | (v < -tol) | (v > board.height_m + tol)
+        if off.any():
+            i = int(np.argmax(off))
+            raise RobocodrawError(
+                f"refused: {what} leaves the board at ({u[i]:.4f}, {v[i]:.4f}) m, outside the "
+                f"{board.width_m:.3f} × {board.height_m:.3f} m rectangle; fix the plan or the layout"
+            )
+        bad_z = (z < board.z_min_m - tol) | (z > board.z_max_m + tol)
+        if bad_z.any():
+            i = int(np.argmax(bad_z))
+            raise RobocodrawError(
+                f"refused: {what} goes to z = {z[i] * 1000:.1f} mm, outside the board's z limits "
+                f"[{board.z_min_m * 1000:.1f}, {board.z_max_m * 1000:.1f}] mm; check pen depth_m and lift_m"
+            )
+        if move is None:
+            continue
+        if move.speed > board.max_speed + tol or move.accel > board.max_accel + tol:
+            raise RobocodrawError(
+                f"refused: {move.kind.value} moves of {what} at {move.speed:g} m/s, {move.accel:g} m/s² exceed the board's "
+                f"caps {board.max_speed:g} m/s, {board.max_accel:g} m/s²; lower the [motion] settings"
+            )
+    points, blend, _, _, index = program.waypoints()
+    length = np.linalg.norm(np.diff(points, axis=0), axis=1)
+    if len(blend) > 1:
+        limit = np.minimum(length[:-1], length[1:]) / 2
+        over = (blend[:-1] > 0) & (blend[:-1] >= limit)
+        if over.any() or blend[-1] != 0 or (blend < 0).any():
+            i = int(np.argmax(over)) if over.any() else len(blend) - 1
+            raise RobocodrawError(f"refused: blend radius at a waypoint of {program.stroke_name(program.moves[index[i]].stroke)} overlaps its neighbours")
+
+
+def segment_seconds(program: Program, motion: MotionModel) -> np.ndarray:
+    """Calibrated seconds of the move to each target of :meth:`Program.waypoints`."""
+    points, blend, speed, accel, _ = program.waypoints()
+    return motion.calibration * run_segment_seconds(points, blend, speed, accel)
+
+
+def estimate_time(program: Program, motion: MotionModel) -> TimeEstimate:
+    """Estimate the program's execution time with the motion model.
+
+    Drawing is pen-down moves (joins included), travel is pen-up moves (approaches and
+    the return home), lifts are pen lift and lower moves.
+    """
+    points, _, _, _, index = program.waypoints()
+    seconds = segment_seconds(program, motion)
+    length = np.linalg.norm(np.diff(points, axis=0), axis=1)
+    kinds = np.array([program.moves[i].kind.value for i in index], dtype=object)
+    draw = kinds == MoveKind.DRAW.value
+    z_moves = (kinds == MoveKind.LIFT.value) | (kinds == MoveKind.LOWER.value)
+    travel = ~draw & ~z_moves
+    return TimeEstimate(
+        total_s=float(seconds.sum()),
+        drawing_s=float(seconds[draw].sum()),
+        travel_s=float(seconds[travel].sum()),
+        lifts_s=float(seconds[z_moves].sum()),
+        n_strokes=len(program.strokes),
+        n_lifts=program.n_lifts,
+        n_waypoints=int(draw.sum() + (kinds == MoveKind.LOWER.value).sum()),
+        drawing_m=float(length[draw].sum()),
+        travel_m=float(length[travel].sum()),
+    )
