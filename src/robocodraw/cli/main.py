@@ -38,6 +38,10 @@ def _register() -> None:
     from robocodraw.cli.sketch import sketch
 
     cli.add_command(sketch)
+    from robocodraw.cli.robot import COMMANDS as robot_commands
+
+    for command in robot_commands:
+        cli.add_command(command)
 
 
 _register()
