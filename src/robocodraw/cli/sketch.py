@@ -1,0 +1,149 @@
+"""``robocodraw sketch IMAGE --out DIR``: contours and ordered strokes of an image."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import click
+
+from robocodraw.cli.output import debug, info
+from robocodraw.errors import RobocodrawError
+
+EDGE_CHOICES = ("fdog", "xdog")
+
+
+def sketch_image(gray, edges="fdog", shading: bool = False, fdog_config=None, xdog_config=None,
+                 hatch_config=None, stroke_config=None, source: str = "image", timings: dict | None = None):
+    """Contours and strokes of a grayscale image.
+
+    Parameters
+    ----------
+    gray : ndarray of uint8, shape (H, W)
+        The image.
+    edges : EdgeMethod or str
+        ``"fdog"`` or ``"xdog"``.
+    shading : bool
+        Add hatch lines in dark regions.
+    fdog_config, xdog_config, hatch_config, stroke_config
+        Parameters (defaults when None).
+    source : str
+        Name of the image, for the error message.
+    timings : dict, optional
+        Filled with the seconds spent in ``"contours"`` and ``"strokes"``.
+
+    Returns
+    -------
+    (lines, drawing)
+        The cleaned binary line image that the strokes trace (True = ink) and the :class:`Drawing`.
+
+    Raises
+    ------
+    RobocodrawError
+        If the image yields no stroke at all (e.g. a blank page).
+    """
+    from robocodraw.contours import EdgeMethod, FDoGConfig, HatchConfig, XDoGConfig, line_image
+    from robocodraw.strokes import StrokeConfig, clean_lines, strokes_from_clean
+
+    stroke_config = stroke_config or StrokeConfig()
+    start = time.perf_counter()
+    raw = line_image(gray, EdgeMethod(edges), shading, fdog_config or FDoGConfig(), xdog_config or XDoGConfig(),
+                     hatch_config or HatchConfig())
+    lines = clean_lines(raw, stroke_config.speck_area, stroke_config.hole_area, stroke_config.blob_width)
+    middle = time.perf_counter()
+    drawing = strokes_from_clean(lines, stroke_config)
+    end = time.perf_counter()
+    if timings is not None:
+        timings.update(contours=middle - start, strokes=end - middle)
+    if len(drawing) == 0:
+        raise RobocodrawError(f"no strokes found in {source}: the image has no lines (blank or too faint?)")
+    return lines, drawing
+
+
+def write_sketch_outputs(out_dir, gray, lines, drawing) -> dict[str, Path]:
+    """Write ``contours.png``, ``strokes.json``, ``sketch.svg`` and ``preview.png`` into ``out_dir``.
+
+    Returns
+    -------
+    dict
+        Name -> path of each written file.
+    """
+    import cv2
+
+    from robocodraw.files import write_atomic
+    from robocodraw.images import save_gray
+    from robocodraw.strokes.render import drawing_to_svg, render_preview
+
+    out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise RobocodrawError(f"--out {out} is a file, expected a folder")
+    out.mkdir(parents=True, exist_ok=True)
+    paths = {
+        "contours": save_gray(out / "contours.png", lines),
+        "strokes": drawing.save(out / "strokes.json"),
+        "svg": write_atomic(out / "sketch.svg", drawing_to_svg(drawing)),
+    }
+    preview = render_preview(gray, lines, drawing)
+    ok, png = cv2.imencode(".png", cv2.cvtColor(preview, cv2.COLOR_RGB2BGR))
+    if not ok:
+        raise RobocodrawError(f"could not encode {out / 'preview.png'}")
+    paths["preview"] = write_atomic(out / "preview.png", png.tobytes())
+    return paths
+
+
+@click.command()
+@click.argument("image", type=click.Path(path_type=Path))
+@click.option("--out", "out_dir", required=True, type=click.Path(path_type=Path), help="Folder for the outputs.")
+@click.option("--edges", type=click.Choice(EDGE_CHOICES), default="fdog", show_default=True,
+              help="Line filter: flow-based DoG (smooth, coherent) or XDoG (fast).")
+@click.option("--shading/--no-shading", default=False, show_default=True, help="Hatch dark filled regions (hair).")
+@click.option("--sigma-c", type=float, default=1.0, show_default=True, help="FDoG: σ_c of the DoG across the flow.")
+@click.option("--sigma-m", type=float, default=3.0, show_default=True, help="FDoG: σ_m along the flow.")
+@click.option("--rho", type=float, default=0.99, show_default=True, help="FDoG: weight ρ of the surround Gaussian.")
+@click.option("--tau", type=float, default=0.7, show_default=True,
+              help="FDoG: threshold τ (line where H < 0 and 1 + tanh(H) < τ, H on the 0-255 scale).")
+@click.option("--iterations", type=int, default=2, show_default=True, help="FDoG: passes of iterated FDoG.")
+@click.option("--etf-radius", type=int, default=5, show_default=True, help="ETF: kernel radius μ.")
+@click.option("--etf-passes", type=int, default=3, show_default=True, help="ETF: refinement passes.")
+@click.option("--xdog-epsilon", type=float, default=0.2, show_default=True, help="XDoG: darkness threshold ε.")
+@click.option("--hatch-spacing", type=float, default=8.0, show_default=True, help="Shading: px between hatch lines.")
+@click.option("--hatch-threshold", type=float, default=64.0, show_default=True,
+              help="Shading: regions darker than this (0-255) are hatched.")
+@click.option("--min-length", type=float, default=3.0, show_default=True, help="Drop strokes shorter than this (px).")
+@click.option("--spur-length", type=int, default=2, show_default=True, help="Prune side branches shorter than this (px).")
+@click.option("--join-distance", type=float, default=1.5, show_default=True, help="Join stroke ends this close (px).")
+@click.option("--simplify", "simplify_tolerance", type=float, default=0.25, show_default=True,
+              help="Ramer-Douglas-Peucker tolerance (px); 0 keeps every pixel.")
+def sketch(image: Path, out_dir: Path, edges: str, shading: bool, sigma_c: float, sigma_m: float, rho: float,
+           tau: float, iterations: int, etf_radius: int, etf_passes: int, xdog_epsilon: float, hatch_spacing: float,
+           hatch_threshold: float, min_length: float, spur_length: int, join_distance: float,
+           simplify_tolerance: float) -> None:
+    """Trace IMAGE into contours and ordered strokes.
+
+    Writes DIR/contours.png (binary line image), DIR/strokes.json (polylines in pixels),
+    DIR/sketch.svg (one polyline per stroke) and DIR/preview.png (strokes in colour over the
+    faded input, and over the contours).
+    """
+    from robocodraw.contours import ETFConfig, FDoGConfig, HatchConfig, XDoGConfig
+    from robocodraw.images import load_gray
+    from robocodraw.strokes import StrokeConfig
+
+    start = time.perf_counter()
+    fdog_config = FDoGConfig(sigma_c=sigma_c, sigma_m=sigma_m, rho=rho, tau=tau, iterations=iterations,
+                             etf=ETFConfig(radius=etf_radius, passes=etf_passes))
+    xdog_config = XDoGConfig(epsilon=xdog_epsilon)
+    hatch_config = HatchConfig(spacing=hatch_spacing, dark_threshold=hatch_threshold)
+    stroke_config = StrokeConfig(min_length=min_length, spur_length=spur_length, join_distance=join_distance,
+                                 simplify_tolerance=simplify_tolerance)
+    gray = load_gray(image)
+    debug(f"loaded {image}: {gray.shape[1]}x{gray.shape[0]} in {time.perf_counter() - start:.2f} s")
+    timings: dict[str, float] = {}
+    lines, drawing = sketch_image(gray, edges, shading, fdog_config, xdog_config, hatch_config, stroke_config,
+                                  source=str(image), timings=timings)
+    info(f"contours ({edges}{', shading' if shading else ''}): {int(lines.sum())} line pixels in {timings['contours']:.2f} s")
+    info(f"strokes: {len(drawing)} strokes, {drawing.n_points} points, {drawing.length():.0f} px of pen-down "
+         f"in {timings['strokes']:.3f} s")
+    paths = write_sketch_outputs(out_dir, gray, lines, drawing)
+    for path in paths.values():
+        debug(f"wrote {path}")
+    info(f"wrote {', '.join(p.name for p in paths.values())} to {out_dir} ({time.perf_counter() - start:.2f} s in all)")

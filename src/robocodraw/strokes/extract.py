@@ -1,0 +1,356 @@
+"""From a binary line image to ordered, simplified strokes (a :class:`~robocodraw.drawing.Drawing`)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from robocodraw.drawing import Drawing
+from robocodraw.errors import RobocodrawError
+from robocodraw.strokes.clean import _as_mask, clean_lines
+from robocodraw.strokes.graph import Branch, SkeletonGraph, skeleton_graph
+
+
+@dataclass(frozen=True)
+class StrokeConfig:
+    """Parameters of stroke extraction.
+
+    Attributes
+    ----------
+    speck_area : int
+        Ink components smaller than this many pixels are dropped before thinning.
+    hole_area : int
+        Holes of at most this many pixels inside lines are filled before thinning.
+    blob_width : int
+        Solid regions at least this many pixels thick are replaced by their outline.
+    spur_length : int
+        Side branches (one free end, the other at a junction) shorter than this many pixels are pruned.
+    junction_merge : int
+        Junctions joined by a chain of at most this many pixels count as one junction.
+    extend_length : int
+        Free line ends are re-extended along their direction over ink by at most this many pixels.
+    join_distance : float
+        Free stroke ends at most this far apart (px) are joined into one stroke.
+    tangent_length : int
+        Pixels along a chain used to estimate its direction at a junction or an end.
+    max_turn : float
+        At a junction of three or more chains, two chains are continued into one stroke only
+        if that turns by at most this many degrees (at two chains they always are).
+    min_length : float
+        Strokes shorter than this (px) after joining are dropped.
+    simplify_tolerance : float
+        Ramer–Douglas–Peucker tolerance in pixels (0 keeps every pixel).
+    """
+
+    speck_area: int = 6
+    hole_area: int = 4
+    blob_width: int = 5
+    spur_length: int = 2
+    junction_merge: int = 1
+    extend_length: int = 4
+    join_distance: float = 1.5
+    tangent_length: int = 6
+    max_turn: float = 60.0
+    min_length: float = 3.0
+    simplify_tolerance: float = 0.25
+
+    def __post_init__(self) -> None:
+        if min(self.speck_area, self.hole_area, self.blob_width, self.spur_length, self.junction_merge, self.extend_length) < 0:
+            raise RobocodrawError("stroke extraction sizes must be >= 0")
+        if self.join_distance < 0 or self.min_length < 0 or self.simplify_tolerance < 0 or self.tangent_length < 1:
+            raise RobocodrawError("join_distance, min_length, simplify_tolerance must be >= 0 and tangent_length >= 1")
+
+
+def thin(mask: np.ndarray) -> np.ndarray:
+    """Thin a binary image to 1-px wide 8-connected lines (Zhang–Suen, scikit-image)."""
+    from skimage.morphology import skeletonize
+
+    return skeletonize(mask.astype(bool))
+
+
+def extract_strokes(lines: np.ndarray, config: StrokeConfig = StrokeConfig()) -> Drawing:
+    """Turn a binary line image into ordered strokes.
+
+    Steps: clean (specks, pin holes, solid blobs to outlines), thin, split at junctions
+    (junction clusters and junctions a few pixels apart count as one), prune short spurs,
+    re-extend free line ends over ink, continue each chain through a junction along its
+    straightest partner, join free ends that touch, drop short strokes, simplify (RDP).
+
+    Parameters
+    ----------
+    lines : ndarray of bool, shape (H, W)
+        True on line pixels.
+    config : StrokeConfig
+        Sizes and tolerances.
+
+    Returns
+    -------
+    Drawing
+        Strokes as float ``(x, y)`` polylines; closed strokes end on their first point.
+    """
+    ink = clean_lines(_as_mask(lines), config.speck_area, config.hole_area, config.blob_width)
+    return strokes_from_clean(ink, config)
+
+
+def strokes_from_clean(ink: np.ndarray, config: StrokeConfig = StrokeConfig()) -> Drawing:
+    """:func:`extract_strokes` on a line image that :func:`~robocodraw.strokes.clean.clean_lines` already cleaned."""
+    h, w = ink.shape
+    graph = skeleton_graph(thin(ink))
+    branches, centres = _merge_close_junctions(graph, config.junction_merge)
+    branches = _prune_spurs(branches, config.spur_length)
+    for branch in branches:
+        _extend_free_ends(branch, ink, config)
+    links = _pair_at_junctions(branches, centres, config.tangent_length, config.max_turn)
+    _join_touching_ends(branches, links, config.join_distance)
+    strokes = []
+    for pts in _assemble(branches, centres, links):
+        pts = simplify(pts, config.simplify_tolerance)
+        if polyline_length(pts) >= max(config.min_length, 1e-9):
+            strokes.append(pts)
+    return Drawing(w, h, strokes)
+
+
+def polyline_length(points: np.ndarray) -> float:
+    """Length of a polyline in pixels."""
+    return float(np.linalg.norm(np.diff(points, axis=0), axis=1).sum()) if len(points) > 1 else 0.0
+
+
+def simplify(points: np.ndarray, tolerance: float) -> np.ndarray:
+    """Ramer–Douglas–Peucker simplification; a closed polyline stays closed.
+
+    Parameters
+    ----------
+    points : ndarray, shape (N, 2)
+    tolerance : float
+        Largest distance (px) of a dropped point from the simplified polyline.
+    """
+    if tolerance <= 0 or len(points) < 3:
+        return points
+    closed = len(points) > 3 and np.allclose(points[0], points[-1])
+    if closed:
+        far = int(np.argmax(((points - points[0]) ** 2).sum(axis=1)))
+        first, second = _rdp(points[: far + 1], tolerance), _rdp(points[far:], tolerance)
+        return np.vstack([first, second[1:]])
+    return _rdp(points, tolerance)
+
+
+def _rdp(points: np.ndarray, tolerance: float) -> np.ndarray:
+    if len(points) < 3:
+        return points
+    out = cv2.approxPolyDP(points.astype(np.float32).reshape(-1, 1, 2), tolerance, False)
+    return out.reshape(-1, 2).astype(np.float64)
+
+
+class _UnionFind:
+    def __init__(self, n: int):
+        self.parent = list(range(n))
+
+    def find(self, i: int) -> int:
+        while self.parent[i] != i:
+            self.parent[i] = self.parent[self.parent[i]]
+            i = self.parent[i]
+        return i
+
+    def union(self, a: int, b: int) -> None:
+        self.parent[self.find(a)] = self.find(b)
+
+
+def _merge_close_junctions(graph: SkeletonGraph, max_pixels: int):
+    """Contract chains of at most ``max_pixels`` between junctions; return live branches and centres."""
+    n = len(graph.centres)
+    uf = _UnionFind(n)
+    keep = []
+    for branch in graph.branches:
+        a, b = branch.ends
+        if a >= 0 and b >= 0 and branch.n_pixels <= max_pixels:
+            uf.union(a, b)
+        else:
+            keep.append(branch)
+    roots = sorted({uf.find(i) for i in range(n)})
+    new_id = {r: k for k, r in enumerate(roots)}
+    centres = np.zeros((len(roots), 2))
+    for r in roots:
+        members = [graph.junction_pixels[i] for i in range(n) if uf.find(i) == r]
+        pts = np.vstack(members)
+        mean = pts.mean(axis=0)
+        centres[new_id[r]] = pts[np.argmin(((pts - mean) ** 2).sum(axis=1))]
+    for branch in keep:
+        branch.ends = [new_id[uf.find(e)] if e >= 0 else -1 for e in branch.ends]
+    # Tiny loops that start and end on one junction are holes in a knot, not lines.
+    keep = [b for b in keep if not (b.ends[0] >= 0 and b.ends[0] == b.ends[1] and b.n_pixels <= max_pixels)]
+    return keep, centres
+
+
+def _junction_degrees(branches: list[Branch]) -> dict[int, int]:
+    degree: dict[int, int] = {}
+    for branch in branches:
+        for e in branch.ends:
+            if e >= 0:
+                degree[e] = degree.get(e, 0) + 1
+    return degree
+
+
+def _prune_spurs(branches: list[Branch], spur_length: int) -> list[Branch]:
+    """Repeatedly remove, at each junction of degree >= 3, its shortest spur below ``spur_length``."""
+    alive = list(branches)
+    while True:
+        degree = _junction_degrees(alive)
+        shortest: dict[int, Branch] = {}
+        for branch in alive:
+            a, b = branch.ends
+            if (a >= 0) == (b >= 0) or branch.n_pixels >= spur_length:
+                continue
+            node = a if a >= 0 else b
+            if degree.get(node, 0) >= 3 and (node not in shortest or branch.n_pixels < shortest[node].n_pixels):
+                shortest[node] = branch
+        if not shortest:
+            return alive
+        doomed = {id(b) for b in shortest.values()}
+        alive = [b for b in alive if id(b) not in doomed]
+
+
+def _end_direction(points: np.ndarray, at_start: bool, span: int) -> np.ndarray:
+    """Unit vector pointing out of the chain at one of its ends."""
+    pts = points if at_start else points[::-1]
+    k = min(span, len(pts) - 1)
+    vec = pts[0] - pts[k]
+    norm = np.hypot(*vec)
+    return vec / norm if norm > 0 else vec
+
+
+def _extend_free_ends(branch: Branch, ink: np.ndarray, config: StrokeConfig) -> None:
+    """Grow free ends (``-1``) straight on while the line image still has ink there."""
+    if branch.closed or branch.n_pixels < 3 or config.extend_length <= 0:
+        return
+    h, w = ink.shape
+    for side in (0, 1):
+        if branch.ends[side] >= 0:
+            continue
+        end = branch.points[0] if side == 0 else branch.points[-1]
+        direction = _end_direction(branch.points, side == 0, config.tangent_length)
+        reached = None
+        for t in range(1, config.extend_length + 1):
+            x, y = np.rint(end + t * direction).astype(int)
+            if not (0 <= x < w and 0 <= y < h and ink[y, x]):
+                break
+            reached = end + t * direction
+        if reached is not None:
+            if side == 0:
+                branch.points = np.vstack([reached, branch.points])
+            else:
+                branch.points = np.vstack([branch.points, reached])
+
+
+def _pair_at_junctions(branches: list[Branch], centres: np.ndarray, span: int, max_turn: float) -> dict:
+    """Link, at every junction, the branch ends that continue each other most straightly.
+
+    Returns a symmetric map ``(branch index, side) -> (branch index, side)``.
+    """
+    at_node: dict[int, list[tuple[int, int]]] = {}
+    for i, branch in enumerate(branches):
+        for side, node in enumerate(branch.ends):
+            if node >= 0:
+                at_node.setdefault(node, []).append((i, side))
+    links: dict[tuple[int, int], tuple[int, int]] = {}
+    for node, ends in at_node.items():
+        if len(ends) < 2:
+            continue
+        centre = centres[node]
+        dirs = []
+        for i, side in ends:
+            pts = branches[i].points if side == 0 else branches[i].points[::-1]
+            k = min(span, len(pts)) - 1
+            vec = pts[k] - centre
+            norm = np.hypot(*vec)
+            dirs.append(vec / norm if norm > 0 else vec)
+        pairs = sorted(
+            ((float(np.dot(dirs[a], dirs[b])), a, b) for a in range(len(ends)) for b in range(a + 1, len(ends))),
+        )
+        used: set[int] = set()
+        # Directions point away from the junction: a straight continuation has dot product −1.
+        limit = -np.cos(np.radians(max_turn)) if len(ends) > 2 else 1.0
+        for dot, a, b in pairs:  # most opposite directions (straightest continuation) first
+            if a in used or b in used or dot > limit + 1e-9:
+                continue
+            used.update((a, b))
+            links[ends[a]] = ends[b]
+            links[ends[b]] = ends[a]
+    return links
+
+
+def _join_touching_ends(branches: list[Branch], links: dict, distance: float) -> None:
+    """Link free ends (``-1``) that lie within ``distance`` of each other, nearest first."""
+    if distance <= 0:
+        return
+    slots, points = [], []
+    for i, branch in enumerate(branches):
+        if branch.closed:
+            continue
+        for side in (0, 1):
+            if branch.ends[side] < 0 and (i, side) not in links:
+                slots.append((i, side))
+                points.append(branch.points[0] if side == 0 else branch.points[-1])
+    if len(slots) < 2:
+        return
+    pts = np.asarray(points)
+    gap = np.sqrt(((pts[:, None, :] - pts[None, :, :]) ** 2).sum(axis=2))
+    a_idx, b_idx = np.nonzero(np.triu(gap <= distance, k=1))
+    for k in np.argsort(gap[a_idx, b_idx], kind="stable"):
+        a, b = slots[a_idx[k]], slots[b_idx[k]]
+        if a in links or b in links:
+            continue
+        if a[0] == b[0] and branches[a[0]].n_pixels < 4 * max(distance, 1.0):
+            continue  # the two ends of a tiny fragment: not a loop
+        links[a] = b
+        links[b] = a
+
+
+def _branch_polyline(branch: Branch, centres: np.ndarray) -> np.ndarray:
+    parts = []
+    if branch.ends[0] >= 0:
+        parts.append(centres[branch.ends[0]][None])
+    parts.append(branch.points)
+    if branch.ends[1] >= 0:
+        parts.append(centres[branch.ends[1]][None])
+    return np.vstack(parts)
+
+
+def _assemble(branches: list[Branch], centres: np.ndarray, links: dict) -> list[np.ndarray]:
+    """Follow the links from branch to branch and concatenate each chain into one polyline."""
+    polylines = [_branch_polyline(b, centres) for b in branches]
+    visited = [False] * len(branches)
+    out = []
+
+    def walk(start: int, entry_side: int) -> tuple[np.ndarray, bool]:
+        parts, i, side = [], start, entry_side
+        while True:
+            visited[i] = True
+            pts = polylines[i] if side == 0 else polylines[i][::-1]
+            if parts and np.allclose(parts[-1][-1], pts[0]):
+                pts = pts[1:]
+            parts.append(pts)
+            nxt = links.get((i, 1 - side))
+            if nxt is None:
+                return np.vstack(parts), False
+            i, side = nxt
+            if i == start and side == entry_side:
+                return np.vstack(parts), True
+            if visited[i]:
+                return np.vstack(parts), False
+
+    # Open chains first: start at a branch end that has no link.
+    for i, branch in enumerate(branches):
+        for side in (0, 1):
+            if not visited[i] and (i, side) not in links:
+                pts, _ = walk(i, side)
+                out.append(pts)
+    # What is left is made of loops.
+    for i, branch in enumerate(branches):
+        if not visited[i]:
+            pts, closed = walk(i, 0)
+            if (closed or branch.closed) and not np.allclose(pts[0], pts[-1]):
+                pts = np.vstack([pts, pts[:1]])
+            out.append(pts)
+    return out

@@ -1,0 +1,159 @@
+"""A thinned line image as a graph: junctions (clusters of junction pixels) joined by pixel chains."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import cv2
+import numpy as np
+
+_RING = [(-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1)]
+_FORWARD = [(0, 1), (1, -1), (1, 0), (1, 1)]
+
+
+@dataclass
+class Branch:
+    """An ordered 8-connected pixel chain of the skeleton between two ends.
+
+    Attributes
+    ----------
+    points : ndarray, shape (N, 2)
+        ``(x, y)`` pixel centres in order; junction centres are not included.
+    ends : list of int
+        The junction at the start and at the end of the chain, ``-1`` for a free line end.
+    closed : bool
+        The chain is a loop on its own (no junction, no end).
+    """
+
+    points: np.ndarray
+    ends: list[int]
+    closed: bool = False
+
+    @property
+    def n_pixels(self) -> int:
+        """Number of skeleton pixels in the chain."""
+        return len(self.points)
+
+
+@dataclass
+class SkeletonGraph:
+    """Junctions and the chains between them.
+
+    Attributes
+    ----------
+    centres : ndarray, shape (J, 2)
+        ``(x, y)`` of each junction: its pixel nearest the centroid of the cluster.
+    branches : list of Branch
+    junction_pixels : list of ndarray
+        ``(x, y)`` pixels of each junction cluster.
+    """
+
+    centres: np.ndarray
+    branches: list[Branch] = field(default_factory=list)
+    junction_pixels: list[np.ndarray] = field(default_factory=list)
+
+
+def _neighbour_count(mask: np.ndarray) -> np.ndarray:
+    kernel = np.ones((3, 3), np.float32)
+    kernel[1, 1] = 0
+    counts = cv2.filter2D(mask.astype(np.float32), -1, kernel, borderType=cv2.BORDER_CONSTANT)
+    return np.rint(counts).astype(np.int32) * mask
+
+
+def skeleton_graph(skeleton: np.ndarray) -> SkeletonGraph:
+    """Split a 1-px skeleton at its junctions and trace each piece into an ordered chain.
+
+    Junction pixels are skeleton pixels with three or more skeleton neighbours; 8-connected
+    clusters of them form one junction. What remains falls apart into simple paths and
+    simple loops, which are ordered by one depth-first traversal.
+
+    Parameters
+    ----------
+    skeleton : ndarray of bool, shape (H, W)
+        A thinned (1-px wide, 8-connected) line image.
+
+    Returns
+    -------
+    SkeletonGraph
+    """
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import depth_first_order
+
+    skel = skeleton.astype(bool)
+    h, w = skel.shape
+    junction = skel & (_neighbour_count(skel) >= 3)
+    n_junctions, jlabels = cv2.connectedComponents(junction.astype(np.uint8), connectivity=8)
+    centres, jpixels = _junction_centres(jlabels, n_junctions - 1)
+
+    chain = skel & ~junction
+    n_chains, clabels = cv2.connectedComponents(chain.astype(np.uint8), connectivity=8)
+    if n_chains <= 1:
+        return SkeletonGraph(centres, [], jpixels)
+    ys, xs = np.nonzero(chain)
+    n = len(ys)
+    index = np.full((h + 2, w + 2), -1, dtype=np.int64)
+    index[ys + 1, xs + 1] = np.arange(n)
+    rows, cols = [], []
+    for dy, dx in _FORWARD:
+        other = index[ys + 1 + dy, xs + 1 + dx]
+        ok = other >= 0
+        rows.append(np.flatnonzero(ok))
+        cols.append(other[ok])
+    rows, cols = np.concatenate(rows), np.concatenate(cols)
+    degree = np.bincount(rows, minlength=n) + np.bincount(cols, minlength=n)
+    labels = clabels[ys, xs]
+    # One start pixel per chain: an end pixel (degree <= 1) if it has one, else any (a loop).
+    order_key = np.where(degree <= 1, 0, 1) * (n + 1) + np.arange(n)
+    by_label = np.lexsort((order_key, labels))
+    first = by_label[np.r_[True, labels[by_label][1:] != labels[by_label][:-1]]]
+    root = n
+    rows = np.concatenate([rows, np.full(len(first), root)])
+    cols = np.concatenate([cols, first])
+    graph = csr_matrix((np.ones(len(rows), np.int8), (rows, cols)), shape=(n + 1, n + 1))
+    order = depth_first_order(graph, root, directed=False, return_predecessors=False)[1:]
+    ordered_labels = labels[order]
+    cuts = np.flatnonzero(ordered_labels[1:] != ordered_labels[:-1]) + 1
+    jpad = np.zeros((h + 2, w + 2), dtype=np.int32)
+    jpad[1:-1, 1:-1] = jlabels
+    branches = []
+    for piece in np.split(order, cuts):
+        pts = np.column_stack([xs[piece], ys[piece]]).astype(np.float64)
+        start_j = _adjacent_junctions(jpad, ys[piece[0]], xs[piece[0]])
+        end_j = _adjacent_junctions(jpad, ys[piece[-1]], xs[piece[-1]])
+        if len(piece) == 1:
+            both = start_j
+            ends = [both[0] if both else -1, both[1] if len(both) > 1 else (both[0] if both else -1)]
+            if len(both) == 1:
+                ends = [both[0], -1]
+        else:
+            ends = [start_j[0] if start_j else -1, end_j[0] if end_j else -1]
+        is_loop = ends == [-1, -1] and len(piece) >= 3 and degree[piece[0]] == 2 and degree[piece[-1]] == 2
+        branches.append(Branch(pts, ends, closed=bool(is_loop)))
+    return SkeletonGraph(centres, branches, jpixels)
+
+
+def _adjacent_junctions(jpad: np.ndarray, y: int, x: int) -> list[int]:
+    """Junction ids (0-based) 8-adjacent to pixel (y, x), nearest (4-adjacent) first."""
+    found: list[int] = []
+    for dy, dx in sorted(_RING, key=lambda d: abs(d[0]) + abs(d[1])):
+        label = int(jpad[y + 1 + dy, x + 1 + dx])
+        if label and (label - 1) not in found:
+            found.append(label - 1)
+    return found
+
+
+def _junction_centres(jlabels: np.ndarray, count: int):
+    if count <= 0:
+        return np.zeros((0, 2)), []
+    ys, xs = np.nonzero(jlabels)
+    labels = jlabels[ys, xs] - 1
+    order = np.argsort(labels, kind="stable")
+    splits = np.flatnonzero(np.diff(labels[order])) + 1
+    centres = np.zeros((count, 2))
+    pixels = []
+    for group in np.split(order, splits):
+        pts = np.column_stack([xs[group], ys[group]]).astype(np.float64)
+        mean = pts.mean(axis=0)
+        centres[labels[group[0]]] = pts[np.argmin(((pts - mean) ** 2).sum(axis=1))]
+        pixels.append(pts)
+    return centres, pixels
