@@ -52,7 +52,8 @@ class Board:
 
     def __post_init__(self) -> None:
         self.origin = _vec3(self.origin, "origin")
-        x, y = np.array(_vec3(self.x_axis, "x_axis")), np.array(_vec3(self.y_axis, "y_axis"))
+        self.x_axis, self.y_axis = _vec3(self.x_axis, "x_axis"), _vec3(self.y_axis, "y_axis")
+        x, y = np.array(self.x_axis), np.array(self.y_axis)
         if abs(np.linalg.norm(x) - 1) > 1e-6 or abs(np.linalg.norm(y) - 1) > 1e-6 or abs(x @ y) > 1e-6:
             raise RobocodrawError("board x_axis and y_axis must be orthogonal unit vectors")
         if not (self.width_m > 0 and self.height_m > 0):

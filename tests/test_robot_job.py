@@ -1,0 +1,199 @@
+"""Jobs: progress in job.json, faults, stop and lift, resume without redrawing; the UR backend on a fake."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from robot_fixtures import parse_urscript, random_strokes, write_plan
+
+from robocodraw.errors import RobocodrawError
+from robocodraw.robot.backends import FaultKind, SimBackend, SimFault, URBackend, URScriptBackend
+from robocodraw.robot.board import default_board, image_to_board
+from robocodraw.robot.job import load_job, new_job, run_job
+from robocodraw.robot.plan import load_plan
+
+
+@pytest.fixture()
+def plan(tmp_path):
+    write_plan(tmp_path / "plan", random_strokes(30, seed=7))
+    return load_plan(tmp_path / "plan")
+
+
+@pytest.mark.parametrize("kind", list(FaultKind))
+def test_resume_after_fault_draws_every_stroke_once(tmp_path, plan, kind) -> None:
+    config = default_board()
+    at = int(np.random.default_rng(list(FaultKind).index(kind)).integers(1, len(plan.strokes) - 1))
+    job = new_job(tmp_path / "job", plan, config, "sim")
+    first = SimBackend(config.motion, speed=0, fault=SimFault(at, kind, fraction=0.6))
+    with pytest.raises(RobocodrawError, match=f"after {at} of 30 strokes.*robocodraw resume"):
+        run_job(job, first)
+    assert first.completed == list(range(at))
+    assert not first.pen_down  # stopped and lifted
+    saved = json.loads((tmp_path / "job" / "job.json").read_text())
+    assert saved["status"] == "interrupted" and saved["strokes_done"] == at
+    resumed = load_job(tmp_path / "job")
+    second = SimBackend(resumed.config.motion, speed=0)
+    run_job(resumed, second)
+    assert sorted(first.completed + second.completed) == list(range(len(plan.strokes)))
+    assert second.completed[0] == at
+    # the second run's first pen-down point is the first point of the interrupted stroke
+    points = np.array(second.trace.points)
+    first_down = points[np.argmax(points[:, 2] < 0), :2]
+    expected = image_to_board(plan.strokes[at][:1], plan.width, plan.height, config.board, config.layout)[0]
+    assert np.allclose(first_down, expected)
+    final = load_job(tmp_path / "job")
+    assert final.status == "done" and final.strokes_done == 30 and len(final.runs) == 2
+    assert final.runs[0]["status"] == "interrupted" and final.runs[1]["first_stroke"] == at
+
+
+def test_job_file_is_readable_after_every_stroke(tmp_path, plan) -> None:
+    config = default_board()
+    job = new_job(tmp_path / "job", plan, config, "sim")
+    seen = []
+
+    def check(done: int, total: int) -> None:
+        data = json.loads((tmp_path / "job" / "job.json").read_text())
+        seen.append(data["strokes_done"])
+        assert data["strokes_done"] == done and data["strokes_total"] == total
+
+    run_job(job, SimBackend(config.motion, speed=0), on_progress=check)
+    assert seen == list(range(1, 31))
+    with pytest.raises(RobocodrawError, match="unfinished job"):
+        (tmp_path / "job" / "job.json").write_text((tmp_path / "job" / "job.json").read_text().replace('"done"', '"interrupted"'))
+        new_job(tmp_path / "job", plan, config, "sim")
+
+
+def test_urscript_backend_writes_remaining_strokes(tmp_path, plan) -> None:
+    config = default_board()
+    job = new_job(tmp_path / "job", plan, config, "urscript")
+    job.strokes_done = 12
+    run_job(job, URScriptBackend(tmp_path / "rest.script"))
+    assert load_job(tmp_path / "job").status == "written"
+    moves = parse_urscript((tmp_path / "rest.script").read_text())
+    uvz = config.board.from_base(np.array([m["pose"][:3] for m in moves]))
+    first_down = uvz[np.argmax(uvz[:, 2] < 0), :2]
+    assert np.allclose(first_down, image_to_board(plan.strokes[12][:1], 256, 256, config.board, config.layout)[0], atol=1e-6)
+
+
+class FakeStatus:
+    def __init__(self, progress: int, running: bool) -> None:
+        self._p, self._r = progress, running
+
+    def progress(self) -> int:
+        return self._p
+
+    def isAsyncOperationRunning(self) -> bool:
+        return self._r
+
+
+class FakeUR:
+    """Stands in for RTDEControlInterface and RTDEReceiveInterface: runs a path entry per poll."""
+
+    def __init__(self, stop_at: int | None = None, lose_at: int | None = None) -> None:
+        self.stop_at, self.lose_at = stop_at, lose_at
+        self.entry, self.n_entries = -1, 0
+        self.calls: list[str] = []
+        self.script = ""
+
+    def movePath(self, path, asynchronous: bool) -> bool:
+        assert asynchronous
+        self.n_entries, self.script, self.entry = path.size(), path.toScriptCode(), 0
+        return True
+
+    def getAsyncOperationProgressEx(self) -> FakeStatus:
+        if self.entry >= 0 and not self.isProtectiveStopped():
+            self.entry += 1
+        running = 0 <= self.entry < self.n_entries and not self.isProtectiveStopped()
+        return FakeStatus(self.entry if running else -1, running)
+
+    def isProtectiveStopped(self) -> bool:
+        return self.stop_at is not None and self.entry >= self.stop_at
+
+    def isEmergencyStopped(self) -> bool:
+        return False
+
+    def isConnected(self) -> bool:
+        return self.lose_at is None or self.entry < self.lose_at
+
+    def stopL(self, a: float) -> None:
+        self.calls.append("stopL")
+
+    def getActualTCPPose(self) -> list[float]:
+        return [0.0, -0.45, -0.002, 3.14159, 0.0, 0.0]
+
+    def moveL(self, pose, v: float, a: float) -> None:
+        if not self.isConnected():
+            raise RuntimeError("not connected")
+        self.calls.append(f"moveL z={pose[2]:.3f}")
+
+    def stopScript(self) -> None:
+        self.calls.append("stopScript")
+
+    def disconnect(self) -> None:
+        self.calls.append("disconnect")
+
+
+class FakeURBackend(URBackend):
+    def __init__(self, fake: FakeUR) -> None:
+        super().__init__("fake", lift_m=0.015, poll_s=0)
+        self.fake = fake
+
+    def connect(self) -> None:
+        self.ctrl = self.recv = self.fake
+
+
+def test_ur_backend_protective_stop_stops_and_records(tmp_path, plan) -> None:
+    config = default_board()
+    job = new_job(tmp_path / "job", plan, config, "ur:fake")
+    fake = FakeUR(stop_at=120)
+    with pytest.raises(RobocodrawError, match="protective stop after"):
+        run_job(job, FakeURBackend(fake))
+    assert fake.calls[0] == "stopL" and not any(c.startswith("moveL") for c in fake.calls)  # no lift in a stop
+    done = load_job(tmp_path / "job").strokes_done
+    ends = {k: j + 1 for k, j in job_program_ends(plan, config).items()}
+    # the last progress seen before the stop was entry 119: strokes whose last entry precedes it are done
+    assert done == sum(1 for e in ends.values() if e < 119) and 0 < done < 30
+    assert "movel(" in fake.script and fake.script.count("signal_async_progress") == fake.n_entries
+
+
+def job_program_ends(plan, config):
+    from robocodraw.robot.program import build_program
+
+    return build_program(plan, config).stroke_ends()
+
+
+def test_ur_backend_lost_connection_then_resume(tmp_path, plan) -> None:
+    config = default_board()
+    job = new_job(tmp_path / "job", plan, config, "ur:fake")
+    lost = FakeUR(lose_at=200)
+    with pytest.raises(RobocodrawError, match="lost connection"):
+        run_job(job, FakeURBackend(lost))
+    assert lost.calls[0] == "stopL"
+    done = load_job(tmp_path / "job").strokes_done
+    assert 0 < done < 30
+    ok = FakeUR()
+    job = load_job(tmp_path / "job")
+    run_job(job, FakeURBackend(ok))
+    assert load_job(tmp_path / "job").status == "done"
+    moves = parse_urscript(ok.script.replace("\t", " "))
+    uvz = config.board.from_base(np.array([m["pose"][:3] for m in moves]))
+    first_down = uvz[np.argmax(uvz[:, 2] < 0), :2]
+    assert np.allclose(first_down, image_to_board(plan.strokes[done][:1], 256, 256, config.board, config.layout)[0], atol=1e-5)
+
+
+def test_ur_backend_lifts_after_ctrl_c(tmp_path, plan) -> None:
+    config = default_board()
+    fake = FakeUR()
+    backend = FakeURBackend(fake)
+
+    def interrupt(done: int, total: int) -> None:
+        if done == 5:
+            raise KeyboardInterrupt
+
+    job = new_job(tmp_path / "job", plan, config, "ur:fake")
+    with pytest.raises(RobocodrawError, match=r"interrupted \(Ctrl-C\) after 5 of 30"):
+        run_job(job, backend, on_progress=interrupt)
+    assert fake.calls[:2] == ["stopL", "moveL z=0.013"]  # lifted 15 mm along the board normal
+    assert "stopScript" in fake.calls

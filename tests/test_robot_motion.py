@@ -1,0 +1,104 @@
+"""The motion-time model against closed-form cases."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from robocodraw.robot.board import default_board, image_to_board
+from robocodraw.robot.motion import MotionModel, run_segment_seconds, transition_seconds, trapezoid_seconds
+from robocodraw.robot.plan import PlanStrokes
+from robocodraw.robot.program import MoveKind, build_program, estimate_time, segment_seconds
+
+
+def test_trapezoid_closed_forms() -> None:
+    v, a = 0.25, 1.2
+    assert trapezoid_seconds(0.01, v, a) == pytest.approx(2 * math.sqrt(0.01 / a))
+    assert trapezoid_seconds(0.3, v, a) == pytest.approx(0.3 / v + v / a)
+    knee = v * v / a  # both branches meet where the peak speed just reaches v
+    assert trapezoid_seconds(knee * (1 - 1e-9), v, a) == pytest.approx(trapezoid_seconds(knee * (1 + 1e-9), v, a))
+    assert trapezoid_seconds(0.0, v, a) == 0
+    assert trapezoid_seconds(np.array([0.01, 0.3]), v, a).shape == (2,)
+
+
+def line(n: int, length: float) -> np.ndarray:
+    return np.column_stack([np.linspace(0, length, n + 1), np.zeros(n + 1), np.zeros(n + 1)])
+
+
+def test_unblended_run_is_a_sum_of_trapezoids() -> None:
+    pts = np.array([[0, 0, 0], [0.1, 0, 0], [0.1, 0.004, 0], [0.3, 0.004, 0]], dtype=float)
+    v, a = np.array([0.25, 0.1, 0.25]), np.array([1.2, 0.5, 1.2])
+    t = run_segment_seconds(pts, np.zeros(3), v, a)
+    lengths = np.linalg.norm(np.diff(pts, axis=0), axis=1)
+    assert t == pytest.approx(trapezoid_seconds(lengths, v, a))
+
+
+def test_blended_straight_run_is_one_trapezoid() -> None:
+    pts = line(40, 0.2)
+    blend = np.full(40, 0.001)
+    blend[-1] = 0
+    t = run_segment_seconds(pts, blend, np.full(40, 0.25), np.full(40, 1.2))
+    assert t.sum() == pytest.approx(trapezoid_seconds(0.2, 0.25, 1.2))
+    short = run_segment_seconds(line(10, 0.02), np.r_[np.full(9, 0.0009), 0], np.full(10, 0.25), np.full(10, 1.2))
+    assert short.sum() == pytest.approx(2 * math.sqrt(0.02 / 1.2))
+
+
+def test_right_angle_corner_speed() -> None:
+    v, a, r, L = 0.25, 1.2, 0.002, 0.2
+    pts = np.array([[0, 0, 0], [L, 0, 0], [L, L, 0]], dtype=float)
+    t = run_segment_seconds(pts, np.array([r, 0]), np.full(2, v), np.full(2, a))
+    vc = math.sqrt(a * r / math.tan(math.pi / 4))  # centripetal limit of the blend arc
+    one_leg = v / a + (v - vc) / a + (L - v * v / (2 * a) - (v * v - vc * vc) / (2 * a)) / v
+    assert t == pytest.approx([one_leg, one_leg])
+    assert t.sum() < 2 * trapezoid_seconds(L, v, a)  # a blend is faster than stopping
+
+
+def test_transition_seconds_vectorised() -> None:
+    model = MotionModel(calibration=1.5)
+    px = 0.25 / 256
+    a = np.array([[0.0, 0.0], [10.0, 10.0], [0.0, 0.0]])
+    b = np.array([[100.0, 0.0], [11.0, 10.0], [0.0, 2.0]])
+    t = transition_seconds(a, b, None, model, px)
+    z = 2 * trapezoid_seconds(0.017, model.z_speed, model.z_accel)
+    assert t[0] == pytest.approx(1.5 * (z + trapezoid_seconds(100 * px, model.travel_speed, model.travel_accel)))
+    assert t[1] == pytest.approx(1.5 * trapezoid_seconds(px, model.draw_speed, model.draw_accel))  # within the lift threshold
+    assert t[2] == pytest.approx(1.5 * trapezoid_seconds(2 * px, model.draw_speed, model.draw_accel))
+    forced = transition_seconds(a, b, np.array([True, True, False]), model, px)
+    assert forced[1] > t[1] and forced[0] == t[0]
+
+
+def test_estimate_of_one_straight_stroke_matches_hand_calculation() -> None:
+    config = default_board()
+    m, pen = config.motion, config.pen
+    plan = PlanStrokes(256, 256, [np.array([[28.0, 128.0], [228.0, 128.0]])], home=(0, 256))
+    program = build_program(plan, config)
+    est = estimate_time(program, m)
+    home = image_to_board(np.array([0.0, 256.0]), 256, 256, config.board, config.layout)[0]
+    p0, p1 = image_to_board(plan.strokes[0], 256, 256, config.board, config.layout)
+    approach = math.dist([*home, pen.safe_height_m], [*p0, pen.lift_m])
+    back = math.dist([*p1, pen.lift_m], [*home, pen.safe_height_m])
+    z = trapezoid_seconds(pen.lift_m + pen.depth_m, m.z_speed, m.z_accel)
+    assert est.drawing_s == pytest.approx(trapezoid_seconds(200 * 0.25 / 256, m.draw_speed, m.draw_accel))
+    assert est.lifts_s == pytest.approx(2 * z)
+    assert est.travel_s == pytest.approx(trapezoid_seconds(approach, m.travel_speed, m.travel_accel) + trapezoid_seconds(back, m.travel_speed, m.travel_accel))
+    assert est.total_s == pytest.approx(est.drawing_s + est.travel_s + est.lifts_s)
+    assert (est.n_strokes, est.n_lifts) == (1, 1)
+    m.calibration = 2.0
+    assert estimate_time(program, m).total_s == pytest.approx(2 * est.total_s)
+
+
+def test_transition_objective_agrees_with_the_program() -> None:
+    """The lift, approach and lower between two strokes take what transition_seconds says."""
+    config = default_board()
+    s1, s2 = np.array([[40.0, 100.0], [120.0, 100.0]]), np.array([[200.0, 50.0], [200.0, 150.0]])
+    program = build_program(PlanStrokes(256, 256, [s1, s2]), config)
+    seconds = segment_seconds(program, config.motion)
+    _, _, _, _, index = program.waypoints()
+    kinds = [(program.moves[i].kind, program.moves[i].stroke) for i in index]
+    between = [(MoveKind.LIFT, 0), (MoveKind.APPROACH, 1), (MoveKind.LOWER, 1)]
+    expected = sum(t for t, k in zip(seconds, kinds) if k in between)
+    t = transition_seconds(s1[-1:], s2[:1], None, config.motion, program.px_to_m)[0]
+    assert t == pytest.approx(expected)
+    assert t == pytest.approx(2 * trapezoid_seconds(0.017, 0.25, 1.2) + trapezoid_seconds(math.hypot(80, 50) * 0.25 / 256, 0.25, 1.2))
