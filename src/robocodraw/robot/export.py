@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import io
 import os
+import re
 import shlex
 from dataclasses import dataclass
 from enum import Enum
@@ -169,7 +170,7 @@ def export_plan(
     buffer = io.StringIO()
     if fmt is ExportFormat.SVG:
         vpype.write_svg(buffer, document, page_size=document.page_size, source_string="robocodraw", set_date=False)
-        return write_atomic(out, buffer.getvalue())
+        return write_atomic(out, _svg_size_in_mm(buffer.getvalue(), *layout.page_mm()))
     if fmt is ExportFormat.HPGL:
         try:
             vpype.write_hpgl(buffer, document, page_size=layout.page.lower(), landscape=layout.landscape, center=False, device=hpgl_device, velocity=None, quiet=True)
@@ -177,6 +178,16 @@ def export_plan(
             raise RobocodrawError(f"HPGL for device '{hpgl_device}' on page '{layout.page}' failed: {' '.join(str(exc).split())}") from None
         return write_atomic(out, buffer.getvalue())
     return _write_gcode(document, Path(out), gcode or GcodeSettings())
+
+
+def _svg_size_in_mm(svg: str, width_mm: float, height_mm: float) -> str:
+    """State the page size in mm on the root element (vpype writes cm; the viewBox is unchanged)."""
+
+    def fix(match: re.Match) -> str:
+        tag = re.sub(r' width="[^"]*"', f' width="{width_mm:g}mm"', match.group(0), count=1)
+        return re.sub(r' height="[^"]*"', f' height="{height_mm:g}mm"', tag, count=1)
+
+    return re.sub(r"<svg\b[^>]*>", fix, svg, count=1)
 
 
 def _write_gcode(document, out: Path, settings: GcodeSettings) -> Path:
