@@ -11,6 +11,7 @@ from robocodraw.drawing import Drawing
 from robocodraw.errors import RobocodrawError
 from robocodraw.strokes.clean import _as_mask, clean_lines
 from robocodraw.strokes.graph import Branch, SkeletonGraph, skeleton_graph
+from robocodraw.strokes.thinning import medial_thin
 
 
 @dataclass(frozen=True)
@@ -64,10 +65,8 @@ class StrokeConfig:
 
 
 def thin(mask: np.ndarray) -> np.ndarray:
-    """Thin a binary image to 1-px wide 8-connected lines (Zhang–Suen, scikit-image)."""
-    from skimage.morphology import skeletonize
-
-    return skeletonize(mask.astype(bool))
+    """Thin a binary image to 1-px wide 8-connected lines along the middle of each line."""
+    return medial_thin(mask)
 
 
 def extract_strokes(lines: np.ndarray, config: StrokeConfig = StrokeConfig()) -> Drawing:
@@ -220,6 +219,9 @@ def _end_direction(points: np.ndarray, at_start: bool, span: int) -> np.ndarray:
     return vec / norm if norm > 0 else vec
 
 
+_STEPS = [(-1, -1), (0, -1), (1, -1), (-1, 0), (1, 0), (-1, 1), (0, 1), (1, 1)]
+
+
 def _extend_free_ends(branch: Branch, ink: np.ndarray, config: StrokeConfig) -> None:
     """Grow free ends (``-1``) straight on while the line image still has ink there."""
     if branch.closed or branch.n_pixels < 3 or config.extend_length <= 0:
@@ -230,17 +232,26 @@ def _extend_free_ends(branch: Branch, ink: np.ndarray, config: StrokeConfig) -> 
             continue
         end = branch.points[0] if side == 0 else branch.points[-1]
         direction = _end_direction(branch.points, side == 0, config.tangent_length)
-        reached = None
-        for t in range(1, config.extend_length + 1):
-            x, y = np.rint(end + t * direction).astype(int)
-            if not (0 <= x < w and 0 <= y < h and ink[y, x]):
+        grown = []
+        here = np.rint(end).astype(int)
+        for _ in range(config.extend_length):
+            # Step to the ink neighbour most straight ahead (within 60° of the end direction).
+            best, best_dot = None, 0.5
+            for dx, dy in _STEPS:
+                x, y = here[0] + dx, here[1] + dy
+                dot = (dx * direction[0] + dy * direction[1]) / np.hypot(dx, dy)
+                if dot > best_dot and 0 <= x < w and 0 <= y < h and ink[y, x]:
+                    best, best_dot = (x, y), dot
+            if best is None:
                 break
-            reached = end + t * direction
-        if reached is not None:
+            here = np.array(best)
+            grown.append(here.astype(np.float64))
+        if grown:
+            grown = np.asarray(grown)
             if side == 0:
-                branch.points = np.vstack([reached, branch.points])
+                branch.points = np.vstack([grown[::-1], branch.points])
             else:
-                branch.points = np.vstack([branch.points, reached])
+                branch.points = np.vstack([branch.points, grown])
 
 
 def _pair_at_junctions(branches: list[Branch], centres: np.ndarray, span: int, max_turn: float) -> dict:
@@ -343,7 +354,7 @@ def _assemble(branches: list[Branch], centres: np.ndarray, links: dict) -> list[
     # Open chains first: start at a branch end that has no link.
     for i, branch in enumerate(branches):
         for side in (0, 1):
-            if not visited[i] and (i, side) not in links:
+            if not visited[i] and not branch.closed and (i, side) not in links:
                 pts, _ = walk(i, side)
                 out.append(pts)
     # What is left is made of loops.

@@ -1,0 +1,80 @@
+"""Thinning a binary line image to a 1-px, 8-connected skeleton that stays in the middle of each line."""
+
+from __future__ import annotations
+
+from functools import lru_cache
+
+import cv2
+import numpy as np
+
+
+def _patterns() -> np.ndarray:
+    """The 512 3×3 neighbourhoods, bit ``k`` = pixel ``k`` in reading order (4 = centre)."""
+    bits = (np.arange(512)[:, None] >> np.arange(9)[None, :]) & 1
+    return bits.reshape(512, 3, 3).astype(bool)
+
+
+@lru_cache(maxsize=1)
+def _tables() -> tuple[np.ndarray, np.ndarray]:
+    """(keep, cornerness): which centres must stay (deleting them would change the topology, or they
+    end a line), and 9 − ink count of each neighbourhood."""
+    from scipy import ndimage as ndi
+
+    eight = np.ones((3, 3), bool)
+    keep = np.zeros(512, np.uint8)
+    for index, pattern in enumerate(_patterns()):
+        if not pattern[1, 1]:
+            continue
+        without = pattern.copy()
+        without[1, 1] = False
+        # As scikit-image's medial_axis: keep a pixel whose deletion changes the number of
+        # 8-connected pieces around it, or that has fewer than two ink neighbours (a line end).
+        changes = ndi.label(pattern, eight)[1] != ndi.label(without, eight)[1]
+        keep[index] = 1 if changes or pattern.sum() < 3 else 0
+    cornerness = 9 - _patterns().reshape(512, 9).sum(axis=1)
+    return keep, cornerness
+
+
+def _neighbourhood_index(mask: np.ndarray) -> np.ndarray:
+    padded = np.pad(mask.astype(np.int32), 1)
+    h, w = mask.shape
+    index = np.zeros((h, w), np.int32)
+    for k in range(9):
+        dy, dx = divmod(k, 3)
+        index |= padded[dy : dy + h, dx : dx + w] << k
+    return index
+
+
+def medial_thin(mask: np.ndarray) -> np.ndarray:
+    """Medial-axis thinning: peel pixels in order of increasing distance to the background.
+
+    The result is 1 px wide and 8-connected like a Zhang–Suen skeleton, but it runs along the
+    ridge of the distance transform, so it stays in the middle of wide lines and reaches into
+    line ends instead of stopping short of them. Deterministic (ties broken by position).
+
+    Parameters
+    ----------
+    mask : ndarray of bool, shape (H, W)
+
+    Returns
+    -------
+    ndarray of bool, shape (H, W)
+    """
+    ink = np.ascontiguousarray(mask, dtype=bool)
+    if not ink.any():
+        return ink.copy()
+    try:
+        from skimage.morphology._skeletonize_various_cy import _skeletonize_loop
+    except ImportError:  # scikit-image moved its private loop: use the public (slower) function
+        from skimage.morphology import medial_axis
+
+        return medial_axis(ink, rng=0)
+    table, cornerness = _tables()
+    distance = cv2.distanceTransform(ink.astype(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
+    corner = cornerness[_neighbourhood_index(ink)]
+    ys, xs = np.nonzero(ink)
+    order = np.lexsort((np.arange(len(ys)), corner[ys, xs], distance[ys, xs])).astype(np.int32)
+    result = ink.astype(np.uint8)
+    _skeletonize_loop(result, np.ascontiguousarray(ys, np.intp), np.ascontiguousarray(xs, np.intp),
+                      np.ascontiguousarray(order), np.ascontiguousarray(table))
+    return result.astype(bool)
