@@ -1,0 +1,43 @@
+"""Drawing-path optimisation: the paper's GTSP (a stroke's two directions form a cluster) solved by
+greedy search, 2-opt / Lin–Kernighan local search, the paper's random-key GA, LKH-3 and an exact
+MILP, with a Held–Karp lower bound; plus general GTSPs from GTSPLIB files.
+
+Public API: :class:`Solver`, :data:`DEFAULT_SOLVER`, :class:`PlanConfig`, :class:`Plan`,
+:func:`plan_drawing`, :func:`save_plan`, :func:`load_plan`, :func:`plan_to_svg`,
+:func:`time_transition_cost`, :func:`solve_gtsp`, :func:`read_gtsp`.
+"""
+
+from robocodraw.planning.gtsp import GTSPResult, solve_gtsp
+from robocodraw.planning.gtsplib import GTSPInstance, parse_gtsp, read_gtsp
+from robocodraw.planning.plan import Plan, PlanConfig, load_plan, plan_drawing, plan_to_svg, save_plan, time_transition_cost
+from robocodraw.planning.problem import Problem, TransitionCost, drawing_problem, gtsp_problem, pixel_cost
+from robocodraw.planning.rkga import RKGAConfig
+from robocodraw.planning.solvers import DEFAULT_SOLVER, Solver, SolveResult, solve
+
+DEFAULT = DEFAULT_SOLVER
+
+__all__ = [
+    "DEFAULT",
+    "DEFAULT_SOLVER",
+    "GTSPInstance",
+    "GTSPResult",
+    "Plan",
+    "PlanConfig",
+    "Problem",
+    "RKGAConfig",
+    "SolveResult",
+    "Solver",
+    "TransitionCost",
+    "drawing_problem",
+    "gtsp_problem",
+    "load_plan",
+    "parse_gtsp",
+    "pixel_cost",
+    "plan_drawing",
+    "plan_to_svg",
+    "read_gtsp",
+    "save_plan",
+    "solve",
+    "solve_gtsp",
+    "time_transition_cost",
+]

@@ -1,0 +1,58 @@
+"""LKH-3 (through the ``elkai`` package) on the symmetric-TSP form of a drawing problem.
+
+Each stroke's two ends are two nodes joined by a zero-cost edge; every other edge costs its real
+cost plus a constant ``M`` larger than a known tour (greedy's), so an optimal TSP tour keeps every
+stroke's ends adjacent; home is one more node. Costs are scaled to integers (about 10^4 for the
+largest edge). The returned tour is re-costed with the real (float) costs.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from robocodraw.planning.exact import stroke_partner, tour_from_points
+from robocodraw.planning.problem import Problem
+
+INT_LIMIT = 2_000_000  # LKH multiplies costs by its PRECISION (100) in 32-bit integers
+
+
+def lkh_matrix(problem: Problem, upper: float) -> tuple[np.ndarray, float]:
+    """Integer matrix of the symmetric-TSP transformation and the scale used."""
+    partner = stroke_partner(problem)
+    cost = problem.cost
+    cmax = float(cost.max()) if cost.size else 1.0
+    scale = 1e4 / max(cmax, 1e-12)
+    big = upper * scale + 1.0
+    if big + 1e4 > INT_LIMIT:
+        scale *= INT_LIMIT / (big + 1e4)
+        big = upper * scale + 1.0
+    mat = np.rint(cost * scale).astype(np.int64) + int(np.ceil(big))
+    n = cost.shape[0]
+    idx = np.flatnonzero(partner >= 0)
+    mat[idx, partner[idx]] = 0
+    mat[np.arange(n), np.arange(n)] = 0
+    return mat, scale
+
+
+def solve_lkh(problem: Problem, upper: float, seed: int = 0, time_limit: float | None = None,
+              runs: int = 1) -> np.ndarray:
+    """Tour found by LKH-3 (``runs`` runs, LKH's own ``TIME_LIMIT`` when given)."""
+    from elkai import _elkai
+
+    n = problem.cost.shape[0]
+    if problem.n_items <= 3 or n < 5:
+        from robocodraw.planning._kernels import greedy_tour, local_search
+
+        p = problem
+        tour = greedy_tour(p.cost, p.cin, p.cout, p.citem, p.item_start, max(p.fixed_first, 0))
+        local_search(p.cost, p.cin, p.cout, p.crev, p.citem, p.pitem, p.item_start, p.neighbours, tour, 30, 5, True)
+        return problem.canonical(tour)
+    mat, _ = lkh_matrix(problem, upper)
+    params = f"RUNS = {int(runs)}\nPROBLEM_FILE = :stdin:\nSEED = {int(seed) + 1}\nTRACE_LEVEL = 0\n"
+    if time_limit is not None:
+        params += f"TIME_LIMIT = {max(float(time_limit), 0.01):.3f}\n"
+    rows = "\n".join(" ".join(map(str, row)) for row in mat.tolist())
+    text = (f"TYPE : TSP\nDIMENSION : {n}\nEDGE_WEIGHT_TYPE : EXPLICIT\nEDGE_WEIGHT_FORMAT : FULL_MATRIX\n"
+            f"EDGE_WEIGHT_SECTION\n{rows}\nEOF\n")
+    order = np.asarray(_elkai.solve_problem(params, text), np.int64) - 1
+    return tour_from_points(problem, order)

@@ -1,0 +1,125 @@
+"""The solvers behind ``--solver``, all on one :class:`~robocodraw.planning.problem.Problem`."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from enum import Enum
+
+import numpy as np
+
+from robocodraw.errors import RobocodrawError
+from robocodraw.planning.problem import Problem
+from robocodraw.planning.rkga import RKGAConfig, rkga
+
+LK_DEPTH = 30
+LK_BREADTH = 5
+EXACT_DEFAULT_LIMIT = 60.0
+
+
+class Solver(str, Enum):
+    """Drawing-path solvers: greedy, greedy + local search, the paper's RKGA, LKH-3, and exact."""
+
+    GREEDY = "greedy"
+    GREEDY_2OPT = "greedy-2opt"
+    GREEDY_LK = "greedy-lk"
+    RKGA_2OPT = "rkga-2opt"
+    RKGA_LK = "rkga-lk"
+    LKH = "lkh"
+    EXACT = "exact"
+
+
+DEFAULT_SOLVER = Solver.RKGA_LK
+
+
+@dataclass
+class SolveResult:
+    """A solved tour (choice indices, fixed first item first), its cost, the time and solver details."""
+
+    tour: np.ndarray
+    cost: float
+    seconds: float
+    info: dict = field(default_factory=dict)
+
+
+def greedy(problem: Problem) -> np.ndarray:
+    """Nearest free endpoint from the fixed first item (home), else from the first cluster."""
+    from robocodraw.planning._kernels import greedy_tour
+
+    p = problem
+    return greedy_tour(p.cost, p.cin, p.cout, p.citem, p.item_start, max(p.fixed_first, 0))
+
+
+def improve(problem: Problem, tour: np.ndarray, lin_kernighan: bool) -> np.ndarray:
+    """Local search to a local optimum: 2-opt + single flips + or-opt, or Lin–Kernighan + choice DP + or-opt."""
+    from robocodraw.planning._kernels import local_search
+
+    p = problem
+    tour = np.array(tour, np.int64)
+    if lin_kernighan:
+        local_search(p.cost, p.cin, p.cout, p.crev, p.citem, p.pitem, p.item_start, p.neighbours, tour,
+                     LK_DEPTH, LK_BREADTH, True)
+    else:
+        local_search(p.cost, p.cin, p.cout, p.crev, p.citem, p.pitem, p.item_start, p.neighbours, tour,
+                     1, p.neighbours.shape[1], False)
+    return tour
+
+
+def solve(
+    problem: Problem,
+    solver: Solver = DEFAULT_SOLVER,
+    seed: int = 0,
+    time_limit: float | None = None,
+    rkga_config: RKGAConfig | None = None,
+) -> SolveResult:
+    """Solve ``problem`` with ``solver``.
+
+    Parameters
+    ----------
+    problem : Problem
+        The instance.
+    solver : Solver
+        Which algorithm.
+    seed : int
+        Seed of the randomised solvers (RKGA, LKH).
+    time_limit : float, optional
+        Seconds for the whole solve (the RKGA checks it between batches of individuals; LKH gets
+        it as its ``TIME_LIMIT``; ``exact`` defaults to 60 s and then returns its best tour).
+    rkga_config : RKGAConfig, optional
+        RKGA parameters (the paper's by default).
+    """
+    solver = Solver(solver)
+    if time_limit is not None and not (time_limit > 0):
+        raise RobocodrawError("time limit must be a positive number of seconds")
+    t0 = time.perf_counter()
+    info: dict = {}
+    if problem.n_items == 0:
+        return SolveResult(np.zeros(0, np.int64), 0.0, 0.0, info)
+    tour = greedy(problem)
+    if solver in (Solver.GREEDY_2OPT, Solver.RKGA_2OPT):
+        tour = improve(problem, tour, lin_kernighan=False)
+    elif solver in (Solver.GREEDY_LK, Solver.RKGA_LK, Solver.EXACT):
+        tour = improve(problem, tour, lin_kernighan=True)
+    if solver in (Solver.RKGA_2OPT, Solver.RKGA_LK, Solver.EXACT):
+        config = rkga_config or RKGAConfig()
+        config = RKGAConfig(**{**config.__dict__, "level2": solver != Solver.RKGA_2OPT})
+        left = None if time_limit is None else max(0.0, time_limit - (time.perf_counter() - t0))
+        if solver == Solver.EXACT:
+            left = 0.25 * (time_limit or EXACT_DEFAULT_LIMIT)
+        start = tour if config.seed_with_greedy else None
+        found, info = rkga(problem, config, seed=seed, time_limit=left, start_tour=start)
+        if problem.tour_cost(found) <= problem.tour_cost(tour):
+            tour = found
+    if solver == Solver.LKH:
+        from robocodraw.planning.lkh import solve_lkh
+
+        left = None if time_limit is None else max(0.01, time_limit - (time.perf_counter() - t0))
+        tour = solve_lkh(problem, problem.tour_cost(tour), seed=seed, time_limit=left)
+    if solver == Solver.EXACT:
+        from robocodraw.planning.exact import solve_exact
+
+        left = (time_limit or EXACT_DEFAULT_LIMIT) - (time.perf_counter() - t0)
+        tour, info = solve_exact(problem, problem.canonical(tour), time_limit=max(left, 0.1))
+    tour = problem.canonical(tour)
+    problem.check_tour(tour)
+    return SolveResult(tour, problem.tour_cost(tour), time.perf_counter() - t0, info)
