@@ -42,6 +42,11 @@ def _register() -> None:
 
     for command in robot_commands:
         cli.add_command(command)
+    from robocodraw.cli.gtsp import gtsp
+    from robocodraw.cli.plan import plan
+
+    cli.add_command(plan)
+    cli.add_command(gtsp)
 
 
 _register()

@@ -1,0 +1,27 @@
+"""``robocodraw gtsp FILE.gtsp --solver S``: solve a GTSPLIB instance, print one JSON line."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import click
+
+GTSP_SOLVER_NAMES = ("greedy", "greedy-2opt", "greedy-lk", "rkga-2opt", "rkga-lk")
+
+
+@click.command("gtsp")
+@click.argument("gtsp_file", type=click.Path(path_type=Path))
+@click.option("--solver", type=click.Choice(GTSP_SOLVER_NAMES), default="rkga-lk", show_default=True,
+              help="Solver (clusters of any size).")
+@click.option("--seed", type=int, default=0, show_default=True, help="Seed of the randomised solvers.")
+@click.option("--time-limit", type=float, default=None, help="Seconds for the solver.")
+def gtsp(gtsp_file: Path, solver: str, seed: int, time_limit: float | None) -> None:
+    """Solve the Generalized TSP in GTSP_FILE (GTSPLIB format) and print
+    {"instance", "cost", "seconds", "tour"} as one JSON line (tour: 1-based node numbers)."""
+    from robocodraw.planning import Solver, read_gtsp, solve_gtsp
+    from robocodraw.planning.plan import PlanConfig
+
+    PlanConfig(time_limit=time_limit)  # validates the time limit
+    result = solve_gtsp(read_gtsp(gtsp_file), Solver(solver), seed=seed, time_limit=time_limit)
+    click.echo(json.dumps(result.to_dict()))

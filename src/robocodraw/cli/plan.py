@@ -1,0 +1,65 @@
+"""``robocodraw plan STROKES.json --out DIR``: order and orient the strokes (drawing-path optimisation)."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import click
+
+from robocodraw.cli.output import debug, info
+from robocodraw.errors import RobocodrawError
+
+SOLVER_NAMES = ("greedy", "greedy-2opt", "greedy-lk", "rkga-2opt", "rkga-lk", "lkh", "exact")
+DEFAULT_SOLVER_NAME = "rkga-lk"
+
+
+def parse_home(text: str | None) -> tuple[float, float] | None:
+    """``"X,Y"`` -> ``(x, y)``; ``None`` stays ``None`` (bottom-left corner)."""
+    if text is None:
+        return None
+    parts = text.replace(" ", "").split(",")
+    try:
+        x, y = (float(p) for p in parts)
+    except ValueError:
+        raise RobocodrawError(f"--home must be X,Y (two numbers), got {text!r}") from None
+    if not (math.isfinite(x) and math.isfinite(y)):
+        raise RobocodrawError(f"--home must be finite, got {text!r}")
+    return x, y
+
+
+@click.command("plan")
+@click.argument("strokes_file", type=click.Path(path_type=Path))
+@click.option("--solver", type=click.Choice(SOLVER_NAMES), default=DEFAULT_SOLVER_NAME, show_default=True,
+              help="greedy: nearest endpoint; -2opt/-lk: with local search; rkga-*: the paper's genetic "
+                   "algorithm; lkh: LKH-3; exact: MILP optimum (small drawings).")
+@click.option("--seed", type=int, default=0, show_default=True, help="Seed of the randomised solvers.")
+@click.option("--time-limit", type=float, default=None, help="Seconds for the solver (always honoured).")
+@click.option("--lift-cost", type=float, default=30.0, show_default=True, help="Cost of a pen lift (pixels).")
+@click.option("--lift-threshold", type=float, default=3.0, show_default=True,
+              help="Gaps up to this many pixels are drawn without a lift.")
+@click.option("--home", type=str, default=None, help="Pen start/end point X,Y in pixels [default: bottom-left 0,H].")
+@click.option("--objective", type=click.Choice(("pixels", "time")), default="pixels", show_default=True,
+              help="pixels: travel + lift cost (the paper); time: robot seconds from the motion model.")
+@click.option("--out", "out_dir", required=True, type=click.Path(path_type=Path), help="Folder for plan.json and plan.svg.")
+def plan(strokes_file: Path, solver: str, seed: int, time_limit: float | None, lift_cost: float,
+         lift_threshold: float, home: str | None, objective: str, out_dir: Path) -> None:
+    """Plan the drawing order and direction of every stroke of STROKES_FILE (strokes.json).
+
+    Writes DIR/plan.json (order, directions, cost, lifts, pen-up travel and the input strokes)
+    and DIR/plan.svg (strokes, with pen-up travel dashed and numbered).
+    """
+    from robocodraw.drawing import Drawing
+    from robocodraw.planning import PlanConfig, Solver, plan_drawing, save_plan, time_transition_cost
+
+    drawing = Drawing.load(strokes_file)
+    config = PlanConfig(lift_cost=lift_cost, lift_threshold=lift_threshold, home=parse_home(home), seed=seed,
+                        time_limit=time_limit, objective=objective)
+    cost_fn = time_transition_cost(drawing.width, drawing.height) if objective == "time" else None
+    debug(f"planning {len(drawing)} strokes with {solver}")
+    result = plan_drawing(drawing, Solver(solver), config, transition_cost=cost_fn)
+    path = save_plan(result, out_dir)
+    unit = "s" if objective == "time" else "px"
+    info(f"{solver}: {len(drawing)} strokes, cost {result.cost:.2f} {unit}, {result.lifts} lifts, "
+         f"{result.travel_px:.0f} px pen-up travel, in {result.seconds:.2f} s")
+    info(f"wrote {path} and {path.with_name('plan.svg')}")
