@@ -57,3 +57,9 @@ def parse_urscript(text: str) -> list[dict]:
             pose = np.array([float(v) for v in m.group(2).split(",")])
             moves.append({"cmd": m.group(1), "pose": pose, "a": float(m.group(3)), "v": float(m.group(4)), "r": float(m.group(5) or 0)})
     return moves
+
+
+def first_pen_down(uvz: np.ndarray) -> np.ndarray:
+    """Board ``(u, v)`` of the first point below the paper surface in a sequence of ``(u, v, z)``."""
+    uvz = np.asarray(uvz, dtype=float)
+    return uvz[np.argmax(uvz[:, 2] < 0), :2]

@@ -6,13 +6,14 @@ import json
 
 import numpy as np
 import pytest
-from robot_fixtures import parse_urscript, random_strokes, write_plan
+from robot_fixtures import first_pen_down, parse_urscript, random_strokes, write_plan
 
 from robocodraw.errors import RobocodrawError
 from robocodraw.robot.backends import FaultKind, SimBackend, SimFault, URBackend, URScriptBackend
 from robocodraw.robot.board import default_board, image_to_board
 from robocodraw.robot.job import load_job, new_job, run_job
 from robocodraw.robot.plan import load_plan
+from robocodraw.robot.program import build_program
 
 
 @pytest.fixture()
@@ -39,10 +40,8 @@ def test_resume_after_fault_draws_every_stroke_once(tmp_path, plan, kind) -> Non
     assert sorted(first.completed + second.completed) == list(range(len(plan.strokes)))
     assert second.completed[0] == at
     # the second run's first pen-down point is the first point of the interrupted stroke
-    points = np.array(second.trace.points)
-    first_down = points[np.argmax(points[:, 2] < 0), :2]
     expected = image_to_board(plan.strokes[at][:1], plan.width, plan.height, config.board, config.layout)[0]
-    assert np.allclose(first_down, expected)
+    assert np.allclose(first_pen_down(np.array(second.trace.points)), expected)
     final = load_job(tmp_path / "job")
     assert final.status == "done" and final.strokes_done == 30 and len(final.runs) == 2
     assert final.runs[0]["status"] == "interrupted" and final.runs[1]["first_stroke"] == at
@@ -73,8 +72,7 @@ def test_urscript_backend_writes_remaining_strokes(tmp_path, plan) -> None:
     assert load_job(tmp_path / "job").status == "written"
     moves = parse_urscript((tmp_path / "rest.script").read_text())
     uvz = config.board.from_base(np.array([m["pose"][:3] for m in moves]))
-    first_down = uvz[np.argmax(uvz[:, 2] < 0), :2]
-    assert np.allclose(first_down, image_to_board(plan.strokes[12][:1], 256, 256, config.board, config.layout)[0], atol=1e-6)
+    assert np.allclose(first_pen_down(uvz), image_to_board(plan.strokes[12][:1], 256, 256, config.board, config.layout)[0], atol=1e-6)
 
 
 class FakeStatus:
@@ -144,43 +142,35 @@ class FakeURBackend(URBackend):
         self.ctrl = self.recv = self.fake
 
 
-def test_ur_backend_protective_stop_stops_and_records(tmp_path, plan) -> None:
-    config = default_board()
-    job = new_job(tmp_path / "job", plan, config, "ur:fake")
-    fake = FakeUR(stop_at=120)
-    with pytest.raises(RobocodrawError, match="protective stop after"):
+def interrupted_ur_run(folder, plan, fake: FakeUR, message: str) -> int:
+    """Run a job on the fake robot until it fails; return the strokes recorded as done."""
+    job = new_job(folder, plan, default_board(), "ur:fake")
+    with pytest.raises(RobocodrawError, match=message):
         run_job(job, FakeURBackend(fake))
-    assert fake.calls[0] == "stopL" and not any(c.startswith("moveL") for c in fake.calls)  # no lift in a stop
-    done = load_job(tmp_path / "job").strokes_done
-    ends = {k: j + 1 for k, j in job_program_ends(plan, config).items()}
-    # the last progress seen before the stop was entry 119: strokes whose last entry precedes it are done
-    assert done == sum(1 for e in ends.values() if e < 119) and 0 < done < 30
+    assert fake.calls[0] == "stopL"
+    return load_job(folder).strokes_done
+
+
+def test_ur_backend_protective_stop_stops_and_records(tmp_path, plan) -> None:
+    fake = FakeUR(stop_at=120)
+    done = interrupted_ur_run(tmp_path / "job", plan, fake, "protective stop after")
+    assert not any(c.startswith("moveL") for c in fake.calls)  # no lift in a protective stop
+    ends = build_program(plan, default_board()).stroke_ends()
+    # the last progress seen before the stop was entry 119 (entry 0 is the start move)
+    assert done == sum(1 for j in ends.values() if j + 1 < 119) and 0 < done < 30
     assert "movel(" in fake.script and fake.script.count("signal_async_progress") == fake.n_entries
-
-
-def job_program_ends(plan, config):
-    from robocodraw.robot.program import build_program
-
-    return build_program(plan, config).stroke_ends()
 
 
 def test_ur_backend_lost_connection_then_resume(tmp_path, plan) -> None:
     config = default_board()
-    job = new_job(tmp_path / "job", plan, config, "ur:fake")
-    lost = FakeUR(lose_at=200)
-    with pytest.raises(RobocodrawError, match="lost connection"):
-        run_job(job, FakeURBackend(lost))
-    assert lost.calls[0] == "stopL"
-    done = load_job(tmp_path / "job").strokes_done
+    done = interrupted_ur_run(tmp_path / "job", plan, FakeUR(lose_at=200), "lost connection")
     assert 0 < done < 30
     ok = FakeUR()
-    job = load_job(tmp_path / "job")
-    run_job(job, FakeURBackend(ok))
+    run_job(load_job(tmp_path / "job"), FakeURBackend(ok))
     assert load_job(tmp_path / "job").status == "done"
     moves = parse_urscript(ok.script.replace("\t", " "))
     uvz = config.board.from_base(np.array([m["pose"][:3] for m in moves]))
-    first_down = uvz[np.argmax(uvz[:, 2] < 0), :2]
-    assert np.allclose(first_down, image_to_board(plan.strokes[done][:1], 256, 256, config.board, config.layout)[0], atol=1e-5)
+    assert np.allclose(first_pen_down(uvz), image_to_board(plan.strokes[done][:1], 256, 256, config.board, config.layout)[0], atol=1e-5)
 
 
 def test_ur_backend_lifts_after_ctrl_c(tmp_path, plan) -> None:
