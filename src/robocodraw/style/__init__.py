@@ -1,0 +1,39 @@
+"""Style stage: face photo -> cartoon avatar with AvatarGAN (two-stream CycleGAN).
+
+Heavy modules (torch) load on first use of the inference functions.
+"""
+
+from robocodraw.style.align import AlignConfig, AlignedFace, align_face, facial_crop, prepare_unaligned
+
+
+def load_default_model():
+    """The shipped AvatarGAN generator G_XY, loaded once per process (see :mod:`robocodraw.style.inference`)."""
+    from robocodraw.style.inference import load_default_model as load
+
+    return load()
+
+
+def load_generator(path, direction: str = "xy"):
+    """Load a generator from a model or run folder (see :func:`robocodraw.style.inference.load_generator`)."""
+    from robocodraw.style.inference import load_generator as load
+
+    return load(path, direction)
+
+
+def photo_to_avatar(gray_aligned, model):
+    """Aligned gray frame -> uint8 gray avatar (see :func:`robocodraw.style.inference.photo_to_avatar`)."""
+    from robocodraw.style.inference import photo_to_avatar as run
+
+    return run(gray_aligned, model)
+
+
+__all__ = [
+    "AlignConfig",
+    "AlignedFace",
+    "align_face",
+    "facial_crop",
+    "load_default_model",
+    "load_generator",
+    "photo_to_avatar",
+    "prepare_unaligned",
+]

@@ -103,8 +103,9 @@ def detect_face(gray: np.ndarray, min_face: int = 48) -> tuple[int, int, int, in
     height, width = gray.shape
     scale = min(1.0, 480.0 / max(height, width))
     small = cv2.resize(gray, (round(width * scale), round(height * scale)), interpolation=cv2.INTER_AREA) if scale < 1 else gray
-    small = cv2.equalizeHist(small)
     faces = _cascade().detectMultiScale(small, scaleFactor=1.1, minNeighbors=5, minSize=(20, 20))
+    if len(faces) == 0:  # low-contrast photos: try again after histogram equalisation
+        faces = _cascade().detectMultiScale(cv2.equalizeHist(small), scaleFactor=1.1, minNeighbors=5, minSize=(20, 20))
     if len(faces) == 0:
         raise RobocodrawError("no face found in the photo; use a frontal, well-lit portrait or pass --no-align")
     x, y, w, h = max(faces, key=lambda f: int(f[2]) * int(f[3]))
@@ -144,10 +145,12 @@ def align_face(image: np.ndarray, config: AlignConfig = AlignConfig()) -> Aligne
     ty = config.face_center[1] * size - scale * cy
     matrix = np.array([[scale, 0.0, tx], [0.0, scale, ty]], dtype=np.float64)
     interp = cv2.INTER_AREA if scale < 1 else cv2.INTER_LINEAR
-    frame = cv2.warpAffine(rgb, matrix, (size, size), flags=interp, borderMode=cv2.BORDER_REFLECT_101)
+    white = (255, 255, 255)
+    frame = cv2.warpAffine(rgb, matrix, (size, size), flags=interp, borderMode=cv2.BORDER_CONSTANT, borderValue=white)
+    inside = cv2.warpAffine(np.ones(gray.shape, np.uint8), matrix, (size, size), flags=cv2.INTER_NEAREST) > 0
     bw = round(w * scale)
     box = (round(config.face_center[0] * size - bw / 2), round(config.face_center[1] * size - bw / 2), bw, bw)
-    foreground = _foreground(frame, box) if config.remove_background else None
+    foreground = _foreground(frame, box, inside) if config.remove_background else None
     return AlignedFace(_normalise(frame, foreground, config), box, (x, y, w, h))
 
 
@@ -202,35 +205,46 @@ def _as_rgb(image: np.ndarray) -> np.ndarray:
     raise RobocodrawError(f"expected a gray (H, W) or RGB (H, W, 3) image, got shape {image.shape}")
 
 
-def _foreground(frame: np.ndarray, box: tuple[int, int, int, int]) -> np.ndarray:
-    """GrabCut person mask seeded by the face box: face sure, head and body probable, corners background."""
+def _foreground(frame: np.ndarray, box: tuple[int, int, int, int], inside: np.ndarray) -> np.ndarray:
+    """GrabCut person mask seeded by the face box.
+
+    The inner face is sure foreground; head, hair and body regions are probable foreground;
+    the frame's top and side borders, the upper corners beside the head and everything outside
+    the source image are sure background.
+    """
     size = frame.shape[0]
     x, y, w, h = box
     mask = np.full((size, size), cv2.GC_PR_BGD, np.uint8)
-    # head with hair: wider and taller than the face box; shoulders and body below it
-    hx0, hx1 = max(0, x - w // 2), min(size, x + w + w // 2)
-    hy0 = max(0, y - int(0.8 * h))
-    mask[hy0 : y + h + h // 2, hx0:hx1] = cv2.GC_PR_FGD
-    mask[y + h :, max(0, x - w) : min(size, x + 2 * w)] = cv2.GC_PR_FGD
+    head_x0, head_x1 = max(0, x - w // 2), min(size, x + w + w // 2)
+    mask[max(0, y - int(0.8 * h)) : y + int(1.3 * h), head_x0:head_x1] = cv2.GC_PR_FGD
+    mask[y + int(1.3 * h) :, max(0, x - int(0.9 * w)) : min(size, x + int(1.9 * w))] = cv2.GC_PR_FGD
     inner = w // 5
     mask[y + inner : y + h - inner // 2, x + inner : x + w - inner] = cv2.GC_FGD
-    margin = max(2, size // 40)
+    margin = max(2, size // 32)
     mask[:margin, :] = cv2.GC_BGD
-    mask[:, :margin] = cv2.GC_BGD
-    mask[:, -margin:] = cv2.GC_BGD
-    mask[: y + h // 2, : max(margin, hx0 - w // 4)] = cv2.GC_BGD
-    mask[: y + h // 2, min(size - margin, hx1 + w // 4) :] = cv2.GC_BGD
+    mask[: y + h, :margin] = cv2.GC_BGD
+    mask[: y + h, -margin:] = cv2.GC_BGD
+    side = int(0.65 * w)
+    mask[: y + h // 2, : max(0, x - side)] = cv2.GC_BGD
+    mask[: y + h // 2, min(size, x + w + side) :] = cv2.GC_BGD
+    mask[~inside] = cv2.GC_BGD
+    # the source photo's own top and side edges (a tight crop has its background there)
+    ring = inside & ~cv2.erode(inside.astype(np.uint8), np.ones((2 * margin + 1, 2 * margin + 1), np.uint8)).astype(bool)
+    ring[y + h :] = False
+    mask[ring] = cv2.GC_BGD
     bgd, fgd = np.zeros((1, 65), np.float64), np.zeros((1, 65), np.float64)
     bgr = cv2.cvtColor(frame, cv2.COLOR_RGB2BGR)
-    cv2.grabCut(bgr, mask, None, bgd, fgd, 3, cv2.GC_INIT_WITH_MASK)
+    cv2.setRNGSeed(0)  # GrabCut's k-means initialisation draws from OpenCV's global generator
+    cv2.grabCut(bgr, mask, None, bgd, fgd, 4, cv2.GC_INIT_WITH_MASK)
     fg = ((mask == cv2.GC_FGD) | (mask == cv2.GC_PR_FGD)).astype(np.uint8)
-    # keep the component touching the face and smooth the edge
+    # keep the component holding the face, close small holes, soften the edge
     count, labels = cv2.connectedComponents(fg)
     if count > 2:
         label = labels[y + h // 2, x + w // 2]
         if label > 0:
             fg = (labels == label).astype(np.uint8)
-    fg = cv2.morphologyEx(fg, cv2.MORPH_CLOSE, np.ones((5, 5), np.uint8))
+    fg = cv2.morphologyEx(fg, cv2.MORPH_CLOSE, np.ones((7, 7), np.uint8))
+    fg = cv2.morphologyEx(fg, cv2.MORPH_OPEN, np.ones((5, 5), np.uint8))
     return cv2.GaussianBlur(fg.astype(np.float32), (5, 5), 0)
 
 

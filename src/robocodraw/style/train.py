@@ -489,7 +489,7 @@ def train(
         if info.get("format") != CHECKPOINT_FORMAT:
             raise RobocodrawError(f"{out / 'checkpoint.json'} is not a robocodraw AvatarGAN checkpoint")
         stored = TrainConfig(**info["config"])
-        config = dataclasses.replace(stored, steps=max(config.steps, stored.steps))
+        config = dataclasses.replace(stored, steps=max(config.steps, stored.steps), threads=config.threads)
     check_config(config)
     if config.threads > 0:
         torch.set_num_threads(config.threads)

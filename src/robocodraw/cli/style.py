@@ -1,0 +1,143 @@
+"""Commands of the style stage: ``make-avatars``, ``train``, ``eval-gan``, ``avatar``."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+
+from robocodraw.cli.output import debug, info, progress_bar
+from robocodraw.errors import RobocodrawError
+
+_PRESETS = ("paper", "small", "tiny")
+
+
+@click.command("make-avatars")
+@click.option("--n", "count", type=int, default=852, show_default=True, help="Number of avatars.")
+@click.option("--out", type=click.Path(file_okay=False, path_type=Path), required=True, help="Output folder.")
+@click.option("--seed", type=int, default=0, show_default=True, help="Sampling seed.")
+@click.option("--size", type=int, default=256, show_default=True, help="Side in pixels.")
+def make_avatars_command(count: int, out: Path, seed: int, size: int) -> None:
+    """Render random photo-like Avataaars, grayscale on white, as PNG files."""
+    from robocodraw.style.avatars import make_avatars
+
+    with progress_bar("avatars", count) as update:
+        paths = make_avatars(count, out, seed=seed, size=size, progress=update)
+    info(f"wrote {len(paths)} avatars to {out}")
+
+
+@click.command("train")
+@click.option("--faces", type=click.Path(path_type=Path), required=True, help="Folder of face photos.")
+@click.option("--avatars", type=click.Path(path_type=Path), required=True, help="Folder of avatar images.")
+@click.option("--out", type=click.Path(file_okay=False, path_type=Path), required=True, help="Run folder.")
+@click.option("--preset", type=click.Choice(_PRESETS), default="small", show_default=True, help="Network sizes.")
+@click.option("--steps", type=int, default=5000, show_default=True, help="Training steps (batch 1 per process).")
+@click.option("--cyclegan", is_flag=True, help="Turn the facial stream off: vanilla CycleGAN.")
+@click.option("--gan-loss", type=click.Choice(["lsgan", "vanilla"]), default="lsgan", show_default=True)
+@click.option("--alpha", type=float, default=0.2, show_default=True, help="Weight of the whole-image cycle loss.")
+@click.option("--lam", "lam", type=float, default=10.0, show_default=True, help="Weight of the cycle loss.")
+@click.option("--test-people", type=int, default=24, show_default=True, help="People held out for evaluation.")
+@click.option("--seed", type=int, default=0, show_default=True)
+@click.option("--threads", type=int, default=0, help="CPU threads (0: all).")
+@click.option("--no-bf16", is_flag=True, help="Train in fp32 instead of bf16 autocast.")
+@click.option("--resume", is_flag=True, help="Continue from the run folder's checkpoint.")
+def train_command(
+    faces: Path,
+    avatars: Path,
+    out: Path,
+    preset: str,
+    steps: int,
+    cyclegan: bool,
+    gan_loss: str,
+    alpha: float,
+    lam: float,
+    test_people: int,
+    seed: int,
+    threads: int,
+    no_bf16: bool,
+    resume: bool,
+) -> None:
+    """Train AvatarGAN (or CycleGAN) from photos and avatars; several processes via torchrun."""
+    from robocodraw.style.train import Preset, preset_config, train
+
+    if not resume and (out / "checkpoint.json").exists():
+        raise RobocodrawError(f"{out} already holds a checkpoint; pass --resume to continue or choose another --out")
+    config = preset_config(
+        Preset(preset),
+        steps=steps,
+        facial_stream=not cyclegan,
+        gan_loss=gan_loss,
+        alpha=alpha,
+        lam=lam,
+        n_test_people=test_people,
+        seed=seed,
+        threads=threads,
+        bf16=not no_bf16,
+    )
+    with progress_bar("training", steps) as update:
+        result = train(config, faces, avatars, out, resume=resume, progress=update, log=debug)
+    info(f"trained {result['steps']} steps in {result['seconds'] / 60:.1f} min; checkpoint in {out}")
+
+
+@click.command("eval-gan")
+@click.option("--model", type=click.Path(path_type=Path), default=None, help="Model or run folder (default: shipped).")
+@click.option("--baseline", type=click.Path(path_type=Path), default=None, help="CycleGAN model or run folder to compare.")
+@click.option("--faces", type=click.Path(path_type=Path), required=True, help="Face photos (held-out people are used).")
+@click.option("--avatars", type=click.Path(path_type=Path), required=True, help="Avatars not used in training.")
+@click.option("--out", type=click.Path(file_okay=False, path_type=Path), default=Path("eval-gan"), show_default=True)
+@click.option("--max-avatars", type=int, default=200, show_default=True)
+@click.option("--rows", type=int, default=8, show_default=True, help="People in the Fig. 7 grid.")
+def eval_gan_command(model: Path | None, baseline: Path | None, faces: Path, avatars: Path, out: Path, max_avatars: int, rows: int) -> None:
+    """Table 1 cycle losses, likeness top-1 and a Fig. 7-like grid for a model (and a CycleGAN)."""
+    from robocodraw.files import write_json
+    from robocodraw.images import save_gray
+    from robocodraw.style import evaluate as ev
+    from robocodraw.style.data import list_images, load_frames
+    from robocodraw.style.inference import default_model_dir, load_generator
+
+    model = model or default_model_dir()
+    models = [("model", model)] + ([("baseline", baseline)] if baseline else [])
+    loaded = {name: (load_generator(path, "xy"), load_generator(path, "yx")) for name, path in models}
+    test_people = loaded["model"][0].info.get("test_people", [])
+    photos, people = ev.held_out_photos(faces, test_people)
+    avatar_frames = load_frames(list_images(avatars, "avatar")[:max_avatars], photos.shape[-1])
+    info(f"{len(people)} held-out people, {len(avatar_frames)} avatars")
+    report, outputs = {"people": people}, {}
+    for name, (g_xy, g_yx) in loaded.items():
+        generated = ev.translate(photos, g_xy)
+        outputs[name] = generated
+        cycles = ev.cycle_losses(g_xy, g_yx, photos, avatar_frames)
+        like = ev.likeness(photos, generated)
+        report[name] = {"path": str(models[0][1] if name == "model" else baseline), **ev.metrics_dict(cycles, like)}
+        info(
+            f"{name}: cycle L1 face {cycles.face:.4f} avatar {cycles.avatar:.4f} "
+            f"real facial area {cycles.real_facial_area:.4f} avatar facial area {cycles.avatar_facial_area:.4f}; "
+            f"likeness top-1 {like.top1:.0%} of {like.n} (chance {like.chance:.0%}), mean rank {like.mean_rank:.1f}"
+        )
+    n = min(rows, len(photos))
+    columns = [outputs["baseline"][:n]] if "baseline" in outputs else []
+    columns.append(outputs["model"][:n])
+    grid = ev.figure_grid(photos[:n], columns, ev.contour_images(outputs["model"][:n]))
+    save_gray(out / "fig7.png", grid)
+    write_json(out / "metrics.json", report)
+    info(f"wrote {out / 'metrics.json'} and {out / 'fig7.png'}")
+
+
+@click.command("avatar")
+@click.argument("photo", type=click.Path(path_type=Path))
+@click.option("--out", type=click.Path(dir_okay=False, path_type=Path), default=Path("avatar.png"), show_default=True)
+@click.option("--model", type=click.Path(path_type=Path), default=None, help="Model or run folder (default: shipped).")
+@click.option("--no-align", is_flag=True, help="Use the whole (centre-cropped) image; no face detection.")
+@click.option("--aligned-out", type=click.Path(dir_okay=False, path_type=Path), default=None, help="Also save the aligned face.")
+def avatar_command(photo: Path, out: Path, model: Path | None, no_align: bool, aligned_out: Path | None) -> None:
+    """Turn a face photo into a cartoon avatar (grayscale PNG)."""
+    from robocodraw.images import load_rgb, save_gray
+    from robocodraw.style import align_face, load_default_model, load_generator, photo_to_avatar, prepare_unaligned
+
+    image = load_rgb(photo)
+    net = load_generator(model) if model else load_default_model()
+    frame = prepare_unaligned(image) if no_align else align_face(image).image
+    if aligned_out:
+        save_gray(aligned_out, frame)
+    save_gray(out, photo_to_avatar(frame, net))
+    info(f"wrote {out}")

@@ -1,0 +1,172 @@
+"""Evaluation of photo -> avatar models: the paper's Table 1 cycle losses, likeness, Fig. 7 grid."""
+
+from __future__ import annotations
+
+import os
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import cv2
+import numpy as np
+import torch
+import torch.nn.functional as nnf
+
+from robocodraw.errors import RobocodrawError
+from robocodraw.style.align import AlignConfig, facial_crop
+from robocodraw.style.data import align_photos, image_grid, list_images, person_id
+from robocodraw.style.inference import AvatarModel, photo_to_avatar
+
+
+@dataclass(frozen=True)
+class CycleLosses:
+    """Mean L1 cycle-consistency loss on [0, 1] intensities, per input domain (paper's Table 1)."""
+
+    face: float
+    avatar: float
+    real_facial_area: float
+    avatar_facial_area: float
+
+
+@dataclass(frozen=True)
+class Likeness:
+    """Matching N held-out photos to their N avatars by Hungarian assignment on a similarity.
+
+    Attributes
+    ----------
+    top1 : float
+        Fraction of avatars assigned to their own photo.
+    n : int
+        Number of people.
+    chance : float
+        1 / n.
+    mean_rank : float
+        Mean rank (1 = best) of the true photo among all photos for each avatar.
+    """
+
+    top1: float
+    n: int
+    chance: float
+    mean_rank: float
+
+
+def _tensor(frames: np.ndarray, size: int) -> torch.Tensor:
+    x = torch.from_numpy(np.ascontiguousarray(frames)).float().div_(127.5).sub_(1.0).unsqueeze(1)
+    if x.shape[-1] != size:
+        x = nnf.interpolate(x, size=(size, size), mode="bilinear", align_corners=False, antialias=True)
+    return x
+
+
+@torch.inference_mode()
+def _cycle_l1(first: torch.nn.Module, second: torch.nn.Module, images: torch.Tensor, batch: int = 8) -> float:
+    total = 0.0
+    for start in range(0, len(images), batch):
+        x = images[start : start + batch]
+        total += float((second(first(x)) - x).abs().mean(dim=(1, 2, 3)).sum()) / 2.0  # [-1, 1] -> [0, 1]
+    return total / len(images)
+
+
+def cycle_losses(g_xy: AvatarModel, g_yx: AvatarModel, photos: np.ndarray, avatars: np.ndarray) -> CycleLosses:
+    """Table 1: x -> G_XY -> G_YX -> x (and y -> G_YX -> G_XY -> y) on whole frames and facial areas.
+
+    Parameters
+    ----------
+    g_xy, g_yx : AvatarModel
+        Both generators of one model.
+    photos, avatars : ndarray of uint8, shape (N, S, S)
+        Aligned held-out photos and avatars not used in training.
+    """
+    size = g_xy.size
+    a, b = g_xy.generator, g_yx.generator
+    return CycleLosses(
+        face=_cycle_l1(a, b, _tensor(photos, size)),
+        avatar=_cycle_l1(b, a, _tensor(avatars, size)),
+        real_facial_area=_cycle_l1(a, b, _tensor(facial_crop(photos), size)),
+        avatar_facial_area=_cycle_l1(b, a, _tensor(facial_crop(avatars), size)),
+    )
+
+
+def likeness_features(gray: np.ndarray, side: int = 32) -> np.ndarray:
+    """Blurred intensity, edge and silhouette maps of a frame, each z-scored, concatenated."""
+    image = cv2.resize(gray, (128, 128), interpolation=cv2.INTER_AREA).astype(np.float32) / 255.0
+    edges = np.hypot(cv2.Sobel(image, cv2.CV_32F, 1, 0, ksize=3), cv2.Sobel(image, cv2.CV_32F, 0, 1, ksize=3))
+    silhouette = (image < 0.94).astype(np.float32)
+    parts = []
+    for m in (image, edges, silhouette):
+        m = cv2.resize(cv2.GaussianBlur(m, (0, 0), 3.0), (side, side), interpolation=cv2.INTER_AREA).ravel()
+        parts.append((m - m.mean()) / (m.std() + 1e-6) / np.sqrt(m.size))
+    return np.concatenate(parts)
+
+
+def likeness(photos: np.ndarray, avatars: np.ndarray) -> Likeness:
+    """Top-1 accuracy of matching each avatar to its photo (Hungarian assignment on correlation).
+
+    Parameters
+    ----------
+    photos, avatars : ndarray of uint8, shape (N, S, S)
+        ``avatars[i]`` was generated from ``photos[i]``.
+    """
+    from scipy.optimize import linear_sum_assignment
+
+    n = len(photos)
+    if n < 2 or len(avatars) != n:
+        raise RobocodrawError(f"likeness needs at least 2 photos and as many avatars, got {n} and {len(avatars)}")
+    fp = np.stack([likeness_features(p) for p in photos])
+    fa = np.stack([likeness_features(a) for a in avatars])
+    similarity = fa @ fp.T / 3.0  # rows: avatars, columns: photos
+    # shuffle the photos first so that ties (a collapsed model) cannot match by position
+    order = np.random.default_rng(0).permutation(n)
+    rows, cols = linear_sum_assignment(-similarity[:, order])
+    top1 = float(np.mean(order[cols[np.argsort(rows)]] == np.arange(n)))
+    ranks = [1 + int(np.sum(similarity[i] > similarity[i, i])) for i in range(n)]
+    return Likeness(top1=top1, n=n, chance=1.0 / n, mean_rank=float(np.mean(ranks)))
+
+
+def held_out_photos(faces: str | os.PathLike, test_people: list[str], config: AlignConfig = AlignConfig()) -> tuple[np.ndarray, list[str]]:
+    """One aligned photo per held-out person (the first file in sorted order) from ``faces``.
+
+    When none of ``test_people`` occurs in ``faces`` (a separate test folder), every person
+    of ``faces`` is used.
+    """
+    root = Path(faces)
+    paths = list_images(root, "face photo")
+    wanted = set(test_people)
+    first: dict[str, Path] = {}
+    for path in paths:
+        person = person_id(path, root)
+        if (not wanted or person in wanted) and person not in first:
+            first[person] = path
+    if not first:
+        for path in paths:
+            first.setdefault(person_id(path, root), path)
+    people = sorted(first)
+    frames, kept = align_photos([first[p] for p in people], config)
+    kept_set = set(kept)
+    return frames, [p for p in people if first[p] in kept_set]
+
+
+def translate(frames: np.ndarray, model: AvatarModel) -> np.ndarray:
+    """G_XY of every frame."""
+    return np.stack([photo_to_avatar(f, model) for f in frames])
+
+
+def figure_grid(photos: np.ndarray, columns: list[np.ndarray], contours: np.ndarray | None, cell: int = 128) -> np.ndarray:
+    """Fig. 7: one row per person: photo, each model's avatar, then the avatar's contours."""
+    rows = []
+    for i in range(len(photos)):
+        row = [photos[i], *(c[i] for c in columns)]
+        if contours is not None:
+            row.append(contours[i])
+        rows.append(row)
+    return image_grid(rows, cell)
+
+
+def contour_images(avatars: np.ndarray) -> np.ndarray:
+    """FDoG line drawings (black on white) of avatars, from the contours stage."""
+    from robocodraw.contours import fdog
+
+    return np.stack([np.where(fdog(a), 0, 255).astype(np.uint8) for a in avatars])
+
+
+def metrics_dict(cycles: CycleLosses | None, like: Likeness) -> dict:
+    """Plain-JSON form of one model's metrics."""
+    return {"cycle_losses": asdict(cycles) if cycles else None, "likeness": asdict(like)}

@@ -1,0 +1,202 @@
+"""Photo -> avatar with a trained generator: loading, exporting and running models."""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from functools import lru_cache
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import cv2
+import numpy as np
+import torch
+
+from robocodraw.errors import RobocodrawError
+from robocodraw.files import read_json, write_json
+from robocodraw.style import checkpoints as ckpt
+from robocodraw.style.networks import GeneratorConfig, ResnetGenerator
+
+MODEL_FORMAT = "robocodraw-avatargan-model-1"
+#: Generator weights in an exported model folder, by direction.
+WEIGHT_FILES = {"xy": "g_xy.safetensors", "yx": "g_yx.safetensors"}
+
+
+@dataclass
+class AvatarModel:
+    """A generator ready for inference.
+
+    Attributes
+    ----------
+    generator : ResnetGenerator
+        In eval mode, fp32, on the CPU.
+    size : int
+        Network input side.
+    info : dict
+        The model's description (training configuration, steps, test people).
+    source : Path
+        Where it was loaded from.
+    """
+
+    generator: ResnetGenerator
+    size: int
+    info: dict[str, Any]
+    source: Path
+
+
+def _model_info(folder: Path) -> tuple[dict[str, Any], str]:
+    """The description of an exported model folder or a training run folder, and its kind."""
+    if not folder.exists():
+        raise RobocodrawError(f"model not found: {folder}")
+    if not folder.is_dir():
+        raise RobocodrawError(f"{folder}: expected a model folder (model.json + g_xy.safetensors) or a training run folder")
+    if (folder / "model.json").exists():
+        info = read_json(folder / "model.json", "model description")
+        if not isinstance(info, dict) or info.get("format") != MODEL_FORMAT:
+            raise RobocodrawError(f"{folder / 'model.json'} is not a robocodraw AvatarGAN model description")
+        return info, "model"
+    if (folder / "checkpoint.json").exists():
+        info = read_json(folder / "checkpoint.json", "checkpoint description")
+        if not isinstance(info, dict) or "config" not in info:
+            raise RobocodrawError(f"{folder / 'checkpoint.json'} is not a robocodraw AvatarGAN checkpoint")
+        return info, "run"
+    raise RobocodrawError(f"{folder} holds neither model.json nor checkpoint.json")
+
+
+def load_generator(path: str | os.PathLike, direction: str = "xy") -> AvatarModel:
+    """Load G_XY (photo -> avatar, ``direction="xy"``) or G_YX from a model or run folder.
+
+    Parameters
+    ----------
+    path : path-like
+        An exported model folder (``model.json`` + ``g_xy.safetensors``) or a training run
+        folder (``checkpoint.json`` + ``checkpoint.safetensors``).
+    direction : {"xy", "yx"}
+
+    Returns
+    -------
+    AvatarModel
+
+    Raises
+    ------
+    RobocodrawError
+        Missing, corrupt or mismatched files (the message names the file).
+    """
+    folder = Path(path)
+    info, kind = _model_info(folder)
+    try:
+        config = info["config"]
+        gen_config = GeneratorConfig(ngf=int(config["ngf"]), n_blocks=int(config["n_blocks"]))
+        size = int(config["size"])
+    except (KeyError, TypeError, ValueError):
+        raise RobocodrawError(f"{folder}: the model description lacks its network configuration") from None
+    prefix = "G_XY" if direction == "xy" else "G_YX"
+    if kind == "model":
+        weights = folder / WEIGHT_FILES[direction]
+        tensors = ckpt.load_tensors(weights, "model")
+    else:
+        weights = folder / "checkpoint.safetensors"
+        tensors = ckpt.load_tensors(weights)
+    generator = ResnetGenerator(gen_config)
+    ckpt.load_module(generator, tensors, prefix, weights)
+    generator.eval()
+    for p in generator.parameters():
+        p.requires_grad_(False)
+    return AvatarModel(generator, size, info, weights)
+
+
+def default_model_dir() -> Path:
+    """Folder of the model shipped in the package."""
+    return Path(str(resources.files("robocodraw") / "data" / "models" / "avatargan"))
+
+
+@lru_cache(maxsize=1)
+def load_default_model() -> AvatarModel:
+    """The shipped AvatarGAN G_XY, loaded once per process."""
+    return load_generator(default_model_dir())
+
+
+def photo_to_avatar(gray_aligned: np.ndarray, model: AvatarModel) -> np.ndarray:
+    """Translate an aligned grayscale face frame into an avatar.
+
+    Parameters
+    ----------
+    gray_aligned : ndarray of uint8, shape (S, S)
+        The frame of :func:`robocodraw.style.align_face` (or any square gray image).
+    model : AvatarModel
+
+    Returns
+    -------
+    ndarray of uint8, shape (S, S)
+        The avatar at the input's size.
+    """
+    image = np.asarray(gray_aligned)
+    if image.dtype != np.uint8 or image.ndim != 2 or image.shape[0] != image.shape[1]:
+        raise RobocodrawError(f"expected a square 8-bit gray frame, got {image.dtype} {image.shape}")
+    side = image.shape[0]
+    small = image if side == model.size else cv2.resize(image, (model.size, model.size), interpolation=cv2.INTER_AREA)
+    x = torch.from_numpy(small).float().div_(127.5).sub_(1.0)[None, None]
+    with torch.inference_mode():
+        y = model.generator(x)[0, 0]
+    avatar = ((y.clamp(-1, 1) + 1.0) * 127.5).round().byte().numpy()
+    if side != model.size:
+        avatar = cv2.resize(avatar, (side, side), interpolation=cv2.INTER_CUBIC)
+    return avatar
+
+
+def export_model(run: str | os.PathLike, out: str | os.PathLike, with_inverse: bool = True, extra: dict[str, Any] | None = None) -> Path:
+    """Export a run's generators as fp16 safetensors plus ``model.json``.
+
+    Parameters
+    ----------
+    run : path-like
+        Training run folder.
+    out : path-like
+        Model folder to write (created).
+    with_inverse : bool
+        Also write G_YX (needed by ``eval-gan`` for the cycle losses).
+    extra : dict, optional
+        Added to ``model.json`` (e.g. measured metrics).
+
+    Returns
+    -------
+    Path
+        The model folder.
+    """
+    run, out = Path(run), Path(out)
+    tensors, info = ckpt.read_checkpoint(run)
+    out.mkdir(parents=True, exist_ok=True)
+    for direction, prefix in (("xy", "G_XY"), ("yx", "G_YX")):
+        if direction == "yx" and not with_inverse:
+            continue
+        picked = {k: v.half() if v.is_floating_point() else v for k, v in tensors.items() if k.startswith(prefix + ".")}
+        ckpt.save_tensors(out / WEIGHT_FILES[direction], picked, metadata={"step": str(info["step"])})
+    description = {
+        "format": MODEL_FORMAT,
+        "steps": info["step"],
+        "config": info["config"],
+        "test_people": info.get("test_people", []),
+        **(extra or {}),
+    }
+    write_json(out / "model.json", description)
+    return out
+
+
+def model_summary(model: AvatarModel) -> str:
+    """One line: preset sizes, steps and source."""
+    c = model.info["config"]
+    stream = "AvatarGAN" if c.get("facial_stream", True) else "CycleGAN"
+    steps = model.info.get("steps", model.info.get("step"))
+    return f"{stream} {c['size']}px ngf {c['ngf']} {c['n_blocks']} blocks, {steps} steps ({model.source})"
+
+
+__all__ = [
+    "AvatarModel",
+    "default_model_dir",
+    "export_model",
+    "load_default_model",
+    "load_generator",
+    "model_summary",
+    "photo_to_avatar",
+]

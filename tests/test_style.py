@@ -1,0 +1,165 @@
+"""Style stage: face alignment, avatars, AvatarGAN training, checkpoints, inference, evaluation."""
+
+from __future__ import annotations
+
+import json
+import math
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from conftest import run_cli
+from robocodraw.errors import RobocodrawError
+from robocodraw.images import load_gray, load_rgb, save_gray
+from robocodraw.style import AlignConfig, align_face, facial_crop, load_default_model, load_generator, photo_to_avatar
+from robocodraw.style.avatars import make_avatars
+from robocodraw.style.data import person_id, split_people
+from robocodraw.style.evaluate import likeness
+from robocodraw.style.inference import export_model
+from robocodraw.style.train import Preset, preset_config, train
+
+FACES = ("london/neutral/001_03.jpg", "london/smiling/005_08.jpg", "canada/003f.jpg")
+
+
+@pytest.fixture(scope="module")
+def tiny_data(tmp_path_factory, shared_dir) -> tuple[Path, Path]:
+    """Four photos of three people and four avatars."""
+    root = tmp_path_factory.mktemp("style-data")
+    faces = root / "faces"
+    for name in (*FACES, "london/neutral/005_03.jpg"):
+        (faces / name).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy(shared_dir / "data/faces" / name, faces / name)
+    make_avatars(4, root / "avatars", seed=3)
+    return faces, root / "avatars"
+
+
+@pytest.mark.parametrize("name", FACES)
+def test_align_puts_face_box_at_fixed_position(shared_dir, name):
+    config = AlignConfig()
+    aligned = align_face(load_rgb(shared_dir / "data/faces" / name), config)
+    x, y, w, h = aligned.box
+    assert aligned.image.shape == (config.size, config.size) and aligned.image.dtype == np.uint8
+    assert abs(w - config.face_width * config.size) <= 1
+    assert abs(x + w / 2 - config.face_center[0] * config.size) <= 1
+    assert abs(y + h / 2 - config.face_center[1] * config.size) <= 1
+    # the detected face is re-detected where it was put: the alignment is consistent
+    again = align_face(aligned.image, AlignConfig(remove_background=False))
+    sx, sy, sw, _ = again.source_box
+    assert abs(sx + sw / 2 - config.face_center[0] * config.size) < 0.1 * config.size
+    assert abs(sw - w) < 0.25 * w
+    # background to white: the top corners are white, the face centre is not
+    img = aligned.image
+    assert img[:10, :10].mean() > 250 and img[:10, -10:].mean() > 250
+    assert img[y + h // 2, x + w // 2] < 230
+    assert facial_crop(img).shape == (112, 112)
+
+
+def test_no_face_and_small_face_errors(shared_dir):
+    rng = np.random.default_rng(0)
+    with pytest.raises(RobocodrawError, match="no face"):
+        align_face(rng.integers(0, 255, (300, 300), dtype=np.uint8))
+    photo = load_gray(shared_dir / "data/faces/london/neutral/001_03.jpg")
+    import cv2
+
+    canvas = np.full((400, 400), 200, np.uint8)
+    canvas[100:300, 100:300] = cv2.resize(photo, (200, 200), interpolation=cv2.INTER_AREA)
+    with pytest.raises(RobocodrawError, match="too small"):
+        align_face(canvas, AlignConfig(min_face=120))
+
+
+def test_person_split_keeps_both_photos_of_a_person_together(tiny_data):
+    faces, _ = tiny_data
+    paths = sorted(faces.rglob("*.jpg"))
+    assert person_id(faces / "london/neutral/005_03.jpg", faces) == person_id(faces / "london/smiling/005_08.jpg", faces)
+    for seed in range(6):
+        train_paths, test_paths, people = split_people(paths, faces, 1, seed)
+        assert len(people) == 1 and len(train_paths) + len(test_paths) == len(paths)
+        assert not {person_id(p, faces) for p in train_paths} & set(people)
+
+
+def test_avatars_are_gray_on_white_and_differ(tiny_data):
+    _, avatars = tiny_data
+    images = [load_gray(p) for p in sorted(avatars.glob("*.png"))]
+    assert len(images) == 4 and all(i.shape == (256, 256) for i in images)
+    assert all(i[:8, :8].min() == 255 for i in images)
+    assert min(np.abs(images[0].astype(int) - i).mean() for i in images[1:]) > 5
+
+
+def test_training_losses_finite_checkpoint_roundtrip_and_resume(tiny_data, tmp_path):
+    faces, avatars = tiny_data
+    config = preset_config(Preset.TINY, steps=4, n_test_people=1, log_every=2, sample_every=2, checkpoint_every=2, seed=1)
+    straight = train(config, faces, avatars, tmp_path / "a", log=lambda _: None)
+    assert straight["steps"] == 4 and all(math.isfinite(v) for v in straight["last"].values())
+    assert (tmp_path / "a/samples/step_000004.png").exists()
+    assert len((tmp_path / "a/losses.csv").read_text().splitlines()) == 3
+
+    def interrupt(done: int, total: int) -> None:
+        if done == 3:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        train(config, faces, avatars, tmp_path / "b", progress=interrupt, log=lambda _: None)
+    assert json.loads((tmp_path / "b/checkpoint.json").read_text())["step"] == 2
+    train(config, faces, avatars, tmp_path / "b", resume=True, log=lambda _: None)
+    a = load_generator(tmp_path / "a").generator.state_dict()
+    b = load_generator(tmp_path / "b").generator.state_dict()
+    assert all(torch.equal(a[k], b[k]) for k in a), "resuming must continue exactly where the run stopped"
+    # the exported fp16 model gives nearly the same avatar as the fp32 checkpoint
+    model = export_model(tmp_path / "a", tmp_path / "model")
+    frame = np.random.default_rng(0).integers(0, 255, (64, 64), dtype=np.uint8)
+    out16 = photo_to_avatar(frame, load_generator(model)).astype(int)
+    out32 = photo_to_avatar(frame, load_generator(tmp_path / "a")).astype(int)
+    assert out16.shape == (64, 64) and np.abs(out16 - out32).mean() < 2.0
+
+
+def test_corrupt_and_mismatched_checkpoints_give_one_line_errors(tmp_path):
+    bad = tmp_path / "bad"
+    shutil.copytree(load_default_model().source.parent, bad)
+    (bad / "g_xy.safetensors").write_bytes(b"\x00garbage" * 10)
+    with pytest.raises(RobocodrawError, match="g_xy.safetensors"):
+        load_generator(bad)
+    mismatched = tmp_path / "mismatched"
+    shutil.copytree(load_default_model().source.parent, mismatched)
+    info = json.loads((mismatched / "model.json").read_text())
+    info["config"]["ngf"] = info["config"]["ngf"] * 2
+    (mismatched / "model.json").write_text(json.dumps(info))
+    with pytest.raises(RobocodrawError, match="does not match") as excinfo:
+        load_generator(mismatched)
+    assert "\n" not in str(excinfo.value)
+    result = run_cli("avatar", str(tmp_path / "x.png"), "--model", str(bad))
+    assert result.returncode == 2
+
+
+def test_default_model_avatar_differs_per_person_and_is_mostly_white(shared_dir):
+    model = load_default_model()
+    avatars = [
+        photo_to_avatar(align_face(load_rgb(shared_dir / "data/faces" / name)).image, model) for name in FACES
+    ]
+    for avatar in avatars:
+        assert avatar.shape == (256, 256) and avatar.dtype == np.uint8
+        assert avatar[:16].mean() > 200, "the top of the frame (background) should stay light"
+    assert np.abs(avatars[0].astype(int) - avatars[2]).mean() > 5
+
+
+def test_likeness_is_perfect_for_identity_and_near_chance_for_a_collapsed_model(shared_dir):
+    frames = np.stack([align_face(load_rgb(shared_dir / "data/faces" / n)).image for n in FACES])
+    assert likeness(frames, frames).top1 == 1.0
+    collapsed = np.repeat(frames[:1], len(frames), axis=0)
+    assert likeness(frames, collapsed).top1 < 1.0
+
+
+def test_cli_avatar_and_errors(tmp_path, shared_dir):
+    out = tmp_path / "avatar.png"
+    result = run_cli("avatar", shared_dir / "data/faces/canada/003f.jpg", "--out", out)
+    assert result.returncode == 0, result.stderr
+    assert load_gray(out).shape == (256, 256)
+    noise = tmp_path / "noise.png"
+    save_gray(noise, np.random.default_rng(1).integers(0, 255, (200, 200), dtype=np.uint8))
+    result = run_cli("avatar", noise, "--out", tmp_path / "n.png")
+    assert result.returncode == 2 and "no face" in result.stderr and "Traceback" not in result.stderr
+    assert len(result.stderr.strip().splitlines()) == 1
+    result = run_cli("avatar", noise, "--out", tmp_path / "n.png", "--no-align")
+    assert result.returncode == 0, result.stderr
