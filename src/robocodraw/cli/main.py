@@ -38,6 +38,10 @@ def _register() -> None:
     from robocodraw.cli.sketch import sketch
 
     cli.add_command(sketch)
+    from robocodraw.cli.style import avatar_command, eval_gan_command, make_avatars_command, train_command
+
+    for command in (make_avatars_command, train_command, eval_gan_command, avatar_command):
+        cli.add_command(command)
     from robocodraw.cli.robot import COMMANDS as robot_commands
 
     for command in robot_commands:
