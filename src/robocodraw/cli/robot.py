@@ -64,7 +64,10 @@ def _execute(job, spec: str, speed: float, yes: bool, preview: bool) -> None:
 @click.option("--yes", is_flag=True, help="Do not ask before a real robot moves.")
 @click.option("--speed", default=1.0, show_default=True, type=float, help="Simulator speed: 1 real time, 10 ten times faster, 0 as fast as possible.")
 @click.option("--no-preview", is_flag=True, help="Skip the simulator's GIF/PNG preview.")
-def run(plan_dir: Path, spec: str, board_file: Path | None, out_dir: Path, dry_run: bool, yes: bool, speed: float, no_preview: bool) -> None:
+@click.option("--check-reach", is_flag=True, help="Also solve every pose on a UR5 model (reach, joint limits, singularities).")
+@click.option("--tool-length", default=0.12, show_default=True, type=float, help="With --check-reach: pen tip distance from the flange, m.")
+def run(plan_dir: Path, spec: str, board_file: Path | None, out_dir: Path, dry_run: bool, yes: bool, speed: float, no_preview: bool,
+        check_reach: bool, tool_length: float) -> None:
     """Draw a plan (plan.json or strokes.json, or a folder holding one) on a backend."""
     from robocodraw.robot.backends import parse_robot
     from robocodraw.robot.board import load_board
@@ -77,6 +80,8 @@ def run(plan_dir: Path, spec: str, board_file: Path | None, out_dir: Path, dry_r
     parse_robot(spec, config.motion, speed)  # refuse a bad --robot before anything else
     program = build_program(plan, config)
     check_program(program)
+    if check_reach:
+        _check_reach(program, tool_length)
     if dry_run:
         estimate = estimate_time(program, config.motion)
         b = config.board
@@ -86,6 +91,13 @@ def run(plan_dir: Path, spec: str, board_file: Path | None, out_dir: Path, dry_r
         return
     job = new_job(out_dir, plan, config, spec)
     _execute(job, spec, speed, yes, not no_preview)
+
+
+def _check_reach(program, tool_length: float) -> None:
+    from robocodraw.robot.kinematics import ArmModel, check_reachability
+
+    joints = check_reachability(program, ArmModel(tool_length_m=tool_length))
+    info(f"UR5 reach check: all {len(joints)} poses solved within joint limits, away from singularities")
 
 
 @click.command("resume")
@@ -109,7 +121,9 @@ def resume(job_dir: Path, spec: str | None, yes: bool, speed: float, no_preview:
 @click.command("estimate")
 @click.argument("plan_dir", type=click.Path(path_type=Path))
 @click.option("--board", "board_file", type=click.Path(path_type=Path), help="Board TOML file (default: the built-in board).")
-def estimate(plan_dir: Path, board_file: Path | None) -> None:
+@click.option("--check-reach", is_flag=True, help="Also solve every pose on a UR5 model (reach, joint limits, singularities).")
+@click.option("--tool-length", default=0.12, show_default=True, type=float, help="With --check-reach: pen tip distance from the flange, m.")
+def estimate(plan_dir: Path, board_file: Path | None, check_reach: bool, tool_length: float) -> None:
     """Print the estimated drawing time of a plan and its breakdown."""
     from robocodraw.robot.board import load_board
     from robocodraw.robot.plan import load_plan
@@ -119,6 +133,8 @@ def estimate(plan_dir: Path, board_file: Path | None) -> None:
     config = load_board(board_file)
     program = build_program(plan, config)
     check_program(program)
+    if check_reach:
+        _check_reach(program, tool_length)
     info(f"estimated {estimate_time(program, config.motion).summary()}")
 
 
