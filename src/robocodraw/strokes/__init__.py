@@ -1,8 +1,16 @@
 """Strokes: ordered, simplified pixel polylines traced from a binary line image."""
 
 from robocodraw.strokes.clean import clean_lines
-from robocodraw.strokes.extract import StrokeConfig, extract_strokes, polyline_length, simplify, strokes_from_clean, thin
-from robocodraw.strokes.graph import Branch, SkeletonGraph, skeleton_graph
+from robocodraw.strokes.extract import (
+    StrokeConfig,
+    extract_strokes,
+    polyline_length,
+    simplify,
+    smooth_polyline,
+    strokes_from_clean,
+    thin,
+)
+from robocodraw.strokes.graph import Branch, SkeletonGraph, merge_close_junctions, skeleton_graph
 from robocodraw.strokes.metrics import Coverage, coverage, sample_polyline
 from robocodraw.strokes.render import draw_strokes, drawing_to_svg, render_preview, stroke_colours
 
@@ -16,11 +24,13 @@ __all__ = [
     "draw_strokes",
     "drawing_to_svg",
     "extract_strokes",
+    "merge_close_junctions",
     "polyline_length",
     "render_preview",
     "sample_polyline",
     "simplify",
     "skeleton_graph",
+    "smooth_polyline",
     "stroke_colours",
     "strokes_from_clean",
     "thin",

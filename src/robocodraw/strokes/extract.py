@@ -10,7 +10,7 @@ import numpy as np
 from robocodraw.drawing import Drawing
 from robocodraw.errors import RobocodrawError
 from robocodraw.strokes.clean import _as_mask, clean_lines
-from robocodraw.strokes.graph import Branch, SkeletonGraph, skeleton_graph
+from robocodraw.strokes.graph import Branch, merge_close_junctions, skeleton_graph
 from robocodraw.strokes.thinning import medial_thin
 
 
@@ -41,6 +41,9 @@ class StrokeConfig:
         if that turns by at most this many degrees (at two chains they always are).
     min_length : float
         Strokes shorter than this (px) after joining are dropped.
+    smoothing : float
+        σ (in points along the chain) of a Gaussian that smooths the pixel staircase before
+        simplification; the ends stay put (0 = none).
     simplify_tolerance : float
         Ramer–Douglas–Peucker tolerance in pixels (0 keeps every pixel).
     """
@@ -49,12 +52,13 @@ class StrokeConfig:
     hole_area: int = 4
     blob_width: int = 5
     spur_length: int = 2
-    junction_merge: int = 1
+    junction_merge: int = 3
     extend_length: int = 4
     join_distance: float = 1.5
     tangent_length: int = 6
     max_turn: float = 60.0
     min_length: float = 3.0
+    smoothing: float = 0.0
     simplify_tolerance: float = 0.25
 
     def __post_init__(self) -> None:
@@ -97,7 +101,8 @@ def strokes_from_clean(ink: np.ndarray, config: StrokeConfig = StrokeConfig()) -
     """:func:`extract_strokes` on a line image that :func:`~robocodraw.strokes.clean.clean_lines` already cleaned."""
     h, w = ink.shape
     graph = skeleton_graph(thin(ink))
-    branches, centres = _merge_close_junctions(graph, config.junction_merge)
+    graph = merge_close_junctions(graph, config.junction_merge)
+    branches, centres = graph.branches, graph.centres
     branches = _prune_spurs(branches, config.spur_length)
     for branch in branches:
         _extend_free_ends(branch, ink, config)
@@ -105,7 +110,7 @@ def strokes_from_clean(ink: np.ndarray, config: StrokeConfig = StrokeConfig()) -
     _join_touching_ends(branches, links, config.join_distance)
     strokes = []
     for pts in _assemble(branches, centres, links):
-        pts = simplify(pts, config.simplify_tolerance)
+        pts = simplify(smooth_polyline(pts, config.smoothing), config.simplify_tolerance)
         if polyline_length(pts) >= max(config.min_length, 1e-9):
             strokes.append(pts)
     return Drawing(w, h, strokes)
@@ -114,6 +119,34 @@ def strokes_from_clean(ink: np.ndarray, config: StrokeConfig = StrokeConfig()) -
 def polyline_length(points: np.ndarray) -> float:
     """Length of a polyline in pixels."""
     return float(np.linalg.norm(np.diff(points, axis=0), axis=1).sum()) if len(points) > 1 else 0.0
+
+
+def smooth_polyline(points: np.ndarray, sigma: float) -> np.ndarray:
+    """Gaussian smoothing of a polyline's points along its length; open ends stay fixed.
+
+    A closed polyline (last point = first) is smoothed around the loop and stays closed.
+    """
+    n = len(points)
+    if sigma <= 0 or n < 3:
+        return points
+    half = max(1, int(np.ceil(3 * sigma)))
+    kernel = np.exp(-0.5 * (np.arange(-half, half + 1) / sigma) ** 2)
+    kernel /= kernel.sum()
+    closed = n > 3 and np.allclose(points[0], points[-1])
+    if closed:
+        ring = points[:-1]
+        padded = np.concatenate([ring[-half:], ring, ring[:half]]) if len(ring) > half else np.concatenate([ring] * 3)
+        if len(ring) <= half:
+            return points
+        out = np.column_stack([np.convolve(padded[:, k], kernel, mode="valid") for k in (0, 1)])
+        return np.vstack([out, out[:1]])
+    # Reflect about the end points (odd reflection) so the ends stay fixed and straight.
+    head = 2 * points[0] - points[1 : half + 1][::-1]
+    tail = 2 * points[-1] - points[-half - 1 : -1][::-1]
+    if len(head) < half or len(tail) < half:
+        return points
+    padded = np.concatenate([head, points, tail])
+    return np.column_stack([np.convolve(padded[:, k], kernel, mode="valid") for k in (0, 1)])
 
 
 def simplify(points: np.ndarray, tolerance: float) -> np.ndarray:
@@ -140,46 +173,6 @@ def _rdp(points: np.ndarray, tolerance: float) -> np.ndarray:
         return points
     out = cv2.approxPolyDP(points.astype(np.float32).reshape(-1, 1, 2), tolerance, False)
     return out.reshape(-1, 2).astype(np.float64)
-
-
-class _UnionFind:
-    def __init__(self, n: int):
-        self.parent = list(range(n))
-
-    def find(self, i: int) -> int:
-        while self.parent[i] != i:
-            self.parent[i] = self.parent[self.parent[i]]
-            i = self.parent[i]
-        return i
-
-    def union(self, a: int, b: int) -> None:
-        self.parent[self.find(a)] = self.find(b)
-
-
-def _merge_close_junctions(graph: SkeletonGraph, max_pixels: int):
-    """Contract chains of at most ``max_pixels`` between junctions; return live branches and centres."""
-    n = len(graph.centres)
-    uf = _UnionFind(n)
-    keep = []
-    for branch in graph.branches:
-        a, b = branch.ends
-        if a >= 0 and b >= 0 and branch.n_pixels <= max_pixels:
-            uf.union(a, b)
-        else:
-            keep.append(branch)
-    roots = sorted({uf.find(i) for i in range(n)})
-    new_id = {r: k for k, r in enumerate(roots)}
-    centres = np.zeros((len(roots), 2))
-    for r in roots:
-        members = [graph.junction_pixels[i] for i in range(n) if uf.find(i) == r]
-        pts = np.vstack(members)
-        mean = pts.mean(axis=0)
-        centres[new_id[r]] = pts[np.argmin(((pts - mean) ** 2).sum(axis=1))]
-    for branch in keep:
-        branch.ends = [new_id[uf.find(e)] if e >= 0 else -1 for e in branch.ends]
-    # Tiny loops that start and end on one junction are holes in a knot, not lines.
-    keep = [b for b in keep if not (b.ends[0] >= 0 and b.ends[0] == b.ends[1] and b.n_pixels <= max_pixels)]
-    return keep, centres
 
 
 def _junction_degrees(branches: list[Branch]) -> dict[int, int]:

@@ -157,3 +157,51 @@ def _junction_centres(jlabels: np.ndarray, count: int):
         centres[labels[group[0]]] = pts[np.argmin(((pts - mean) ** 2).sum(axis=1))]
         pixels.append(pts)
     return centres, pixels
+
+
+class _UnionFind:
+    def __init__(self, n: int):
+        self.parent = list(range(n))
+
+    def find(self, i: int) -> int:
+        while self.parent[i] != i:
+            self.parent[i] = self.parent[self.parent[i]]
+            i = self.parent[i]
+        return i
+
+    def union(self, a: int, b: int) -> None:
+        self.parent[self.find(a)] = self.find(b)
+
+
+def merge_close_junctions(graph: SkeletonGraph, max_pixels: int) -> SkeletonGraph:
+    """Count junctions joined by a chain of at most ``max_pixels`` pixels as one junction.
+
+    Thinning a crossing of thick lines often leaves a tiny loop or bridge between several
+    junction clusters; those chains are dropped and their junctions merged, with the centroid
+    of all their pixels as the centre (a junction that merges with none keeps its centre).
+    """
+    n = len(graph.centres)
+    uf = _UnionFind(n)
+    kept = []
+    for branch in graph.branches:
+        a, b = branch.ends
+        if a >= 0 and b >= 0 and branch.n_pixels <= max_pixels:
+            uf.union(a, b)
+        else:
+            kept.append(branch)
+    groups: dict[int, list[np.ndarray]] = {}
+    for i in range(n):
+        groups.setdefault(uf.find(i), []).append(graph.junction_pixels[i])
+    new_id = {root: k for k, root in enumerate(groups)}
+    pixels = [np.vstack(members) for members in groups.values()]
+    centres = np.array([
+        graph.centres[root] if len(groups[root]) == 1 else pixels[new_id[root]].mean(axis=0) for root in groups
+    ]).reshape(-1, 2)
+    branches = []
+    for branch in kept:
+        ends = [new_id[uf.find(e)] if e >= 0 else -1 for e in branch.ends]
+        # A tiny loop from a junction back to itself is a hole in a knot, not a line.
+        if ends[0] >= 0 and ends[0] == ends[1] and branch.n_pixels <= max_pixels:
+            continue
+        branches.append(Branch(branch.points, ends, branch.closed))
+    return SkeletonGraph(centres, branches, pixels)

@@ -1,0 +1,191 @@
+"""Stroke extraction on line images drawn from known polylines, and on FDoG contours of avatars."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from line_fixtures import SHAPES, circle, draw
+from robocodraw.errors import RobocodrawError
+from robocodraw.strokes import (
+    StrokeConfig,
+    clean_lines,
+    coverage,
+    extract_strokes,
+    merge_close_junctions,
+    polyline_length,
+    simplify,
+    skeleton_graph,
+    thin,
+)
+
+
+def _closed(stroke: np.ndarray) -> bool:
+    return len(stroke) > 3 and bool(np.allclose(stroke[0], stroke[-1]))
+
+
+@pytest.mark.parametrize("width", [2, 3])
+@pytest.mark.parametrize("shape", sorted(SHAPES))
+def test_traced_strokes_cover_the_ink_and_stay_on_it(shape, width):
+    lines = draw(SHAPES[shape], width)
+    config = StrokeConfig()
+    drawing = extract_strokes(lines, config)
+    cov = coverage(lines, drawing, tolerance=1.5)
+    assert cov.ink_covered >= 0.99, cov
+    assert cov.strokes_on_ink >= 0.99, cov
+    assert len(drawing) >= 1
+    assert min(polyline_length(s) for s in drawing.strokes) >= config.min_length
+    assert (drawing.width, drawing.height) == (lines.shape[1], lines.shape[0])
+
+
+@pytest.mark.parametrize("width", [2, 3])
+@pytest.mark.parametrize("shape", ["circle", "small_circle"])
+def test_circle_is_one_closed_stroke(shape, width):
+    drawing = extract_strokes(draw(SHAPES[shape], width))
+    assert len(drawing) == 1
+    assert _closed(drawing.strokes[0])
+
+
+@pytest.mark.parametrize("width", [2, 3])
+def test_junctions_give_few_strokes(width):
+    assert len(extract_strokes(draw(SHAPES["X"], width))) <= 4
+    assert len(extract_strokes(draw(SHAPES["T"], width))) <= 3
+
+
+def test_x_continues_each_diagonal_straight_through_the_crossing():
+    drawing = extract_strokes(draw(SHAPES["X"], 3))
+    assert len(drawing) == 2
+    for stroke in drawing.strokes:
+        ends = stroke[[0, -1]]
+        # Each stroke runs corner to opposite corner: its end points differ in x and y by ~190 px.
+        assert np.all(np.abs(ends[1] - ends[0]) > 170)
+
+
+def test_spiral_and_curve_are_single_ordered_strokes():
+    for shape in ("spiral", "curve"):
+        drawing = extract_strokes(draw(SHAPES[shape], 2))
+        assert len(drawing) == 1
+        # Ordered: the unsimplified chain advances by at most one diagonal pixel step.
+        chain = extract_strokes(draw(SHAPES[shape], 2), StrokeConfig(simplify_tolerance=0)).strokes[0]
+        steps = np.hypot(*np.diff(chain, axis=0).T)
+        assert steps.max() <= np.sqrt(2) + 1e-9
+
+
+def test_unsimplified_strokes_are_8_connected_pixel_chains():
+    drawing = extract_strokes(draw(SHAPES["text"], 2), StrokeConfig(simplify_tolerance=0))
+    steps = np.vstack([np.abs(np.diff(stroke, axis=0)) for stroke in drawing.strokes]).max(axis=1)
+    assert steps.max() <= StrokeConfig().junction_merge  # pixel neighbours, or into a merged junction's centre
+    assert np.mean(steps <= 1.0) > 0.98
+
+
+def test_simplification_reduces_points_within_tolerance():
+    lines = draw(SHAPES["curve"], 2)
+    dense = extract_strokes(lines, StrokeConfig(simplify_tolerance=0))
+    sparse = extract_strokes(lines, StrokeConfig(simplify_tolerance=1.0))
+    assert sparse.n_points < dense.n_points / 3
+    straight = extract_strokes(draw(SHAPES["horizontal"], 3))
+    assert straight.n_points <= 4
+
+
+def test_smoothing_keeps_ends_and_loops():
+    from robocodraw.strokes.extract import smooth_polyline
+
+    zigzag = np.column_stack([np.arange(40.0), np.tile([0.0, 1.0], 20)])
+    out = smooth_polyline(zigzag, 1.5)
+    assert np.allclose(out[[0, -1]], zigzag[[0, -1]])
+    assert np.ptp(out[5:-5, 1]) < 0.3  # the staircase is flattened
+    ring = circle(50, 50, 20, n=100)
+    ring[-1] = ring[0]
+    smoothed = smooth_polyline(ring, 2.0)
+    assert np.allclose(smoothed[0], smoothed[-1])
+    assert np.abs(np.hypot(smoothed[:, 0] - 50, smoothed[:, 1] - 50) - 20).max() < 0.2
+
+
+def test_rdp_keeps_closed_polylines_closed():
+    ring = circle(50, 50, 20, n=200)
+    ring[-1] = ring[0]
+    out = simplify(ring, 0.5)
+    assert np.allclose(out[0], out[-1]) and 8 <= len(out) < 60
+    assert np.allclose(simplify(np.array([[0.0, 0.0], [5, 0.1], [10, 0]]), 0.5), [[0, 0], [10, 0]])
+
+
+def test_specks_are_dropped_and_short_fragments_removed():
+    lines = draw(SHAPES["horizontal"], 2)
+    rng = np.random.default_rng(1)
+    for y, x in rng.integers(10, 100, size=(30, 2)):
+        lines[y, x] = True  # isolated single pixels away from the line at y=128
+    config = StrokeConfig(min_length=8)
+    drawing = extract_strokes(lines, config)
+    assert len(drawing) == 1
+    lines[200:202, 100:104] = True  # a 4-px dash: shorter than min_length after thinning
+    assert len(extract_strokes(lines, config)) == 1
+
+
+def test_solid_blob_becomes_its_outline():
+    yy, xx = np.mgrid[0:128, 0:128]
+    blob = (xx - 64) ** 2 + (yy - 64) ** 2 <= 10**2
+    drawing = extract_strokes(blob)
+    assert len(drawing) == 1
+    stroke = drawing.strokes[0]
+    assert _closed(stroke)
+    radius = np.hypot(stroke[:, 0] - 64, stroke[:, 1] - 64)
+    assert radius.min() > 7.5 and radius.max() < 10.5
+
+
+def test_short_spur_is_pruned_and_line_end_kept():
+    lines = draw([np.array([[20.0, 100.0], [200.0, 100.0]])], 3)
+    lines[96:99, 110] = True  # a 3-px bump sticking out of the line's top edge
+    drawing = extract_strokes(lines, StrokeConfig(spur_length=4))
+    assert len(drawing) == 1
+    xs = drawing.strokes[0][:, 0]
+    assert xs.min() <= 20.5 and xs.max() >= 199.5  # re-extended to the real line ends
+
+
+def test_touching_ends_are_joined():
+    a = np.array([[20.0, 60.0], [100.0, 60.0]])
+    b = np.array([[102.0, 60.0], [200.0, 60.0]])  # a one-pixel gap between the two lines
+    lines = draw([a], 1.6) | draw([b], 1.6)
+    assert len(extract_strokes(lines, StrokeConfig(join_distance=1.0))) == 2
+    joined = extract_strokes(lines, StrokeConfig(join_distance=2.5))
+    assert len(joined) == 1
+
+
+def test_t_junction_keeps_the_straight_bar_in_one_stroke():
+    drawing = extract_strokes(draw(SHAPES["T"], 3))
+    lengths = sorted(polyline_length(s) for s in drawing.strokes)
+    assert len(drawing) == 2
+    assert lengths[-1] > 185  # the bar, 190 px
+    assert 150 < lengths[0] < 165  # the stem, 160 px
+
+
+def test_skeleton_graph_splits_at_junction_clusters():
+    graph = merge_close_junctions(skeleton_graph(thin(clean_lines(draw(SHAPES["X"], 3)))), 3)
+    assert len(graph.centres) == 1
+    assert len(graph.branches) == 4
+    assert all(b.ends.count(0) == 1 for b in graph.branches)  # each arm: one free end, one at the junction
+    assert np.hypot(*(graph.centres[0] - 125)) < 1.0
+
+
+def test_empty_image_gives_no_strokes():
+    assert len(extract_strokes(np.zeros((64, 64), bool))) == 0
+
+
+def test_bad_line_images_and_configs_are_refused():
+    with pytest.raises(RobocodrawError):
+        extract_strokes(np.zeros((4, 4, 3), bool))
+    with pytest.raises(RobocodrawError):
+        StrokeConfig(min_length=-1)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2, 3])
+def test_avatar_fdog_strokes(seed):
+    from avatar_fixtures import render_avatar
+    from robocodraw.cli.sketch import sketch_image
+
+    gray = render_avatar(seed)
+    lines, drawing = sketch_image(gray)
+    cov = coverage(lines, drawing, tolerance=1.5)
+    # Strokes continue through junctions, so a bald or short-haired avatar gives ~16 strokes.
+    assert 10 <= len(drawing) <= 400, len(drawing)
+    assert cov.ink_covered >= 0.98, cov
+    assert cov.strokes_on_ink >= 0.98, cov
