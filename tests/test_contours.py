@@ -1,0 +1,173 @@
+"""Contours: the Edge Tangent Flow, FDoG, XDoG and hatch shading on generated images."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.spatial import cKDTree
+
+from line_fixtures import SHAPES, draw
+from robocodraw.contours import (
+    EdgeMethod,
+    ETFConfig,
+    FDoGConfig,
+    HatchConfig,
+    XDoGConfig,
+    dark_regions,
+    edge_tangent_flow,
+    fdog,
+    hatch_shading,
+    line_image,
+    xdog,
+)
+from robocodraw.errors import RobocodrawError
+
+
+def _ink_image(polylines, width=2.0) -> np.ndarray:
+    """Black lines on white, uint8."""
+    return np.where(draw(polylines, width), 0, 255).astype(np.uint8)
+
+
+def _near(a: np.ndarray, b: np.ndarray, tol: float) -> float:
+    """Fraction of True pixels of ``a`` within ``tol`` px of a True pixel of ``b``."""
+    pa = np.argwhere(a).astype(float)
+    pb = np.argwhere(b).astype(float)
+    if len(pa) == 0 or len(pb) == 0:
+        return 0.0
+    d, _ = cKDTree(pb).query(pa)
+    return float(np.mean(d <= tol))
+
+
+def test_etf_tangents_follow_edges():
+    img = np.full((64, 64), 255, np.uint8)
+    img[:, 32:] = 0  # vertical step edge at x = 31.5
+    flow = edge_tangent_flow(img)
+    near = slice(29, 35)
+    assert np.all(np.abs(flow.ty[10:54, near][flow.magnitude[10:54, near] > 0.1]) > 0.99)
+    length = np.hypot(flow.tx, flow.ty)
+    assert np.allclose(length[flow.magnitude > 0.05], 1.0, atol=1e-4)
+    assert np.all(length[:, :20] == 0)  # no gradient, no tangent
+
+
+def test_etf_on_circle_is_perpendicular_to_the_radius_and_smoothed():
+    yy, xx = np.mgrid[0:128, 0:128]
+    img = np.where((xx - 64) ** 2 + (yy - 64) ** 2 < 40**2, 60, 220).astype(np.uint8)
+    rng = np.random.default_rng(0)
+    noisy = np.clip(img + rng.normal(0, 12, img.shape), 0, 255).astype(np.uint8)
+    ring = np.abs(np.hypot(xx - 64, yy - 64) - 40) < 1.5
+    radial = np.stack([(xx - 64), (yy - 64)], axis=-1) / np.maximum(np.hypot(xx - 64, yy - 64), 1)[..., None]
+
+    def misalignment(flow):
+        dot = np.abs(flow.tx * radial[..., 0] + flow.ty * radial[..., 1])
+        return float(np.mean(dot[ring]))
+
+    raw = misalignment(edge_tangent_flow(noisy, ETFConfig(passes=0)))
+    refined = misalignment(edge_tangent_flow(noisy, ETFConfig(passes=3)))
+    assert refined < 0.1
+    assert refined < raw
+
+
+@pytest.mark.parametrize("shape", ["circle", "spiral", "X", "text"])
+def test_fdog_finds_drawn_lines(shape):
+    ink = draw(SHAPES[shape], 2)
+    lines = fdog(_ink_image(SHAPES[shape]))
+    assert lines.dtype == bool and lines.shape == ink.shape
+    assert _near(ink, lines, 1.5) > 0.97  # the drawn lines are found
+    assert _near(lines, ink, 1.5) > 0.97  # and nothing else
+
+
+def test_fdog_ignores_flat_images_and_flat_dark_regions():
+    assert not fdog(np.full((64, 64), 255, np.uint8)).any()
+    assert not fdog(np.full((64, 64), 0, np.uint8)).any()
+    img = np.full((128, 128), 255, np.uint8)
+    img[30:100, 30:100] = 20  # a large dark square: only its border is a line
+    lines = fdog(img)
+    assert not lines[40:90, 40:90].any()
+    assert lines[28:102, 28:102].sum() > 200
+
+
+def test_fdog_accepts_uint8_and_unit_float_alike():
+    img = _ink_image(SHAPES["curve"])
+    assert np.array_equal(fdog(img), fdog(img.astype(np.float32) / 255.0))
+
+
+def test_fdog_threshold_and_iterations_behave_monotonically():
+    img = _ink_image(SHAPES["text"], width=1.5)
+    strict = fdog(img, FDoGConfig(tau=0.3, iterations=1)).sum()
+    loose = fdog(img, FDoGConfig(tau=0.9, iterations=1)).sum()
+    assert strict < loose
+    faint = np.clip(img.astype(int) + 150, 0, 255).astype(np.uint8)  # light grey lines
+    once = fdog(faint, FDoGConfig(iterations=1)).sum()
+    thrice = fdog(faint, FDoGConfig(iterations=3)).sum()
+    assert thrice >= once > 0
+
+
+def test_fdog_parameters_are_checked():
+    for bad in (dict(sigma_c=0), dict(rho=1.5), dict(tau=1.0), dict(iterations=0), dict(sigma_s_ratio=1.0)):
+        with pytest.raises(RobocodrawError):
+            FDoGConfig(**bad)
+    with pytest.raises(RobocodrawError):
+        ETFConfig(radius=0)
+    with pytest.raises(RobocodrawError):
+        fdog(np.zeros((4, 4, 3), np.uint8))
+
+
+def test_xdog_finds_lines_and_leaves_dark_regions_hollow():
+    ink = draw(SHAPES["circle"], 2)
+    lines = xdog(_ink_image(SHAPES["circle"]))
+    assert _near(ink, lines, 1.5) > 0.97 and _near(lines, ink, 1.5) > 0.97
+    img = np.full((128, 128), 255, np.uint8)
+    img[30:100, 30:100] = 20
+    lines = xdog(img)
+    assert not lines[40:90, 40:90].any() and lines.sum() > 200
+    with pytest.raises(RobocodrawError):
+        XDoGConfig(k=1.0)
+
+
+def test_hatch_shading_fills_dark_regions_with_parallel_lines():
+    img = np.full((160, 160), 255, np.uint8)
+    img[20:140, 20:140] = 30  # dark region
+    img[150, 10:150] = 0  # a thin dark line: not shaded
+    config = HatchConfig(spacing=8.0, angle=45.0)
+    hatch = hatch_shading(img, config)
+    assert hatch[20:140, 20:140].sum() == hatch.sum() > 0
+    assert not hatch[20 : 20 + config.inset, :].any()  # inset from the border
+    # 45° lines: constant along x + y = c (images have y down), one line every 8·√2 along x.
+    ys, xs = np.nonzero(hatch)
+    diag = xs + ys
+    assert np.unique(np.round(diag / (8 * np.sqrt(2)))).size >= 20
+    row = hatch[80, 30:130]
+    runs = np.flatnonzero(np.diff(row.astype(int)) == 1)
+    assert np.allclose(np.diff(runs), 8 * np.sqrt(2), atol=1.01)
+
+
+def test_dark_regions_ignore_small_and_light_areas():
+    img = np.full((100, 100), 255, np.uint8)
+    img[10:15, 10:15] = 0  # too small
+    img[40:90, 40:90] = 120  # not dark enough
+    assert not dark_regions(img).any()
+
+
+def test_line_image_combines_edges_and_shading():
+    img = np.full((160, 160), 255, np.uint8)
+    img[20:140, 20:140] = 30
+    plain = line_image(img, EdgeMethod.FDOG)
+    shaded = line_image(img, EdgeMethod.FDOG, shading=True)
+    assert shaded.sum() > plain.sum() and np.all(shaded >= plain)
+    assert np.array_equal(line_image(img, EdgeMethod.XDOG), xdog(img))
+    assert np.array_equal(line_image(img, "fdog"), plain)
+
+
+def test_fdog_on_avatars_gives_clean_contours():
+    from avatar_fixtures import render_avatar
+
+    for seed in (0, 5):
+        gray = render_avatar(seed)
+        lines = fdog(gray)
+        fraction = lines.mean()
+        assert 0.01 < fraction < 0.1  # lines, not filled regions
+        # Lines lie where the image changes: within 3 px of a strong gradient.
+        import cv2
+
+        grad = np.hypot(cv2.Sobel(gray.astype(np.float32), -1, 1, 0), cv2.Sobel(gray.astype(np.float32), -1, 0, 1))
+        assert _near(lines, grad > 40, 3.0) > 0.97
