@@ -238,7 +238,7 @@ def _one_tree(C, pi, partner, root, deg):
         if w >= 0 and not in_tree[w]:
             in_tree[w] = True
             added += 1
-            total += C[u, w] + pi[u] + pi[w]
+            total += pi[u] + pi[w]  # a stroke edge costs nothing
             deg[u] += 1
             deg[w] += 1
             pending[npend] = w

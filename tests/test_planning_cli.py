@@ -1,0 +1,83 @@
+"""``robocodraw plan``: outputs, options and bad input (one-line errors, never a traceback)."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+
+from conftest import run_cli
+from robocodraw.planning import load_plan
+
+
+def write_strokes(path, strokes, width=100, height=80):
+    path.write_text(json.dumps({"width": width, "height": height, "strokes": strokes}))
+    return path
+
+
+STROKES = [[[10, 10], [20, 10]], [[22, 10], [30, 12]], [[50, 60], [55, 70], [60, 60]], [[90, 5]]]
+
+
+def test_plan_command_writes_self_contained_plan_and_svg(tmp_path):
+    src = write_strokes(tmp_path / "strokes.json", STROKES)
+    out = tmp_path / "out"
+    proc = run_cli("plan", src, "--solver", "exact", "--seed", "3", "--home", "0,0", "--lift-cost", "20",
+                   "--out", out)
+    assert proc.returncode == 0, proc.stderr
+    data = json.loads((out / "plan.json").read_text())
+    assert data["solver"] == "exact" and data["seed"] == 3 and data["home"] == [0.0, 0.0]
+    assert data["width"] == 100 and data["height"] == 80 and len(data["strokes"]) == 4
+    assert sorted(data["order"]) == [0, 1, 2, 3] and len(data["reversed"]) == 4
+    plan = load_plan(out)
+    a, b = plan.transitions()
+    d = np.hypot(*(b - a).T)
+    assert abs(data["cost"] - (d.sum() + 20 * (d > 3).sum())) < 1e-6
+    assert data["lifts"] == int((d > 3).sum())
+    svg = (out / "plan.svg").read_text()
+    assert "stroke-dasharray" in svg
+    # the plan itself is a valid input (it holds width, height and strokes)
+    proc = run_cli("plan", out / "plan.json", "--solver", "greedy", "--out", tmp_path / "again")
+    assert proc.returncode == 0, proc.stderr
+
+
+def test_time_objective_and_time_limit(tmp_path):
+    src = write_strokes(tmp_path / "strokes.json", STROKES)
+    proc = run_cli("plan", src, "--objective", "time", "--time-limit", "5", "--out", tmp_path / "t")
+    assert proc.returncode == 0, proc.stderr
+    data = json.loads((tmp_path / "t" / "plan.json").read_text())
+    assert data["objective"] == "time" and 0 < data["cost"] < 60
+
+
+def one_line_error(proc):
+    assert proc.returncode == 2, (proc.stdout, proc.stderr)
+    assert proc.stderr.startswith("error:") and proc.stderr.count("\n") == 1, proc.stderr
+    assert "Traceback" not in proc.stderr
+
+
+def test_bad_inputs_give_one_line_errors(tmp_path):
+    one_line_error(run_cli("plan", tmp_path / "missing.json", "--out", tmp_path / "o"))
+    bad = tmp_path / "bad.json"
+    bad.write_text("{ nope")
+    one_line_error(run_cli("plan", bad, "--out", tmp_path / "o"))
+    bad.write_text(json.dumps({"width": 10, "height": 10, "strokes": [[[1, "NaN"], [2, 2]]]}))
+    one_line_error(run_cli("plan", bad, "--out", tmp_path / "o"))
+    bad.write_text('{"width": 10, "height": 10, "strokes": [[[1, NaN], [2, 2]]]}')
+    one_line_error(run_cli("plan", bad, "--out", tmp_path / "o"))
+    bad.write_text('{"width": 10, "height": 10, "strokes": [[[1, Infinity], [2, 2]]]}')
+    one_line_error(run_cli("plan", bad, "--out", tmp_path / "o"))
+    src = write_strokes(tmp_path / "s.json", STROKES)
+    one_line_error(run_cli("plan", src, "--home", "1;2", "--out", tmp_path / "o"))
+    one_line_error(run_cli("plan", src, "--time-limit", "-3", "--out", tmp_path / "o"))
+    one_line_error(run_cli("plan", src, "--lift-cost", "nan", "--out", tmp_path / "o"))
+    (tmp_path / "afile").write_text("x")
+    one_line_error(run_cli("plan", src, "--out", tmp_path / "afile"))
+
+
+def test_empty_single_and_duplicate_drawings_plan(tmp_path):
+    for name, strokes in {"empty": [], "one": [[[5, 5], [9, 9]]], "points": [[[3, 3]], [[3, 3]], [[7, 1]]],
+                          "dups": [[[1, 1], [4, 4]]] * 4}.items():
+        src = write_strokes(tmp_path / f"{name}.json", strokes)
+        proc = run_cli("plan", src, "--out", tmp_path / name)
+        assert proc.returncode == 0, (name, proc.stderr)
+        plan = load_plan(tmp_path / name)
+        assert sorted(plan.order) == list(range(len(strokes)))
