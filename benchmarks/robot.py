@@ -67,6 +67,20 @@ def greedy_plan(drawing: Drawing) -> PlanStrokes:
     return PlanStrokes(drawing.width, drawing.height, strokes, order, rev, (0.0, float(drawing.height)), "greedy")
 
 
+def planned(drawing: Drawing, folder: Path) -> PlanStrokes | None:
+    """The drawing ordered by ``robocodraw plan --solver lkh`` (None when that command fails)."""
+    from robocodraw.robot.plan import load_plan
+
+    folder.mkdir(parents=True, exist_ok=True)
+    drawing.save(folder / "strokes.json")
+    done = subprocess.run(
+        [sys.executable, "-m", "robocodraw", "-q", "plan", str(folder / "strokes.json"), "--solver", "lkh", "--out", str(folder)],
+        capture_output=True,
+        text=True,
+    )
+    return load_plan(folder) if done.returncode == 0 else None
+
+
 def grouped(drawings: list[Drawing]) -> Drawing:
     """Four avatars in a 2×2 grid of one 256 px image (as the paper's path-optimisation groups)."""
     strokes = []
@@ -97,19 +111,22 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         drawings = sketch_avatars(tmp, N_AVATARS)
-        plans = [("avatar %d" % i, greedy_plan(d)) for i, d in enumerate(drawings)]
-        plans += [("2×2 group A", greedy_plan(grouped(drawings[:4]))), ("2×2 group B", greedy_plan(grouped(drawings[4:8])))]
+        drawings += [grouped(drawings[:4]), grouped(drawings[4:8])]
+        names = [f"avatar {i}" for i in range(N_AVATARS)] + ["2×2 group A", "2×2 group B"]
+        plans = [(name, greedy_plan(d)) for name, d in zip(names, drawings)]
         rows = []
         default, paper = default_board(), paper_config()
-        for name, plan in plans:
+        for (name, plan), drawing in zip(plans, drawings):
             est_default = estimate_time(build_program(plan, default), default.motion)
             est_paper = estimate_time(build_program(plan, paper), paper.motion)
+            lkh = planned(drawing, tmp / "plans" / name.replace(" ", "_"))
+            lkh_s = f"{estimate_time(build_program(lkh, paper), paper.motion).total_s:.1f}" if lkh else "n/a"
             rows.append(
                 f"| {name} | {len(plan.strokes)} | {est_paper.n_lifts} | {est_paper.drawing_m:.2f} | {est_paper.travel_m:.2f} | "
-                f"{est_paper.total_s:.1f} ({est_paper.drawing_s:.1f} / {est_paper.travel_s:.1f} / {est_paper.lifts_s:.1f}) | "
+                f"{est_paper.total_s:.1f} ({est_paper.drawing_s:.1f} / {est_paper.travel_s:.1f} / {est_paper.lifts_s:.1f}) | {lkh_s} | "
                 f"{est_default.total_s:.1f} ({est_default.drawing_s:.1f} / {est_default.travel_s:.1f} / {est_default.lifts_s:.1f}) |"
             )
-        singles = [estimate_time(build_program(p, paper), paper.motion).total_s for _, p in plans[:N_AVATARS]]
+        singles = [estimate_time(build_program(p, paper), paper.motion).total_s for _, p in plans[:N_AVATARS]]  # greedy
         big_name, big = plans[-1]
         t_build, program = timed(lambda: build_program(big, default))
         t_check, _ = timed(lambda: check_program(program))
@@ -131,20 +148,21 @@ def main() -> None:
 
 Plans: {N_AVATARS} py-avataaars avatars traced by `robocodraw sketch` (FDoG defaults), plus two 2×2 groups
 of four avatars in one 256 px image (the paper's path-optimisation setting: 74 lines on average there), each
-ordered greedily (nearest end with flips from the bottom-left home). Drawing 0.25 m across.
+ordered greedily (nearest end with flips from the bottom-left home; the paper's baseline) and by
+`robocodraw plan --solver lkh` (pixel objective). Drawing 0.25 m across.
 Paper settings: v = 0.3 m/s, a = 0.4 m/s², waypoints ≥ 5 mm apart, blend 1 mm. UR defaults (the
 default board): v = 0.25 m/s, a = 1.2 m/s², waypoints ≥ {pen.min_spacing_m * 1000:g} mm, blend 1 mm. Both: pen
 lift {pen.lift_m * 1000:g} mm + {pen.depth_m * 1000:g} mm preload, no lift for gaps ≤ {pen.lift_threshold_m * 1000:g} mm, calibration 1.
 
-| plan | strokes | pen lifts | drawn m | pen-up m | estimate, paper settings, s (draw / travel / lifts) | estimate, UR defaults, s (draw / travel / lifts) |
-|---|---:|---:|---:|---:|---:|---:|
+| plan | strokes | pen lifts | drawn m | pen-up m | greedy, paper settings, s (draw / travel / lifts) | LKH plan, paper settings, s | greedy, UR defaults, s (draw / travel / lifts) |
+|---|---:|---:|---:|---:|---:|---:|---:|
 """ + "\n".join(rows) + f"""
 
-Single avatars at the paper's settings: mean {np.mean(singles):.1f} s (range {min(singles):.1f}–{max(singles):.1f} s)
+Single avatars, greedy order, paper's settings: mean {np.mean(singles):.1f} s (range {min(singles):.1f}–{max(singles):.1f} s)
 against the paper's measured **{PAPER_SECONDS} s** average physical drawing per avatar (20 trials, 18–29
 segments per avatar in the authors' extraction). The model has not been fitted to a real arm (no
 robot here): set `calibration` in the board file from one timed run. With a = 0.4 m/s² a rest-to-rest
-17 mm lift or lower alone takes 0.41 s, so pen lifts dominate plans with many short strokes.
+17 mm lift or lower alone takes 0.41 s, so pen lifts take a third or more of the time of plans with many short strokes.
 
 Speed ({big_name}, {len(big.strokes)} strokes, {sum(len(m.targets) for m in program.moves)} waypoints; best of 5):
 build_program {t_build * 1000:.1f} ms, check_program {t_check * 1000:.1f} ms, estimate_time {t_est * 1000:.1f} ms,

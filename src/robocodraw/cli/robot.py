@@ -24,8 +24,17 @@ def _confirm_motion(spec: str, yes: bool, estimate_s: float) -> None:
         raise RobocodrawError("cancelled by the operator; nothing moved")
 
 
-def _execute(job, spec: str, speed: float, yes: bool, preview: bool) -> None:
-    """Run a job's unfinished strokes on the backend ``spec`` with a progress bar, then preview (sim)."""
+def execute_job(job, spec: str, speed: float = 1.0, yes: bool = False, preview: bool = True) -> None:
+    """Run a job's unfinished strokes on the backend ``spec`` as the command line does.
+
+    Prints the estimate, asks before a real robot moves (unless ``yes``), shows the progress
+    bar, and writes the simulator's preview into the job folder. ``robocodraw draw`` calls this.
+
+    Raises
+    ------
+    RobocodrawError
+        Refused plan, bad backend, declined confirmation, failed connection, interruption.
+    """
     from robocodraw.robot.backends import SimBackend, URScriptBackend, parse_robot
     from robocodraw.robot.board import image_to_board
     from robocodraw.robot.job import job_program, run_job
@@ -90,7 +99,7 @@ def run(plan_dir: Path, spec: str, board_file: Path | None, out_dir: Path, dry_r
         info(f"would run on {spec}: {len(program.moves)} moves; estimated {estimate.summary()}")
         return
     job = new_job(out_dir, plan, config, spec)
-    _execute(job, spec, speed, yes, not no_preview)
+    execute_job(job, spec, speed, yes, not no_preview)
 
 
 def _check_reach(program, tool_length: float) -> None:
@@ -115,7 +124,7 @@ def resume(job_dir: Path, spec: str | None, yes: bool, speed: float, no_preview:
         info(f"{job_dir}: all {len(job.plan.strokes)} strokes are already drawn")
         return
     info(f"resuming at stroke {job.strokes_done} of {len(job.plan.strokes)} (last run: {job.status}{', ' + job.reason if job.reason else ''})")
-    _execute(job, spec or job.robot, speed, yes, not no_preview)
+    execute_job(job, spec or job.robot, speed, yes, not no_preview)
 
 
 @click.command("estimate")
