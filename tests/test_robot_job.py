@@ -89,8 +89,8 @@ class FakeStatus:
 class FakeUR:
     """Stands in for RTDEControlInterface and RTDEReceiveInterface: runs a path entry per poll."""
 
-    def __init__(self, stop_at: int | None = None, lose_at: int | None = None) -> None:
-        self.stop_at, self.lose_at = stop_at, lose_at
+    def __init__(self, stop_at: int | None = None, lose_at: int | None = None, end_at: int | None = None) -> None:
+        self.stop_at, self.lose_at, self.end_at = stop_at, lose_at, end_at
         self.entry, self.n_entries = -1, 0
         self.calls: list[str] = []
         self.script = ""
@@ -103,7 +103,8 @@ class FakeUR:
     def getAsyncOperationProgressEx(self) -> FakeStatus:
         if self.entry >= 0 and not self.isProtectiveStopped():
             self.entry += 1
-        running = 0 <= self.entry < self.n_entries and not self.isProtectiveStopped()
+        last = self.n_entries if self.end_at is None else self.end_at
+        running = 0 <= self.entry < last and not self.isProtectiveStopped()
         return FakeStatus(self.entry if running else -1, running)
 
     def isProtectiveStopped(self) -> bool:
@@ -159,6 +160,12 @@ def test_ur_backend_protective_stop_stops_and_records(tmp_path, plan) -> None:
     # the last progress seen before the stop was entry 119 (entry 0 is the start move)
     assert done == sum(1 for j in ends.values() if j + 1 < 119) and 0 < done < 30
     assert "movel(" in fake.script and fake.script.count("signal_async_progress") == fake.n_entries
+
+
+def test_ur_backend_program_stopped_on_the_pendant(tmp_path, plan) -> None:
+    done = interrupted_ur_run(tmp_path / "job", plan, FakeUR(end_at=150), "ended before stroke")
+    ends = build_program(plan, default_board()).stroke_ends()
+    assert done == sum(1 for j in ends.values() if j + 1 < 149)
 
 
 def test_ur_backend_lost_connection_then_resume(tmp_path, plan) -> None:

@@ -24,6 +24,7 @@ from robocodraw.robot.program import Program, segment_seconds
 from robocodraw.robot.urscript import rtde_path, write_urscript
 
 StrokeDone = Callable[[int], None]
+START_TIMEOUT_S = 5.0  # how long a sent path may take to start on the controller
 
 
 class RobotFault(Exception):
@@ -95,7 +96,7 @@ class SimBackend:
         wall_start, sim_start = time.monotonic(), clock
         for j in range(len(index)):
             if j == fault_at:
-                self._raise_fault(program)
+                self._raise_fault()
             clock += float(seconds[j])
             self.trace.times.append(clock)
             self.trace.points.append(points[j + 1])
@@ -114,7 +115,7 @@ class SimBackend:
         draws = [j for j, i in enumerate(index) if program.moves[i].stroke == self.fault.at_stroke]
         return draws[min(int(self.fault.fraction * len(draws)), len(draws) - 1)] if draws else -1
 
-    def _raise_fault(self, program: Program) -> None:
+    def _raise_fault(self) -> None:
         kind = self.fault.kind
         self.fault = None  # once
         if kind is FaultKind.INTERRUPT:
@@ -253,20 +254,24 @@ class URBackend:
         try:
             if not self.ctrl.movePath(path, True):
                 raise RobotFault("the controller refused the path")
+            started, sent = False, time.monotonic()
             while True:
                 status = self.ctrl.getAsyncOperationProgressEx()
                 self._check_motion()
-                progress = status.progress()
-                while pending and progress > last_entry[pending[0]]:
-                    stroke_done(pending.pop(0))
-                if not status.isAsyncOperationRunning():
+                running = status.isAsyncOperationRunning()
+                if running:
+                    started = True
+                    progress = status.progress()
+                    while pending and progress > last_entry[pending[0]]:
+                        stroke_done(pending.pop(0))
+                elif started or time.monotonic() - sent > START_TIMEOUT_S:
                     break
                 time.sleep(self.poll_s)
             self._check_motion()
         except RuntimeError as exc:
             raise RobotFault(f"lost connection to the robot ({_one_line(exc)})") from None
-        for stroke in pending:
-            stroke_done(stroke)
+        if pending:  # the move back home follows the last stroke, so a complete run reports every stroke
+            raise RobotFault(f"the robot program ended before stroke {pending[0]} was finished (stopped on the pendant?)")
 
     def _check_motion(self) -> None:
         if not (self.ctrl.isConnected() and self.recv.isConnected()):
