@@ -226,3 +226,29 @@ def test_unsafe_settings_are_refused() -> None:
     big = replace(default_board(), layout=Layout(size_m=0.29))
     with pytest.raises(RobocodrawError, match="does not fit"):
         build_program(plan, big)
+
+
+def test_teach_points_in_teach_mode() -> None:
+    from robocodraw.robot.calibrate import calibrated_config, teach_points
+
+    class FakeArm:
+        def __init__(self) -> None:
+            self.log, self.poses = [], iter([[0.1, -0.6, 0.01, 3.1, 0, 0], [0.4, -0.6, 0.01, 3.1, 0, 0], [0.1, -0.35, 0.01, 3.1, 0, 0]])
+
+        def teachMode(self) -> bool:
+            self.log.append("teach")
+            return True
+
+        def endTeachMode(self) -> None:
+            self.log.append("end")
+
+        def getActualTCPPose(self) -> list[float]:
+            return next(self.poses)
+
+    arm, asked = FakeArm(), []
+    points = teach_points(arm, arm, asked.append)
+    assert arm.log == ["teach", "end"] and len(asked) == 3 and "ORIGIN" in asked[0]
+    config = calibrated_config(points, default_board())
+    assert np.allclose(config.board.origin, [0.1, -0.6, 0.01])
+    assert (config.board.width_m, config.board.height_m) == pytest.approx((0.3, 0.25))
+    assert config.pen == default_board().pen

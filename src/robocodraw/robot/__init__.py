@@ -9,6 +9,9 @@ The core is plain functions over small dataclasses, shared by ``robocodraw run``
     check_program(program)                     # refuses poses off the board
     estimate_time(program, config.motion)      # TimeEstimate
     job = new_job(out_dir, plan, config, "sim"); run_job(job, SimBackend(config.motion))
+
+``robocodraw.cli.robot.execute_job(job, spec)`` runs a job as ``robocodraw run`` does (estimate,
+operator confirmation for a real robot, progress bar, simulator preview).
 """
 
 from robocodraw.robot.board import Board, BoardConfig, Layout, PenSettings, default_board, frame_from_points, load_board, save_board

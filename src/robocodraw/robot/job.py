@@ -11,7 +11,7 @@ from typing import Any
 
 from robocodraw.errors import RobocodrawError
 from robocodraw.files import read_json, write_json
-from robocodraw.robot.backends import RobotFault
+from robocodraw.robot.backends import RobotFault, URScriptBackend
 from robocodraw.robot.board import BoardConfig
 from robocodraw.robot.plan import PlanStrokes
 from robocodraw.robot.program import Program, build_program, check_program, estimate_time
@@ -181,7 +181,7 @@ def run_job(job: Job, backend, robot: str | None = None, on_progress: Callable[[
         raise
     finally:
         backend.close()
-    if backend.name == "urscript":
+    if isinstance(backend, URScriptBackend):
         _finish(job, record, "written", "")
     else:
         job.strokes_done = total
