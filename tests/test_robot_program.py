@@ -125,7 +125,7 @@ def test_urscript_parsed_back_is_safe_and_complete(tmp_path) -> None:
     program = build_program(plan, config)
     check_program(program)
     text = program_to_urscript(program)
-    assert text.startswith("def robocodraw():") and "\nend\n" in text
+    assert text.startswith("def robocodraw():") and text.endswith("\nend\n")
     moves = board_moves(text, config)
     assert moves[0]["cmd"] == "movej" and all(m["cmd"] == "movel" for m in moves[1:])
     uvz = np.array([m["uvz"] for m in moves])

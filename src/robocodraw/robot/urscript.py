@@ -22,7 +22,9 @@ def program_to_urscript(program: Program, estimate_s: float | None = None) -> st
     """The program as a standalone URScript ``def robocodraw(): ... end``.
 
     The robot first joint-moves to the pose above home, then runs blended ``movel`` commands;
-    the TCP must be set to the pen tip on the teach pendant (or with ``set_tcp``).
+    the TCP must be set to the pen tip on the teach pendant (or with ``set_tcp``). Send the
+    file to the controller's script port or load it on the pendant: the controller runs the
+    ``def`` block as the program.
     """
     board = program.board
     lines = [
@@ -40,7 +42,7 @@ def program_to_urscript(program: Program, estimate_s: float | None = None) -> st
         lines.append(f"  # {move.kind.value}" + (f" stroke {move.stroke}" if move.stroke >= 0 else ""))
         for pose, radius in zip(board.poses(move.targets), move.blend):
             lines.append(f"  movel({_pose(pose)}, a={move.accel:g}, v={move.speed:g}, r={radius:.6f})")
-    lines += ['  textmsg("robocodraw done")', "end", "robocodraw()", ""]
+    lines += ['  textmsg("robocodraw done")', "end", ""]
     return "\n".join(lines)
 
 
