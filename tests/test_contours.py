@@ -67,6 +67,19 @@ def test_etf_on_circle_is_perpendicular_to_the_radius_and_smoothed():
     assert refined < raw
 
 
+def test_etf_sparse_and_dense_refinement_agree():
+    from robocodraw.contours.etf import _refine_dense, _refine_sparse
+
+    img = _ink_image(SHAPES["text"], width=2.5)
+    flow = edge_tangent_flow(img, ETFConfig(passes=0))
+    active = (flow.tx != 0) | (flow.ty != 0)
+    assert 0.02 < active.mean() < 0.5
+    config = ETFConfig()
+    dense = _refine_dense(flow.tx, flow.ty, flow.magnitude, config)
+    sparse = _refine_sparse(flow.tx, flow.ty, flow.magnitude, config, active)
+    assert np.allclose(dense[0], sparse[0], atol=1e-6) and np.allclose(dense[1], sparse[1], atol=1e-6)
+
+
 @pytest.mark.parametrize("shape", ["circle", "spiral", "X", "text"])
 def test_fdog_finds_drawn_lines(shape):
     ink = draw(SHAPES[shape], 2)

@@ -80,8 +80,7 @@ def edge_tangent_flow(gray: np.ndarray, config: ETFConfig = ETFConfig()) -> Tang
     mag = np.sqrt(gx * gx + gy * gy)
     top = float(mag.max())
     norm = mag / top if top > 0 else mag
-    with np.errstate(invalid="ignore", divide="ignore"):
-        inv = np.where(mag > 1e-6, 1.0 / np.maximum(mag, 1e-12), 0.0).astype(np.float32)
+    inv = np.where(mag > 1e-6, 1.0 / np.maximum(mag, 1e-12), 0.0).astype(np.float32)
     tx, ty = -gy * inv, gx * inv
     for _ in range(config.passes):
         tx, ty = _refine(tx, ty, norm, config)
@@ -89,26 +88,62 @@ def edge_tangent_flow(gray: np.ndarray, config: ETFConfig = ETFConfig()) -> Tang
 
 
 def _refine(tx: np.ndarray, ty: np.ndarray, norm: np.ndarray, config: ETFConfig):
+    """One refinement pass. Pixels with a zero tangent keep it (every term has ``t(x)·t(y)``),
+    so when few pixels have a tangent only those are computed."""
+    active = (tx != 0) | (ty != 0)
+    if active.mean() < 0.5:
+        return _refine_sparse(tx, ty, norm, config, active)
+    return _refine_dense(tx, ty, norm, config)
+
+
+def _padded(a: np.ndarray, r: int) -> np.ndarray:
+    return cv2.copyMakeBorder(a, r, r, r, r, cv2.BORDER_CONSTANT, value=0)
+
+
+def _refine_dense(tx: np.ndarray, ty: np.ndarray, norm: np.ndarray, config: ETFConfig):
     r = config.radius
     h, w = tx.shape
-    pad = lambda a: cv2.copyMakeBorder(a, r, r, r, r, cv2.BORDER_CONSTANT, value=0)  # noqa: E731
-    ptx, pty = pad(tx), pad(ty)
+    ptx, pty = _padded(tx, r), _padded(ty, r)
     # tanh(η(a − b)) = (A − B) / (1 − A B) with A = tanh(η a), B = tanh(η b): one tanh per pass.
-    pth = pad(np.tanh(config.eta * norm).astype(np.float32))
+    pth = _padded(np.tanh(config.eta * norm).astype(np.float32), r)
     th = pth[r : r + h, r : r + w]
     acc_x = np.zeros_like(tx)
     acc_y = np.zeros_like(ty)
     for dy, dx in _disk_offsets(r):
         sl = (slice(r + dy, r + dy + h), slice(r + dx, r + dx + w))
         sx, sy, st = ptx[sl], pty[sl], pth[sl]
-        dot = tx * sx + ty * sy
-        wm = 1.0 + (st - th) / (1.0 - st * th)
-        weight = wm * dot
+        weight = (1.0 + (st - th) / (1.0 - st * th)) * (tx * sx + ty * sy)
         acc_x += weight * sx
         acc_y += weight * sy
-    length = np.sqrt(acc_x * acc_x + acc_y * acc_y)
+    return _normalised(acc_x, acc_y)
+
+
+def _refine_sparse(tx: np.ndarray, ty: np.ndarray, norm: np.ndarray, config: ETFConfig, active: np.ndarray):
+    r = config.radius
+    width = tx.shape[1] + 2 * r
+    ptx, pty = _padded(tx, r).ravel(), _padded(ty, r).ravel()
+    pth = _padded(np.tanh(config.eta * norm).astype(np.float32), r).ravel()
+    ys, xs = np.nonzero(active)
+    base = (ys + r) * width + (xs + r)
+    cx, cy, ct = ptx[base], pty[base], pth[base]
+    acc_x = np.zeros_like(cx)
+    acc_y = np.zeros_like(cy)
+    for dy, dx in _disk_offsets(r):
+        near = base + (dy * width + dx)
+        sx, sy, st = ptx[near], pty[near], pth[near]
+        weight = (1.0 + (st - ct) / (1.0 - st * ct)) * (cx * sx + cy * sy)
+        acc_x += weight * sx
+        acc_y += weight * sy
+    nx, ny = _normalised(acc_x, acc_y)
+    out_x, out_y = np.zeros_like(tx), np.zeros_like(ty)
+    out_x[ys, xs], out_y[ys, xs] = nx, ny
+    return out_x, out_y
+
+
+def _normalised(vx: np.ndarray, vy: np.ndarray):
+    length = np.sqrt(vx * vx + vy * vy)
     inv = np.where(length > 1e-9, 1.0 / np.maximum(length, 1e-12), 0.0).astype(np.float32)
-    return acc_x * inv, acc_y * inv
+    return vx * inv, vy * inv
 
 
 def _as_unit_float(gray: np.ndarray) -> np.ndarray:

@@ -100,40 +100,52 @@ def fdog_response(img: np.ndarray, flow: TangentField, config: FDoGConfig, strea
         sample = cv2.remap(scaled, xs + np.float32(s) * flow.ty, ys - np.float32(s) * flow.tx,
                            cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
         across += np.float32(k) * sample
-    # Accumulate along the streamline through each pixel, both ways.
+    # Accumulate along the streamline through each pixel, both ways. A pixel without a tangent
+    # has a streamline that stays put, so its response is the DoG value itself.
     if streamline is None:
         streamline = streamline_maps(flow, config)
-    weights, maps = streamline
-    total = np.float32(weights[0]) * across
+    weights, (ys, xs), maps = streamline
+    if len(ys) == 0:
+        return across
+    total = np.float32(weights[0]) * across[ys, xs]
     for wk, (mx, my) in zip(weights[1:], maps):
-        total += np.float32(wk) * cv2.remap(across, mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
-    return total / np.float32(weights[0] + sum(weights[1:]))
+        total += np.float32(wk) * cv2.remap(across, mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)[0]
+    response = across.copy()
+    response[ys, xs] = total / np.float32(sum(weights))
+    return response
 
 
 def streamline_maps(flow: TangentField, config: FDoGConfig):
-    """Sample positions along the flow streamline of every pixel, both directions.
+    """Sample positions along the flow streamline of every pixel that has a tangent, both directions.
 
     Tangents are looked up with nearest-neighbour sampling and flipped whenever they point
-    against the direction travelled so far, so the trace keeps a consistent orientation.
+    against the direction travelled so far, so the trace keeps a consistent orientation;
+    where the trace meets a pixel without a tangent it goes straight on.
 
     Returns
     -------
-    (weights, maps)
+    (weights, (ys, xs), maps)
         ``weights[0]`` is the Gaussian weight of the pixel itself, then one weight per entry of
-        ``maps``, a list of ``(map_x, map_y)`` float32 arrays for :func:`cv2.remap`.
+        ``maps``; ``ys, xs`` are the rows and columns of the traced pixels, and ``maps`` a list of
+        ``(map_x, map_y)`` float32 arrays of shape ``(1, len(ys))`` for :func:`cv2.remap`.
     """
     h, w = flow.tx.shape
     steps = max(1, int(math.ceil(3.0 * config.sigma_m / config.step)))
-    xs, ys = np.meshgrid(np.arange(w, dtype=np.float32), np.arange(h, dtype=np.float32))
+    ys, xs = np.nonzero((flow.tx != 0) | (flow.ty != 0))
+    if len(ys) == 0:
+        return [1.0], (ys, xs), []
     field_xy = np.dstack([flow.tx, flow.ty]).astype(np.float32)
+    start_x = xs.astype(np.float32)[None, :]
+    start_y = ys.astype(np.float32)[None, :]
     weights = [1.0]
     maps = []
     for sign in (1.0, -1.0):
-        px, py = xs.copy(), ys.copy()
-        dx, dy = sign * flow.tx, sign * flow.ty
+        px, py = start_x, start_y
+        dx = np.float32(sign) * flow.tx[ys, xs][None, :]
+        dy = np.float32(sign) * flow.ty[ys, xs][None, :]
         for k in range(1, steps + 1):
-            px = np.clip(px + config.step * dx, 0, w - 1)
-            py = np.clip(py + config.step * dy, 0, h - 1)
+            px = np.clip(px + np.float32(config.step) * dx, 0, w - 1)
+            py = np.clip(py + np.float32(config.step) * dy, 0, h - 1)
             maps.append((px, py))
             weights.append(math.exp(-0.5 * (k * config.step / config.sigma_m) ** 2))
             if k == steps:
@@ -144,7 +156,7 @@ def streamline_maps(flow: TangentField, config: FDoGConfig):
             nx, ny = nx * flip, ny * flip
             keep = (nx == 0) & (ny == 0)
             dx, dy = np.where(keep, dx, nx), np.where(keep, dy, ny)
-    return weights, maps
+    return weights, (ys, xs), maps
 
 
 def fdog_with_flow(img: np.ndarray, flow: TangentField, config: FDoGConfig) -> np.ndarray:
