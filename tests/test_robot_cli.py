@@ -37,9 +37,9 @@ def test_run_sim_writes_job_and_previews(tmp_path, plan_dir) -> None:
     assert "done: 40 of 40 strokes" in result.stdout and "estimated" in result.stdout
     job = json.loads((out / "job.json").read_text())
     assert job["status"] == "done" and job["strokes_done"] == 40
-    gif = Image.open(out / "preview.gif")
+    gif = Image.open(out / "drawing.gif")
     assert gif.n_frames > 10
-    final = np.asarray(Image.open(out / "preview.png").convert("L"))
+    final = np.asarray(Image.open(out / "drawing.png").convert("L"))
     assert (final < 100).mean() > 0.005  # ink on the page
 
 

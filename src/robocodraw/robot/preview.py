@@ -58,7 +58,7 @@ def render_preview(
     already_drawn: list[np.ndarray] | None = None,
     settings: PreviewSettings | None = None,
 ) -> list[Path]:
-    """Write ``preview.gif`` (and ``preview.mp4`` when possible) and ``preview.png``.
+    """Write ``drawing.gif`` (and ``drawing.mp4`` when possible) and ``drawing.png``.
 
     Parameters
     ----------
@@ -109,14 +109,14 @@ def render_preview(
             frames.append(frame)
     else:
         frames.append(base.copy())
-    written = [out_dir / "preview.png", out_dir / "preview.gif"]
+    written = [out_dir / "drawing.png", out_dir / "drawing.gif"]
     final = base.copy()
     final.save(written[0])
     frames.append(final)
     duration = int(round(1000 / settings.fps))
     palette = [f.convert("P", palette=Image.Palette.ADAPTIVE, colors=32) for f in frames]
     palette[0].save(written[1], save_all=True, append_images=palette[1:], duration=[duration] * (len(palette) - 1) + [2000], loop=0)
-    mp4 = _write_mp4(frames, out_dir / "preview.mp4", settings.fps)
+    mp4 = _write_mp4(frames, out_dir / "drawing.mp4", settings.fps)
     return written + ([mp4] if mp4 else [])
 
 
