@@ -51,6 +51,9 @@ def _register() -> None:
 
     cli.add_command(plan)
     cli.add_command(gtsp)
+    from robocodraw.cli.draw import draw
+
+    cli.add_command(draw)
 
 
 _register()

@@ -1,0 +1,65 @@
+"""``robocodraw draw PHOTO --out DIR``: the main job, photo to drawing."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import click
+
+from robocodraw.cli.output import info
+from robocodraw.errors import RobocodrawError
+
+ROBOT_HELP = "sim (simulated, default), urscript:FILE (write a URScript program) or ur:IP (a real UR robot over RTDE)."
+
+
+@click.command()
+@click.argument("photo", required=False, type=click.Path(path_type=Path))
+@click.option("--out", "out_dir", required=True, type=click.Path(path_type=Path), help="Run folder for every intermediate and the result.")
+@click.option("--robot", "robot", default="sim", show_default=True, help=ROBOT_HELP)
+@click.option("--solver", default=None, help="Path planner (see 'robocodraw plan --help'); default: the best.")
+@click.option("--shading/--no-shading", default=False, show_default=True, help="Hatch dark filled regions (hair).")
+@click.option("--no-align", is_flag=True, help="Use the whole photo instead of detecting and aligning the face.")
+@click.option("--camera", type=int, default=None, help="Take the photo from webcam N (with a countdown) instead of a file.")
+@click.option("--seed", type=int, default=0, show_default=True, help="Planner seed.")
+@click.option("--time-limit", type=float, default=None, help="Planner time limit in seconds.")
+@click.option("--board", "board_file", type=click.Path(path_type=Path), default=None, help="Board TOML file (default: built-in board).")
+@click.option("--speed", type=float, default=0.0, show_default=True, help="Simulator speed: 1 real time, 0 as fast as possible.")
+@click.option("--model", type=click.Path(path_type=Path), default=None, help="AvatarGAN model folder (default: the shipped model).")
+@click.option("--resume", is_flag=True, help="Continue an interrupted run in DIR: finished stages and strokes are kept.")
+@click.option("--yes", is_flag=True, help="Do not ask before a real robot moves.")
+def draw(photo: Path | None, out_dir: Path, robot: str, solver: str | None, shading: bool, no_align: bool, camera: int | None,
+         seed: int, time_limit: float | None, board_file: Path | None, speed: float, model: Path | None, resume: bool,
+         yes: bool) -> None:
+    """Photo -> aligned face -> avatar -> contours -> strokes -> plan -> drawing.
+
+    Writes into DIR: photo.png, face.png, avatar.png, contours.png, strokes.json, sketch.svg,
+    preview.png, plan.json, plan.svg, program.urscript, job.json, drawing.gif/.png (simulator),
+    report.png (the whole pipeline in one picture) and summary.json (time of each stage, strokes,
+    lifts, estimated drawing time for greedy and for the chosen solver).
+    """
+    from robocodraw.pipeline.draw import DrawConfig, draw_photo
+
+    start = time.perf_counter()
+    if (photo is None) == (camera is None):
+        raise RobocodrawError("give either a PHOTO file or --camera N")
+    if solver is not None:
+        from robocodraw.planning import Solver
+
+        valid = [s.value for s in Solver]
+        if solver not in valid:
+            raise RobocodrawError(f"unknown solver '{solver}': use one of {', '.join(valid)}")
+    if camera is not None:
+        from robocodraw.pipeline.camera import capture_photo
+
+        image = capture_photo(camera, say=info)
+    else:
+        from robocodraw.images import load_rgb
+
+        image = load_rgb(photo)
+    config = DrawConfig(robot=robot, solver=solver, shading=shading, align=not no_align, seed=seed, time_limit=time_limit,
+                        board=board_file, speed=speed, yes=yes, model=model)
+    result = draw_photo(image, out_dir, config, resume=resume, say=info)
+    summary = result.summary
+    info(f"done in {time.perf_counter() - start:.1f} s ({summary['compute_s']:.2f} s of computation): "
+         f"see {out_dir / 'report.png'} and {out_dir / 'summary.json'}")

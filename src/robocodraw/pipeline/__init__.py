@@ -1,0 +1,1 @@
+"""End to end: photo -> aligned face -> avatar -> contours -> strokes -> plan -> drawing."""

@@ -1,0 +1,263 @@
+"""``robocodraw draw``: every stage from a photo to a drawn (or simulated) avatar.
+
+Each stage writes its output into the run folder before the next starts, and
+``summary.json`` records what is finished, so an interrupted run resumes where it stopped
+(``resume=True``) without redoing finished stages or redrawing finished strokes.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from robocodraw.drawing import Drawing
+from robocodraw.errors import RobocodrawError
+from robocodraw.files import read_json, write_json
+
+SUMMARY = "summary.json"
+#: Stages in order; each name is also the key of its seconds in ``summary.json``.
+STAGES = ("align", "avatar", "contours", "strokes", "plan", "program", "robot", "report")
+
+
+@dataclass(frozen=True)
+class DrawConfig:
+    """Options of one ``robocodraw draw`` run.
+
+    Attributes
+    ----------
+    robot : str
+        Backend: ``sim``, ``urscript:FILE`` or ``ur:IP``.
+    solver : str
+        Planning solver (a :class:`robocodraw.planning.Solver` value); None for the default.
+    shading : bool
+        Hatch dark regions (hair).
+    align : bool
+        Detect and align the face; False uses the whole photo (``--no-align``).
+    seed : int
+        Planner seed.
+    time_limit : float or None
+        Planner time limit in seconds.
+    board : Path or None
+        Board TOML file (None: the built-in board).
+    speed : float
+        Simulator speed (1 real time, 0 as fast as possible).
+    yes : bool
+        Do not ask before a real robot moves.
+    model : Path or None
+        AvatarGAN model folder (None: the shipped model).
+    """
+
+    robot: str = "sim"
+    solver: str | None = None
+    shading: bool = False
+    align: bool = True
+    seed: int = 0
+    time_limit: float | None = None
+    board: Path | None = None
+    speed: float = 0.0
+    yes: bool = False
+    model: Path | None = None
+
+
+@dataclass
+class DrawResult:
+    """What a run produced: its folder and the summary written there."""
+
+    out_dir: Path
+    summary: dict[str, Any] = field(default_factory=dict)
+
+
+def photo_digest(image: np.ndarray) -> str:
+    """SHA-256 of the pixels, to tell on resume that the photo is still the same."""
+    return hashlib.sha256(np.ascontiguousarray(image).tobytes()).hexdigest()[:16]
+
+
+def _load_summary(out_dir: Path, digest: str, resume: bool) -> dict[str, Any]:
+    path = out_dir / SUMMARY
+    if not resume or not path.exists():
+        return {"photo_sha256": digest, "finished": [], "seconds": {}}
+    summary = read_json(path, "run summary")
+    if not isinstance(summary, dict) or summary.get("photo_sha256") != digest:
+        raise RobocodrawError(f"{out_dir} holds a run of another photo: choose another --out or drop --resume")
+    summary.setdefault("finished", [])
+    summary.setdefault("seconds", {})
+    return summary
+
+
+def draw_photo(
+    photo: np.ndarray,
+    out_dir: str | Path,
+    config: DrawConfig = DrawConfig(),
+    resume: bool = False,
+    say: Callable[[str], None] = lambda _: None,
+    execute: Callable[..., None] | None = None,
+) -> DrawResult:
+    """Photo to drawing: align, avatar, contours, strokes, plan, robot program, drawing, report.
+
+    Parameters
+    ----------
+    photo : ndarray of uint8, (H, W, 3) RGB or (H, W) gray
+        The photo.
+    out_dir : path-like
+        Run folder; every intermediate is written there.
+    config : DrawConfig
+    resume : bool
+        Reuse the finished stages recorded in ``out_dir/summary.json`` and continue an
+        interrupted drawing from its first unfinished stroke.
+    say : callable
+        Receives one line per finished stage.
+    execute : callable, optional
+        ``execute(job, spec, speed, yes, preview)`` runs the robot job (default:
+        :func:`robocodraw.cli.robot.execute_job`, with the progress bar and confirmation).
+
+    Returns
+    -------
+    DrawResult
+
+    Raises
+    ------
+    RobocodrawError
+        Whatever a stage refuses (no face, no strokes, a plan off the board, ...).
+    """
+    out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise RobocodrawError(f"--out {out} is a file, expected a folder")
+    out.mkdir(parents=True, exist_ok=True)
+    summary = _load_summary(out, photo_digest(photo), resume)
+    summary["config"] = {k: (str(v) if isinstance(v, Path) else v) for k, v in config.__dict__.items()}
+    seconds: dict[str, float] = summary["seconds"]
+    finished: list[str] = summary["finished"]
+
+    def done(stage: str, elapsed: float, line: str) -> None:
+        seconds[stage] = round(elapsed, 4)
+        if stage not in finished:
+            finished.append(stage)
+        write_json(out / SUMMARY, summary)
+        say(f"{stage:9s} {seconds[stage]:6.2f} s  {line}")
+
+    from robocodraw.images import load_gray, save_gray
+
+    # 1. aligned face
+    if "align" in finished and (out / "face.png").exists():
+        face = load_gray(out / "face.png")
+    else:
+        start = time.perf_counter()
+        from PIL import Image
+
+        Image.fromarray(photo).save(out / "photo.png")
+        from robocodraw.style import align_face, prepare_unaligned
+
+        face = align_face(photo).image if config.align else prepare_unaligned(photo)
+        save_gray(out / "face.png", face)
+        done("align", time.perf_counter() - start, "face.png" + ("" if config.align else " (whole photo, --no-align)"))
+
+    # 2. avatar
+    if "avatar" in finished and (out / "avatar.png").exists():
+        avatar = load_gray(out / "avatar.png")
+    else:
+        start = time.perf_counter()
+        from robocodraw.style import load_default_model, load_generator, photo_to_avatar
+
+        model = load_generator(config.model) if config.model else load_default_model()
+        avatar = photo_to_avatar(face, model)
+        save_gray(out / "avatar.png", avatar)
+        done("avatar", time.perf_counter() - start, "avatar.png")
+
+    # 3-4. contours and strokes
+    if "strokes" in finished and (out / "strokes.json").exists():
+        drawing = Drawing.load(out / "strokes.json")
+    else:
+        from robocodraw.cli.sketch import sketch_image, write_sketch_outputs
+
+        start = time.perf_counter()
+        timings: dict[str, float] = {}
+        lines, drawing = sketch_image(avatar, "fdog", config.shading, source="the avatar", timings=timings)
+        write_sketch_outputs(out, avatar, lines, drawing)
+        summary["strokes"] = len(drawing)
+        done("contours", timings["contours"], f"{int(lines.sum())} line pixels -> contours.png")
+        done("strokes", time.perf_counter() - start - timings["contours"],
+             f"{len(drawing)} strokes -> strokes.json, sketch.svg, preview.png")
+
+    # 5. plan (and greedy, for comparison)
+    from robocodraw.planning import DEFAULT_SOLVER, PlanConfig, Solver, load_plan, plan_drawing, save_plan
+
+    if "plan" in finished and (out / "plan.json").exists():
+        plan = load_plan(out / "plan.json")
+    else:
+        start = time.perf_counter()
+        solver = Solver(config.solver) if config.solver else DEFAULT_SOLVER
+        plan_config = PlanConfig(seed=config.seed, time_limit=config.time_limit)
+        plan = plan_drawing(drawing, solver, plan_config)
+        save_plan(plan, out)
+        greedy = plan_drawing(drawing, Solver.GREEDY, plan_config)
+        save_plan(greedy, out / "greedy")
+        summary["plan"] = {"solver": plan.solver, "cost": plan.cost, "lifts": plan.lifts, "travel_px": plan.travel_px}
+        summary["greedy"] = {"cost": greedy.cost, "lifts": greedy.lifts, "travel_px": greedy.travel_px}
+        done("plan", time.perf_counter() - start, f"{plan.solver}: cost {plan.cost:.0f} px, {plan.lifts} lifts (greedy {greedy.cost:.0f}) -> plan.json, plan.svg")
+
+    # 6. robot program and time estimates
+    from robocodraw.robot import build_program, check_program, estimate_time, load_board
+    from robocodraw.robot.plan import load_plan as load_plan_strokes
+    from robocodraw.robot.urscript import write_urscript
+
+    board = load_board(config.board)
+    if "program" not in finished:
+        start = time.perf_counter()
+        program = build_program(load_plan_strokes(out / "plan.json"), board)
+        check_program(program)
+        estimate = estimate_time(program, board.motion)
+        write_urscript(program, out / "program.urscript", estimate.total_s)
+        greedy_estimate = estimate_time(build_program(load_plan_strokes(out / "greedy" / "plan.json"), board), board.motion)
+        summary["estimated_drawing_s"] = {"chosen": round(estimate.total_s, 2), "greedy": round(greedy_estimate.total_s, 2)}
+        done("program", time.perf_counter() - start, f"program.urscript; estimated drawing {estimate.total_s:.1f} s (greedy {greedy_estimate.total_s:.1f} s)")
+
+    # 7. drawing on the robot (simulated by default)
+    if "robot" not in finished:
+        from robocodraw.robot.job import load_job, new_job
+
+        if execute is None:
+            from robocodraw.cli.robot import execute_job as execute
+        start = time.perf_counter()
+        job_file = out / "job.json"
+        job = load_job(out) if resume and job_file.exists() else new_job(out, load_plan_strokes(out / "plan.json"), board, config.robot)
+        execute(job, config.robot, config.speed, config.yes, True)
+        done("robot", time.perf_counter() - start, f"{config.robot}: job.json" + (", drawing.gif, drawing.png" if config.robot == "sim" else ""))
+
+    # 8. report picture
+    start = time.perf_counter()
+    write_report(out, summary)
+    done("report", time.perf_counter() - start, "report.png")
+    summary["compute_s"] = round(sum(v for k, v in seconds.items() if k not in ("robot", "report")), 3)
+    write_json(out / SUMMARY, summary)
+    return DrawResult(out, summary)
+
+
+def write_report(out: Path, summary: dict[str, Any]) -> Path:
+    """Compose ``report.png`` from the images that the stages wrote into ``out``."""
+    from robocodraw.images import load_gray, load_rgb
+    from robocodraw.pipeline.report import compose_report
+
+    panels = []
+    for label, name, loader in (
+        ("photo", "photo.png", load_rgb),
+        ("aligned face", "face.png", load_gray),
+        ("avatar (AvatarGAN)", "avatar.png", load_gray),
+        ("contours (FDoG)", "contours.png", load_gray),
+        ("strokes", "preview.png", load_rgb),
+        ("drawing", "drawing.png", load_rgb),
+    ):
+        if (out / name).exists():
+            panels.append((label, loader(out / name)))
+    estimate = summary.get("estimated_drawing_s", {})
+    footer = (
+        f"{summary.get('strokes', '?')} strokes, {summary.get('plan', {}).get('lifts', '?')} pen lifts; "
+        f"estimated drawing {estimate.get('chosen', '?')} s ({summary.get('plan', {}).get('solver', '?')}) "
+        f"vs {estimate.get('greedy', '?')} s (greedy)"
+    )
+    return compose_report(panels, out / "report.png", footer)
