@@ -12,6 +12,8 @@ import tempfile
 import time
 from pathlib import Path
 
+import numpy as np
+
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "tests"))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -21,7 +23,7 @@ from avatar_fixtures import render_avatar  # noqa: E402
 
 from robocodraw.cli.sketch import sketch_image  # noqa: E402
 from robocodraw.contours import fdog, xdog  # noqa: E402
-from robocodraw.strokes import clean_lines, coverage, extract_strokes  # noqa: E402
+from robocodraw.strokes import coverage, extract_strokes  # noqa: E402
 
 EXAMPLE = ROOT / "src" / "robocodraw" / "data" / "examples" / "avatar.png"
 SEEDS = range(12)
@@ -53,10 +55,13 @@ def cold_sketch(repeats: int = 3) -> float:
 def main() -> None:
     header = machine()
     small, large = render_avatar(0, 256), render_avatar(0, 512)
+    rng = np.random.default_rng(0)
+    noisy = np.clip(small + rng.normal(0, 4, small.shape), 0, 255).astype(np.uint8)
     lines = fdog(small)
     rows = [
         ("FDoG 256² (3 ETF passes μ = 5, 2 iterations)", median_time(lambda: fdog(small), 7), 0.15),
         ("FDoG 512²", median_time(lambda: fdog(large), 3), 0.8),
+        ("FDoG 256², noisy copy (every pixel has a tangent: no sparse speed-up)", median_time(lambda: fdog(noisy), 3), None),
         ("XDoG 256²", median_time(lambda: xdog(small), 21), None),
         ("stroke extraction 256² (clean → strokes)", median_time(lambda: extract_strokes(lines), 11), 0.05),
         ("whole `robocodraw sketch` process, cold", cold_sketch(), 3.0),

@@ -112,12 +112,14 @@ def write_sketch_outputs(out_dir, gray, lines, drawing) -> dict[str, Path]:
 @click.option("--min-length", type=float, default=3.0, show_default=True, help="Drop strokes shorter than this (px).")
 @click.option("--spur-length", type=int, default=2, show_default=True, help="Prune side branches shorter than this (px).")
 @click.option("--join-distance", type=float, default=1.5, show_default=True, help="Join stroke ends this close (px).")
+@click.option("--smooth", "smoothing", type=float, default=0.0, show_default=True,
+              help="Smooth the pixel staircase of each stroke (Gaussian σ in points; 0 = follow every pixel).")
 @click.option("--simplify", "simplify_tolerance", type=float, default=0.25, show_default=True,
               help="Ramer-Douglas-Peucker tolerance (px); 0 keeps every pixel.")
 def sketch(image: Path, out_dir: Path, edges: str, shading: bool, sigma_c: float, sigma_m: float, rho: float,
            tau: float, iterations: int, etf_radius: int, etf_passes: int, xdog_epsilon: float, hatch_spacing: float,
            hatch_threshold: float, min_length: float, spur_length: int, join_distance: float,
-           simplify_tolerance: float) -> None:
+           smoothing: float, simplify_tolerance: float) -> None:
     """Trace IMAGE into contours and ordered strokes.
 
     Writes DIR/contours.png (binary line image), DIR/strokes.json (polylines in pixels),
@@ -134,7 +136,7 @@ def sketch(image: Path, out_dir: Path, edges: str, shading: bool, sigma_c: float
     xdog_config = XDoGConfig(epsilon=xdog_epsilon)
     hatch_config = HatchConfig(spacing=hatch_spacing, dark_threshold=hatch_threshold)
     stroke_config = StrokeConfig(min_length=min_length, spur_length=spur_length, join_distance=join_distance,
-                                 simplify_tolerance=simplify_tolerance)
+                                 smoothing=smoothing, simplify_tolerance=simplify_tolerance)
     gray = load_gray(image)
     debug(f"loaded {image}: {gray.shape[1]}x{gray.shape[0]} in {time.perf_counter() - start:.2f} s")
     timings: dict[str, float] = {}

@@ -64,8 +64,8 @@ class StrokeConfig:
     def __post_init__(self) -> None:
         if min(self.speck_area, self.hole_area, self.blob_width, self.spur_length, self.junction_merge, self.extend_length) < 0:
             raise RobocodrawError("stroke extraction sizes must be >= 0")
-        if self.join_distance < 0 or self.min_length < 0 or self.simplify_tolerance < 0 or self.tangent_length < 1:
-            raise RobocodrawError("join_distance, min_length, simplify_tolerance must be >= 0 and tangent_length >= 1")
+        if min(self.join_distance, self.min_length, self.simplify_tolerance, self.smoothing) < 0 or self.tangent_length < 1:
+            raise RobocodrawError("join_distance, min_length, smoothing, simplify_tolerance must be >= 0 and tangent_length >= 1")
 
 
 def thin(mask: np.ndarray) -> np.ndarray:
