@@ -184,3 +184,15 @@ def test_fdog_on_avatars_gives_clean_contours():
 
         grad = np.hypot(cv2.Sobel(gray.astype(np.float32), -1, 1, 0), cv2.Sobel(gray.astype(np.float32), -1, 0, 1))
         assert _near(lines, grad > 40, 3.0) > 0.97
+
+
+def test_fdog_on_a_noisy_image_where_every_pixel_has_a_tangent():
+    rng = np.random.default_rng(0)
+    img = _ink_image(SHAPES["spiral"]).astype(np.float64)
+    img = np.clip(0.6 * img + 50 + rng.normal(0, 6, img.shape), 0, 255).astype(np.uint8)
+    flow = edge_tangent_flow(img)
+    assert np.mean((flow.tx != 0) | (flow.ty != 0)) > 0.9  # more traced pixels than one remap row holds
+    lines = fdog(img)
+    ink = draw(SHAPES["spiral"], 2)
+    assert _near(ink, lines, 1.5) > 0.95
+    assert _near(lines, ink, 2.0) > 0.9

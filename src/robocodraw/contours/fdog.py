@@ -109,7 +109,8 @@ def fdog_response(img: np.ndarray, flow: TangentField, config: FDoGConfig, strea
         return across
     total = np.float32(weights[0]) * across[ys, xs]
     for wk, (mx, my) in zip(weights[1:], maps):
-        total += np.float32(wk) * cv2.remap(across, mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)[0]
+        sampled = cv2.remap(across, mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+        total += np.float32(wk) * sampled.ravel()[: len(ys)]
     response = across.copy()
     response[ys, xs] = total / np.float32(sum(weights))
     return response
@@ -127,7 +128,8 @@ def streamline_maps(flow: TangentField, config: FDoGConfig):
     (weights, (ys, xs), maps)
         ``weights[0]`` is the Gaussian weight of the pixel itself, then one weight per entry of
         ``maps``; ``ys, xs`` are the rows and columns of the traced pixels, and ``maps`` a list of
-        ``(map_x, map_y)`` float32 arrays of shape ``(1, len(ys))`` for :func:`cv2.remap`.
+        ``(map_x, map_y)`` float32 blocks for :func:`cv2.remap` whose first ``len(ys)`` entries
+        (in reading order) belong to those pixels.
     """
     h, w = flow.tx.shape
     steps = max(1, int(math.ceil(3.0 * config.sigma_m / config.step)))
@@ -135,14 +137,14 @@ def streamline_maps(flow: TangentField, config: FDoGConfig):
     if len(ys) == 0:
         return [1.0], (ys, xs), []
     field_xy = np.dstack([flow.tx, flow.ty]).astype(np.float32)
-    start_x = xs.astype(np.float32)[None, :]
-    start_y = ys.astype(np.float32)[None, :]
+    # cv2.remap wants maps under 32767 columns: lay the traced pixels out as a block.
+    start_x, start_y = _as_block(xs.astype(np.float32)), _as_block(ys.astype(np.float32))
+    tan_x, tan_y = _as_block(flow.tx[ys, xs]), _as_block(flow.ty[ys, xs])
     weights = [1.0]
     maps = []
     for sign in (1.0, -1.0):
         px, py = start_x, start_y
-        dx = np.float32(sign) * flow.tx[ys, xs][None, :]
-        dy = np.float32(sign) * flow.ty[ys, xs][None, :]
+        dx, dy = np.float32(sign) * tan_x, np.float32(sign) * tan_y
         for k in range(1, steps + 1):
             px = np.clip(px + np.float32(config.step) * dx, 0, w - 1)
             py = np.clip(py + np.float32(config.step) * dy, 0, h - 1)
@@ -157,6 +159,19 @@ def streamline_maps(flow: TangentField, config: FDoGConfig):
             keep = (nx == 0) & (ny == 0)
             dx, dy = np.where(keep, dx, nx), np.where(keep, dy, ny)
     return weights, (ys, xs), maps
+
+
+_BLOCK_COLUMNS = 4096
+
+
+def _as_block(values: np.ndarray) -> np.ndarray:
+    """A 1-D array as a float32 ``(rows, ≤ 4096)`` block, zero-padded at the end."""
+    n = len(values)
+    cols = min(_BLOCK_COLUMNS, max(n, 1))
+    rows = -(-n // cols)
+    block = np.zeros(rows * cols, np.float32)
+    block[:n] = values
+    return block.reshape(rows, cols)
 
 
 def fdog_with_flow(img: np.ndarray, flow: TangentField, config: FDoGConfig) -> np.ndarray:
