@@ -298,10 +298,15 @@ def _join_touching_ends(branches: list[Branch], links: dict, distance: float) ->
                 points.append(branch.points[0] if side == 0 else branch.points[-1])
     if len(slots) < 2:
         return
+    from scipy.spatial import cKDTree
+
     pts = np.asarray(points)
-    gap = np.sqrt(((pts[:, None, :] - pts[None, :, :]) ** 2).sum(axis=2))
-    a_idx, b_idx = np.nonzero(np.triu(gap <= distance, k=1))
-    for k in np.argsort(gap[a_idx, b_idx], kind="stable"):
+    pairs = cKDTree(pts).query_pairs(distance + 1e-9, output_type="ndarray")
+    if len(pairs) == 0:
+        return
+    a_idx, b_idx = pairs[:, 0], pairs[:, 1]
+    gaps = np.hypot(*(pts[a_idx] - pts[b_idx]).T)
+    for k in np.lexsort((b_idx, a_idx, gaps)):
         a, b = slots[a_idx[k]], slots[b_idx[k]]
         if a in links or b in links:
             continue
