@@ -100,40 +100,55 @@ def _padded(a: np.ndarray, r: int) -> np.ndarray:
     return cv2.copyMakeBorder(a, r, r, r, r, cv2.BORDER_CONSTANT, value=0)
 
 
+# The magnitude weight w_m = (1 + tanh(η(ĝ(y) − ĝ(x)))) / 2 equals E(y) / (E(x) + E(y)) with
+# E = exp(2η ĝ): one exponential per pass and one division per neighbour. Together with
+# φ w_d t(y) = (t(x)·t(y)) t(y), a pair of pixels x, y shares q = (t(x)·t(y)) / (E(x) + E(y)):
+# x receives q E(y) t(y) and y receives q E(x) t(x).
+
+
 def _refine_dense(tx: np.ndarray, ty: np.ndarray, norm: np.ndarray, config: ETFConfig):
+    """Every pixel: each pair of neighbours is visited once (half the disk) and feeds both."""
     r = config.radius
     h, w = tx.shape
-    ptx, pty = _padded(tx, r), _padded(ty, r)
-    # tanh(η(a − b)) = (A − B) / (1 − A B) with A = tanh(η a), B = tanh(η b): one tanh per pass.
-    pth = _padded(np.tanh(config.eta * norm).astype(np.float32), r)
-    th = pth[r : r + h, r : r + w]
-    acc_x = np.zeros_like(tx)
-    acc_y = np.zeros_like(ty)
+    energy = np.exp(np.float32(2.0 * config.eta) * norm).astype(np.float32)
+    ux, uy = energy * tx, energy * ty
+    ptx, pty, pe = _padded(tx, r), _padded(ty, r), _padded(energy, r)
+    pux, puy = _padded(ux, r), _padded(uy, r)
+    acc_x = np.zeros_like(ptx)
+    acc_y = np.zeros_like(pty)
+    centre = (slice(r, r + h), slice(r, r + w))
+    acc_x[centre] += 0.5 * tx  # the pixel itself: q E t = t / 2
+    acc_y[centre] += 0.5 * ty
     for dy, dx in _disk_offsets(r):
+        if (dy, dx) <= (0, 0):  # visit each pair once: (dy, dx) > (0, 0) in lexicographic order
+            continue
         sl = (slice(r + dy, r + dy + h), slice(r + dx, r + dx + w))
-        sx, sy, st = ptx[sl], pty[sl], pth[sl]
-        weight = (1.0 + (st - th) / (1.0 - st * th)) * (tx * sx + ty * sy)
-        acc_x += weight * sx
-        acc_y += weight * sy
-    return _normalised(acc_x, acc_y)
+        sx, sy = ptx[sl], pty[sl]
+        q = (tx * sx + ty * sy) / (energy + pe[sl])
+        acc_x[centre] += q * pux[sl]
+        acc_y[centre] += q * puy[sl]
+        acc_x[sl] += q * ux
+        acc_y[sl] += q * uy
+    return _normalised(acc_x[centre], acc_y[centre])
 
 
 def _refine_sparse(tx: np.ndarray, ty: np.ndarray, norm: np.ndarray, config: ETFConfig, active: np.ndarray):
+    """Only pixels with a tangent, each gathering from its whole disk."""
     r = config.radius
     width = tx.shape[1] + 2 * r
-    ptx, pty = _padded(tx, r).ravel(), _padded(ty, r).ravel()
-    pth = _padded(np.tanh(config.eta * norm).astype(np.float32), r).ravel()
+    energy = np.exp(np.float32(2.0 * config.eta) * norm).astype(np.float32)
+    ptx, pty, pe = _padded(tx, r).ravel(), _padded(ty, r).ravel(), _padded(energy, r).ravel()
+    pux, puy = ptx * pe, pty * pe
     ys, xs = np.nonzero(active)
     base = (ys + r) * width + (xs + r)
-    cx, cy, ct = ptx[base], pty[base], pth[base]
+    cx, cy, ce = ptx[base], pty[base], pe[base]
     acc_x = np.zeros_like(cx)
     acc_y = np.zeros_like(cy)
     for dy, dx in _disk_offsets(r):
         near = base + (dy * width + dx)
-        sx, sy, st = ptx[near], pty[near], pth[near]
-        weight = (1.0 + (st - ct) / (1.0 - st * ct)) * (cx * sx + cy * sy)
-        acc_x += weight * sx
-        acc_y += weight * sy
+        q = (cx * ptx[near] + cy * pty[near]) / (ce + pe[near])
+        acc_x += q * pux[near]
+        acc_y += q * puy[near]
     nx, ny = _normalised(acc_x, acc_y)
     out_x, out_y = np.zeros_like(tx), np.zeros_like(ty)
     out_x[ys, xs], out_y[ys, xs] = nx, ny
