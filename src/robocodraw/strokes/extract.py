@@ -31,7 +31,8 @@ class StrokeConfig:
     junction_merge : int
         Junctions joined by a chain of at most this many pixels count as one junction.
     extend_length : int
-        Free line ends are re-extended along their direction over ink by at most this many pixels.
+        Free line ends are re-extended over ink by at most this many pixels, stepping to the
+        ink neighbour most straight ahead (thinning and pruning leave ends short of the ink).
     join_distance : float
         Free stroke ends at most this far apart (px) are joined into one stroke.
     tangent_length : int
@@ -135,9 +136,9 @@ def smooth_polyline(points: np.ndarray, sigma: float) -> np.ndarray:
     closed = n > 3 and np.allclose(points[0], points[-1])
     if closed:
         ring = points[:-1]
-        padded = np.concatenate([ring[-half:], ring, ring[:half]]) if len(ring) > half else np.concatenate([ring] * 3)
         if len(ring) <= half:
             return points
+        padded = np.concatenate([ring[-half:], ring, ring[:half]])
         out = np.column_stack([np.convolve(padded[:, k], kernel, mode="valid") for k in (0, 1)])
         return np.vstack([out, out[:1]])
     # Reflect about the end points (odd reflection) so the ends stay fixed and straight.
@@ -216,7 +217,7 @@ _STEPS = [(-1, -1), (0, -1), (1, -1), (-1, 0), (1, 0), (-1, 1), (0, 1), (1, 1)]
 
 
 def _extend_free_ends(branch: Branch, ink: np.ndarray, config: StrokeConfig) -> None:
-    """Grow free ends (``-1``) straight on while the line image still has ink there."""
+    """Grow free ends (``-1``) over the ink ahead of them, at most ``extend_length`` pixels."""
     if branch.closed or branch.n_pixels < 3 or config.extend_length <= 0:
         return
     h, w = ink.shape
