@@ -100,6 +100,7 @@ def test_training_losses_finite_checkpoint_roundtrip_and_resume(tiny_data, tmp_p
         if done == 3:
             raise KeyboardInterrupt
 
+    shutil.copytree(tmp_path / "a/cache", tmp_path / "b/cache")  # the same aligned photos, aligned once
     with pytest.raises(KeyboardInterrupt):
         train(config, faces, avatars, tmp_path / "b", progress=interrupt, log=lambda _: None)
     assert json.loads((tmp_path / "b/checkpoint.json").read_text())["step"] == 2

@@ -9,12 +9,12 @@ from pathlib import Path
 import cv2
 import numpy as np
 import torch
-import torch.nn.functional as nnf
 
 from robocodraw.errors import RobocodrawError
 from robocodraw.style.align import AlignConfig, facial_crop
 from robocodraw.style.data import align_photos, image_grid, list_images, person_id
 from robocodraw.style.inference import AvatarModel, photo_to_avatar
+from robocodraw.style.train import to_tensor
 
 
 @dataclass(frozen=True)
@@ -49,13 +49,6 @@ class Likeness:
     mean_rank: float
 
 
-def _tensor(frames: np.ndarray, size: int) -> torch.Tensor:
-    x = torch.from_numpy(np.ascontiguousarray(frames)).float().div_(127.5).sub_(1.0).unsqueeze(1)
-    if x.shape[-1] != size:
-        x = nnf.interpolate(x, size=(size, size), mode="bilinear", align_corners=False, antialias=True)
-    return x
-
-
 @torch.inference_mode()
 def _cycle_l1(first: torch.nn.Module, second: torch.nn.Module, images: torch.Tensor, batch: int = 8) -> float:
     total = 0.0
@@ -78,10 +71,10 @@ def cycle_losses(g_xy: AvatarModel, g_yx: AvatarModel, photos: np.ndarray, avata
     size = g_xy.size
     a, b = g_xy.generator, g_yx.generator
     return CycleLosses(
-        face=_cycle_l1(a, b, _tensor(photos, size)),
-        avatar=_cycle_l1(b, a, _tensor(avatars, size)),
-        real_facial_area=_cycle_l1(a, b, _tensor(facial_crop(photos), size)),
-        avatar_facial_area=_cycle_l1(b, a, _tensor(facial_crop(avatars), size)),
+        face=_cycle_l1(a, b, to_tensor(photos, size)),
+        avatar=_cycle_l1(b, a, to_tensor(avatars, size)),
+        real_facial_area=_cycle_l1(a, b, to_tensor(facial_crop(photos), size)),
+        avatar_facial_area=_cycle_l1(b, a, to_tensor(facial_crop(avatars), size)),
     )
 
 

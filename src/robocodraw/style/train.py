@@ -427,6 +427,20 @@ def _distributed() -> tuple[int, int]:
     return dist.get_rank(), world
 
 
+def _load_domains_once(faces: Path, avatars: Path, config: TrainConfig, cache: Path, log, world: int) -> Domains:
+    """Rank 0 aligns the photos into the cache first; the other processes then read it."""
+    if world <= 1:
+        return load_domains(faces, avatars, config, cache, log)
+    import torch.distributed as dist
+
+    if dist.get_rank() == 0:
+        domains = load_domains(faces, avatars, config, cache, log)
+        dist.barrier()
+        return domains
+    dist.barrier()
+    return load_domains(faces, avatars, config, cache, log)
+
+
 def _device(rank: int) -> torch.device:
     if torch.cuda.is_available():
         local = int(os.environ.get("LOCAL_RANK", rank))
@@ -468,8 +482,8 @@ def train(
         Run folder: ``checkpoint.safetensors`` + ``checkpoint.json``, ``losses.csv``,
         ``samples/step_NNNNNN.png``, ``tensorboard/``, ``cache/`` (aligned photos).
     resume : bool
-        Continue from the run folder's checkpoint (its configuration wins over ``config``'s
-        network fields; ``steps`` may be raised).
+        Continue from the run folder's checkpoint: its configuration wins, except ``steps``
+        (the new total; the learning-rate schedule follows it) and ``threads``.
     progress : callable, optional
         ``progress(step, total)`` after every step.
     log : callable
@@ -488,14 +502,20 @@ def train(
         tensors, info = ckpt.read_checkpoint(out)
         if info.get("format") != CHECKPOINT_FORMAT:
             raise RobocodrawError(f"{out / 'checkpoint.json'} is not a robocodraw AvatarGAN checkpoint")
-        stored = TrainConfig(**info["config"])
-        config = dataclasses.replace(stored, steps=max(config.steps, stored.steps), threads=config.threads)
+        try:
+            stored = TrainConfig(**info["config"])
+        except TypeError:
+            raise RobocodrawError(f"{out / 'checkpoint.json'} has a configuration this version cannot read") from None
+        if config.steps <= int(info["step"]):
+            raise RobocodrawError(f"{out} is already at step {info['step']}; pass a larger --steps to train on")
+        config = dataclasses.replace(stored, steps=config.steps, threads=config.threads)
     check_config(config)
     if config.threads > 0:
         torch.set_num_threads(config.threads)
-    torch.use_deterministic_algorithms(True, warn_only=True)
+    if device.type == "cuda":  # CPU kernels are deterministic already (and this import costs seconds)
+        torch.use_deterministic_algorithms(True, warn_only=True)
     say = log if rank == 0 else (lambda _message: None)
-    domains = load_domains(Path(faces), Path(avatars), config, out / "cache", say)
+    domains = _load_domains_once(Path(faces), Path(avatars), config, out / "cache", say, world)
     trainer = Trainer(config, build_models(config, device), domains, device, rank)
     start = 0
     if tensors is not None:
