@@ -85,7 +85,7 @@ def test_sketch_help_lists_options():
 
 
 @pytest.mark.parametrize("case", ["missing", "not_an_image", "truncated", "all_white", "huge_header", "directory",
-                                  "bad_parameter", "out_is_a_file"])
+                                  "bad_parameter", "out_is_a_file", "out_under_a_file"])
 def test_bad_input_gives_one_error_line(tmp_path, case):
     out = tmp_path / "out"
     args = None
@@ -111,6 +111,10 @@ def test_bad_input_gives_one_error_line(tmp_path, case):
     elif case == "out_is_a_file":
         out = tmp_path / "taken"
         out.write_text("x")
+        args = [EXAMPLE]
+    elif case == "out_under_a_file":
+        (tmp_path / "taken").write_text("x")
+        out = tmp_path / "taken" / "out"
         args = [EXAMPLE]
     line = _assert_one_error_line(run_cli("sketch", *args, "--out", out))
     if case == "all_white":

@@ -77,18 +77,20 @@ def write_sketch_outputs(out_dir, gray, lines, drawing) -> dict[str, Path]:
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
         raise RobocodrawError(f"--out {out} is a file, expected a folder")
-    out.mkdir(parents=True, exist_ok=True)
-    paths = {
-        "contours": save_gray(out / "contours.png", lines),
-        "strokes": drawing.save(out / "strokes.json"),
-        "svg": write_atomic(out / "sketch.svg", drawing_to_svg(drawing)),
-    }
     preview = render_preview(gray, lines, drawing)
     ok, png = cv2.imencode(".png", cv2.cvtColor(preview, cv2.COLOR_RGB2BGR))
     if not ok:
         raise RobocodrawError(f"could not encode {out / 'preview.png'}")
-    paths["preview"] = write_atomic(out / "preview.png", png.tobytes())
-    return paths
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        return {
+            "contours": save_gray(out / "contours.png", lines),
+            "strokes": drawing.save(out / "strokes.json"),
+            "svg": write_atomic(out / "sketch.svg", drawing_to_svg(drawing)),
+            "preview": write_atomic(out / "preview.png", png.tobytes()),
+        }
+    except OSError as exc:
+        raise RobocodrawError(f"cannot write the outputs to {out}: {exc.strerror or exc}") from None
 
 
 @click.command()
