@@ -13,6 +13,8 @@ from robocodraw.errors import RobocodrawError
 
 #: Images whose header claims this many pixels on a side or more are refused before decoding.
 MAX_SIDE = 20000
+#: Images with more pixels than this are refused before decoding, whatever their shape.
+MAX_PIXELS = 120_000_000
 
 
 def load_gray(path: str | os.PathLike, max_side: int = MAX_SIDE) -> np.ndarray:
@@ -53,12 +55,17 @@ def _open(path: str | os.PathLike, max_side: int) -> Image.Image:
         raise RobocodrawError(f"{path} is a directory, expected an image file")
     try:
         with warnings.catch_warnings():
-            warnings.simplefilter("error", Image.DecompressionBombWarning)
-            image = Image.open(path)
+            warnings.simplefilter("ignore", Image.DecompressionBombWarning)
+            limit, Image.MAX_IMAGE_PIXELS = Image.MAX_IMAGE_PIXELS, None  # our own size checks below
+            try:
+                image = Image.open(path)
+            finally:
+                Image.MAX_IMAGE_PIXELS = limit
             width, height = image.size
-            if width >= max_side or height >= max_side:
+            if width >= max_side or height >= max_side or width * height > MAX_PIXELS:
                 raise RobocodrawError(
-                    f"{path}: image is {width}x{height}, refusing images of {max_side} px or more on a side"
+                    f"{path}: image is {width}x{height}, refusing images of {max_side} px or more on a side "
+                    f"or over {MAX_PIXELS // 1_000_000} megapixels"
                 )
             image.load()
     except RobocodrawError:

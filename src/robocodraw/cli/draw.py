@@ -49,6 +49,10 @@ def draw(photo: Path | None, out_dir: Path, robot: str, solver: str | None, shad
         valid = [s.value for s in Solver]
         if solver not in valid:
             raise RobocodrawError(f"unknown solver '{solver}': use one of {', '.join(valid)}")
+    from robocodraw.robot import MotionModel
+    from robocodraw.robot.backends import parse_robot
+
+    parse_robot(robot, MotionModel())  # refuse a bad --robot before any work
     if camera is not None:
         from robocodraw.pipeline.camera import capture_photo
 
