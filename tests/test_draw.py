@@ -1,0 +1,107 @@
+"""End to end: ``robocodraw draw`` from a photo to a simulated drawing, resume, bad input."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from conftest import run_cli
+from PIL import Image
+
+from robocodraw.errors import RobocodrawError
+from robocodraw.images import load_rgb
+from robocodraw.pipeline.draw import DrawConfig, draw_photo
+from robocodraw.robot.backends import FaultKind, SimBackend, SimFault
+from robocodraw.robot.job import load_job, run_job
+
+OUTPUTS = ("photo.png", "face.png", "avatar.png", "contours.png", "strokes.json", "sketch.svg", "preview.png",
+           "plan.json", "plan.svg", "program.urscript", "job.json", "drawing.png", "drawing.gif", "report.png",
+           "summary.json")
+
+
+@pytest.fixture(scope="module")
+def photo(shared_dir) -> np.ndarray:
+    return load_rgb(shared_dir / "data" / "faces" / "london" / "neutral" / "004_03.jpg")
+
+
+def test_draw_writes_every_intermediate_and_a_consistent_summary(tmp_path, photo):
+    result = draw_photo(photo, tmp_path / "run", DrawConfig(solver="greedy-2opt"))
+    out = result.out_dir
+    for name in OUTPUTS:
+        assert (out / name).exists(), name
+    summary = json.loads((out / "summary.json").read_text())
+    assert set(summary["finished"]) >= {"align", "avatar", "contours", "strokes", "plan", "program", "robot", "report"}
+    assert all(v >= 0 for v in summary["seconds"].values())
+    strokes = json.loads((out / "strokes.json").read_text())["strokes"]
+    assert summary["strokes"] == len(strokes) and 5 <= len(strokes) <= 400
+    plan = json.loads((out / "plan.json").read_text())
+    assert sorted(plan["order"]) == list(range(len(strokes)))
+    # the optimised path is never worse than greedy, in pixels and in estimated seconds
+    assert summary["plan"]["cost"] <= summary["greedy"]["cost"] + 1e-6
+    assert summary["estimated_drawing_s"]["chosen"] > 0
+    job = json.loads((out / "job.json").read_text())
+    assert job["status"] == "done" and job["strokes_done"] == len(strokes)
+    report = Image.open(out / "report.png")
+    assert report.width > 5 * report.height // 2  # a row of panels
+    drawn = np.asarray(Image.open(out / "drawing.png").convert("L"))
+    assert (drawn < 128).mean() > 0.002  # ink on the simulated board
+
+
+def test_interrupted_draw_resumes_without_redrawing(tmp_path, photo):
+    out = tmp_path / "run"
+    faulty: list[SimBackend] = []
+
+    def execute_with_fault(job, spec, speed, yes, preview):
+        backend = SimBackend(job.config.motion, speed=0, fault=SimFault(3, FaultKind.INTERRUPT))
+        faulty.append(backend)
+        run_job(job, backend, robot=spec)
+
+    with pytest.raises(RobocodrawError, match="resume"):
+        draw_photo(photo, out, DrawConfig(solver="greedy"), execute=execute_with_fault)
+    summary = json.loads((out / "summary.json").read_text())
+    assert "plan" in summary["finished"] and "robot" not in summary["finished"]
+    assert load_job(out).strokes_done == 3
+    plan_before = (out / "plan.json").read_bytes()
+
+    resumed: list[SimBackend] = []
+
+    def execute_plain(job, spec, speed, yes, preview):
+        backend = SimBackend(job.config.motion, speed=0)
+        resumed.append(backend)
+        run_job(job, backend, robot=spec)
+
+    result = draw_photo(photo, out, DrawConfig(solver="greedy"), resume=True, execute=execute_plain)
+    assert (out / "plan.json").read_bytes() == plan_before  # finished stages are kept
+    total = len(json.loads(plan_before)["order"])
+    assert sorted(faulty[0].completed + resumed[0].completed) == list(range(total))
+    assert result.summary["finished"][-1] == "report"
+
+
+def test_resume_refuses_another_photo(tmp_path, photo):
+    out = tmp_path / "run"
+    draw_photo(photo, out, DrawConfig(solver="greedy"))
+    with pytest.raises(RobocodrawError, match="another photo"):
+        draw_photo(photo[::-1].copy(), out, DrawConfig(solver="greedy"), resume=True)
+
+
+def test_cli_draw_urscript_and_bad_input(tmp_path, shared_dir):
+    photo = shared_dir / "data" / "faces" / "london" / "neutral" / "005_03.jpg"
+    script = tmp_path / "drawing.script"
+    done = run_cli("draw", photo, "--out", tmp_path / "run", "--robot", f"urscript:{script}", "--solver", "greedy")
+    assert done.returncode == 0, done.stderr
+    assert script.read_text().startswith("def robocodraw():")
+    blank = tmp_path / "blank.png"
+    Image.new("RGB", (300, 300), "white").save(blank)
+    for args, message in (
+        ((tmp_path / "missing.jpg",), "not found"),
+        ((blank,), "face"),
+        ((photo, "--solver", "best"), "unknown solver"),
+        ((photo, "--robot", "robot9"), "unknown robot"),
+        ((), "PHOTO"),
+    ):
+        bad = run_cli("draw", *args, "--out", tmp_path / "bad")
+        assert bad.returncode != 0
+        assert "Traceback" not in bad.stderr
+        assert message in bad.stderr and len(bad.stderr.strip().splitlines()) == 1, bad.stderr
