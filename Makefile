@@ -25,10 +25,12 @@ test-slow: $(STAMP)
 	$(BIN)/python -m pytest -q -m slow
 
 demo: $(STAMP)
-	$(BIN)/robocodraw sketch src/robocodraw/data/examples/avatar.png --out out/demo
+	$(BIN)/robocodraw draw src/robocodraw/data/examples/photo.jpg --out out/demo
+	@echo "results in out/demo/: report.png (the whole pipeline), drawing.gif (the simulated drawing),"
+	@echo "plan.svg, program.urscript, summary.json (seconds per stage, strokes, estimated drawing time)"
 
 bench: $(STAMP)
-	$(BIN)/python benchmarks/contours.py
+	for script in benchmarks/[a-z]*.py; do $(BIN)/python $$script || exit 1; done
 
 clean:
 	rm -rf $(VENV) out build dist src/*.egg-info
