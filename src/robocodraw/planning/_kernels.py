@@ -277,15 +277,24 @@ def lk_optimize(C, cin, cout, crev, citem, pitem, nbr, tour, max_depth, breadth)
     """Run Lin–Kernighan (or 2-opt with ``max_depth = 1``) with don't-look bits to a local optimum.
 
     Returns the total gain; ``tour`` is changed in place."""
+    pos = positions(tour, citem, tour.size)
+    return lk_from_items(C, cin, cout, crev, citem, pitem, nbr, tour, pos, max_depth, breadth, citem[tour])
+
+
+@njit(cache=True)
+def lk_from_items(C, cin, cout, crev, citem, pitem, nbr, tour, pos, max_depth, breadth, start_items):
+    """:func:`lk_optimize` with only ``start_items`` active at first (``pos`` kept up to date)."""
     n = tour.size
     n_items = n
-    pos = positions(tour, citem, n_items)
     queue = np.empty(n_items, np.int64)
-    inq = np.ones(n_items, np.bool_)
-    for p in range(n):
-        queue[p] = citem[tour[p]]
+    inq = np.zeros(n_items, np.bool_)
+    count = 0
+    for it in start_items:
+        if not inq[it]:
+            inq[it] = True
+            queue[count] = it
+            count += 1
     head = 0
-    count = n
     touched = np.zeros(4 * max_depth + 8, np.int64)
     m = nbr.shape[1]
     cand_p = np.empty(m, np.int64)
@@ -526,3 +535,4 @@ def local_search(C, cin, cout, crev, citem, pitem, item_start, nbr, tour, max_de
     else:
         optimize_choices(C, cin, cout, citem, item_start, tour)
     return tour_cost(C, cin, cout, tour)
+

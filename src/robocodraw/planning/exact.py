@@ -273,7 +273,7 @@ def _one_tree(C, pi, partner, root, deg):
 
 
 @njit(cache=True)
-def _ascent(C, partner, root, upper, pi, state, iterations):
+def _ascent(C, partner, root, upper, pi, state, iterations, patience):
     """``iterations`` steps of subgradient ascent (Polyak steps towards ``upper``, step factor halved
     after 15 steps without improvement). ``state`` = [best bound, step factor, stall]."""
     n = C.shape[0]
@@ -287,7 +287,7 @@ def _ascent(C, partner, root, upper, pi, state, iterations):
             state[2] = 0
         else:
             state[2] += 1
-            if state[2] >= 15:
+            if state[2] >= patience:
                 state[1] *= 0.5
                 state[2] = 0
         norm = 0.0
@@ -307,7 +307,8 @@ def _ascent(C, partner, root, upper, pi, state, iterations):
     return best_pi
 
 
-def held_karp_bound(problem: Problem, upper: float, time_limit: float = 30.0, max_iterations: int = 2000) -> float:
+def held_karp_bound(problem: Problem, upper: float, time_limit: float = 30.0, max_iterations: int = 5000,
+                    patience: int = 30) -> float:
     """Held–Karp 1-tree lower bound on the optimal drawing cost.
 
     Parameters
@@ -331,6 +332,6 @@ def held_karp_bound(problem: Problem, upper: float, time_limit: float = 30.0, ma
     t0 = time.perf_counter()
     done = 0
     while done < max_iterations and state[1] >= 1e-5 and time.perf_counter() - t0 < time_limit:
-        _ascent(problem.cost, partner, root, float(upper), pi, state, 20)
+        _ascent(problem.cost, partner, root, float(upper), pi, state, 20, patience)
         done += 20
     return float(min(state[0], upper))

@@ -41,12 +41,9 @@ def solve_lkh(problem: Problem, upper: float, seed: int = 0, time_limit: float |
 
     n = problem.cost.shape[0]
     if problem.n_items <= 3 or n < 5:
-        from robocodraw.planning._kernels import greedy_tour, local_search
+        from robocodraw.planning.solvers import greedy, improve
 
-        p = problem
-        tour = greedy_tour(p.cost, p.cin, p.cout, p.citem, p.item_start, max(p.fixed_first, 0))
-        local_search(p.cost, p.cin, p.cout, p.crev, p.citem, p.pitem, p.item_start, p.neighbours, tour, 30, 5, True)
-        return problem.canonical(tour)
+        return problem.canonical(improve(problem, greedy(problem), lin_kernighan=True))
     mat, _ = lkh_matrix(problem, upper)
     params = f"RUNS = {int(runs)}\nPROBLEM_FILE = :stdin:\nSEED = {int(seed) + 1}\nTRACE_LEVEL = 0\n"
     if time_limit is not None:

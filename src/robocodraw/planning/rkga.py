@@ -14,7 +14,8 @@ parts flipped with index probability 0.05). Every new individual gets level-one 
 level two (Lin–Kernighan with the exact choice DP).
 
 Stopping rule: after ``patience`` consecutive generations without improvement of the best cost
-(the authors stop after at least 10), after ``max_generations``, or when the time limit is
+(default 5; the authors' code waits at least 10, which here costs time without finding better
+tours on the benchmark instances), after ``max_generations``, or when the time limit is
 reached (checked after the initial population and after every generation). A run that stops by
 its own rule is deterministic for a seed.
 """
@@ -30,8 +31,8 @@ from numba import njit
 from robocodraw.planning._kernels import local_search, tour_cost
 from robocodraw.planning.problem import Problem
 
-LK_DEPTH = 30
-LK_BREADTH = 5
+LK_DEPTH = 30  # Lin–Kernighan: longest chain of moves
+LK_BREADTH = 5  # first moves tried from each edge
 
 
 @dataclass
@@ -48,9 +49,11 @@ class RKGAConfig:
     p_shuffle: float = 0.05
     p_flip: float = 0.05
     level2: bool = True
-    patience: int = 10
+    patience: int = 5
     max_generations: int = 1000
     seed_with_greedy: bool = True
+    """Put the greedy tour (after the solver's local search) into the initial population; the
+    paper does not say how the population starts, the other individuals are random keys."""
 
 
 @njit(cache=True)
@@ -107,7 +110,7 @@ def _improve(keys, C, cin, cout, crev, citem, pitem, item_start, nbr, keyed_item
     if level == 1:
         f = local_search(C, cin, cout, crev, citem, pitem, item_start, nbr, tour, 1, nbr.shape[1], False)
     else:
-        f = local_search(C, cin, cout, crev, citem, pitem, item_start, nbr, tour, 30, 5, True)
+        f = local_search(C, cin, cout, crev, citem, pitem, item_start, nbr, tour, LK_DEPTH, LK_BREADTH, True)
     _encode(tour, keys, key_of_item, item_start, citem, fixed_item)
     return f
 

@@ -10,10 +10,8 @@ import numpy as np
 
 from robocodraw.errors import RobocodrawError
 from robocodraw.planning.problem import Problem
-from robocodraw.planning.rkga import RKGAConfig, rkga
+from robocodraw.planning.rkga import LK_BREADTH, LK_DEPTH, RKGAConfig, rkga
 
-LK_DEPTH = 30
-LK_BREADTH = 5
 EXACT_DEFAULT_LIMIT = 60.0
 
 
