@@ -54,6 +54,9 @@ def _register() -> None:
     from robocodraw.cli.draw import draw
 
     cli.add_command(draw)
+    from robocodraw.cli.bench import bench
+
+    cli.add_command(bench)
 
 
 _register()
