@@ -164,3 +164,39 @@ def test_cli_avatar_and_errors(tmp_path, shared_dir):
     assert len(result.stderr.strip().splitlines()) == 1
     result = run_cli("avatar", noise, "--out", tmp_path / "n.png", "--no-align")
     assert result.returncode == 0, result.stderr
+
+
+def test_cli_eval_gan_writes_metrics_and_grid(tiny_data, tmp_path):
+    faces, avatars = tiny_data
+    out = tmp_path / "eval"
+    result = run_cli("eval-gan", "--baseline", load_default_model().source.parent, "--faces", faces, "--avatars", avatars, "--out", out)
+    assert result.returncode == 0, result.stderr
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["model"]["likeness"]["n"] == 3  # none of the model's held-out people: every person is used
+    for name in ("model", "baseline"):
+        cycles = metrics[name]["cycle_losses"]
+        assert all(0.0 <= v < 1.0 for v in cycles.values())
+    assert metrics["model"]["cycle_losses"] == metrics["baseline"]["cycle_losses"]
+    grid = load_gray(out / "fig7.png")
+    assert grid.shape[1] == 4 * 128 + 3 * 2 and grid.shape[0] > 3 * 128
+
+
+@pytest.mark.parametrize("facial, weighted", [(True, True), (True, False), (False, True)])
+def test_generator_loss_combines_streams_as_configured(facial, weighted):
+    from robocodraw.style.train import Domains, Trainer, build_models
+
+    config = preset_config(Preset.TINY, steps=10, facial_stream=facial, stream_weighted_adversarial=weighted, bf16=False)
+    images = torch.rand(3, 1, 36, 36) * 2 - 1
+    domains = Domains(images, images, images.flip(-1), images.flip(-1), np.zeros((1, 64, 64), np.uint8), [])
+    trainer = Trainer(config, build_models(config, torch.device("cpu")), domains, torch.device("cpu"))
+    losses = trainer.step(0)
+    assert all(math.isfinite(v) for v in losses.values())
+    a, lam = config.alpha, config.lam
+    if not facial:
+        expected = losses["adv_0"] + lam * losses["cyc_0"]
+        assert "D_X1" not in losses
+    elif weighted:
+        expected = a * (losses["adv_0"] + lam * losses["cyc_0"]) + (1 - a) * (losses["adv_1"] + lam * losses["cyc_1"])
+    else:
+        expected = losses["adv_0"] + losses["adv_1"] + lam * (a * losses["cyc_0"] + (1 - a) * losses["cyc_1"])
+    assert losses["G"] == pytest.approx(expected, rel=1e-5)

@@ -34,7 +34,12 @@ def make_avatars_command(count: int, out: Path, seed: int, size: int) -> None:
 @click.option("--steps", type=int, default=5000, show_default=True, help="Training steps (batch 1 per process).")
 @click.option("--cyclegan", is_flag=True, help="Turn the facial stream off: vanilla CycleGAN.")
 @click.option("--gan-loss", type=click.Choice(["lsgan", "vanilla"]), default="lsgan", show_default=True)
-@click.option("--alpha", type=float, default=0.2, show_default=True, help="Weight of the whole-image cycle loss.")
+@click.option(
+    "--paper-loss",
+    is_flag=True,
+    help="Sum both streams' adversarial losses unweighted (the paper's formula) instead of weighting them by alpha (the authors' code).",
+)
+@click.option("--alpha", type=float, default=0.2, show_default=True, help="Weight of the whole-image stream.")
 @click.option("--lam", "lam", type=float, default=10.0, show_default=True, help="Weight of the cycle loss.")
 @click.option("--test-people", type=int, default=24, show_default=True, help="People held out for evaluation.")
 @click.option("--seed", type=int, default=0, show_default=True)
@@ -49,6 +54,7 @@ def train_command(
     steps: int,
     cyclegan: bool,
     gan_loss: str,
+    paper_loss: bool,
     alpha: float,
     lam: float,
     test_people: int,
@@ -67,6 +73,7 @@ def train_command(
         steps=steps,
         facial_stream=not cyclegan,
         gan_loss=gan_loss,
+        stream_weighted_adversarial=not paper_loss,
         alpha=alpha,
         lam=lam,
         n_test_people=test_people,
@@ -89,6 +96,8 @@ def train_command(
 @click.option("--rows", type=int, default=8, show_default=True, help="People in the Fig. 7 grid.")
 def eval_gan_command(model: Path | None, baseline: Path | None, faces: Path, avatars: Path, out: Path, max_avatars: int, rows: int) -> None:
     """Table 1 cycle losses, likeness top-1 and a Fig. 7-like grid for a model (and a CycleGAN)."""
+    import numpy as np
+
     from robocodraw.files import write_json
     from robocodraw.images import save_gray
     from robocodraw.style import evaluate as ev
@@ -108,16 +117,19 @@ def eval_gan_command(model: Path | None, baseline: Path | None, faces: Path, ava
         outputs[name] = generated
         cycles = ev.cycle_losses(g_xy, g_yx, photos, avatar_frames)
         like = ev.likeness(photos, generated)
-        report[name] = {"path": str(models[0][1] if name == "model" else baseline), **ev.metrics_dict(cycles, like)}
+        like_face = ev.likeness(photos, generated, facial_area=True)
+        report[name] = {"path": str(dict(models)[name]), **ev.metrics_dict(cycles, like, like_face)}
         info(
             f"{name}: cycle L1 face {cycles.face:.4f} avatar {cycles.avatar:.4f} "
             f"real facial area {cycles.real_facial_area:.4f} avatar facial area {cycles.avatar_facial_area:.4f}; "
-            f"likeness top-1 {like.top1:.0%} of {like.n} (chance {like.chance:.0%}), mean rank {like.mean_rank:.1f}"
+            f"likeness top-1 {like.top1:.0%} (facial area {like_face.top1:.0%}) of {like.n} "
+            f"(chance {like.chance:.0%}), mean rank {like.mean_rank:.1f}"
         )
-    n = min(rows, len(photos))
-    columns = [outputs["baseline"][:n]] if "baseline" in outputs else []
-    columns.append(outputs["model"][:n])
-    grid = ev.figure_grid(photos[:n], columns, ev.contour_images(outputs["model"][:n]))
+    picked = np.linspace(0, len(photos) - 1, min(rows, len(photos))).round().astype(int)
+    columns = [outputs["baseline"][picked]] if "baseline" in outputs else []
+    columns += [outputs["model"][picked], ev.contour_images(outputs["model"][picked])]
+    labels = ["photo", *(["baseline"] if "baseline" in outputs else []), "model", "FDoG of model"]
+    grid = ev.figure_grid(photos[picked], columns, labels)
     save_gray(out / "fig7.png", grid)
     write_json(out / "metrics.json", report)
     info(f"wrote {out / 'metrics.json'} and {out / 'fig7.png'}")

@@ -90,19 +90,24 @@ def likeness_features(gray: np.ndarray, side: int = 32) -> np.ndarray:
     return np.concatenate(parts)
 
 
-def likeness(photos: np.ndarray, avatars: np.ndarray) -> Likeness:
+def likeness(photos: np.ndarray, avatars: np.ndarray, facial_area: bool = False) -> Likeness:
     """Top-1 accuracy of matching each avatar to its photo (Hungarian assignment on correlation).
 
     Parameters
     ----------
     photos, avatars : ndarray of uint8, shape (N, S, S)
         ``avatars[i]`` was generated from ``photos[i]``.
+    facial_area : bool
+        Compare only the fixed facial areas (eyes, nose, mouth, face outline) instead of
+        the whole frames (where hair and shoulders dominate).
     """
     from scipy.optimize import linear_sum_assignment
 
     n = len(photos)
     if n < 2 or len(avatars) != n:
         raise RobocodrawError(f"likeness needs at least 2 photos and as many avatars, got {n} and {len(avatars)}")
+    if facial_area:
+        photos, avatars = facial_crop(photos), facial_crop(avatars)
     fp = np.stack([likeness_features(p) for p in photos])
     fa = np.stack([likeness_features(a) for a in avatars])
     similarity = fa @ fp.T / 3.0  # rows: avatars, columns: photos
@@ -142,15 +147,14 @@ def translate(frames: np.ndarray, model: AvatarModel) -> np.ndarray:
     return np.stack([photo_to_avatar(f, model) for f in frames])
 
 
-def figure_grid(photos: np.ndarray, columns: list[np.ndarray], contours: np.ndarray | None, cell: int = 128) -> np.ndarray:
-    """Fig. 7: one row per person: photo, each model's avatar, then the avatar's contours."""
-    rows = []
-    for i in range(len(photos)):
-        row = [photos[i], *(c[i] for c in columns)]
-        if contours is not None:
-            row.append(contours[i])
-        rows.append(row)
-    return image_grid(rows, cell)
+def figure_grid(photos: np.ndarray, columns: list[np.ndarray], labels: list[str], cell: int = 128) -> np.ndarray:
+    """Fig. 7: a header with ``labels``, then one row per person: photo, then each column's image."""
+    rows = [[photos[i], *(c[i] for c in columns)] for i in range(len(photos))]
+    grid = image_grid(rows, cell)
+    header = np.full((22, grid.shape[1]), 255, np.uint8)
+    for i, label in enumerate(labels):
+        cv2.putText(header, label, (i * (cell + 2) + 4, 15), cv2.FONT_HERSHEY_SIMPLEX, 0.42, 0, 1, cv2.LINE_AA)
+    return np.concatenate([header, grid])
 
 
 def contour_images(avatars: np.ndarray) -> np.ndarray:
@@ -160,6 +164,6 @@ def contour_images(avatars: np.ndarray) -> np.ndarray:
     return np.stack([np.where(fdog(a), 0, 255).astype(np.uint8) for a in avatars])
 
 
-def metrics_dict(cycles: CycleLosses | None, like: Likeness) -> dict:
+def metrics_dict(cycles: CycleLosses, like: Likeness, like_face: Likeness) -> dict:
     """Plain-JSON form of one model's metrics."""
-    return {"cycle_losses": asdict(cycles) if cycles else None, "likeness": asdict(like)}
+    return {"cycle_losses": asdict(cycles), "likeness": asdict(like), "likeness_facial_area": asdict(like_face)}

@@ -1,6 +1,8 @@
 """AvatarGAN training: two-stream CycleGAN (whole image + fixed facial area), or vanilla CycleGAN.
 
-L = L_adv(whole) + L_adv(face) + lambda * (alpha * L_cyc(whole) + (1 - alpha) * L_cyc(face)),
+L = alpha (L_adv(whole) + lambda L_cyc(whole)) + (1 - alpha) (L_adv(face) + lambda L_cyc(face))
+(the authors' code; ``stream_weighted_adversarial=False`` gives the paper's
+L = L_adv(whole) + L_adv(face) + lambda (alpha L_cyc(whole) + (1 - alpha) L_cyc(face))),
 with G_XY / G_YX shared by both streams and four discriminators D_X0, D_Y0 (whole) and D_X1, D_Y1
 (facial area). With the facial stream off, L = L_adv(whole) + lambda * L_cyc(whole): CycleGAN.
 """
@@ -68,6 +70,12 @@ class TrainConfig:
         Weight of the whole-image cycle loss against the facial one, and of cycle against adversarial.
     gan_loss : str
         ``"lsgan"`` or ``"vanilla"`` (:class:`GanLoss` values).
+    stream_weighted_adversarial : bool
+        Weight each stream's adversarial loss like its cycle loss (alpha, 1 - alpha), as the
+        authors' code does: ``alpha (adv0 + lam cyc0) + (1 - alpha) (adv1 + lam cyc1)``. Off: the
+        paper's ``adv0 + adv1 + lam (alpha cyc0 + (1 - alpha) cyc1)``, whose whole-image stream is
+        dominated by the adversarial term (at 128², 1000 steps it turned every face into a dark
+        silhouette). Ignored without the facial stream.
     pool_size : int
         Image pool of generated images shown to each discriminator.
     lr, beta1 : float
@@ -94,6 +102,7 @@ class TrainConfig:
     alpha: float = 0.2
     lam: float = 10.0
     gan_loss: str = GanLoss.LSGAN.value
+    stream_weighted_adversarial: bool = True
     pool_size: int = 50
     lr: float = 2e-4
     beta1: float = 0.5
@@ -317,22 +326,23 @@ class Trainer:
         losses: dict[str, float] = {}
         fakes: dict[str, tuple[torch.Tensor, torch.Tensor]] = {}
         with self._autocast():
-            total_adv, cycles = 0.0, {}
+            advs: dict[str, torch.Tensor] = {}
+            cycles: dict[str, torch.Tensor] = {}
             for s, (x, y) in batches.items():
                 fake_y, fake_x = m.g_xy(x), m.g_yx(y)
                 adv = gan_loss(m.discriminators["D_Y" + s](fake_y), True, self.kind) + gan_loss(
                     m.discriminators["D_X" + s](fake_x), True, self.kind
                 )
                 cyc = (m.g_yx(fake_y).float() - x).abs().mean() + (m.g_xy(fake_x).float() - y).abs().mean()
-                total_adv = total_adv + adv
-                cycles[s] = cyc
+                advs[s], cycles[s] = adv, cyc
                 fakes[s] = (fake_x, fake_y)
                 losses[f"adv_{s}"], losses[f"cyc_{s}"] = adv.item(), cyc.item()
-            if cfg.facial_stream:
-                cycle = cfg.alpha * cycles["0"] + (1 - cfg.alpha) * cycles["1"]
+            if not cfg.facial_stream:
+                loss_g = advs["0"] + cfg.lam * cycles["0"]
+            elif cfg.stream_weighted_adversarial:
+                loss_g = cfg.alpha * (advs["0"] + cfg.lam * cycles["0"]) + (1 - cfg.alpha) * (advs["1"] + cfg.lam * cycles["1"])
             else:
-                cycle = cycles["0"]
-            loss_g = total_adv + cfg.lam * cycle
+                loss_g = advs["0"] + advs["1"] + cfg.lam * (cfg.alpha * cycles["0"] + (1 - cfg.alpha) * cycles["1"])
         m.opt_g.zero_grad(set_to_none=True)
         loss_g.backward()
         g_params = [p for group in m.opt_g.param_groups for p in group["params"]]
