@@ -8,6 +8,10 @@ cyclic array of choice indices, one per item; its cost is ``sum C[cout[t[p]], ci
 over a symmetric point-to-point cost matrix ``C``. Reversing a tour segment replaces every choice
 in it by its reverse, which keeps the segment's inner costs (``C`` is symmetric), so 2-opt and
 Lin–Kernighan moves have O(1) gains.
+
+Numba caches compiled code per module (``cache=True``) and does not notice when a kernel here
+changes under a cached caller in another module (``rkga.py``): after editing this file, delete
+``__pycache__/*.nbi`` / ``*.nbc`` of the package.
 """
 
 from __future__ import annotations
@@ -519,9 +523,9 @@ def or_opt_pass(C, cin, cout, crev, citem, pitem, nbr, tour, max_len):
 
 @njit(cache=True)
 def local_search(C, cin, cout, crev, citem, pitem, item_start, nbr, tour, max_depth, breadth, strong):
-    """Local optimum of ``tour`` (in place), repeated until no move improves: LK/2-opt moves and single
-    choice re-selection (a stroke's direction flip); with ``strong`` also the exact choice DP and
-    or-opt. Returns the cost."""
+    """Local optimum of ``tour`` (in place), repeated until no move improves: LK/2-opt moves, single
+    choice re-selection (a stroke's direction flip) and or-opt; with ``strong`` also the exact
+    choice DP. Returns the cost."""
     n = tour.size
     if n >= 3:
         for _ in range(1000):
@@ -529,7 +533,7 @@ def local_search(C, cin, cout, crev, citem, pitem, item_start, nbr, tour, max_de
             g = flip_pass(C, cin, cout, citem, item_start, tour)
             if strong:
                 g += optimize_choices(C, cin, cout, citem, item_start, tour)
-                g += or_opt_pass(C, cin, cout, crev, citem, pitem, nbr, tour, 3)
+            g += or_opt_pass(C, cin, cout, crev, citem, pitem, nbr, tour, 3)
             if g <= EPS:
                 break
     else:

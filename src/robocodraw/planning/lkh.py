@@ -8,6 +8,8 @@ largest edge). The returned tour is re-costed with the real (float) costs.
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 
 from robocodraw.planning.exact import stroke_partner, tour_from_points
@@ -36,7 +38,8 @@ def lkh_matrix(problem: Problem, upper: float) -> tuple[np.ndarray, float]:
 
 def solve_lkh(problem: Problem, upper: float, seed: int = 0, time_limit: float | None = None,
               runs: int = 1) -> np.ndarray:
-    """Tour found by LKH-3 (``runs`` runs, LKH's own ``TIME_LIMIT`` when given)."""
+    """Tour found by LKH-3 (``runs`` runs, LKH's own ``TIME_LIMIT`` and ``TOTAL_TIME_LIMIT`` when given;
+    writing and parsing the matrix as text comes on top, about 1 s at 1000 nodes)."""
     from elkai import _elkai
 
     n = problem.cost.shape[0]
@@ -44,12 +47,15 @@ def solve_lkh(problem: Problem, upper: float, seed: int = 0, time_limit: float |
         from robocodraw.planning.solvers import greedy, improve
 
         return problem.canonical(improve(problem, greedy(problem), lin_kernighan=True))
+    t0 = time.perf_counter()
     mat, _ = lkh_matrix(problem, upper)
-    params = f"RUNS = {int(runs)}\nPROBLEM_FILE = :stdin:\nSEED = {int(seed) + 1}\nTRACE_LEVEL = 0\n"
-    if time_limit is not None:
-        params += f"TIME_LIMIT = {max(float(time_limit), 0.01):.3f}\n"
     rows = "\n".join(" ".join(map(str, row)) for row in mat.tolist())
     text = (f"TYPE : TSP\nDIMENSION : {n}\nEDGE_WEIGHT_TYPE : EXPLICIT\nEDGE_WEIGHT_FORMAT : FULL_MATRIX\n"
             f"EDGE_WEIGHT_SECTION\n{rows}\nEOF\n")
+    params = f"RUNS = {int(runs)}\nPROBLEM_FILE = :stdin:\nSEED = {int(seed) + 1}\nTRACE_LEVEL = 0\n"
+    if time_limit is not None:
+        # LKH parses the text about as long as it took to write: leave that out of its own limit
+        limit = max(float(time_limit) - 2.0 * (time.perf_counter() - t0), 0.01)
+        params += f"TIME_LIMIT = {limit:.3f}\nTOTAL_TIME_LIMIT = {limit:.3f}\n"
     order = np.asarray(_elkai.solve_problem(params, text), np.int64) - 1
     return tour_from_points(problem, order)
