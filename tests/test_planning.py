@@ -247,3 +247,9 @@ def test_solve_on_problem_directly_reports_cost_of_its_tour():
     result = solve(problem, Solver.GREEDY_LK)
     assert result.tour[0] == 0
     assert result.cost == pytest.approx(problem.tour_cost(result.tour))
+
+
+def test_too_many_strokes_is_refused_quickly():
+    strokes = [np.array([[float(i % 100), float(i // 100)]]) for i in range(4001)]
+    with pytest.raises(RobocodrawError, match="more than the planner takes"):
+        plan_drawing(Drawing(100, 100, strokes))

@@ -17,7 +17,7 @@ import numpy as np
 from robocodraw.errors import RobocodrawError
 
 SECTIONS = ("NODE_COORD_SECTION", "EDGE_WEIGHT_SECTION", "GTSP_SET_SECTION", "DISPLAY_DATA_SECTION")
-MAX_DIMENSION = 20_000
+MAX_DIMENSION = 8_000  # dense matrices: 0.5 GB at 8000 nodes
 
 
 @dataclass

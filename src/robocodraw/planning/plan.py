@@ -178,9 +178,15 @@ def _is_number(value: Any) -> bool:
     return isinstance(value, (int, float)) and not isinstance(value, bool)
 
 
+MAX_STROKES = 4000  # the cost matrix has (2K + 1)^2 entries: 0.5 GB at 4000 strokes
+
+
 def _check_drawing(drawing: Drawing) -> None:
     if not isinstance(drawing, Drawing):
         raise RobocodrawError("plan_drawing needs a Drawing")
+    if len(drawing.strokes) > MAX_STROKES:
+        raise RobocodrawError(f"{len(drawing.strokes)} strokes is more than the planner takes ({MAX_STROKES}); "
+                              "simplify the drawing (fewer, longer strokes)")
     for i, s in enumerate(drawing.strokes):
         if s.size == 0:
             raise RobocodrawError(f"stroke {i} is empty")
