@@ -86,8 +86,12 @@ def vpype_sort(drawing: Drawing, home, two_opt: bool) -> tuple[float, float]:
     return plan_cost(strokes, home), seconds
 
 
-def timed_plan(drawing, solver, home, seed=0, time_limit=None):
+def timed_plan(drawing, solver, home, seed=0, time_limit=None, cpu: list | None = None):
+    """Cost and wall seconds of one plan; the process CPU seconds are appended to ``cpu``."""
+    c0 = time.process_time()
     plan = plan_drawing(drawing, solver, PlanConfig(home=home, seed=seed, time_limit=time_limit))
+    if cpu is not None:
+        cpu.append(time.process_time() - c0)
     return plan.cost, plan.seconds
 
 
@@ -109,7 +113,7 @@ def warm_up() -> None:
 
 def bench_74(seeds, rkga_seeds) -> tuple[str, dict]:
     home = (0.0, 0.0)
-    rows: dict[str, list[tuple[float, float, float, float]]] = {}
+    rows: dict[str, list[tuple[float, float, float, float, float]]] = {}
     notes = []
     for seed in seeds:
         d = random_drawing(74, seed)
@@ -120,23 +124,25 @@ def bench_74(seeds, rkga_seeds) -> tuple[str, dict]:
         notes.append(f"seed {seed}: optimum {opt:.1f} ({exact.seconds:.1f} s), Held–Karp bound "
                      f"{pct(opt, bound):.2f} % below it, greedy {pct(greedy, opt):.1f} % above it")
         rows.setdefault("exact (HiGHS MILP)", []).append((opt, 100 * (1 - opt / greedy), 0.0,
-                                                          exact.seconds))
+                                                          exact.seconds, np.nan))
         for solver in HEURISTICS:
             runs = rkga_seeds if solver in (Solver.RKGA_2OPT, Solver.RKGA_LK, Solver.LKH) else [0]
             for s in runs:
-                cost, sec = timed_plan(d, solver, home, seed=s)
+                cpu: list[float] = []
+                cost, sec = timed_plan(d, solver, home, seed=s, cpu=cpu)
                 name = "lkh (LKH-3 via elkai)" if solver is Solver.LKH else solver.value
-                rows.setdefault(name, []).append((cost, 100 * (1 - cost / greedy), pct(cost, opt), sec))
+                rows.setdefault(name, []).append((cost, 100 * (1 - cost / greedy), pct(cost, opt), sec, cpu[0]))
         for two_opt in (False, True):
             cost, sec = vpype_sort(d, home, two_opt)
             name = "vpype linesort --two-opt" if two_opt else "vpype linesort"
-            rows.setdefault(name, []).append((cost, 100 * (1 - cost / greedy), pct(cost, opt), sec))
-    lines = ["| solver | mean cost | improvement over greedy (%) | gap to optimum (%), mean / max | seconds, mean / max |",
-             "|---|---:|---:|---:|---:|"]
+            rows.setdefault(name, []).append((cost, 100 * (1 - cost / greedy), pct(cost, opt), sec, np.nan))
+    lines = ["| solver | mean cost | improvement over greedy (%) | gap to optimum (%), mean / max | "
+             "wall seconds, mean / max | CPU seconds, mean / max |", "|---|---:|---:|---:|---:|---:|"]
     for name, vals in rows.items():
         v = np.array(vals)
+        cpu = "" if np.isnan(v[:, 4]).all() else f"{v[:, 4].mean():.3f} / {v[:, 4].max():.3f}"
         lines.append(f"| {name} | {v[:, 0].mean():.1f} | {v[:, 1].mean():.2f} | {v[:, 2].mean():.3f} / "
-                     f"{v[:, 2].max():.3f} | {v[:, 3].mean():.3f} / {v[:, 3].max():.3f} |")
+                     f"{v[:, 2].max():.3f} | {v[:, 3].mean():.3f} / {v[:, 3].max():.3f} | {cpu} |")
     return "\n".join(lines) + "\n\n" + "\n".join(f"- {n}" for n in notes), rows
 
 

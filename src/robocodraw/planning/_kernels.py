@@ -474,25 +474,30 @@ def or_opt_pass(C, cin, cout, crev, citem, pitem, nbr, tour, max_len):
                         if v < 0:
                             break
                         p = pos[pitem[v]]
+                        # only the insertions that create the edge (x, v): after the item when v is
+                        # its exit, before it when v is its entry (both for a GTSP node)
                         for d in range(2):
+                            if d == 0 and cout[tour[p]] != v:
+                                continue
+                            if d == 1 and cin[tour[p]] != v:
+                                continue
                             pp = (p - d) % n
                             if (pp - s) % n < length or pp == a:
                                 continue
                             u = cout[tour[pp]]
                             w = cin[tour[(pp + 1) % n]]
                             old = C[u, w]
-                            fw = C[u, cin[f]] + C[cout[l], w]
-                            rv = C[u, cout[l]] + C[cin[f], w]
-                            g = rem + old - fw
+                            # d == 0: v = u precedes the segment; x enters it (forward) or leaves it
+                            # (reversed) ... x = in(f) -> forward, x = out(l) -> reversed; d == 1 mirrors
+                            rev = (end == 1) if d == 0 else (end == 0)
+                            if rev:
+                                g = rem + old - (C[u, cout[l]] + C[cin[f], w])
+                            else:
+                                g = rem + old - (C[u, cin[f]] + C[cout[l], w])
                             if g > best:
                                 best = g
                                 bpp = pp
-                                brev = False
-                            g = rem + old - rv
-                            if g > best:
-                                best = g
-                                bpp = pp
-                                brev = True
+                                brev = rev
                 if bpp >= 0:
                     seg = np.empty(length, np.int64)
                     for k in range(length):

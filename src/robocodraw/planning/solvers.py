@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from enum import Enum
 
 import numpy as np
@@ -81,8 +81,10 @@ def solve(
     seed : int
         Seed of the randomised solvers (RKGA, LKH).
     time_limit : float, optional
-        Seconds for the whole solve (the RKGA checks it between batches of individuals; LKH gets
-        it as its ``TIME_LIMIT``; ``exact`` defaults to 60 s and then returns its best tour).
+        Seconds for the whole solve. Greedy and the first local search always run to the end
+        (milliseconds at 74 strokes, 0.6 s at 2000); the RKGA checks the limit between batches of
+        individuals; LKH gets what is left as its ``TIME_LIMIT``; ``exact`` defaults to 60 s and
+        then returns its best tour, unproved.
     rkga_config : RKGAConfig, optional
         RKGA parameters (the paper's by default).
     """
@@ -99,8 +101,7 @@ def solve(
     elif solver in (Solver.GREEDY_LK, Solver.RKGA_LK, Solver.EXACT):
         tour = improve(problem, tour, lin_kernighan=True)
     if solver in (Solver.RKGA_2OPT, Solver.RKGA_LK, Solver.EXACT):
-        config = rkga_config or RKGAConfig()
-        config = RKGAConfig(**{**config.__dict__, "level2": solver != Solver.RKGA_2OPT})
+        config = replace(rkga_config or RKGAConfig(), level2=solver != Solver.RKGA_2OPT)
         left = None if time_limit is None else max(0.0, time_limit - (time.perf_counter() - t0))
         if solver == Solver.EXACT:
             left = 0.25 * (time_limit or EXACT_DEFAULT_LIMIT)
@@ -112,7 +113,9 @@ def solve(
         from robocodraw.planning.lkh import solve_lkh
 
         left = None if time_limit is None else max(0.01, time_limit - (time.perf_counter() - t0))
-        tour = solve_lkh(problem, problem.tour_cost(tour), seed=seed, time_limit=left)
+        found = solve_lkh(problem, problem.tour_cost(tour), seed=seed, time_limit=left)
+        if problem.tour_cost(found) <= problem.tour_cost(tour):
+            tour = found
     if solver == Solver.EXACT:
         from robocodraw.planning.exact import solve_exact
 
