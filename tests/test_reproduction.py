@@ -10,7 +10,7 @@ from conftest import run_cli
 
 from robocodraw.drawing import Drawing
 from robocodraw.errors import RobocodrawError
-from robocodraw.pipeline.reproduction import PaperConfig, choose_groups, table1, tile
+from robocodraw.pipeline.reproduction import PaperConfig, _torch_threads, choose_groups, table1, tile
 from robocodraw.style.inference import default_model_dir
 
 MUST_NOT_LOSE = ("greedy-2opt", "greedy-lk", "rkga-2opt", "rkga-lk")
@@ -57,7 +57,8 @@ def test_config_refuses_bad_numbers():
 def test_table1_marks_a_missing_model_and_losses_are_fractions(model_dir):
     rng = np.random.default_rng(0)
     photos = rng.integers(0, 255, (2, 64, 64), dtype=np.uint8)
-    t1 = table1({"CycleGAN": None, "AvatarGAN": model_dir}, photos, photos.copy())
+    with _torch_threads(1):
+        t1 = table1({"CycleGAN": None, "AvatarGAN": model_dir}, photos, photos.copy())
     assert "CycleGAN" in t1.missing and [r.name for r in t1.rows] == ["AvatarGAN"]
     assert all(0 <= v <= 1 for v in t1.rows[0].losses.values())
 

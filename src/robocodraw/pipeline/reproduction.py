@@ -89,6 +89,8 @@ class PaperConfig:
         Photos timed in the warm process.
     cold_runs : int
         Cold ``robocodraw draw`` processes timed.
+    prime : bool
+        Run one untimed ``robocodraw draw`` process before the timed cold ones.
     exact_time_limit : float
         Seconds for the exact MILP per group; unproved groups fall back to a lower bound.
     n_avatars : int
@@ -107,6 +109,7 @@ class PaperConfig:
     max_people: int | None = None
     timing_photos: int = 5
     cold_runs: int = 2
+    prime: bool = True
     exact_time_limit: float = 60.0
     n_avatars: int = 100
     avatar_seed: int = 2020
@@ -120,8 +123,8 @@ class PaperConfig:
 
     def quick(self) -> "PaperConfig":
         """A few photos, groups and trials: the same report in well under a minute."""
-        return replace(self, trials=1, groups=2, target_strokes=40, max_people=min(self.max_people or 4, 4), timing_photos=1,
-                       cold_runs=1, exact_time_limit=1.0, n_avatars=8)
+        return replace(self, trials=1, groups=2, target_strokes=40, max_people=min(self.max_people or 3, 3), timing_photos=1,
+                       cold_runs=1, prime=False, exact_time_limit=1.0, n_avatars=4)
 
 
 # ----------------------------------------------------------------------------- held-out data
@@ -195,9 +198,11 @@ class Table1:
     avatars: int
     size: int
     missing: dict[str, str] = field(default_factory=dict)
+    notes: list[str] = field(default_factory=list)
 
 
-def table1(models: dict[str, Path | None], photos: np.ndarray, avatars: np.ndarray) -> Table1:
+def table1(models: dict[str, Path | None], photos: np.ndarray, avatars: np.ndarray,
+           people: Sequence[str] = ()) -> Table1:
     """Mean L1 cycle losses (Table 1) and likeness of each model on held-out photos and avatars.
 
     Parameters
@@ -206,21 +211,28 @@ def table1(models: dict[str, Path | None], photos: np.ndarray, avatars: np.ndarr
         ``{"CycleGAN": path or None, "AvatarGAN": path}``; None marks a model as missing.
     photos, avatars : ndarray of uint8, (N, S, S)
         Aligned held-out photos and avatars not used in training.
+    people : sequence of str, optional
+        Who the photos show; a model that records other test people gets a note saying how
+        many of them it was trained on.
     """
     from robocodraw.style import evaluate as ev
     from robocodraw.style import load_generator
 
-    rows, missing, size = [], {}, 0
+    rows, missing, notes, size = [], {}, [], 0
     for name, path in models.items():
         if path is None:
             missing[name] = "no model given (pass --cyclegan PATH)" if name == "CycleGAN" else "no model given"
             continue
         g_xy, g_yx = load_generator(path, "xy"), load_generator(path, "yx")
         size = g_xy.size
+        recorded = g_xy.info.get("test_people") or []
+        seen = sorted(set(people) - set(recorded))
+        if recorded and seen:
+            notes.append(f"{name} was trained on {len(seen)} of the {len(people)} evaluation people ({', '.join(seen)}).")
         losses = ev.cycle_losses(g_xy, g_yx, photos, avatars)
         top1 = ev.likeness(photos, ev.translate(photos, g_xy)).top1 if len(photos) >= 2 else float("nan")
         rows.append(ModelRow(name, str(path), g_xy.info.get("step", g_xy.info.get("steps")), asdict(losses), top1, PAPER_TABLE1.get(name, ())))
-    return Table1(rows, len(photos), len(avatars), size, missing)
+    return Table1(rows, len(photos), len(avatars), size, missing, notes)
 
 
 # ----------------------------------------------------------------------------- Table 2
@@ -427,6 +439,7 @@ class Timings:
     compute_s: list[float]
     cold_wall_s: list[float]
     cold_compute_s: list[float]
+    priming_wall_s: float | None
     drawing_s: list[float]
     greedy_drawing_s: list[float]
     strokes: list[int]
@@ -437,12 +450,14 @@ class Timings:
         return float(statistics.median(self.compute_s))
 
 
-def timings(photos: Sequence[Path], model: Path | None, cold_runs: int, work: Path,
+def timings(photos: Sequence[Path], model: Path | None, cold_runs: int, work: Path, prime: bool = True,
             say: Callable[[str], None] = lambda _: None) -> Timings:
     """Time :func:`robocodraw.pipeline.draw.draw_photo` (URScript output) warm, and cold ``robocodraw draw`` processes.
 
     The warm process first draws ``photos[0]`` once untimed (model load, compiled kernels), then
-    each photo; a cold run is a fresh ``python -m robocodraw draw`` process on ``photos[0]``.
+    each photo; a cold run is a fresh ``python -m robocodraw draw`` process on ``photos[0]``, timed
+    after one untimed priming process when ``prime`` (it compiles numba's kernels if the code
+    changed since their cache was written, as a first run after installing does).
     """
     import torch
 
@@ -466,7 +481,7 @@ def timings(photos: Sequence[Path], model: Path | None, cold_runs: int, work: Pa
         say(f"warm photo {i + 1}/{len(images)}: {summaries[-1]['compute_s']:.2f} s")
     stage_s = {s: float(statistics.median(x["seconds"][s] for x in summaries)) for s in COMPUTE_STAGES}
     cold_wall, cold_compute = [], []
-    for i in range(cold_runs):
+    for i in range(0 if prime else 1, cold_runs + 1):  # run 0 primes the caches (numba's kernels after a code change)
         out = work / f"cold-{i}"
         start = time.perf_counter()
         args = [str(photos[0]), "--out", str(out), "--robot", config(out).robot] + (["--model", str(model)] if model else [])
@@ -476,9 +491,11 @@ def timings(photos: Sequence[Path], model: Path | None, cold_runs: int, work: Pa
             last = (done.stderr.strip().splitlines() or ["no output"])[-1]
             raise RobocodrawError(f"cold robocodraw draw failed: {last}")
         cold_compute.append(float(read_json(out / "summary.json", "run summary")["compute_s"]))
-        say(f"cold process {i + 1}/{cold_runs}: {cold_wall[-1]:.2f} s wall")
-    return Timings(len(images), summaries[0]["plan"]["solver"], stage_s, [x["compute_s"] for x in summaries], cold_wall,
-                   cold_compute, [x["estimated_drawing_s"]["chosen"] for x in summaries],
+        say(f"cold process {i}/{cold_runs}{' (priming)' if i == 0 else ''}: {cold_wall[-1]:.2f} s wall")
+    skip = 1 if prime else 0
+    return Timings(len(images), summaries[0]["plan"]["solver"], stage_s, [x["compute_s"] for x in summaries],
+                   cold_wall[skip:], cold_compute[skip:], cold_wall[0] if prime else None,
+                   [x["estimated_drawing_s"]["chosen"] for x in summaries],
                    [x["estimated_drawing_s"]["greedy"] for x in summaries], [x["strokes"] for x in summaries],
                    torch.get_num_threads())
 
@@ -502,6 +519,7 @@ class Reproduction:
     seconds: float
     command: str = "robocodraw bench paper"
     quick: bool = False
+    figure: np.ndarray | None = field(default=None, repr=False)
 
 
 @contextmanager
@@ -515,6 +533,20 @@ def _torch_threads(n: int):
         yield
     finally:
         torch.set_num_threads(before)
+
+
+def group_figure(avatars: Sequence[Sequence[np.ndarray]], drawings: Sequence[Drawing], cell: int = 128) -> np.ndarray:
+    """One row per group: its avatars, then the group's tiled strokes (black on white), gray uint8."""
+    from robocodraw.strokes.render import draw_strokes
+    from robocodraw.style.data import image_grid
+
+    rows = []
+    for images, drawing in zip(avatars, drawings):
+        side = max(drawing.width, drawing.height)
+        canvas = np.full((side, side, 3), 255, np.uint8)
+        draw_strokes(canvas, drawing, thickness=2, colours=[(0, 0, 0)] * len(drawing))
+        rows.append([*images, canvas[..., 0]])
+    return image_grid(rows, cell)
 
 
 def _model_folder(model: Path | None) -> Path:
@@ -547,7 +579,7 @@ def run_paper(config: PaperConfig, say: Callable[[str], None] = lambda _: None, 
         source = f"{len(avatars)} fresh py-avataaars avatars (seed {config.avatar_seed}; training used its own seed)"
     say(f"held-out data ready after {time.perf_counter() - start:.1f} s")
     with _torch_threads(1):  # untimed: one thread is many times faster on a busy 2-core machine
-        t1 = table1({"CycleGAN": config.cyclegan, "AvatarGAN": model_dir}, data.frames, avatars)
+        t1 = table1({"CycleGAN": config.cyclegan, "AvatarGAN": model_dir}, data.frames, avatars, data.people)
         say(f"Table 1 done after {time.perf_counter() - start:.1f} s")
         for row in t1.rows:
             say(f"Table 1 {row.name}: " + ", ".join(f"{k} {v:.4f}" for k, v in row.losses.items()))
@@ -559,12 +591,13 @@ def run_paper(config: PaperConfig, say: Callable[[str], None] = lambda _: None, 
               for g, pick in enumerate(picks)]
     t2 = table2(groups, config.trials, config.exact_time_limit, say=say)
     t2.unsketched = failed
+    figure = group_figure([[sketches[i].avatar for i in pick] for pick in picks], [g[2] for g in groups])
     say(f"Table 2 done after {time.perf_counter() - start:.1f} s")
 
     with tempfile.TemporaryDirectory(prefix="robocodraw-bench-") as tmp:
-        t3 = timings(data.paths[: config.timing_photos], config.model, config.cold_runs, Path(tmp), say=say)
+        t3 = timings(data.paths[: config.timing_photos], config.model, config.cold_runs, Path(tmp), config.prime, say=say)
     return Reproduction(config, line, git_revision(), data.people, data.recorded, source, t1, t2, t3,
-                        time.perf_counter() - start, command, quick)
+                        time.perf_counter() - start, command, quick, figure)
 
 
 def _f(value: float, digits: int = 1) -> str:
@@ -582,7 +615,7 @@ def _table1_markdown(t1: Table1) -> str:
         lines.append(f"| {name} (ours) | missing: {why} | | | | |")
     for name, values in PAPER_TABLE1.items():
         lines.append(f"| {name} (paper) | " + " | ".join(f"{v:.4f}" for v in values) + " | – |")
-    return head + "\n".join(lines)
+    return head + "\n".join(lines) + "".join("\n\n" + note for note in t1.notes)
 
 
 def _table2_markdown(t2: Table2) -> str:
@@ -628,12 +661,20 @@ def _timings_markdown(t: Timings) -> str:
     lines.append(f"| **photo → robot program, warm process** | **{t.warm_s:.2f}** (range {min(t.compute_s):.2f}–{max(t.compute_s):.2f}; target ≤ 2; paper {PAPER_COMPUTE_S}) |")
     lines.append(f"| **cold `robocodraw draw` process, wall** | **{statistics.median(t.cold_wall_s):.2f}** "
                  f"(compute inside it {statistics.median(t.cold_compute_s):.2f}; target ≤ 6) |")
+    if t.priming_wall_s is not None:
+        lines.append(f"| first `robocodraw draw` process (priming: fills the compiled-kernel cache if stale) | {t.priming_wall_s:.2f} |")
     lines.append(f"| estimated physical drawing, {t.solver} plan | {statistics.median(t.drawing_s):.1f} "
                  f"(greedy plan {statistics.median(t.greedy_drawing_s):.1f}; paper measured {PAPER_DRAWING_S}) |")
     return head + "\n".join(lines)
 
 
-def reproduction_markdown(rep: Reproduction) -> str:
+def figure_path(report: str | Path) -> Path:
+    """Where the group figure of the report ``report`` goes: ``<stem>-groups.png`` beside it."""
+    report = Path(report)
+    return report.with_name(report.stem + "-groups.png")
+
+
+def reproduction_markdown(rep: Reproduction, figure: str | None = None) -> str:
     """The report as markdown; every number comes from ``rep``."""
     c, t1, t2, t = rep.config, rep.table1, rep.table2, rep.timings
     trials = f"{t2.trials} trials (seeds 0–{t2.trials - 1})" if t2.trials > 1 else "1 trial (seed 0)"
@@ -660,7 +701,8 @@ photo by Hungarian assignment on image features (an automatic stand-in for the p
 ## Table 2: path optimisation on groups of avatars
 
 Each group tiles the stroke drawings (AvatarGAN → FDoG → strokes) of several held-out people's avatars
-into one image, the avatars chosen so that a group has close to {c.target_strokes} strokes (the paper: 74 on average).
+into one image, the avatars chosen so that a group has close to {c.target_strokes} strokes: here
+{np.mean([g.strokes for g in t2.groups]):.0f} on average (the paper: 74).
 Cost: pen-up travel in pixels plus 30 per pen lift (the paper's fitness), home at the bottom-left corner.
 Cells: mean improvement of the path cost over greedy (%), {trials} for the randomised planners.
 Gap: mean excess over the proved optimum (or, where the exact MILP ran out of its {t2.exact_time_limit:g} s, over the
@@ -669,7 +711,7 @@ board (drawing 0.25 m across), mean over groups. ¹ deterministic: one run (ever
 {"" if not t2.unsketched else chr(10) + "Avatars that gave no stroke: " + ", ".join(t2.unsketched) + "." + chr(10)}
 {_table2_markdown(t2)}
 
-Groups:
+Groups{f" (each row of the figure: a group's avatars, then its tiled strokes, which are planned):{chr(10)}{chr(10)}![groups]({figure})" if figure else ":"}
 
 {_groups_markdown(t2)}
 
@@ -677,7 +719,7 @@ Groups:
 
 `draw_photo` with URScript output: per stage, median of {t.photos} held-out photos in one warm process (after one
 untimed run that loads the model and compiled kernels); and {len(t.cold_wall_s)} fresh `robocodraw draw` process(es)
-on the first photo, wall time from start to exit. Torch threads: {t.torch_threads}. Planner: the default (`{t.solver}`); {statistics.median(t.strokes):.0f}
+on the first photo{" after one priming process" if t.priming_wall_s is not None else ""}, wall time from start to exit. Torch threads: {t.torch_threads}. Planner: the default (`{t.solver}`); {statistics.median(t.strokes):.0f}
 strokes per avatar (median). The drawing time is the motion model's estimate on the default board (no robot
 here); the paper measured 43.2 s of physical drawing and 9.9 s of computation over 20 integrated trials.
 
@@ -686,11 +728,19 @@ here); the paper measured 43.2 s of physical drawing and 9.9 s of computation ov
 
 
 def write_reproduction(path: str | Path, rep: Reproduction) -> Path:
-    """Write the markdown report to ``path`` and its raw numbers to the ``.json`` beside it."""
+    """Write the markdown report to ``path``, its raw numbers to the ``.json`` and the group figure beside it."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    write_atomic(path, reproduction_markdown(rep))
-    write_json(path.with_suffix(".json"), _plain(asdict(rep)))
+    figure = None
+    if rep.figure is not None:
+        from robocodraw.images import save_gray
+
+        save_gray(figure_path(path), rep.figure)
+        figure = figure_path(path).name
+    write_atomic(path, reproduction_markdown(rep, figure))
+    data = asdict(rep)
+    data.pop("figure")
+    write_json(path.with_suffix(".json"), _plain(data))
     return path
 
 
