@@ -600,6 +600,15 @@ def run_paper(config: PaperConfig, say: Callable[[str], None] = lambda _: None, 
                         time.perf_counter() - start, command, quick, figure)
 
 
+def _shown(path: str | Path) -> str:
+    """``path`` relative to the working folder when it lies inside it."""
+    resolved = Path(path).resolve()
+    try:
+        return str(resolved.relative_to(Path.cwd()))
+    except ValueError:
+        return str(path)
+
+
 def _f(value: float, digits: int = 1) -> str:
     return "–" if value is None or (isinstance(value, float) and math.isnan(value)) else f"{value:.{digits}f}"
 
@@ -687,7 +696,7 @@ Written by `{rep.command}` at revision {rep.revision} in {rep.seconds:.0f} s on:
 Every number below was measured by that command; the paper's numbers are quoted next to them.
 {quick}
 Held-out data: {len(rep.held_out_people)} photos (one per person) of {people}, from `{c.faces}`;
-AvatarGAN: `{t1.rows[-1].source if t1.rows else c.model}`.
+AvatarGAN: `{_shown(t1.rows[-1].source) if t1.rows else c.model}`{"" if len(t1.rows) < 2 else f"; CycleGAN: `{_shown(t1.rows[0].source)}`"}.
 
 ## Table 1: mean cycle-consistency loss on the held-out test sets
 
