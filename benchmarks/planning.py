@@ -30,7 +30,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _report import git_revision, machine, write_section  # noqa: E402
 
 from robocodraw.drawing import Drawing  # noqa: E402
-from robocodraw.planning import PlanConfig, Solver, drawing_problem, pixel_cost, plan_drawing  # noqa: E402
+from robocodraw.planning import DEFAULT_SOLVER, PlanConfig, Solver, drawing_problem, pixel_cost, plan_drawing  # noqa: E402
 from robocodraw.planning.exact import held_karp_bound  # noqa: E402
 from robocodraw.planning.gtsp import solve_gtsp  # noqa: E402
 from robocodraw.planning.gtsplib import read_gtsp  # noqa: E402
@@ -146,7 +146,7 @@ def bench_74(seeds, rkga_seeds) -> tuple[str, dict]:
     return "\n".join(lines) + "\n\n" + "\n".join(f"- {n}" for n in notes), rows
 
 
-def bench_large(k: int, limit: float) -> str:
+def bench_large(k: int, limit: float) -> tuple[str, tuple[str, float, float]]:
     home = (0.0, 0.0)
     d = random_drawing(k, 1000 + k, size=256.0 * np.sqrt(k / 74.0))
     results = []
@@ -163,17 +163,18 @@ def bench_large(k: int, limit: float) -> str:
     t0 = time.perf_counter()
     bound = bound_of(d, home, min(c for _, c, _ in results), time_limit=300.0)
     bound_s = time.perf_counter() - t0
-    lines = [f"{k} strokes on a {d.width} px square; Held–Karp bound {bound:.1f} ({bound_s:.0f} s).", "",
+    lines = [f"{k} strokes on a {d.width} px square; Held–Karp bound {bound:.1f} ({bound_s:.0f} s).\n",
              "| solver | cost | improvement over greedy (%) | gap to bound (%) | seconds |", "|---|---:|---:|---:|---:|"]
     for name, cost, sec in results:
         lines.append(f"| {name} | {cost:.1f} | {100 * (1 - cost / greedy):.2f} | {pct(cost, bound):.2f} | {sec:.2f} |")
-    return "\n".join(lines)
+    best_name, best_cost, best_sec = min(results, key=lambda r: r[1])
+    return "\n".join(lines), (best_name, pct(best_cost, bound), best_sec)
 
 
-def bench_gtsplib(max_nodes: int, extra_limit: float, names=None) -> str:
+def bench_gtsplib(max_nodes: int, extra_limit: float, names=None) -> tuple[str, tuple[float, float]]:
     best = {r["instance"]: float(r["best_known"]) for r in csv.DictReader(open(GTSPLIB / "best_known.csv"))}
     rows = []
-    gaps, gaps_glk = [], []
+    gaps, gaps_glk, secs = [], [], []
     for name in sorted(best, key=lambda n: int("".join(ch for ch in n[2:] if ch.isdigit()) or 0)):
         if names is not None and name not in names:
             continue
@@ -185,16 +186,17 @@ def bench_gtsplib(max_nodes: int, extra_limit: float, names=None) -> str:
         rk = solve_gtsp(inst, Solver.RKGA_LK, time_limit=limit)
         if not big:
             gaps.append(pct(rk.cost, best[name]))
+            secs.append(rk.seconds)
             gaps_glk.append(pct(glk.cost, best[name]))
         rows.append(f"| {name}{' (beyond target, ' + format(extra_limit, 'g') + ' s limit)' if big else ''} | {n} | "
                     f"{best[name]:.0f} | {glk.cost:.0f} ({pct(glk.cost, best[name]):.2f} %) | {rk.cost:.0f} | "
                     f"{pct(rk.cost, best[name]):.2f} | {rk.seconds:.2f} |")
     head = [f"Instances up to {max_nodes} nodes: rkga-lk mean gap {np.mean(gaps):.3f} %, max {np.max(gaps):.3f} %, "
             f"{sum(g <= 1e-9 for g in gaps)} of {len(gaps)} at the best-known value (greedy-lk mean "
-            f"{np.mean(gaps_glk):.2f} %).", "",
+            f"{np.mean(gaps_glk):.2f} %).\n",
             "| instance | nodes | best known | greedy-lk (gap) | rkga-lk | rkga-lk gap (%) | rkga-lk seconds |",
             "|---|---:|---:|---:|---:|---:|---:|"]
-    return "\n".join(head + rows)
+    return "\n".join(head + rows), (float(np.mean(gaps)), float(np.max(secs)))
 
 
 def avatar_groups(n_groups: int, per_group: int = 2, size: int = 256) -> list[Drawing]:
@@ -240,7 +242,7 @@ def bench_avatars(n_groups: int) -> str:
             secs.setdefault(label, []).append(sec)
     lines = [f"Strokes per group: {', '.join(f'{n} {len(d)}' for n, d in zip(names, groups))} (mean "
              f"{np.mean([len(d) for d in groups]):.0f}; the paper's groups average 74). "
-             f"Exact optimum proven within 120 s on {sum(proven)} of {len(proven)} groups.", "",
+             f"Exact optimum proven within 120 s on {sum(proven)} of {len(proven)} groups.\n",
              "| improvement over greedy (%) | " + " | ".join(names) + " | Avg. | mean seconds |",
              "|---|" + "---:|" * (len(names) + 2)]
     for label, vals in table.items():
@@ -249,6 +251,10 @@ def bench_avatars(n_groups: int) -> str:
     lines.append("| paper, RKGA w/ 2-opt, LK (their groups) | 19.1 | 22.9 | 20.4 | 12.4 | 11.9 | 17.3 | |"
                  if len(names) == 5 else "")
     return "\n".join(lines)
+
+
+def _met(ok: bool) -> str:
+    return "met" if ok else "NOT met"
 
 
 def main() -> None:
@@ -263,17 +269,33 @@ def main() -> None:
              f"{' --quick' if quick else ''}. Costs in pixels (travel + 30 per lift, no lift up to 3 px). "
              "Timings on a shared 2-core machine (other jobs running): pessimistic."]
     print("74 strokes ...", flush=True)
-    table74, _ = bench_74(range(2) if quick else range(5), [0] if quick else [0, 1, 2])
-    parts += ["### 74 random strokes (5 instances; randomised solvers with seeds 0, 1, 2)", "", table74]
-    for k, limit in ((500, 5.0), (2000, 30.0)) if not quick else ((500, 2.0),):
+    table74, rows74 = bench_74(range(2) if quick else range(5), [0] if quick else [0, 1, 2])
+    parts += ["### 74 random strokes (5 instances; randomised solvers with seeds 0, 1, 2)", table74]
+    rk = np.array(rows74["rkga-lk"])
+    lk = np.array(rows74["lkh (LKH-3 via elkai)"])
+    targets = [f"74 strokes, rkga-lk within 0.1 % of the optimum in <= 0.5 s: max gap {rk[:, 2].max():.3f} %, "
+               f"wall {rk[:, 3].max():.2f} s max ({rk[:, 3].mean():.2f} mean), CPU {rk[:, 4].max():.2f} s max "
+               f"({rk[:, 4].mean():.2f} mean) -> {_met(rk[:, 2].max() <= 0.1 and rk[:, 3].max() <= 0.5)}",
+               f"74 strokes, default solver ({DEFAULT_SOLVER.value}) at least as good as lkh in no more time: "
+               f"cost {rk[:, 0].mean():.1f} vs {lk[:, 0].mean():.1f}, {rk[:, 3].mean():.2f} s vs "
+               f"{lk[:, 3].mean():.2f} s -> quality {_met(rk[:, 0].mean() <= lk[:, 0].mean() + 1e-6)}, "
+               f"time {_met(rk[:, 3].mean() <= lk[:, 3].mean())}"]
+    for k, limit, goal in ((500, 5.0, 1.0), (2000, 30.0, 2.0)) if not quick else ((500, 2.0, 1.0),):
         print(f"{k} strokes ...", flush=True)
-        parts += [f"### {k} random strokes", "", bench_large(k, limit)]
+        text, (name, gap, sec) = bench_large(k, limit)
+        parts += [f"### {k} random strokes", text]
+        targets.append(f"{k} strokes, best solver within {goal:g} % of the Held–Karp bound in <= {limit:g} s: "
+                       f"{name} {gap:.2f} % in {sec:.1f} s -> {_met(gap <= goal and sec <= limit)}")
     if GTSPLIB.exists():
         print("GTSPLIB ...", flush=True)
         names = ["11eil51", "14st70", "16eil76"] if quick else None
-        parts += ["### GTSPLIB (rkga-lk, seed 0)", "", bench_gtsplib(318, 20.0, names)]
+        text, (mean_gap, max_sec) = bench_gtsplib(318, 20.0, names)
+        parts += ["### GTSPLIB (rkga-lk, seed 0)", text]
+        targets.append(f"GTSPLIB up to 318 nodes, rkga-lk mean gap <= 1 %, each <= 20 s: {mean_gap:.3f} %, "
+                       f"slowest {max_sec:.1f} s -> {_met(mean_gap <= 1.0 and max_sec <= 20.0)}")
     print("avatar groups ...", flush=True)
-    parts += ["### Avatar groups (the paper's Table 2 layout)", "", bench_avatars(2 if quick else 5)]
+    parts += ["### Avatar groups (the paper's Table 2 layout)", bench_avatars(2 if quick else 5)]
+    parts.insert(1, "### Targets\n\n" + "\n".join(f"- {t}" for t in targets))
     parts.append(f"\nBenchmark wall time {time.perf_counter() - started:.0f} s.")
     body = "## Planning (drawing-path optimisation)\n\n" + "\n\n".join(parts)
     path = write_section("planning", body)

@@ -81,3 +81,14 @@ def test_empty_single_and_duplicate_drawings_plan(tmp_path):
         assert proc.returncode == 0, (name, proc.stderr)
         plan = load_plan(tmp_path / name)
         assert sorted(plan.order) == list(range(len(strokes)))
+
+
+def test_command_choices_match_the_solver_enum():
+    from robocodraw.cli.gtsp import GTSP_SOLVER_NAMES
+    from robocodraw.cli.plan import DEFAULT_SOLVER_NAME, SOLVER_NAMES
+    from robocodraw.planning import DEFAULT_SOLVER, Solver
+    from robocodraw.planning.gtsp import GTSP_SOLVERS
+
+    assert SOLVER_NAMES == tuple(s.value for s in Solver)
+    assert DEFAULT_SOLVER_NAME == DEFAULT_SOLVER.value
+    assert GTSP_SOLVER_NAMES == tuple(s.value for s in GTSP_SOLVERS)

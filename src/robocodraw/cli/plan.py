@@ -10,7 +10,8 @@ import click
 from robocodraw.cli.output import debug, info
 from robocodraw.errors import RobocodrawError
 
-SOLVER_NAMES = ("greedy", "greedy-2opt", "greedy-lk", "rkga-2opt", "rkga-lk", "lkh", "exact")
+SOLVER_NAMES = (  # the values of robocodraw.planning.Solver (kept here so --help needs no numba)
+    "greedy", "greedy-2opt", "greedy-lk", "rkga-2opt", "rkga-lk", "lkh", "exact")
 DEFAULT_SOLVER_NAME = "rkga-lk"
 
 
