@@ -316,22 +316,23 @@ def lk_from_items(C, cin, cout, crev, citem, pitem, nbr, tour, pos, max_depth, b
         improved = True
         while improved:
             improved = False
+            # the item's own two ends as t2: its entry (edge before it, forwards) and its exit
+            # (edge after it, backwards); moves from the other ends come from their own items
             for side in range(2):
-                for f in range(2):
-                    e = (pos[q] - 1 + side) % n
-                    touched[0] = 0
-                    gain = _lk_from(C, cin, cout, crev, citem, pitem, nbr, tour, pos, e, f == 0,
-                                    max_depth, breadth, touched, cand_p, cand_v, steps_i, steps_j, added,
-                                    removed)
-                    if gain > EPS:
-                        total += gain
-                        improved = True
-                        for k in range(1, touched[0] + 1):
-                            it = pitem[touched[k]]
-                            if not inq[it]:
-                                inq[it] = True
-                                queue[(head + count) % n_items] = it
-                                count += 1
+                e = (pos[q] - 1 + side) % n
+                touched[0] = 0
+                gain = _lk_from(C, cin, cout, crev, citem, pitem, nbr, tour, pos, e, side == 0,
+                                max_depth, breadth, touched, cand_p, cand_v, steps_i, steps_j, added,
+                                removed)
+                if gain > EPS:
+                    total += gain
+                    improved = True
+                    for k in range(1, touched[0] + 1):
+                        it = pitem[touched[k]]
+                        if not inq[it]:
+                            inq[it] = True
+                            queue[(head + count) % n_items] = it
+                            count += 1
     return total
 
 
