@@ -75,7 +75,7 @@ def test_urscript_backend_file(tmp_path, plan_dir) -> None:
 
 def test_bad_inputs_give_one_line_errors(tmp_path, plan_dir) -> None:
     (tmp_path / "bad").mkdir()
-    (tmp_path / "bad" / "plan.json").write_text('{"width": 256, "height": 256, "strokes": [[[0, 0]]], "order": [3]}')
+    (tmp_path / "bad" / "plan.json").write_text('{"width": 256, "height": 256, "strokes": [[[0, 0]]], "order": [3], "reversed": [false], "home": [0, 256]}')
     assert "exactly once" in one_line_error(run_cli("run", tmp_path / "bad", "--out", tmp_path / "j1"))
     assert "neither plan.json nor strokes.json" in one_line_error(run_cli("estimate", tmp_path))
     assert "board file not found" in one_line_error(run_cli("run", plan_dir, "--board", tmp_path / "no.toml", "--out", tmp_path / "j2"))

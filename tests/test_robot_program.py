@@ -81,8 +81,8 @@ def test_plan_order_and_reversal(tmp_path) -> None:
 @pytest.mark.parametrize(
     "edit, message",
     [
-        ({"order": [0, 0, 1]}, "each of the 3 strokes exactly once"),
-        ({"reversed": [True]}, "'reversed' must be a list of 3"),
+        ({"order": [0, 0, 1]}, "every one of the 3 strokes exactly once"),
+        ({"reversed": [True]}, "'reversed' must be 3 booleans"),
         ({"order": "012"}, "'order' must be a list"),
         ({"home": [1]}, "'home' must be"),
         ({"strokes": [[[0, 0]], [[1, "x"]], [[2, 2]]]}, "stroke 1"),

@@ -77,15 +77,17 @@ class PlanStrokes:
 def load_plan(path: str | os.PathLike) -> PlanStrokes:
     """Read a plan: a ``plan.json`` file, a ``strokes.json`` file, or a folder holding one of them.
 
-    ``plan.json`` fields used: ``width``, ``height``, ``strokes`` (input strokes), ``order``
-    (input indices in drawing order), ``reversed`` (per drawn stroke) and ``home``. A bare
-    strokes file is drawn in its own order, no stroke reversed, home at the bottom-left corner.
+    A ``plan.json`` (it has an ``order``) is read and checked by
+    :meth:`robocodraw.planning.Plan.from_dict`; a bare strokes file is drawn in its own
+    order, no stroke reversed, home at the bottom-left corner.
 
     Raises
     ------
     RobocodrawError
         One line naming the file and the first bad field.
     """
+    from robocodraw.planning.plan import Plan
+
     path = Path(path)
     if path.is_dir():
         for name in ("plan.json", "strokes.json"):
@@ -95,33 +97,12 @@ def load_plan(path: str | os.PathLike) -> PlanStrokes:
         else:
             raise RobocodrawError(f"{path} holds neither plan.json nor strokes.json; run robocodraw plan first")
     data = read_json(path, "plan file")
+    if isinstance(data, dict) and "order" in data:
+        plan = Plan.from_dict(data, source=str(path))
+        drawing = plan.drawing
+        return PlanStrokes(drawing.width, drawing.height, plan.ordered_strokes(), list(plan.order), list(plan.reversed),
+                           plan.home, str(path))
     drawing = Drawing.from_dict(data, source=str(path))
-    home = (0.0, float(drawing.height))
-    if "home" in data:
-        home_raw = np.asarray(data["home"], dtype=object).reshape(-1)
-        if home_raw.shape != (2,) or not all(_is_number(v) for v in home_raw):
-            raise RobocodrawError(f"{path}: 'home' must be [x, y]")
-        home = (float(home_raw[0]), float(home_raw[1]))
     n = len(drawing.strokes)
-    if "order" not in data:
-        if "reversed" in data:
-            raise RobocodrawError(f"{path}: 'reversed' given without 'order'")
-        return PlanStrokes(drawing.width, drawing.height, drawing.strokes, list(range(n)), [False] * n, home, str(path))
-    order = data["order"]
-    if not isinstance(order, list) or not all(_is_int(i) for i in order):
-        raise RobocodrawError(f"{path}: 'order' must be a list of stroke indices")
-    rev = data.get("reversed", [False] * len(order))
-    if sorted(order) != list(range(n)):
-        raise RobocodrawError(f"{path}: 'order' must list each of the {n} strokes exactly once")
-    if not isinstance(rev, list) or len(rev) != len(order) or not all(isinstance(r, bool) for r in rev):
-        raise RobocodrawError(f"{path}: 'reversed' must be a list of {len(order)} true/false values")
-    strokes = [drawing.strokes[i][::-1].copy() if r else drawing.strokes[i] for i, r in zip(order, rev)]
-    return PlanStrokes(drawing.width, drawing.height, strokes, list(order), list(rev), home, str(path))
-
-
-def _is_int(value: Any) -> bool:
-    return isinstance(value, int) and not isinstance(value, bool)
-
-
-def _is_number(value: Any) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool) and np.isfinite(value)
+    return PlanStrokes(drawing.width, drawing.height, drawing.strokes, list(range(n)), [False] * n,
+                       (0.0, float(drawing.height)), str(path))
