@@ -35,7 +35,8 @@ def parse_home(text: str | None) -> tuple[float, float] | None:
               help="greedy: nearest endpoint; -2opt/-lk: with local search; rkga-*: the paper's genetic "
                    "algorithm; lkh: LKH-3; exact: MILP optimum (small drawings).")
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed of the randomised solvers.")
-@click.option("--time-limit", type=float, default=None, help="Seconds for the solver (always honoured).")
+@click.option("--time-limit", type=float, default=None,
+              help="Seconds for the search (greedy and its first local search always finish: ms at 74 strokes).")
 @click.option("--lift-cost", type=float, default=30.0, show_default=True, help="Cost of a pen lift (pixels).")
 @click.option("--lift-threshold", type=float, default=3.0, show_default=True,
               help="Gaps up to this many pixels are drawn without a lift.")
