@@ -152,3 +152,18 @@ def test_image_kinds_are_read(tmp_path, variant):
     assert (drawing.width, drawing.height) == (w, h)
     assert 1 <= len(drawing) <= 10  # a ring and a line
     assert max(len(s) for s in drawing.strokes) > 10
+
+
+def test_sketch_plan_option_writes_a_plan_no_worse_than_greedy(tmp_path):
+    import json
+
+    from robocodraw.planning import Solver, plan_drawing
+
+    proc = run_cli("sketch", EXAMPLE, "--out", tmp_path, "--plan", "greedy-2opt")
+    assert proc.returncode == 0, proc.stderr
+    plan = json.loads((tmp_path / "plan.json").read_text())
+    drawing = Drawing.load(tmp_path / "strokes.json")
+    assert sorted(plan["order"]) == list(range(len(drawing)))
+    assert plan["solver"] == "greedy-2opt"
+    assert plan["cost"] <= plan_drawing(drawing, Solver.GREEDY).cost + 1e-6
+    assert (tmp_path / "plan.svg").read_text().startswith("<")

@@ -12,7 +12,7 @@ from robocodraw.errors import RobocodrawError
 
 SOLVER_NAMES = (  # the values of robocodraw.planning.Solver (kept here so --help needs no numba)
     "greedy", "greedy-2opt", "greedy-lk", "rkga-2opt", "rkga-lk", "lkh", "exact")
-DEFAULT_SOLVER_NAME = "rkga-lk"
+DEFAULT_SOLVER_NAME = "lkh"
 
 
 def parse_home(text: str | None) -> tuple[float, float] | None:

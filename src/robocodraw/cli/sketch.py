@@ -8,6 +8,7 @@ from pathlib import Path
 import click
 
 from robocodraw.cli.output import debug, info
+from robocodraw.cli.plan import SOLVER_NAMES
 from robocodraw.errors import RobocodrawError
 
 EDGE_CHOICES = ("fdog", "xdog")
@@ -116,12 +117,14 @@ def write_sketch_outputs(out_dir, gray, lines, drawing) -> dict[str, Path]:
 @click.option("--join-distance", type=float, default=1.5, show_default=True, help="Join stroke ends this close (px).")
 @click.option("--smooth", "smoothing", type=float, default=0.0, show_default=True,
               help="Smooth the pixel staircase of each stroke (Gaussian σ in points; 0 = follow every pixel).")
+@click.option("--plan", "plan_solver", type=click.Choice(SOLVER_NAMES), default=None,
+              help="Also plan the drawing path with this solver: DIR/plan.json, DIR/plan.svg.")
 @click.option("--simplify", "simplify_tolerance", type=float, default=0.25, show_default=True,
               help="Ramer-Douglas-Peucker tolerance (px); 0 keeps every pixel.")
 def sketch(image: Path, out_dir: Path, edges: str, shading: bool, sigma_c: float, sigma_m: float, rho: float,
            tau: float, iterations: int, etf_radius: int, etf_passes: int, xdog_epsilon: float, hatch_spacing: float,
            hatch_threshold: float, min_length: float, spur_length: int, join_distance: float,
-           smoothing: float, simplify_tolerance: float) -> None:
+           smoothing: float, simplify_tolerance: float, plan_solver: str | None) -> None:
     """Trace IMAGE into contours and ordered strokes.
 
     Writes DIR/contours.png (binary line image), DIR/strokes.json (polylines in pixels),
@@ -150,4 +153,11 @@ def sketch(image: Path, out_dir: Path, edges: str, shading: bool, sigma_c: float
     paths = write_sketch_outputs(out_dir, gray, lines, drawing)
     for path in paths.values():
         debug(f"wrote {path}")
+    if plan_solver is not None:
+        from robocodraw.planning import Solver, plan_drawing, save_plan
+
+        plan = plan_drawing(drawing, Solver(plan_solver))
+        paths["plan"] = save_plan(plan, out_dir)
+        info(f"plan ({plan.solver}): cost {plan.cost:.0f} px, {plan.lifts} lifts, {plan.travel_px:.0f} px pen-up travel "
+             f"in {plan.seconds:.2f} s")
     info(f"wrote {', '.join(p.name for p in paths.values())} to {out_dir} ({time.perf_counter() - start:.2f} s in all)")

@@ -27,7 +27,9 @@ class Solver(str, Enum):
     EXACT = "exact"
 
 
-DEFAULT_SOLVER = Solver.RKGA_LK
+#: LKH-3 reaches the proven optimum at 74 strokes in under 0.1 s and is the best at 500 and 2000
+#: strokes (docs/benchmarks.md); the paper's RKGA + LK matches its quality at 74 strokes, 5-7x slower.
+DEFAULT_SOLVER = Solver.LKH
 
 
 @dataclass
