@@ -64,12 +64,13 @@ def main() -> None:
     model = load_default_model()
     load_ms = (time.perf_counter() - start) * 1000.0
     frame = align_face(photo).image if photo is not None else np.full((256, 256), 200, np.uint8)
-    photo_to_avatar(frame, model)
-    infer_ms = _median_ms(lambda: photo_to_avatar(frame, model), args.repeats)
-    rows = [
-        ("load shipped model (once per process)", f"{load_ms:.0f} ms"),
-        (f"photo_to_avatar, 256² frame, {args.threads} threads (median of {args.repeats})", f"{infer_ms:.1f} ms"),
-    ]
+    rows = [("load shipped model (once per process)", f"{load_ms:.0f} ms")]
+    for threads in sorted({1, args.threads}):
+        torch.set_num_threads(threads)
+        photo_to_avatar(frame, model)
+        infer_ms = _median_ms(lambda: photo_to_avatar(frame, model), args.repeats)
+        rows.append((f"photo_to_avatar, 256² frame, {threads} thread(s) (median of {args.repeats})", f"{infer_ms:.1f} ms"))
+    torch.set_num_threads(args.threads)
     if photo is not None:
         rows.append(("align_face with GrabCut (675² photo)", f"{_median_ms(lambda: align_face(photo), 5):.0f} ms"))
         no_bg = AlignConfig(remove_background=False)

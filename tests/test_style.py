@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import shutil
 from pathlib import Path
 
@@ -200,3 +201,17 @@ def test_generator_loss_combines_streams_as_configured(facial, weighted):
     else:
         expected = losses["adv_0"] + losses["adv_1"] + lam * (a * losses["cyc_0"] + (1 - a) * losses["cyc_1"])
     assert losses["G"] == pytest.approx(expected, rel=1e-5)
+
+
+@pytest.fixture(autouse=True, scope="module")
+def _one_torch_thread():
+    """Tiny networks run fastest on one thread, and a loaded 2-core machine makes two spin."""
+    before, env = torch.get_num_threads(), os.environ.get("OMP_NUM_THREADS")
+    torch.set_num_threads(1)
+    os.environ["OMP_NUM_THREADS"] = "1"  # for the command-line subprocesses
+    yield
+    torch.set_num_threads(before)
+    if env is None:
+        os.environ.pop("OMP_NUM_THREADS", None)
+    else:
+        os.environ["OMP_NUM_THREADS"] = env
