@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import itertools
 import math
+import os
 import statistics
 import subprocess
 import sys
@@ -520,6 +521,7 @@ class Reproduction:
     command: str = "robocodraw bench paper"
     quick: bool = False
     figure: np.ndarray | None = field(default=None, repr=False)
+    load_end: float = float("nan")
 
 
 @contextmanager
@@ -536,16 +538,18 @@ def _torch_threads(n: int):
 
 
 def group_figure(avatars: Sequence[Sequence[np.ndarray]], drawings: Sequence[Drawing], cell: int = 128) -> np.ndarray:
-    """One row per group: its avatars, then the group's tiled strokes (black on white), gray uint8."""
+    """One row per group: its avatars, then (in the last column) its tiled strokes, black on white; gray uint8."""
     from robocodraw.strokes.render import draw_strokes
     from robocodraw.style.data import image_grid
 
+    columns = max(len(images) for images in avatars)
     rows = []
     for images, drawing in zip(avatars, drawings):
         side = max(drawing.width, drawing.height)
-        canvas = np.full((side, side, 3), 255, np.uint8)
-        draw_strokes(canvas, drawing, thickness=2, colours=[(0, 0, 0)] * len(drawing))
-        rows.append([*images, canvas[..., 0]])
+        centred = Drawing(side, side, [s + [(side - drawing.width) / 2, (side - drawing.height) / 2] for s in drawing.strokes])
+        canvas = draw_strokes(np.full((side, side, 3), 255, np.uint8), centred, thickness=2, colours=[(0, 0, 0)] * len(drawing))
+        blank = np.full((cell, cell), 255, np.uint8)
+        rows.append([*images, *[blank] * (columns - len(images)), canvas[..., 0]])
     return image_grid(rows, cell)
 
 
@@ -597,7 +601,7 @@ def run_paper(config: PaperConfig, say: Callable[[str], None] = lambda _: None, 
     with tempfile.TemporaryDirectory(prefix="robocodraw-bench-") as tmp:
         t3 = timings(data.paths[: config.timing_photos], config.model, config.cold_runs, Path(tmp), config.prime, say=say)
     return Reproduction(config, line, git_revision(), data.people, data.recorded, source, t1, t2, t3,
-                        time.perf_counter() - start, command, quick, figure)
+                        time.perf_counter() - start, command, quick, figure, os.getloadavg()[0])
 
 
 def _shown(path: str | Path) -> str:
@@ -692,7 +696,8 @@ def reproduction_markdown(rep: Reproduction, figure: str | None = None) -> str:
               else "every person of the folder (the model records no held-out people: some may have been seen in training)")
     return f"""# Reproduction of the paper's experiments
 
-Written by `{rep.command}` at revision {rep.revision} in {rep.seconds:.0f} s on: {rep.machine}.
+Written by `{rep.command}` at revision {rep.revision} in {rep.seconds:.0f} s on: {rep.machine}
+(load average {rep.load_end:.1f} at the end: other work on the machine slows the timings).
 Every number below was measured by that command; the paper's numbers are quoted next to them.
 {quick}
 Held-out data: {len(rep.held_out_people)} photos (one per person) of {people}, from `{c.faces}`;
