@@ -66,11 +66,10 @@ def main() -> None:
     frame = align_face(photo).image if photo is not None else np.full((256, 256), 200, np.uint8)
     rows = [("load shipped model (once per process)", f"{load_ms:.0f} ms")]
     for threads in sorted({1, args.threads}):
-        torch.set_num_threads(threads)
-        photo_to_avatar(frame, model)
-        infer_ms = _median_ms(lambda: photo_to_avatar(frame, model), args.repeats)
-        rows.append((f"photo_to_avatar, 256² frame, {threads} thread(s) (median of {args.repeats})", f"{infer_ms:.1f} ms"))
-    torch.set_num_threads(args.threads)
+        photo_to_avatar(frame, model, threads)
+        infer_ms = _median_ms(lambda: photo_to_avatar(frame, model, threads), args.repeats)
+        default = " (default)" if threads == 1 else ""
+        rows.append((f"photo_to_avatar, 256² frame, threads={threads}{default}, median of {args.repeats}", f"{infer_ms:.1f} ms"))
     if photo is not None:
         rows.append(("align_face with GrabCut (675² photo)", f"{_median_ms(lambda: align_face(photo), 5):.0f} ms"))
         no_bg = AlignConfig(remove_background=False)

@@ -20,11 +20,11 @@ def load_generator(path, direction: str = "xy"):
     return load(path, direction)
 
 
-def photo_to_avatar(gray_aligned, model):
+def photo_to_avatar(gray_aligned, model, threads: int | None = 1):
     """Aligned gray frame -> uint8 gray avatar (see :func:`robocodraw.style.inference.photo_to_avatar`)."""
     from robocodraw.style.inference import photo_to_avatar as run
 
-    return run(gray_aligned, model)
+    return run(gray_aligned, model, threads)
 
 
 __all__ = [

@@ -117,7 +117,7 @@ def load_default_model() -> AvatarModel:
     return load_generator(default_model_dir())
 
 
-def photo_to_avatar(gray_aligned: np.ndarray, model: AvatarModel) -> np.ndarray:
+def photo_to_avatar(gray_aligned: np.ndarray, model: AvatarModel, threads: int | None = 1) -> np.ndarray:
     """Translate an aligned grayscale face frame into an avatar.
 
     Parameters
@@ -125,6 +125,10 @@ def photo_to_avatar(gray_aligned: np.ndarray, model: AvatarModel) -> np.ndarray:
     gray_aligned : ndarray of uint8, shape (S, S)
         The frame of :func:`robocodraw.style.align_face` (or any square gray image).
     model : AvatarModel
+    threads : int or None
+        torch CPU threads for this call (restored afterwards); ``None`` keeps torch's setting.
+        One thread (about 40 ms at 128²) is the default because two threads, though faster on
+        an idle machine, slow down many times when another process holds a core.
 
     Returns
     -------
@@ -137,8 +141,15 @@ def photo_to_avatar(gray_aligned: np.ndarray, model: AvatarModel) -> np.ndarray:
     side = image.shape[0]
     small = image if side == model.size else cv2.resize(image, (model.size, model.size), interpolation=cv2.INTER_AREA)
     x = torch.from_numpy(small).float().div_(127.5).sub_(1.0)[None, None]
-    with torch.inference_mode():
-        y = model.generator(x)[0, 0]
+    before = torch.get_num_threads()
+    if threads is not None and threads != before:
+        torch.set_num_threads(threads)
+    try:
+        with torch.inference_mode():
+            y = model.generator(x)[0, 0]
+    finally:
+        if torch.get_num_threads() != before:
+            torch.set_num_threads(before)
     avatar = ((y.clamp(-1, 1) + 1.0) * 127.5).round().byte().numpy()
     if side != model.size:
         avatar = cv2.resize(avatar, (side, side), interpolation=cv2.INTER_CUBIC)
@@ -188,7 +199,7 @@ def model_summary(model: AvatarModel) -> str:
     c = model.info["config"]
     stream = "AvatarGAN" if c.get("facial_stream", True) else "CycleGAN"
     steps = model.info.get("steps", model.info.get("step"))
-    return f"{stream} {c['size']}px ngf {c['ngf']} {c['n_blocks']} blocks, {steps} steps ({model.source})"
+    return f"{stream} {c['size']}px ngf {c['ngf']} {c['n_blocks']} blocks, {steps} steps ({model.source.parent.name}/{model.source.name})"
 
 
 __all__ = [
