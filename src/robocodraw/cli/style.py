@@ -96,6 +96,8 @@ def train_command(
 @click.option("--rows", type=int, default=8, show_default=True, help="People in the Fig. 7 grid.")
 def eval_gan_command(model: Path | None, baseline: Path | None, faces: Path, avatars: Path, out: Path, max_avatars: int, rows: int) -> None:
     """Table 1 cycle losses, likeness top-1 and a Fig. 7-like grid for a model (and a CycleGAN)."""
+    import dataclasses
+
     import numpy as np
 
     from robocodraw.files import write_json
@@ -109,6 +111,7 @@ def eval_gan_command(model: Path | None, baseline: Path | None, faces: Path, ava
     loaded = {name: (load_generator(path, "xy"), load_generator(path, "yx")) for name, path in models}
     test_people = loaded["model"][0].info.get("test_people", [])
     photos, people = ev.held_out_photos(faces, test_people)
+    others, with_other = ev.second_photos(faces, people)
     avatar_frames = load_frames(list_images(avatars, "avatar")[:max_avatars], photos.shape[-1])
     info(f"{len(people)} held-out people, {len(avatar_frames)} avatars")
     report, outputs = {"people": people}, {}
@@ -119,6 +122,10 @@ def eval_gan_command(model: Path | None, baseline: Path | None, faces: Path, ava
         like = ev.likeness(photos, generated)
         like_face = ev.likeness(photos, generated, facial_area=True)
         report[name] = {"path": str(dict(models)[name]), **ev.metrics_dict(cycles, like, like_face)}
+        if len(with_other) >= 2:
+            like_other = ev.likeness(others, generated[with_other])
+            report[name]["likeness_other_photo"] = dataclasses.asdict(like_other)
+            info(f"{name}: likeness top-1 against each person's other photo {like_other.top1:.0%} of {like_other.n}")
         info(
             f"{name}: cycle L1 face {cycles.face:.4f} avatar {cycles.avatar:.4f} "
             f"real facial area {cycles.real_facial_area:.4f} avatar facial area {cycles.avatar_facial_area:.4f}; "

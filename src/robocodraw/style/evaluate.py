@@ -119,27 +119,44 @@ def likeness(photos: np.ndarray, avatars: np.ndarray, facial_area: bool = False)
     return Likeness(top1=top1, n=n, chance=1.0 / n, mean_rank=float(np.mean(ranks)))
 
 
+def _photos_by_person(faces: str | os.PathLike, test_people: list[str]) -> dict[str, list[Path]]:
+    """Sorted photos of each held-out person in ``faces`` (every person when none is held out there)."""
+    root = Path(faces)
+    paths = list_images(root, "face photo")
+    wanted = set(test_people)
+    by_person: dict[str, list[Path]] = {}
+    for path in paths:
+        by_person.setdefault(person_id(path, root), []).append(path)
+    picked = {p: v for p, v in by_person.items() if p in wanted}
+    return picked or by_person
+
+
 def held_out_photos(faces: str | os.PathLike, test_people: list[str], config: AlignConfig = AlignConfig()) -> tuple[np.ndarray, list[str]]:
     """One aligned photo per held-out person (the first file in sorted order) from ``faces``.
 
     When none of ``test_people`` occurs in ``faces`` (a separate test folder), every person
     of ``faces`` is used.
     """
-    root = Path(faces)
-    paths = list_images(root, "face photo")
-    wanted = set(test_people)
-    first: dict[str, Path] = {}
-    for path in paths:
-        person = person_id(path, root)
-        if (not wanted or person in wanted) and person not in first:
-            first[person] = path
-    if not first:
-        for path in paths:
-            first.setdefault(person_id(path, root), path)
-    people = sorted(first)
-    frames, kept = align_photos([first[p] for p in people], config)
+    by_person = _photos_by_person(faces, test_people)
+    people = sorted(by_person)
+    frames, kept = align_photos([by_person[p][0] for p in people], config)
     kept_set = set(kept)
-    return frames, [p for p in people if first[p] in kept_set]
+    return frames, [p for p in people if by_person[p][0] in kept_set]
+
+
+def second_photos(faces: str | os.PathLike, people: list[str], config: AlignConfig = AlignConfig()) -> tuple[np.ndarray, list[int]]:
+    """The second photo (sorted order) of each of ``people`` who has one, and their indices in ``people``.
+
+    Matching avatars made from the first photos against these tests identity across photos
+    (another expression, another day), not just the layout of one picture.
+    """
+    by_person = _photos_by_person(faces, people)
+    chosen = [(i, by_person[p][1]) for i, p in enumerate(people) if len(by_person.get(p, [])) > 1]
+    if len(chosen) < 2:
+        return np.zeros((0, config.size, config.size), np.uint8), []
+    frames, kept = align_photos([path for _, path in chosen], config)
+    kept_set = set(kept)
+    return frames, [i for i, path in chosen if path in kept_set]
 
 
 def translate(frames: np.ndarray, model: AvatarModel) -> np.ndarray:
