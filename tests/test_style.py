@@ -27,10 +27,10 @@ FACES = ("london/neutral/001_03.jpg", "london/smiling/005_08.jpg", "canada/003f.
 
 @pytest.fixture(scope="module")
 def tiny_data(tmp_path_factory, shared_dir) -> tuple[Path, Path]:
-    """Four photos of three people and four avatars."""
+    """Five photos of three people (two of them twice) and four avatars."""
     root = tmp_path_factory.mktemp("style-data")
     faces = root / "faces"
-    for name in (*FACES, "london/neutral/005_03.jpg"):
+    for name in (*FACES, "london/neutral/005_03.jpg", "london/smiling/001_08.jpg"):
         (faces / name).parent.mkdir(parents=True, exist_ok=True)
         shutil.copy(shared_dir / "data/faces" / name, faces / name)
     make_avatars(4, root / "avatars", seed=3)
@@ -215,3 +215,15 @@ def _one_torch_thread():
         os.environ.pop("OMP_NUM_THREADS", None)
     else:
         os.environ["OMP_NUM_THREADS"] = env
+
+
+def test_second_photos_pair_each_person_with_another_photo(tiny_data):
+    from robocodraw.style.evaluate import held_out_photos, second_photos
+
+    faces, _ = tiny_data
+    first, people = held_out_photos(faces, [])
+    others, index = second_photos(faces, people)
+    assert people == ["canada/003f", "london/001", "london/005"]
+    assert [people[i] for i in index] == ["london/001", "london/005"] and len(others) == 2
+    # a person's two photos look more alike than two people's (the basis of the identity test)
+    assert likeness(others, first[index]).top1 == 1.0
