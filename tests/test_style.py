@@ -227,3 +227,19 @@ def test_second_photos_pair_each_person_with_another_photo(tiny_data):
     assert [people[i] for i in index] == ["london/001", "london/005"] and len(others) == 2
     # a person's two photos look more alike than two people's (the basis of the identity test)
     assert likeness(others, first[index]).top1 == 1.0
+
+
+def test_several_faces_align_the_largest(shared_dir):
+    import cv2
+
+    big = load_rgb(shared_dir / "data/faces/london/neutral/001_03.jpg")
+    small = load_rgb(shared_dir / "data/faces/canada/003f.jpg")
+    canvas = np.full((460, 760, 3), 255, np.uint8)
+    canvas[10:450, 10:450] = cv2.resize(big, (440, 440), interpolation=cv2.INTER_AREA)
+    canvas[150:410, 500:695] = cv2.resize(small, (195, 260), interpolation=cv2.INTER_AREA)
+    from robocodraw.style.align import _cascade
+
+    assert len(_cascade().detectMultiScale(cv2.cvtColor(canvas, cv2.COLOR_RGB2GRAY), 1.1, 5, minSize=(20, 20))) == 2
+    aligned = align_face(canvas, AlignConfig(remove_background=False))
+    x, _, w, _ = aligned.source_box
+    assert x + w <= 450 and w > 150, "the larger (left) face must be the one aligned"
