@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: install test test-slow demo bench clean
+.PHONY: install test test-slow demo bench reproduce clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -31,6 +31,10 @@ demo: $(STAMP)
 
 bench: $(STAMP)
 	for script in benchmarks/[a-z]*.py; do $(BIN)/python $$script || exit 1; done
+
+# The paper's experiments (Table 1, Table 2, timings) -> docs/reproduction.md; needs ../shared/data/faces.
+reproduce: $(STAMP)
+	$(BIN)/robocodraw bench paper --out docs/reproduction.md
 
 clean:
 	rm -rf $(VENV) out build dist src/*.egg-info
