@@ -273,13 +273,14 @@ def main() -> None:
     parts += ["### 74 random strokes (5 instances; randomised solvers with seeds 0, 1, 2)", table74]
     rk = np.array(rows74["rkga-lk"])
     lk = np.array(rows74["lkh (LKH-3 via elkai)"])
+    default = lk if DEFAULT_SOLVER is Solver.LKH else np.array(rows74[DEFAULT_SOLVER.value])
     targets = [f"74 strokes, rkga-lk within 0.1 % of the optimum in <= 0.5 s: max gap {rk[:, 2].max():.3f} %, "
                f"wall {rk[:, 3].max():.2f} s max ({rk[:, 3].mean():.2f} mean), CPU {rk[:, 4].max():.2f} s max "
                f"({rk[:, 4].mean():.2f} mean) -> {_met(rk[:, 2].max() <= 0.1 and rk[:, 3].max() <= 0.5)}",
                f"74 strokes, default solver ({DEFAULT_SOLVER.value}) at least as good as lkh in no more time: "
-               f"cost {rk[:, 0].mean():.1f} vs {lk[:, 0].mean():.1f}, {rk[:, 3].mean():.2f} s vs "
-               f"{lk[:, 3].mean():.2f} s -> quality {_met(rk[:, 0].mean() <= lk[:, 0].mean() + 1e-6)}, "
-               f"time {_met(rk[:, 3].mean() <= lk[:, 3].mean())}"]
+               f"cost {default[:, 0].mean():.1f} vs {lk[:, 0].mean():.1f}, {default[:, 3].mean():.2f} s vs "
+               f"{lk[:, 3].mean():.2f} s -> quality {_met(default[:, 0].mean() <= lk[:, 0].mean() + 1e-6)}, "
+               f"time {_met(default[:, 3].mean() <= lk[:, 3].mean())}"]
     for k, limit, goal in ((500, 5.0, 1.0), (2000, 30.0, 2.0)) if not quick else ((500, 2.0, 1.0),):
         print(f"{k} strokes ...", flush=True)
         text, (name, gap, sec) = bench_large(k, limit)
