@@ -38,24 +38,44 @@ def tiny_data(tmp_path_factory, shared_dir) -> tuple[Path, Path]:
 
 
 @pytest.mark.parametrize("name", FACES)
-def test_align_puts_face_box_at_fixed_position(shared_dir, name):
+def test_align_puts_eyes_and_nose_on_the_avatar_positions(shared_dir, name):
     config = AlignConfig()
     aligned = align_face(load_rgb(shared_dir / "data/faces" / name), config)
-    x, y, w, h = aligned.box
     assert aligned.image.shape == (config.size, config.size) and aligned.image.dtype == np.uint8
-    assert abs(w - config.face_width * config.size) <= 1
-    assert abs(x + w / 2 - config.face_center[0] * config.size) <= 1
-    assert abs(y + h / 2 - config.face_center[1] * config.size) <= 1
-    # the detected face is re-detected where it was put: the alignment is consistent
+    eyes = aligned.to_frame(aligned.landmarks.eyes)
+    target = np.array([config.eye_left, config.eye_right]) * config.size
+    # eyes within 4 px of the avatar's, level; the nose between the avatar's nose and mouth
+    assert np.abs(eyes - target).max() < 4.0
+    nose = aligned.to_frame(aligned.landmarks.nose)[0]
+    assert abs(nose[0] - config.nose[0] * config.size) < 4 and config.nose[1] * config.size - 2 < nose[1] < 150
+    # the pupils marked by hand in the .tem file (neutral photos) land within 6 px of the avatar's eyes
+    tem_path = (shared_dir / "data/faces" / name).with_suffix(".tem")
+    tem = tem_path.read_text().split("\n") if tem_path.exists() else ["", "0 0", "0 0"]
+    pupils = aligned.to_frame(np.array([[float(v) for v in tem[i].split()] for i in (1, 2)]))
+    pupils = pupils[np.argsort(pupils[:, 0])]
+    assert not tem_path.exists() or np.abs(pupils - target).max() < 6.0
+    # the face is found again where it was put: the alignment is consistent
     again = align_face(aligned.image, AlignConfig(remove_background=False))
-    sx, sy, sw, _ = again.source_box
-    assert abs(sx + sw / 2 - config.face_center[0] * config.size) < 0.1 * config.size
-    assert abs(sw - w) < 0.25 * w
+    assert np.abs(again.to_frame(again.landmarks.eyes) - target).max() < 3.0
     # background to white: the top corners are white, the face centre is not
     img = aligned.image
     assert img[:10, :10].mean() > 250 and img[:10, -10:].mean() > 250
+    x, y, w, h = aligned.box
     assert img[y + h // 2, x + w // 2] < 230
     assert facial_crop(img).shape == (112, 112)
+
+
+def test_similarity_transform_recovers_a_known_one():
+    from robocodraw.style.align import similarity_transform
+
+    rng = np.random.default_rng(0)
+    source = rng.uniform(0, 500, (3, 2))
+    angle, scale, shift = 0.3, 0.47, np.array([12.0, -30.0])
+    rotation = np.array([[np.cos(angle), -np.sin(angle)], [np.sin(angle), np.cos(angle)]])
+    target = source @ (scale * rotation).T + shift
+    matrix = similarity_transform(source, target, np.array([1.0, 1.0, 0.5]))
+    np.testing.assert_allclose(matrix[:, :2], scale * rotation, atol=1e-9)
+    np.testing.assert_allclose(matrix[:, 2], shift, atol=1e-7)
 
 
 def test_no_face_and_small_face_errors(shared_dir):
@@ -147,10 +167,11 @@ def test_default_model_avatar_differs_per_person_and_is_mostly_white(shared_dir)
 
 
 def test_likeness_is_perfect_for_identity_and_near_chance_for_a_collapsed_model(shared_dir):
-    frames = np.stack([align_face(load_rgb(shared_dir / "data/faces" / n)).image for n in FACES])
+    names = (*FACES, "london/neutral/002_03.jpg", "london/neutral/003_03.jpg", "canada/008f.jpg")
+    frames = np.stack([align_face(load_rgb(shared_dir / "data/faces" / n)).image for n in names])
     assert likeness(frames, frames).top1 == 1.0
     collapsed = np.repeat(frames[:1], len(frames), axis=0)
-    assert likeness(frames, collapsed).top1 < 1.0
+    assert likeness(frames, collapsed).top1 <= 0.5
 
 
 def test_cli_avatar_and_errors(tmp_path, shared_dir):
@@ -237,9 +258,10 @@ def test_several_faces_align_the_largest(shared_dir):
     canvas = np.full((460, 760, 3), 255, np.uint8)
     canvas[10:450, 10:450] = cv2.resize(big, (440, 440), interpolation=cv2.INTER_AREA)
     canvas[150:410, 500:695] = cv2.resize(small, (195, 260), interpolation=cv2.INTER_AREA)
-    from robocodraw.style.align import _cascade
+    from robocodraw.style.align import _detector_and_predictor
 
-    assert len(_cascade().detectMultiScale(cv2.cvtColor(canvas, cv2.COLOR_RGB2GRAY), 1.1, 5, minSize=(20, 20))) == 2
+    detector, _ = _detector_and_predictor()
+    assert len(detector(cv2.cvtColor(canvas, cv2.COLOR_RGB2GRAY), 0)) == 2
     aligned = align_face(canvas, AlignConfig(remove_background=False))
     x, _, w, _ = aligned.source_box
     assert x + w <= 450 and w > 150, "the larger (left) face must be the one aligned"

@@ -1,16 +1,21 @@
 """Face alignment: one preprocessing for AvatarGAN training and inference.
 
-A face is found with OpenCV's bundled Haar cascade, the image is scaled and shifted so that
-the face box lands at a fixed size and position in a square frame (the position of the face in
-the rendered Avataaars), the background is optionally replaced by white with GrabCut seeded by
-the face box, and the result is converted to grayscale with CLAHE contrast normalisation.
-The facial area is a fixed-position crop of that frame (:func:`facial_crop`).
+The largest face is found with dlib's HOG detector and its 5-point landmark model (eye corners
+and the base of the nose; both ship in ``dlib-bin`` + ``face_recognition_models`` and may be used
+commercially). A similarity transform (rotation, uniform scale, shift) maps the eye centres and
+the nose base onto where the Avataaars eyes and nose sit in the 256² avatar frame (measured on
+renders), so that a photo and an avatar share one geometry. The background is optionally replaced
+by white with GrabCut seeded by the face, and the result is converted to grayscale with CLAHE
+contrast normalisation. The facial area is a fixed-position crop of that frame
+(:func:`facial_crop`).
 """
 
 from __future__ import annotations
 
+import importlib.util
 from dataclasses import dataclass
 from functools import lru_cache
+from pathlib import Path
 
 import cv2
 import numpy as np
@@ -21,6 +26,13 @@ from robocodraw.errors import RobocodrawError
 #: cheek, for photos and for the rendered avatars alike.
 FACE_AREA = (0.28125, 0.21875, 0.71875, 0.65625)
 
+#: Where the Avataaars features sit in the frame, as fractions of its side, measured on
+#: py-avataaars renders at 256² (default eyes: centres (104, 102) and (153, 102); nose base
+#: (128.4, 125); mouth centre (128.4, 140)).
+AVATAR_EYE_LEFT = (104.0 / 256, 102.0 / 256)
+AVATAR_EYE_RIGHT = (153.0 / 256, 102.0 / 256)
+AVATAR_NOSE = (128.4 / 256, 125.0 / 256)
+
 
 @dataclass(frozen=True)
 class AlignConfig:
@@ -30,27 +42,50 @@ class AlignConfig:
     ----------
     size : int
         Side of the square output frame in pixels.
-    face_width : float
-        Width of the detected face box as a fraction of the frame.
-    face_center : tuple of float
-        Centre (x, y) of the face box as fractions of the frame.
+    eye_left, eye_right, nose : tuple of float
+        Targets (x, y), as fractions of the frame, of the left and right eye centres (as seen in
+        the image) and of the nose base: the Avataaars positions by default.
+    nose_weight : float
+        Weight of the nose against each eye in the least-squares fit of the similarity
+        (a real face's nose sits lower, relative to its eyes, than a cartoon's).
     remove_background : bool
-        Replace the background by white with GrabCut seeded by the face box.
+        Replace the background by white with GrabCut seeded by the face.
     clahe_clip : float
         CLAHE clip limit (contrast normalisation); 0 disables CLAHE.
     clahe_tiles : int
         CLAHE tiles per side.
     min_face : int
-        Smallest usable face box side in the source image, in pixels.
+        Smallest usable face: eye-centre distance times 2.5, in source pixels.
     """
 
     size: int = 256
-    face_width: float = 0.43
-    face_center: tuple[float, float] = (0.5, 0.4375)
+    eye_left: tuple[float, float] = AVATAR_EYE_LEFT
+    eye_right: tuple[float, float] = AVATAR_EYE_RIGHT
+    nose: tuple[float, float] = AVATAR_NOSE
+    nose_weight: float = 0.5
     remove_background: bool = True
     clahe_clip: float = 1.5
     clahe_tiles: int = 8
     min_face: int = 48
+
+
+@dataclass(frozen=True)
+class FaceLandmarks:
+    """Five-point landmarks of one face, in source pixels.
+
+    Attributes
+    ----------
+    box : tuple of int
+        Detector box (x, y, w, h).
+    eyes : ndarray of float, shape (2, 2)
+        Eye centres (x, y), left then right as seen in the image.
+    nose : ndarray of float, shape (2,)
+        Base of the nose (x, y).
+    """
+
+    box: tuple[int, int, int, int]
+    eyes: np.ndarray
+    nose: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -62,63 +97,130 @@ class AlignedFace:
     image : ndarray of uint8, shape (size, size)
         Aligned, grayscale, contrast-normalised frame (background white if removed).
     box : tuple of int
-        Face box (x, y, w, h) in the aligned frame.
+        Face box (x, y, w, h) in the aligned frame (from the landmarks).
     source_box : tuple of int
-        Face box (x, y, w, h) as detected in the source image.
+        Detector box (x, y, w, h) in the source image.
+    matrix : ndarray of float, shape (2, 3)
+        The similarity transform from source pixels to frame pixels.
+    landmarks : FaceLandmarks
+        The landmarks it was fitted to, in source pixels.
     """
 
     image: np.ndarray
     box: tuple[int, int, int, int]
     source_box: tuple[int, int, int, int]
+    matrix: np.ndarray
+    landmarks: FaceLandmarks
+
+    def to_frame(self, points: np.ndarray) -> np.ndarray:
+        """Map source-pixel points (N, 2) into the aligned frame."""
+        points = np.asarray(points, np.float64).reshape(-1, 2)
+        return points @ self.matrix[:, :2].T + self.matrix[:, 2]
+
+
+def model_file(name: str) -> Path:
+    """Path of a model file shipped in the ``face_recognition_models`` package.
+
+    Its ``__init__`` needs ``pkg_resources`` (absent from recent setuptools), so the package is
+    located without importing it.
+    """
+    spec = importlib.util.find_spec("face_recognition_models")
+    if spec is None or spec.origin is None:
+        raise RobocodrawError("the face landmark models are missing; pip install face_recognition_models")
+    path = Path(spec.origin).parent / "models" / name
+    if not path.is_file():
+        raise RobocodrawError(f"face landmark model {name} is missing from {path.parent}; reinstall face_recognition_models")
+    return path
 
 
 @lru_cache(maxsize=1)
-def _cascade() -> cv2.CascadeClassifier:
-    path = cv2.data.haarcascades + "haarcascade_frontalface_default.xml"
-    cascade = cv2.CascadeClassifier(path)
-    if cascade.empty():
-        raise RobocodrawError(f"cannot load OpenCV's face detector from {path}; reinstall opencv-python-headless<5")
-    return cascade
+def _detector_and_predictor():
+    try:
+        import dlib
+    except ImportError:
+        raise RobocodrawError("dlib is missing; pip install dlib-bin") from None
+    return dlib.get_frontal_face_detector(), dlib.shape_predictor(str(model_file("shape_predictor_5_face_landmarks.dat")))
 
 
-def detect_face(gray: np.ndarray, min_face: int = 48) -> tuple[int, int, int, int]:
-    """Find the largest frontal face in a grayscale image.
+def detect_landmarks(gray: np.ndarray, min_face: int = 48) -> FaceLandmarks:
+    """Find the largest frontal face in a grayscale image and its five landmarks.
 
     Parameters
     ----------
     gray : ndarray of uint8, shape (H, W)
     min_face : int
-        Faces whose box side is smaller than this (source pixels) are refused.
+        Faces smaller than this (2.5 eye distances, source pixels) are refused.
 
     Returns
     -------
-    tuple of int
-        Face box (x, y, w, h) in source pixels.
+    FaceLandmarks
 
     Raises
     ------
     RobocodrawError
         No face found, or the largest face is smaller than ``min_face``.
     """
+    import dlib
+
+    detector, predictor = _detector_and_predictor()
+    gray = np.ascontiguousarray(gray)
     height, width = gray.shape
-    scale = min(1.0, 480.0 / max(height, width))
+    scale = min(1.0, 800.0 / max(height, width))
     small = cv2.resize(gray, (round(width * scale), round(height * scale)), interpolation=cv2.INTER_AREA) if scale < 1 else gray
-    faces = _cascade().detectMultiScale(small, scaleFactor=1.1, minNeighbors=5, minSize=(20, 20))
-    if len(faces) == 0:  # low-contrast photos: try again after histogram equalisation
-        faces = _cascade().detectMultiScale(cv2.equalizeHist(small), scaleFactor=1.1, minNeighbors=5, minSize=(20, 20))
-    if len(faces) == 0:
+    faces = list(detector(small, 0))
+    if not faces:  # small faces and low-contrast photos: upsample once, equalise
+        faces = list(detector(small, 1)) or list(detector(cv2.equalizeHist(small), 1))
+    if not faces:
         raise RobocodrawError("no face found in the photo; use a frontal, well-lit portrait or pass --no-align")
-    x, y, w, h = max(faces, key=lambda f: int(f[2]) * int(f[3]))
-    box = tuple(int(round(v / scale)) for v in (x, y, w, h))
-    if box[2] < min_face:
-        raise RobocodrawError(
-            f"the face is too small to use ({box[2]} px wide, need {min_face}); use a closer or larger photo"
-        )
-    return box  # type: ignore[return-value]
+    face = max(faces, key=lambda r: r.width() * r.height())
+    rect = dlib.rectangle(
+        round(face.left() / scale), round(face.top() / scale), round(face.right() / scale), round(face.bottom() / scale)
+    )
+    shape = predictor(gray, rect)
+    points = np.array([[p.x, p.y] for p in shape.parts()], np.float64)
+    eyes = np.stack([points[0:2].mean(axis=0), points[2:4].mean(axis=0)])
+    eyes = eyes[np.argsort(eyes[:, 0])]
+    box = (rect.left(), rect.top(), rect.width(), rect.height())
+    size = 2.5 * float(np.linalg.norm(eyes[1] - eyes[0]))
+    if size < min_face:
+        raise RobocodrawError(f"the face is too small to use ({size:.0f} px wide, need {min_face}); use a closer or larger photo")
+    return FaceLandmarks(box=box, eyes=eyes, nose=points[4])
+
+
+def detect_face(gray: np.ndarray, min_face: int = 48) -> tuple[int, int, int, int]:
+    """Box (x, y, w, h) of the largest frontal face (see :func:`detect_landmarks`)."""
+    return detect_landmarks(gray, min_face).box
+
+
+def similarity_transform(source: np.ndarray, target: np.ndarray, weights: np.ndarray) -> np.ndarray:
+    """Weighted least-squares similarity (Umeyama) taking ``source`` points onto ``target``.
+
+    Parameters
+    ----------
+    source, target : ndarray, shape (N, 2)
+    weights : ndarray, shape (N,)
+
+    Returns
+    -------
+    ndarray, shape (2, 3)
+        ``[s R | t]`` with ``target ≈ s R source + t``.
+    """
+    w = np.asarray(weights, np.float64) / np.sum(weights)
+    mu_s, mu_t = w @ source, w @ target
+    a, b = source - mu_s, target - mu_t
+    cov = (b * w[:, None]).T @ a
+    u, d, vt = np.linalg.svd(cov)
+    sign = np.diag([1.0, np.sign(np.linalg.det(u @ vt))])
+    rotation = u @ sign @ vt
+    scale = float(np.trace(np.diag(d) @ sign) / np.sum(w * np.sum(a * a, axis=1)))
+    matrix = np.empty((2, 3))
+    matrix[:, :2] = scale * rotation
+    matrix[:, 2] = mu_t - scale * rotation @ mu_s
+    return matrix
 
 
 def align_face(image: np.ndarray, config: AlignConfig = AlignConfig()) -> AlignedFace:
-    """Detect the largest face and bring it to the fixed size and position of the frame.
+    """Detect the largest face and bring its eyes and nose onto the avatar positions.
 
     Parameters
     ----------
@@ -137,21 +239,24 @@ def align_face(image: np.ndarray, config: AlignConfig = AlignConfig()) -> Aligne
     """
     rgb = _as_rgb(image)
     gray = cv2.cvtColor(rgb, cv2.COLOR_RGB2GRAY)
-    x, y, w, h = detect_face(gray, config.min_face)
+    marks = detect_landmarks(gray, config.min_face)
     size = config.size
-    scale = config.face_width * size / w
-    cx, cy = x + w / 2.0, y + h / 2.0
-    tx = config.face_center[0] * size - scale * cx
-    ty = config.face_center[1] * size - scale * cy
-    matrix = np.array([[scale, 0.0, tx], [0.0, scale, ty]], dtype=np.float64)
+    target = np.array([config.eye_left, config.eye_right, config.nose], np.float64) * size
+    source = np.vstack([marks.eyes, marks.nose[None]])
+    matrix = similarity_transform(source, target, np.array([1.0, 1.0, config.nose_weight]))
+    scale = float(np.hypot(*matrix[:, 0]))
     interp = cv2.INTER_AREA if scale < 1 else cv2.INTER_LINEAR
     white = (255, 255, 255)
     frame = cv2.warpAffine(rgb, matrix, (size, size), flags=interp, borderMode=cv2.BORDER_CONSTANT, borderValue=white)
     inside = cv2.warpAffine(np.ones(gray.shape, np.uint8), matrix, (size, size), flags=cv2.INTER_NEAREST) > 0
-    bw = round(w * scale)
-    box = (round(config.face_center[0] * size - bw / 2), round(config.face_center[1] * size - bw / 2), bw, bw)
+    eyes = source[:2] @ matrix[:, :2].T + matrix[:, 2]
+    distance = float(np.linalg.norm(eyes[1] - eyes[0]))
+    # a box like a face detector's: 2.7 eye distances wide, the eyes 0.39 of it below its top
+    width = round(2.7 * distance)
+    centre_x, eye_y = eyes.mean(axis=0)
+    box = (round(centre_x - width / 2), round(eye_y - 0.39 * width), width, width)
     foreground = _foreground(frame, box, inside) if config.remove_background else None
-    return AlignedFace(_normalise(frame, foreground, config), box, (x, y, w, h))
+    return AlignedFace(_normalise(frame, foreground, config), box, marks.box, matrix, marks)
 
 
 def prepare_unaligned(image: np.ndarray, config: AlignConfig = AlignConfig()) -> np.ndarray:

@@ -16,7 +16,7 @@ import torch
 from robocodraw.errors import RobocodrawError
 from robocodraw.files import read_json, write_json
 from robocodraw.style import checkpoints as ckpt
-from robocodraw.style.networks import GeneratorConfig, ResnetGenerator
+from robocodraw.style.networks import GeneratorConfig, ResnetGenerator, Upsample
 
 MODEL_FORMAT = "robocodraw-avatargan-model-1"
 #: Generator weights in an exported model folder, by direction.
@@ -87,9 +87,11 @@ def load_generator(path: str | os.PathLike, direction: str = "xy") -> AvatarMode
     info, kind = _model_info(folder)
     try:
         config = info["config"]
-        gen_config = GeneratorConfig(ngf=int(config["ngf"]), n_blocks=int(config["n_blocks"]))
+        # models from before the nearest-neighbour upsampling have no "upsample" field
+        upsample = Upsample(config.get("upsample", Upsample.TRANSPOSE.value))
+        gen_config = GeneratorConfig(ngf=int(config["ngf"]), n_blocks=int(config["n_blocks"]), upsample=upsample)
         size = int(config["size"])
-    except (KeyError, TypeError, ValueError):
+    except (KeyError, TypeError, ValueError, AttributeError):
         raise RobocodrawError(f"{folder}: the model description lacks its network configuration") from None
     prefix = "G_XY" if direction == "xy" else "G_YX"
     if kind == "model":

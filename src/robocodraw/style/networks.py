@@ -2,10 +2,19 @@
 
 from __future__ import annotations
 
+import enum
 from dataclasses import dataclass
 
 import torch
 from torch import nn
+
+
+class Upsample(enum.Enum):
+    """How the generator doubles its resolution: nearest-neighbour + 3x3 conv (no checkerboard,
+    Odena et al. 2016) or CycleGAN's transposed convolution (models trained before it)."""
+
+    NEAREST = "nearest"
+    TRANSPOSE = "transpose"
 
 
 @dataclass(frozen=True)
@@ -20,11 +29,14 @@ class GeneratorConfig:
         Residual blocks at the lowest resolution.
     channels : int
         Image channels in and out (1: grayscale).
+    upsample : Upsample
+        The two upsampling layers.
     """
 
     ngf: int = 64
     n_blocks: int = 9
     channels: int = 1
+    upsample: Upsample = Upsample.NEAREST
 
 
 class ResidualBlock(nn.Module):
@@ -64,11 +76,11 @@ class ResnetGenerator(nn.Module):
             ]
         layers += [ResidualBlock(ngf * 4) for _ in range(config.n_blocks)]
         for mult in (4, 2):
-            layers += [
-                nn.ConvTranspose2d(ngf * mult, ngf * mult // 2, 3, stride=2, padding=1, output_padding=1),
-                nn.InstanceNorm2d(ngf * mult // 2),
-                nn.ReLU(True),
-            ]
+            if config.upsample is Upsample.NEAREST:
+                layers += [nn.Upsample(scale_factor=2, mode="nearest"), nn.ReflectionPad2d(1), nn.Conv2d(ngf * mult, ngf * mult // 2, 3)]
+            else:
+                layers += [nn.ConvTranspose2d(ngf * mult, ngf * mult // 2, 3, stride=2, padding=1, output_padding=1)]
+            layers += [nn.InstanceNorm2d(ngf * mult // 2), nn.ReLU(True)]
         layers += [nn.ReflectionPad2d(3), nn.Conv2d(ngf, ch, 7), nn.Tanh()]
         self.model = nn.Sequential(*layers)
 

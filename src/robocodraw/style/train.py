@@ -29,7 +29,7 @@ from robocodraw.errors import RobocodrawError
 from robocodraw.style import checkpoints as ckpt
 from robocodraw.style.align import AlignConfig, facial_crop
 from robocodraw.style.data import align_photos, cached_frames, image_grid, list_images, load_frames, split_people
-from robocodraw.style.networks import GeneratorConfig, PatchDiscriminator, ResnetGenerator, init_weights
+from robocodraw.style.networks import GeneratorConfig, PatchDiscriminator, ResnetGenerator, Upsample, init_weights
 
 CHECKPOINT_FORMAT = "robocodraw-avatargan-checkpoint-1"
 DISCRIMINATORS = ("D_X0", "D_Y0", "D_X1", "D_Y1")
@@ -91,6 +91,20 @@ class TrainConfig:
         torch CPU threads (0: torch's default).
     log_every, sample_every, checkpoint_every : int
         Steps between loss rows, sample grids and checkpoints.
+    upsample : str
+        Generator upsampling, an :class:`Upsample` value: ``"nearest"`` (+ conv, no checkerboard)
+        or ``"transpose"`` (CycleGAN's; models trained before it).
+    diff_augment : bool
+        Differentiable augmentation (Zhao et al. 2020: random translation by up to 1/8 of the
+        side and a cutout of 1/4 of the side) of every image a discriminator sees, real or fake,
+        in both updates: the discriminators cannot memorise a few hundred photos.
+    edge_fakes : float
+        Weight of extra fakes shown to the avatar discriminators: real avatars blurred, and real
+        avatars at half contrast (CartoonGAN's edge-promoting loss, against pale, soft avatars);
+        0 turns them off.
+    snapshot_every : int
+        Steps between generator snapshots kept in ``snapshots/`` (for choosing a checkpoint by
+        evaluation); 0 keeps none.
     """
 
     size: int = 128
@@ -114,10 +128,18 @@ class TrainConfig:
     log_every: int = 25
     sample_every: int = 250
     checkpoint_every: int = 250
+    upsample: str = Upsample.NEAREST.value
+    diff_augment: bool = True
+    edge_fakes: float = 1.0
+    snapshot_every: int = 1000
 
     def generator_config(self) -> GeneratorConfig:
         """Shape of G_XY and G_YX."""
-        return GeneratorConfig(ngf=self.ngf, n_blocks=self.n_blocks)
+        return GeneratorConfig(ngf=self.ngf, n_blocks=self.n_blocks, upsample=Upsample(self.upsample))
+
+
+#: Fields that checkpoints written before they existed lack, with the behaviour those runs had.
+LEGACY_DEFAULTS: dict[str, Any] = {"upsample": Upsample.TRANSPOSE.value, "diff_augment": False, "edge_fakes": 0.0, "snapshot_every": 0}
 
 
 PRESETS: dict[Preset, dict[str, int]] = {
@@ -171,7 +193,7 @@ def load_domains(faces: Path, avatars: Path, config: TrainConfig, cache: Path | 
 
         return run
 
-    key = f"s{config.seed}-t{config.n_test_people}-{len(photo_paths)}"
+    key = f"landmarks-s{config.seed}-t{config.n_test_people}-{len(photo_paths)}"
     if cache is None:
         train_frames, _ = build(train_paths)()
         test_frames, _ = build(test_paths)()
@@ -224,6 +246,37 @@ def gan_loss(prediction: torch.Tensor, real: bool, kind: GanLoss) -> torch.Tenso
     if kind is GanLoss.LSGAN:
         return nnf.mse_loss(prediction, target)
     return nnf.binary_cross_entropy_with_logits(prediction, target)
+
+
+def diff_augment(x: torch.Tensor, rng: np.random.Generator) -> torch.Tensor:
+    """DiffAugment's translation (white border, up to 1/8 of the side) and cutout (1/4 side, grey).
+
+    Differentiable in ``x``; the random offsets come from ``rng`` (reproducible per step).
+    """
+    side = x.shape[-1]
+    shift = max(1, side // 8)
+    dx, dy = (int(v) for v in rng.integers(-shift, shift + 1, 2))
+    padded = nnf.pad(x, (shift, shift, shift, shift), value=1.0)
+    x = padded[..., shift + dy : shift + dy + side, shift + dx : shift + dx + side]
+    cut = side // 4
+    cx, cy = (int(v) for v in rng.integers(0, side - cut + 1, 2))
+    mask = torch.ones_like(x)
+    mask[..., cy : cy + cut, cx : cx + cut] = 0.0
+    return x * mask
+
+
+def edge_fakes(y: torch.Tensor, rng: np.random.Generator) -> torch.Tensor:
+    """Real avatars made soft: Gaussian-blurred (sigma 1-2.5 px) or at half contrast, at random."""
+    if rng.random() < 0.5:
+        sigma = float(rng.uniform(1.0, 2.5))
+        radius = int(math.ceil(3 * sigma))
+        t = torch.arange(-radius, radius + 1, dtype=y.dtype, device=y.device)
+        kernel = torch.exp(-0.5 * (t / sigma) ** 2)
+        kernel = kernel / kernel.sum()
+        padded = nnf.pad(y, (radius, radius, radius, radius), mode="replicate")
+        blurred = nnf.conv2d(padded, kernel.view(1, 1, 1, -1))
+        return nnf.conv2d(blurred, kernel.view(1, 1, -1, 1))
+    return 0.5 * y + 0.5 * y.mean()
 
 
 @dataclass
@@ -321,6 +374,7 @@ class Trainer:
             streams.append(("1", self.domains.photo_faces, self.domains.avatar_faces))
         batches = {s: (_sample(xs, cfg.size, rng, self.device), _sample(ys, cfg.size, rng, self.device)) for s, xs, ys in streams}
 
+        augment = (lambda t: diff_augment(t, rng)) if cfg.diff_augment else (lambda t: t)
         for disc in m.discriminators.values():
             disc.requires_grad_(False)
         losses: dict[str, float] = {}
@@ -330,8 +384,8 @@ class Trainer:
             cycles: dict[str, torch.Tensor] = {}
             for s, (x, y) in batches.items():
                 fake_y, fake_x = m.g_xy(x), m.g_yx(y)
-                adv = gan_loss(m.discriminators["D_Y" + s](fake_y), True, self.kind) + gan_loss(
-                    m.discriminators["D_X" + s](fake_x), True, self.kind
+                adv = gan_loss(m.discriminators["D_Y" + s](augment(fake_y)), True, self.kind) + gan_loss(
+                    m.discriminators["D_X" + s](augment(fake_x)), True, self.kind
                 )
                 cyc = (m.g_yx(fake_y).float() - x).abs().mean() + (m.g_xy(fake_x).float() - y).abs().mean()
                 advs[s], cycles[s] = adv, cyc
@@ -360,7 +414,11 @@ class Trainer:
                 for name, real, fake in (("D_X" + s, x, fake_x), ("D_Y" + s, y, fake_y)):
                     disc = m.discriminators[name]
                     pooled = self.pools[name].query(fake, rng)
-                    d = 0.5 * (gan_loss(disc(real), True, self.kind) + gan_loss(disc(pooled), False, self.kind))
+                    fake_loss = gan_loss(disc(augment(pooled)), False, self.kind)
+                    if name.startswith("D_Y") and cfg.edge_fakes > 0:
+                        soft = gan_loss(disc(augment(edge_fakes(real, rng))), False, self.kind)
+                        fake_loss = (fake_loss + cfg.edge_fakes * soft) / (1.0 + cfg.edge_fakes)
+                    d = 0.5 * (gan_loss(disc(augment(real)), True, self.kind) + fake_loss)
                     losses[name] = d.item()
                     loss_d = loss_d + d
         loss_d.backward()
@@ -513,7 +571,7 @@ def train(
         if info.get("format") != CHECKPOINT_FORMAT:
             raise RobocodrawError(f"{out / 'checkpoint.json'} is not a robocodraw AvatarGAN checkpoint")
         try:
-            stored = TrainConfig(**info["config"])
+            stored = TrainConfig(**{**LEGACY_DEFAULTS, **info["config"]})
         except TypeError:
             raise RobocodrawError(f"{out / 'checkpoint.json'} has a configuration this version cannot read") from None
         if config.steps <= int(info["step"]):
@@ -572,6 +630,8 @@ def train(
                     writer.add_image("samples", grid, done, dataformats="HW")
             if rank == 0 and (done % config.checkpoint_every == 0 or done == config.steps):
                 ckpt.save_checkpoint(out, *trainer.checkpoint_tensors_and_info(done))
+            if rank == 0 and config.snapshot_every > 0 and done % config.snapshot_every == 0:
+                save_snapshot(out, trainer, done)
     finally:
         if writer is not None:
             writer.close()
@@ -579,6 +639,16 @@ def train(
     if not all(math.isfinite(v) for v in last.values()):
         raise RobocodrawError(f"training diverged (non-finite loss at step {step + 1}); lower the learning rate")
     return {"steps": done, "seconds": time.perf_counter() - began, "last": last}
+
+
+def save_snapshot(out: Path, trainer: Trainer, step: int) -> Path:
+    """Keep both generators after ``step`` steps as ``snapshots/step_NNNNNN/``, an exportable run folder."""
+    folder = out / "snapshots" / f"step_{step:06d}"
+    tensors, info = trainer.checkpoint_tensors_and_info(step)
+    generators = {k: v for k, v in tensors.items() if k.startswith(("G_XY.", "G_YX."))}
+    info = {**info, "optimizers": {}}
+    ckpt.save_checkpoint(folder, generators, info)
+    return folder
 
 
 def _append_csv(path: Path, step: int, per_step: float, means: dict[str, float]) -> None:
