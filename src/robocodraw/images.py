@@ -97,7 +97,7 @@ def _flatten(image: Image.Image) -> Image.Image:
 
 
 def save_gray(path: str | os.PathLike, image: np.ndarray) -> Path:
-    """Save a 2-D array as an 8-bit PNG; float images are taken as values in [0, 1]."""
+    """Save a gray (H, W) or RGB (H, W, 3) array as an 8-bit PNG; float images are taken as values in [0, 1]."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     arr = np.asarray(image)

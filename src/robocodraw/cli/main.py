@@ -46,6 +46,9 @@ def _register() -> None:
 
     for command in robot_commands:
         cli.add_command(command)
+    from robocodraw.cli.portrait import eval_portrait_command
+
+    cli.add_command(eval_portrait_command)
     from robocodraw.cli.gtsp import gtsp
     from robocodraw.cli.plan import plan
 

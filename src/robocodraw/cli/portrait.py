@@ -1,0 +1,26 @@
+"""``robocodraw eval-portrait``: does the drawing draw every facial feature, once and smoothly?"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+
+from robocodraw.cli.output import info, progress_bar
+
+
+@click.command("eval-portrait")
+@click.option("--faces", type=click.Path(path_type=Path), required=True, help="Face photos (.tem landmarks used where present).")
+@click.option("--model", type=click.Path(path_type=Path), default=None, help="Model or run folder (default: shipped).")
+@click.option("--avatars", type=click.Path(path_type=Path), default=None, help="Avataaars renders not used in training (style reference, Table 1).")
+@click.option("--out", type=click.Path(file_okay=False, path_type=Path), default=Path("eval-portrait"), show_default=True)
+@click.option("--all-people", is_flag=True, help="Score every photo, not only the model's held-out people.")
+@click.option("--rows", type=click.IntRange(1), default=8, show_default=True, help="Faces in the figure.")
+def eval_portrait_command(faces: Path, model: Path | None, avatars: Path | None, out: Path, all_people: bool, rows: int) -> None:
+    """Feature coverage, precision, cleanliness and avatar style of the drawings of held-out faces."""
+    from robocodraw.pipeline.portrait import evaluate_portraits, format_report
+
+    with progress_bar("faces", None) as update:
+        report = evaluate_portraits(faces, out, model=model, avatars=avatars, all_people=all_people, rows=rows, progress=update)
+    info(format_report(report))
+    info(f"wrote {out / 'portrait.json'} and {out / 'portrait.png'}")
