@@ -1,5 +1,6 @@
 """Contours: line images from grayscale pictures (FDoG along an Edge Tangent Flow, XDoG, hatch shading)."""
 
+from robocodraw.contours.centre import CentreLineConfig, thin_dark_features, with_centre_lines
 from robocodraw.contours.etf import ETFConfig, TangentField, edge_tangent_flow
 from robocodraw.contours.fdog import FDoGConfig, fdog, fdog_response
 from robocodraw.contours.lines import EdgeMethod, line_image
@@ -7,6 +8,7 @@ from robocodraw.contours.shading import HatchConfig, dark_regions, hatch_shading
 from robocodraw.contours.xdog import XDoGConfig, xdog
 
 __all__ = [
+    "CentreLineConfig",
     "ETFConfig",
     "EdgeMethod",
     "FDoGConfig",
@@ -19,5 +21,7 @@ __all__ = [
     "fdog_response",
     "hatch_shading",
     "line_image",
+    "thin_dark_features",
+    "with_centre_lines",
     "xdog",
 ]

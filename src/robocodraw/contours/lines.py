@@ -6,6 +6,7 @@ import enum
 
 import numpy as np
 
+from robocodraw.contours.centre import CentreLineConfig, with_centre_lines
 from robocodraw.contours.fdog import FDoGConfig, fdog
 from robocodraw.contours.shading import HatchConfig, hatch_shading
 from robocodraw.contours.xdog import XDoGConfig, xdog
@@ -25,6 +26,7 @@ def line_image(
     fdog_config: FDoGConfig = FDoGConfig(),
     xdog_config: XDoGConfig = XDoGConfig(),
     hatch_config: HatchConfig = HatchConfig(),
+    centre_config: CentreLineConfig = CentreLineConfig(),
 ) -> np.ndarray:
     """Binary line image of a grayscale picture.
 
@@ -38,6 +40,9 @@ def line_image(
         Also fill dark regions with hatch lines.
     fdog_config, xdog_config, hatch_config
         Parameters of each part.
+    centre_config : CentreLineConfig
+        Thin dark features (a brow, a closed mouth, a pen line) become one line along their
+        centre instead of an outline on each side (``max_width=0`` turns this off).
 
     Returns
     -------
@@ -45,6 +50,7 @@ def line_image(
         True on line pixels.
     """
     lines = fdog(gray, fdog_config) if EdgeMethod(edges) is EdgeMethod.FDOG else xdog(gray, xdog_config)
+    lines = with_centre_lines(lines, gray, centre_config)
     if shading:
         lines = lines | hatch_shading(gray, hatch_config)
     return lines

@@ -55,11 +55,11 @@ class StrokeConfig:
     spur_length: int = 2
     junction_merge: int = 3
     extend_length: int = 4
-    join_distance: float = 1.5
+    join_distance: float = 3.0
     tangent_length: int = 6
     max_turn: float = 60.0
     min_length: float = 3.0
-    smoothing: float = 0.0
+    smoothing: float = 1.5
     simplify_tolerance: float = 0.25
 
     def __post_init__(self) -> None:

@@ -1,0 +1,111 @@
+"""Choosing the line stage on avatars: feature coverage, precision and cleanliness per setting.
+
+The avatars of the held-out photos are computed once with a model; each line-stage setting
+(FDoG, centre lines, stroke smoothing, fragment handling) then draws them and is scored by the
+portrait evaluation (:mod:`robocodraw.pipeline.portrait`).
+
+Run: ``.venv/bin/python benchmarks/portrait_lines.py [--model DIR] [--faces N]``; writes the
+``portrait-lines`` section of docs/benchmarks.md.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import sys
+import time
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _report import git_revision, machine, write_section  # noqa: E402
+
+from robocodraw.contours import CentreLineConfig, EdgeMethod, FDoGConfig, line_image  # noqa: E402
+from robocodraw.images import load_rgb  # noqa: E402
+from robocodraw.pipeline import portrait as pq  # noqa: E402
+from robocodraw.strokes import StrokeConfig, clean_lines, strokes_from_clean  # noqa: E402
+from robocodraw.style import align_face  # noqa: E402
+from robocodraw.style import evaluate as ev  # noqa: E402
+from robocodraw.style.inference import default_model_dir, load_generator, photo_to_avatar  # noqa: E402
+
+FACES = Path(__file__).resolve().parent.parent.parent / "shared/data/faces"
+
+
+def variants() -> dict[str, tuple[FDoGConfig, CentreLineConfig, StrokeConfig]]:
+    """The settings compared, by name; the first is the line stage as it was."""
+    fdog, centre, strokes = FDoGConfig(), CentreLineConfig(), StrokeConfig()
+    off = CentreLineConfig(max_width=0)
+    old = dataclasses.replace(strokes, smoothing=0.0, min_length=3.0, join_distance=1.5)
+    return {
+        "before (no centre lines, no smoothing)": (fdog, off, old),
+        "centre lines": (fdog, centre, old),
+        "centre lines + smoothing 1.5": (fdog, centre, dataclasses.replace(old, smoothing=1.5)),
+        "default now": (fdog, centre, strokes),
+        "default, centre width 4": (fdog, dataclasses.replace(centre, max_width=4), strokes),
+        "default, centre width 7": (fdog, dataclasses.replace(centre, max_width=7), strokes),
+        "default, min length 10": (fdog, centre, dataclasses.replace(strokes, min_length=10.0)),
+        "default, FDoG tau 0.8": (dataclasses.replace(fdog, tau=0.8), centre, strokes),
+        "default, FDoG sigma_c 1.4": (dataclasses.replace(fdog, sigma_c=1.4), centre, strokes),
+        "default, FDoG 1 iteration": (dataclasses.replace(fdog, iterations=1), centre, strokes),
+    }
+
+
+def draw(avatar: np.ndarray, fdog: FDoGConfig, centre: CentreLineConfig, strokes: StrokeConfig):
+    raw = line_image(avatar, EdgeMethod.FDOG, False, fdog, centre_config=centre)
+    ink = clean_lines(raw, strokes.speck_area, strokes.hole_area, strokes.blob_width)
+    return strokes_from_clean(ink, strokes)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--model", type=Path, default=default_model_dir())
+    parser.add_argument("--faces", type=int, default=41, help="held-out photos to use (at most)")
+    parser.add_argument("--no-write", action="store_true", help="print only")
+    args = parser.parse_args()
+    model = load_generator(args.model)
+    by_person = ev._photos_by_person(FACES, list(model.info.get("test_people", [])))
+    paths = sorted(p for v in by_person.values() for p in v)[: args.faces]
+    cases = []
+    for path in paths:
+        photo = load_rgb(path)
+        try:
+            curves, _ = pq.photo_feature_curves(path, cv2.cvtColor(photo, cv2.COLOR_RGB2GRAY))
+            aligned = align_face(photo)
+        except Exception as error:  # a face the detector misses is reported, not fatal
+            print(f"skipped {path.name}: {error}")
+            continue
+        frame_curves = {k: aligned.to_frame(v) for k, v in curves.items()}
+        cases.append((frame_curves, photo_to_avatar(aligned.image, model)))
+    rows = []
+    for name, (fdog, centre, strokes) in variants().items():
+        start = time.perf_counter()
+        scores = []
+        for curves, avatar in cases:
+            drawing = draw(avatar, fdog, centre, strokes)
+            scores.append(pq.PortraitScore("", "", pq.feature_scores(curves, drawing), pq.cleanliness(drawing), pq.avatar_style(avatar)))
+        a = pq.aggregate(scores, None)
+        c = a["cleanliness"]
+        rows.append(
+            f"| {name} | {a['coverage_mean']:.3f} | {a['features']['jaw']['coverage']:.3f} | {a['all_features_half_covered']:.0%} "
+            f"| {a['f1_mean']:.3f} | {c['strokes']:.0f} | {c['short_share']:.1%} | {c['wobble']:.3f} | {c['pen_down_px']:.0f} "
+            f"| {(time.perf_counter() - start) / len(cases) * 1000:.0f} |"
+        )
+        print(rows[-1], flush=True)
+    lines = [
+        f"Line-stage settings on the avatars of {len(cases)} held-out photos, model `{args.model.name}` "
+        f"({model.info.get('steps', '?')} steps); machine: {machine()}; revision {git_revision()}.",
+        "Rerun: `.venv/bin/python benchmarks/portrait_lines.py --model MODEL`.",
+        "",
+        "| setting | coverage | jaw | all 8 ≥ 50 % | F1 | strokes | short | wobble rad/px | pen-down px | ms/face |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+        *rows,
+    ]
+    if not args.no_write:
+        write_section("portrait-lines", "\n".join(lines))
+    print("\n".join(lines))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,107 @@
+"""Centre lines of thin dark features: a brow, a closed mouth or a pen line is drawn once.
+
+An edge filter (FDoG, XDoG) marks both sides of a dark line a few pixels wide, so the strokes
+would go round it as a loop. Thin dark features are found with a morphological black-hat
+(closing minus image: what is darker than its surroundings and narrower than the kernel), and
+replaced by their skeleton.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from robocodraw.errors import RobocodrawError
+
+
+@dataclass(frozen=True)
+class CentreLineConfig:
+    """Which dark features count as thin, and how far their edge lines reach.
+
+    Attributes
+    ----------
+    max_width : int
+        Features at most this many pixels wide are drawn along their centre (0 turns it off).
+    contrast : float
+        How much darker than its surroundings (0–255 scale) a thin feature must be.
+    min_length : int
+        Thin features whose skeleton is shorter than this many pixels are left to the edge filter.
+    edge_margin : int
+        Edge-filter line pixels within this distance of a thin feature are its outline and
+        are removed.
+    """
+
+    max_width: int = 5
+    contrast: float = 40.0
+    min_length: int = 8
+    edge_margin: int = 2
+
+    def __post_init__(self) -> None:
+        if self.max_width < 0 or self.min_length < 0 or self.edge_margin < 0 or not self.contrast > 0:
+            raise RobocodrawError("centre lines need max_width, min_length, edge_margin >= 0 and contrast > 0")
+
+
+def thin_dark_features(gray: np.ndarray, config: CentreLineConfig = CentreLineConfig()) -> np.ndarray:
+    """Mask of the dark features at most ``config.max_width`` pixels wide.
+
+    Parameters
+    ----------
+    gray : ndarray, shape (H, W)
+        uint8 (0–255) or float (0–1) image.
+    config : CentreLineConfig
+
+    Returns
+    -------
+    ndarray of bool, shape (H, W)
+    """
+    image = np.asarray(gray)
+    if image.ndim != 2 or image.size == 0:
+        raise RobocodrawError(f"expected a non-empty 2-D gray image, got shape {image.shape}")
+    if config.max_width <= 0:
+        return np.zeros(image.shape, bool)
+    image = image.astype(np.float32) * (255.0 if image.dtype != np.uint8 and image.max() <= 1.0 else 1.0)
+    side = config.max_width + 2 + (config.max_width % 2 == 0)
+    kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (side, side))
+    blackhat = cv2.morphologyEx(image, cv2.MORPH_CLOSE, kernel) - image
+    mask = (blackhat > config.contrast).astype(np.uint8)
+    # keep components that are line-like: long skeleton, no part wider than max_width
+    count, labels, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8)
+    if count <= 1:
+        return np.zeros(image.shape, bool)
+    distance = cv2.distanceTransform(mask, cv2.DIST_L2, 3)
+    from skimage.morphology import skeletonize
+
+    skeleton = skeletonize(mask.astype(bool))
+    length = np.bincount(labels[skeleton], minlength=count)
+    widest = np.zeros(count, np.float32)
+    np.maximum.at(widest, labels.ravel(), distance.ravel())
+    keep = (length >= config.min_length) & (2 * widest <= config.max_width + 1.5)
+    keep[0] = False
+    return keep[labels]
+
+
+def with_centre_lines(lines: np.ndarray, gray: np.ndarray, config: CentreLineConfig = CentreLineConfig()) -> np.ndarray:
+    """Replace the outlines that an edge filter drew round thin dark features by their centre lines.
+
+    Parameters
+    ----------
+    lines : ndarray of bool, shape (H, W)
+        Edge-filter line image (True = ink).
+    gray : ndarray, shape (H, W)
+        The image it was computed from.
+    config : CentreLineConfig
+
+    Returns
+    -------
+    ndarray of bool, shape (H, W)
+    """
+    thin = thin_dark_features(gray, config)
+    if not thin.any():
+        return np.asarray(lines, bool).copy()
+    from skimage.morphology import skeletonize
+
+    size = 2 * config.edge_margin + 1
+    near = cv2.dilate(thin.astype(np.uint8), cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (size, size))).astype(bool)
+    return (np.asarray(lines, bool) & ~near) | skeletonize(thin)
