@@ -1,11 +1,19 @@
-"""The data type that every stage after contours shares: a drawing made of polylines."""
+"""The data types that every stage after contours shares: a drawing made of polylines, and a plan.
+
+A :class:`Plan` says which stroke of a :class:`Drawing` to draw when and in which direction; its
+``plan.json`` form = ``{"solver", "seed", "seconds", "cost", "lifts", "travel_px", "home": [x, y],
+"order": [...], "reversed": [...], "objective", "width", "height", "strokes"}``: ``order`` indexes
+the input ``strokes``, ``reversed[i]`` says whether the i-th drawn stroke runs end to start.
+"""
 
 from __future__ import annotations
 
+import math
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
+from xml.sax.saxutils import escape
 
 import numpy as np
 
@@ -95,3 +103,146 @@ class Drawing:
     def load(cls, path: str | os.PathLike) -> "Drawing":
         """Read a ``strokes.json`` file (or any JSON holding width, height and strokes)."""
         return cls.from_dict(read_json(path, "strokes file"), source=str(path))
+
+
+@dataclass
+class Plan:
+    """A drawing order with directions, its cost and where it came from.
+
+    Attributes
+    ----------
+    drawing : Drawing
+        The input strokes (unordered, as given).
+    order : list of int
+        Input stroke indices in drawing order.
+    reversed : list of bool
+        Per drawn stroke, whether it runs end to start.
+    cost : float
+        Objective value (pixels with the paper's cost: travel + lift_cost per lift).
+    lifts : int
+        Transitions longer than the lift threshold, home legs included.
+    travel_px : float
+        Pen-up travel, home legs included, pixels.
+    seconds : float
+        Time the solver took.
+    solver : str
+        Solver name.
+    seed : int or None
+        Seed used.
+    home : tuple of 2 floats
+        Start and end point.
+    objective : str
+        Unit of ``cost``.
+    """
+
+    drawing: Drawing
+    order: list[int]
+    reversed: list[bool]
+    cost: float
+    lifts: int
+    travel_px: float
+    seconds: float
+    solver: str
+    seed: int | None
+    home: tuple[float, float]
+    objective: str = "pixels"
+
+    def ordered_strokes(self) -> list[np.ndarray]:
+        """The strokes in drawing order, each oriented as drawn."""
+        return [self.drawing.strokes[i][::-1] if r else self.drawing.strokes[i] for i, r in zip(self.order, self.reversed)]
+
+    def transitions(self) -> tuple[np.ndarray, np.ndarray]:
+        """Start and end points of every pen-up transition (home -> first ... last -> home), ``(K + 1, 2)`` each."""
+        strokes = self.ordered_strokes()
+        home = np.asarray(self.home, float)
+        a = np.vstack([home] + [s[-1] for s in strokes])
+        b = np.vstack([s[0] for s in strokes] + [home])
+        return a, b
+
+    def to_dict(self) -> dict[str, Any]:
+        """The ``plan.json`` form (self-contained: it holds the input strokes too)."""
+        return {
+            "solver": self.solver,
+            "seed": self.seed,
+            "seconds": round(float(self.seconds), 4),
+            "cost": float(self.cost),
+            "lifts": int(self.lifts),
+            "travel_px": float(self.travel_px),
+            "home": [float(self.home[0]), float(self.home[1])],
+            "order": [int(i) for i in self.order],
+            "reversed": [bool(r) for r in self.reversed],
+            "objective": self.objective,
+            **self.drawing.to_dict(),
+        }
+
+    @classmethod
+    def from_dict(cls, data: Any, source: str = "plan") -> "Plan":
+        """Read the ``plan.json`` form, checking every field (one-line :class:`RobocodrawError`)."""
+        drawing = Drawing.from_dict(data, source=source)
+        for key in ("order", "reversed", "home"):
+            if key not in data:
+                raise RobocodrawError(f"{source}: missing field '{key}' (not a plan.json? run robocodraw plan)")
+        order, rev, home = data["order"], data["reversed"], data["home"]
+        n = len(drawing.strokes)
+        if not isinstance(order, list) or not all(isinstance(i, int) and not isinstance(i, bool) for i in order):
+            raise RobocodrawError(f"{source}: 'order' must be a list of stroke indices")
+        if sorted(order) != list(range(n)):
+            raise RobocodrawError(f"{source}: 'order' must list every one of the {n} strokes exactly once")
+        if not isinstance(rev, list) or len(rev) != n or not all(isinstance(r, bool) for r in rev):
+            raise RobocodrawError(f"{source}: 'reversed' must be {n} booleans")
+        if (not isinstance(home, list) or len(home) != 2
+                or not all(_is_number(v) and math.isfinite(v) for v in home)):
+            raise RobocodrawError(f"{source}: 'home' must be [x, y]")
+        numbers = {}
+        for key in ("cost", "travel_px", "seconds"):
+            value = data.get(key, 0.0)
+            if not _is_number(value) or not math.isfinite(value):
+                raise RobocodrawError(f"{source}: '{key}' must be a number")
+            numbers[key] = float(value)
+        lifts = data.get("lifts", 0)
+        if not isinstance(lifts, int) or isinstance(lifts, bool) or lifts < 0:
+            raise RobocodrawError(f"{source}: 'lifts' must be a non-negative integer")
+        seed = data.get("seed")
+        if seed is not None and (not isinstance(seed, int) or isinstance(seed, bool)):
+            raise RobocodrawError(f"{source}: 'seed' must be an integer or null")
+        return cls(drawing, list(order), list(rev), numbers["cost"], lifts, numbers["travel_px"], numbers["seconds"],
+                   str(data.get("solver", "")), seed, (float(home[0]), float(home[1])),
+                   str(data.get("objective", "pixels")))
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def plan_to_svg(plan: Plan) -> str:
+    """SVG of the plan: strokes in black, pen-up travel dashed red, drawn strokes numbered from 1."""
+    w, h = plan.drawing.width, plan.drawing.height
+    sw = max(w, h) / 400.0
+    parts = [
+        f'<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" viewBox="0 0 {w} {h}">',
+        f"<title>{escape(plan.solver)} plan: cost {plan.cost:.1f}, {plan.lifts} lifts, "
+        f"{plan.travel_px:.1f} px pen-up travel</title>",
+        '<rect width="100%" height="100%" fill="white"/>',
+        f'<g fill="none" stroke="black" stroke-width="{2 * sw:.3g}" stroke-linecap="round" stroke-linejoin="round">',
+    ]
+    strokes = plan.ordered_strokes()
+    for s in strokes:
+        if len(s) == 1:
+            parts.append(f'<circle cx="{s[0, 0]:.2f}" cy="{s[0, 1]:.2f}" r="{sw:.3g}" fill="black"/>')
+        else:
+            pts = " ".join(f"{x:.2f},{y:.2f}" for x, y in s)
+            parts.append(f'<polyline points="{pts}"/>')
+    parts.append("</g>")
+    a, b = plan.transitions()
+    parts.append(f'<g stroke="red" stroke-width="{sw:.3g}" stroke-dasharray="{4 * sw:.3g},{3 * sw:.3g}" fill="none">')
+    for (x0, y0), (x1, y1) in zip(a, b):
+        parts.append(f'<line x1="{x0:.2f}" y1="{y0:.2f}" x2="{x1:.2f}" y2="{y1:.2f}"/>')
+    parts.append("</g>")
+    parts.append(f'<g fill="blue" font-family="sans-serif" font-size="{8 * sw:.3g}">')
+    for i, s in enumerate(strokes):
+        parts.append(f'<text x="{s[0, 0] + sw:.2f}" y="{s[0, 1] - sw:.2f}">{i + 1}</text>')
+    parts.append("</g>")
+    hx, hy = plan.home
+    parts.append(f'<circle cx="{hx:.2f}" cy="{hy:.2f}" r="{3 * sw:.3g}" fill="green"><title>home</title></circle>')
+    parts.append("</svg>")
+    return "\n".join(parts) + "\n"

@@ -9,15 +9,13 @@ Public API: :class:`Solver`, :data:`DEFAULT_SOLVER`, :class:`PlanConfig`, :class
 
 from robocodraw.planning.gtsp import GTSPResult, solve_gtsp
 from robocodraw.planning.gtsplib import GTSPInstance, parse_gtsp, read_gtsp
-from robocodraw.planning.plan import Plan, PlanConfig, load_plan, plan_drawing, plan_to_svg, save_plan, time_transition_cost
+from robocodraw.drawing import Plan, plan_to_svg
+from robocodraw.planning.plan import PlanConfig, load_plan, plan_drawing, save_plan, time_transition_cost
 from robocodraw.planning.problem import Problem, TransitionCost, drawing_problem, gtsp_problem, pixel_cost
 from robocodraw.planning.rkga import RKGAConfig
 from robocodraw.planning.solvers import DEFAULT_SOLVER, Solver, SolveResult, solve
 
-DEFAULT = DEFAULT_SOLVER
-
 __all__ = [
-    "DEFAULT",
     "DEFAULT_SOLVER",
     "GTSPInstance",
     "GTSPResult",

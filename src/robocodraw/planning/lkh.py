@@ -14,6 +14,7 @@ import numpy as np
 
 from robocodraw.planning.exact import stroke_partner, tour_from_points
 from robocodraw.planning.problem import Problem
+from robocodraw.planning.search import greedy, improve
 
 INT_LIMIT = 2_000_000  # LKH multiplies costs by its PRECISION (100) in 32-bit integers
 
@@ -44,8 +45,6 @@ def solve_lkh(problem: Problem, upper: float, seed: int = 0, time_limit: float |
 
     n = problem.cost.shape[0]
     if problem.n_items <= 3 or n < 5:
-        from robocodraw.planning.solvers import greedy, improve
-
         return problem.canonical(improve(problem, greedy(problem), lin_kernighan=True))
     t0 = time.perf_counter()
     mat, _ = lkh_matrix(problem, upper)

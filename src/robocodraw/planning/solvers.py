@@ -10,7 +10,8 @@ import numpy as np
 
 from robocodraw.errors import RobocodrawError
 from robocodraw.planning.problem import Problem
-from robocodraw.planning.rkga import LK_BREADTH, LK_DEPTH, RKGAConfig, rkga
+from robocodraw.planning.rkga import RKGAConfig, rkga
+from robocodraw.planning.search import greedy, improve
 
 EXACT_DEFAULT_LIMIT = 60.0
 
@@ -40,29 +41,6 @@ class SolveResult:
     cost: float
     seconds: float
     info: dict = field(default_factory=dict)
-
-
-def greedy(problem: Problem) -> np.ndarray:
-    """Nearest free endpoint from the fixed first item (home), else from the first cluster."""
-    from robocodraw.planning._kernels import greedy_tour
-
-    p = problem
-    return greedy_tour(p.cost, p.cin, p.cout, p.citem, p.item_start, max(p.fixed_first, 0))
-
-
-def improve(problem: Problem, tour: np.ndarray, lin_kernighan: bool) -> np.ndarray:
-    """Local search to a local optimum: 2-opt + single flips + or-opt, or Lin–Kernighan + choice DP + or-opt."""
-    from robocodraw.planning._kernels import local_search
-
-    p = problem
-    tour = np.array(tour, np.int64)
-    if lin_kernighan:
-        local_search(p.cost, p.cin, p.cout, p.crev, p.citem, p.pitem, p.item_start, p.neighbours, tour,
-                     LK_DEPTH, LK_BREADTH, True)
-    else:
-        local_search(p.cost, p.cin, p.cout, p.crev, p.citem, p.pitem, p.item_start, p.neighbours, tour,
-                     1, p.neighbours.shape[1], False)
-    return tour
 
 
 def solve(

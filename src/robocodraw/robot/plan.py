@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from robocodraw.drawing import Drawing
+from robocodraw.drawing import Drawing, Plan
 from robocodraw.errors import RobocodrawError
 from robocodraw.files import read_json
 
@@ -78,7 +78,7 @@ def load_plan(path: str | os.PathLike) -> PlanStrokes:
     """Read a plan: a ``plan.json`` file, a ``strokes.json`` file, or a folder holding one of them.
 
     A ``plan.json`` (it has an ``order``) is read and checked by
-    :meth:`robocodraw.planning.Plan.from_dict`; a bare strokes file is drawn in its own
+    :meth:`robocodraw.drawing.Plan.from_dict`; a bare strokes file is drawn in its own
     order, no stroke reversed, home at the bottom-left corner.
 
     Raises
@@ -86,8 +86,6 @@ def load_plan(path: str | os.PathLike) -> PlanStrokes:
     RobocodrawError
         One line naming the file and the first bad field.
     """
-    from robocodraw.planning.plan import Plan
-
     path = Path(path)
     if path.is_dir():
         for name in ("plan.json", "strokes.json"):
