@@ -69,7 +69,7 @@ def greedy_plan(drawing: Drawing) -> PlanStrokes:
 
 def planned(drawing: Drawing, folder: Path) -> PlanStrokes | None:
     """The drawing ordered by ``robocodraw plan --solver lkh`` (None when that command fails)."""
-    from robocodraw.robot.plan import load_plan
+    from robocodraw.robot.plan import load_plan_strokes
 
     folder.mkdir(parents=True, exist_ok=True)
     drawing.save(folder / "strokes.json")
@@ -78,7 +78,7 @@ def planned(drawing: Drawing, folder: Path) -> PlanStrokes | None:
         capture_output=True,
         text=True,
     )
-    return load_plan(folder) if done.returncode == 0 else None
+    return load_plan_strokes(folder) if done.returncode == 0 else None
 
 
 def grouped(drawings: list[Drawing]) -> Drawing:

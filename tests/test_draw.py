@@ -27,7 +27,7 @@ def photo(shared_dir) -> np.ndarray:
 
 
 def test_draw_writes_every_intermediate_and_a_consistent_summary(tmp_path, photo):
-    result = draw_photo(photo, tmp_path / "run", DrawConfig(solver="greedy-2opt"))
+    result = draw_photo(photo, tmp_path / "run", config=DrawConfig(solver="greedy-2opt"))
     out = result.out_dir
     for name in OUTPUTS:
         assert (out / name).exists(), name
@@ -59,7 +59,7 @@ def test_interrupted_draw_resumes_without_redrawing(tmp_path, photo):
         run_job(job, backend, robot=spec)
 
     with pytest.raises(RobocodrawError, match="resume"):
-        draw_photo(photo, out, DrawConfig(solver="greedy"), execute=execute_with_fault)
+        draw_photo(photo, out, config=DrawConfig(solver="greedy"), execute=execute_with_fault)
     summary = json.loads((out / "summary.json").read_text())
     assert "plan" in summary["finished"] and "robot" not in summary["finished"]
     assert load_job(out).strokes_done == 3
@@ -72,7 +72,7 @@ def test_interrupted_draw_resumes_without_redrawing(tmp_path, photo):
         resumed.append(backend)
         run_job(job, backend, robot=spec)
 
-    result = draw_photo(photo, out, DrawConfig(solver="greedy"), resume=True, execute=execute_plain)
+    result = draw_photo(photo, out, config=DrawConfig(solver="greedy"), resume=True, execute=execute_plain)
     assert (out / "plan.json").read_bytes() == plan_before  # finished stages are kept
     total = len(json.loads(plan_before)["order"])
     assert sorted(faulty[0].completed + resumed[0].completed) == list(range(total))
@@ -81,9 +81,9 @@ def test_interrupted_draw_resumes_without_redrawing(tmp_path, photo):
 
 def test_resume_refuses_another_photo(tmp_path, photo):
     out = tmp_path / "run"
-    draw_photo(photo, out, DrawConfig(solver="greedy"))
+    draw_photo(photo, out, config=DrawConfig(solver="greedy"))
     with pytest.raises(RobocodrawError, match="another photo"):
-        draw_photo(photo[::-1].copy(), out, DrawConfig(solver="greedy"), resume=True)
+        draw_photo(photo[::-1].copy(), out, config=DrawConfig(solver="greedy"), resume=True)
 
 
 def test_cli_draw_urscript_and_bad_input(tmp_path, shared_dir):

@@ -14,7 +14,7 @@ from robot_fixtures import random_strokes, write_plan
 from robocodraw.robot.backends import FaultKind, SimBackend, SimFault
 from robocodraw.robot.board import load_board
 from robocodraw.robot.job import new_job, run_job
-from robocodraw.robot.plan import load_plan
+from robocodraw.robot.plan import load_plan_strokes
 
 
 @pytest.fixture()
@@ -53,7 +53,7 @@ def test_dry_run_and_estimate_move_nothing(tmp_path, plan_dir) -> None:
 
 
 def test_resume_command_finishes_an_interrupted_job(tmp_path, plan_dir) -> None:
-    plan = load_plan(plan_dir)
+    plan = load_plan_strokes(plan_dir)
     config = load_board(None)
     job = new_job(tmp_path / "job", plan, config, "sim")
     with pytest.raises(Exception, match="resume"):
@@ -107,7 +107,7 @@ def test_calibrate_from_poses(tmp_path) -> None:
 
 
 def test_exports(tmp_path, plan_dir) -> None:
-    plan = load_plan(plan_dir)
+    plan = load_plan_strokes(plan_dir)
     svg = tmp_path / "d.svg"
     assert run_cli("export", plan_dir / "plan.json", "--format", "svg", "--out", svg, "--page", "a4").returncode == 0
     text = svg.read_text()

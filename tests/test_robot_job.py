@@ -12,14 +12,14 @@ from robocodraw.errors import RobocodrawError
 from robocodraw.robot.backends import FaultKind, SimBackend, SimFault, URBackend, URScriptBackend
 from robocodraw.robot.board import default_board, image_to_board
 from robocodraw.robot.job import load_job, new_job, run_job
-from robocodraw.robot.plan import load_plan
+from robocodraw.robot.plan import load_plan_strokes
 from robocodraw.robot.program import build_program
 
 
 @pytest.fixture()
 def plan(tmp_path):
     write_plan(tmp_path / "plan", random_strokes(30, seed=7))
-    return load_plan(tmp_path / "plan")
+    return load_plan_strokes(tmp_path / "plan")
 
 
 @pytest.mark.parametrize("kind", list(FaultKind))

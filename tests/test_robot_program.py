@@ -12,7 +12,7 @@ from scipy.spatial.transform import Rotation
 
 from robocodraw.errors import RobocodrawError
 from robocodraw.robot.board import BoardConfig, Layout, PenSettings, default_board, frame_from_points, image_to_board, load_board, save_board
-from robocodraw.robot.plan import PlanStrokes, load_plan
+from robocodraw.robot.plan import PlanStrokes, load_plan_strokes
 from robocodraw.robot.program import MoveKind, build_program, check_program, thin_polyline
 from robocodraw.robot.urscript import program_to_urscript, rtde_path
 
@@ -67,14 +67,14 @@ def test_board_file_round_trip_and_bad_files(tmp_path) -> None:
 def test_plan_order_and_reversal(tmp_path) -> None:
     strokes = [[[0, 0], [10, 0]], [[20, 20], [30, 20], [40, 25]], [[5, 50], [6, 60]]]
     path = write_plan(tmp_path, strokes, order=[2, 0, 1], reversed_=[False, True, False])
-    plan = load_plan(tmp_path)
+    plan = load_plan_strokes(tmp_path)
     assert plan.source_index == [2, 0, 1]
     assert np.allclose(plan.strokes[1], [[10, 0], [0, 0]])
     assert np.allclose(plan.strokes[0], strokes[2])
     assert plan.home == (0.0, 256.0)
     (tmp_path / "only").mkdir()
     (tmp_path / "only" / "strokes.json").write_text(path.read_text().replace('"order"', '"x_order"').replace('"reversed"', '"x_rev"'))
-    bare = load_plan(tmp_path / "only")
+    bare = load_plan_strokes(tmp_path / "only")
     assert bare.source_index == [0, 1, 2] and not any(bare.reversed)
 
 
@@ -96,10 +96,10 @@ def test_malformed_plans_refused(tmp_path, edit, message) -> None:
     data.update(edit)
     path.write_text(json.dumps(data))
     with pytest.raises(RobocodrawError, match=message):
-        load_plan(path)
+        load_plan_strokes(path)
     path.write_text("{not json")
     with pytest.raises(RobocodrawError, match="not valid JSON"):
-        load_plan(path)
+        load_plan_strokes(path)
 
 
 def lifted_transitions(plan: PlanStrokes, config: BoardConfig) -> int:
@@ -121,7 +121,7 @@ def test_urscript_parsed_back_is_safe_and_complete(tmp_path) -> None:
     strokes = random_strokes(74, seed=3)
     strokes[5] = [strokes[4][-1], [strokes[4][-1][0] + 20, strokes[4][-1][1]]]  # starts where stroke 4 ends
     write_plan(tmp_path, strokes, order=list(range(74)), reversed_=[False] * 74)
-    plan = load_plan(tmp_path)
+    plan = load_plan_strokes(tmp_path)
     program = build_program(plan, config)
     check_program(program)
     text = program_to_urscript(program)

@@ -180,7 +180,7 @@ def test_bad_line_images_and_configs_are_refused():
 @pytest.mark.parametrize("seed", [0, 1, 2, 3])
 def test_avatar_fdog_strokes(seed):
     from avatar_fixtures import render_avatar
-    from robocodraw.cli.sketch import sketch_image
+    from robocodraw.pipeline.sketch import sketch_image
 
     gray = render_avatar(seed)
     lines, drawing = sketch_image(gray)

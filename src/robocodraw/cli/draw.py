@@ -8,6 +8,7 @@ from pathlib import Path
 import click
 
 from robocodraw.cli.output import info
+from robocodraw.cli.plan import SOLVER_NAMES
 from robocodraw.errors import RobocodrawError
 
 ROBOT_HELP = "sim (simulated, default), urscript:FILE (write a URScript program) or ur:IP (a real UR robot over RTDE)."
@@ -38,17 +39,14 @@ def draw(photo: Path | None, out_dir: Path, robot: str, solver: str | None, shad
     report.png (the whole pipeline in one picture) and summary.json (time of each stage, strokes,
     lifts, estimated drawing time for greedy and for the chosen solver).
     """
+    from robocodraw.cli.robot import execute_job
     from robocodraw.pipeline.draw import DrawConfig, draw_photo
 
     start = time.perf_counter()
     if (photo is None) == (camera is None):
         raise RobocodrawError("give either a PHOTO file or --camera N")
-    if solver is not None:
-        from robocodraw.planning import Solver
-
-        valid = [s.value for s in Solver]
-        if solver not in valid:
-            raise RobocodrawError(f"unknown solver '{solver}': use one of {', '.join(valid)}")
+    if solver is not None and solver not in SOLVER_NAMES:
+        raise RobocodrawError(f"unknown solver '{solver}': use one of {', '.join(SOLVER_NAMES)}")
     from robocodraw.robot import MotionModel
     from robocodraw.robot.backends import parse_robot
 
@@ -63,7 +61,7 @@ def draw(photo: Path | None, out_dir: Path, robot: str, solver: str | None, shad
         image = load_rgb(photo)
     config = DrawConfig(robot=robot, solver=solver, shading=shading, align=not no_align, seed=seed, time_limit=time_limit,
                         board=board_file, speed=speed, yes=yes, model=model)
-    result = draw_photo(image, out_dir, config, resume=resume, say=info)
+    result = draw_photo(image, out_dir, config=config, resume=resume, say=info, execute=execute_job)
     summary = result.summary
     info(f"done in {time.perf_counter() - start:.1f} s ({summary['compute_s']:.2f} s of computation): "
          f"see {out_dir / 'report.png'} and {out_dir / 'summary.json'}")

@@ -13,55 +13,12 @@ from robocodraw.errors import RobocodrawError
 ROBOT_HELP = "Backend: sim (simulator), urscript:FILE (write a URScript program), ur:IP (a real UR robot)."
 
 
-def _confirm_motion(spec: str, yes: bool, estimate_s: float) -> None:
-    """A real robot moves only after the operator says so (or --yes)."""
-    if not spec.startswith("ur:") or yes:
-        return
-    if not sys.stdin.isatty():
-        raise RobocodrawError(f"the robot at {spec[3:]} would move: run interactively to confirm, or pass --yes")
-    message = f"The UR robot at {spec[3:]} will move now (about {estimate_s:.0f} s). Is the workspace clear and the e-stop at hand?"
-    if not click.confirm(message, default=False):
-        raise RobocodrawError("cancelled by the operator; nothing moved")
-
-
 def execute_job(job, spec: str, speed: float = 1.0, yes: bool = False, preview: bool = True) -> None:
-    """Run a job's unfinished strokes on the backend ``spec`` as the command line does.
+    """:func:`robocodraw.robot.job.execute_job` with this command line's messages, question and progress bar."""
+    from robocodraw.robot.job import execute_job as execute
 
-    Prints the estimate, asks before a real robot moves (unless ``yes``), shows the progress
-    bar, and writes the simulator's preview into the job folder. ``robocodraw draw`` calls this.
-
-    Raises
-    ------
-    RobocodrawError
-        Refused plan, bad backend, declined confirmation, failed connection, interruption.
-    """
-    from robocodraw.robot.backends import SimBackend, URScriptBackend, parse_robot
-    from robocodraw.robot.board import image_to_board
-    from robocodraw.robot.job import job_program, run_job
-    from robocodraw.robot.preview import render_preview
-    from robocodraw.robot.program import estimate_time
-
-    first = job.strokes_done
-    estimate = estimate_time(job_program(job), job.config.motion)
-    info(f"{len(job.plan.strokes) - first} strokes to draw on {spec}: estimated {estimate.summary()}")
-    backend = parse_robot(spec, job.config.motion, speed, job.config.pen.lift_m)
-    if isinstance(backend, URScriptBackend):
-        backend.estimate_s = estimate.total_s
-    _confirm_motion(spec, yes, estimate.total_s)
-    total = len(job.plan.strokes)
-    try:
-        with progress_bar("drawing", total) as update:
-            update(first, total)
-            run_job(job, backend, robot=spec, on_progress=update)
-    finally:
-        if isinstance(backend, SimBackend) and preview:
-            done_before = [image_to_board(s, job.plan.width, job.plan.height, job.config.board, job.config.layout) for s in job.plan.strokes[:first]]
-            files = render_preview(backend.trace, job.config.board, job.dir, already_drawn=done_before)
-            debug("preview: " + ", ".join(str(f) for f in files))
-    if isinstance(backend, URScriptBackend):
-        info(f"wrote {backend.path} (URScript, {total - first} strokes); job state in {job.path}")
-    else:
-        info(f"done: {total} of {total} strokes drawn; job state in {job.path}")
+    confirm = (lambda message: click.confirm(message, default=False)) if sys.stdin.isatty() else None
+    execute(job, spec, speed, yes, preview, say=info, detail=debug, confirm=confirm, progress=progress_bar)
 
 
 @click.command("run")
@@ -81,10 +38,10 @@ def run(plan_dir: Path, spec: str, board_file: Path | None, out_dir: Path, dry_r
     from robocodraw.robot.backends import parse_robot
     from robocodraw.robot.board import load_board
     from robocodraw.robot.job import new_job
-    from robocodraw.robot.plan import load_plan
+    from robocodraw.robot.plan import load_plan_strokes
     from robocodraw.robot.program import build_program, check_program, estimate_time
 
-    plan = load_plan(plan_dir)
+    plan = load_plan_strokes(plan_dir)
     config = load_board(board_file)
     parse_robot(spec, config.motion, speed)  # refuse a bad --robot before anything else
     program = build_program(plan, config)
@@ -135,10 +92,10 @@ def resume(job_dir: Path, spec: str | None, yes: bool, speed: float, no_preview:
 def estimate(plan_dir: Path, board_file: Path | None, check_reach: bool, tool_length: float) -> None:
     """Print the estimated drawing time of a plan and its breakdown."""
     from robocodraw.robot.board import load_board
-    from robocodraw.robot.plan import load_plan
+    from robocodraw.robot.plan import load_plan_strokes
     from robocodraw.robot.program import build_program, check_program, estimate_time
 
-    plan = load_plan(plan_dir)
+    plan = load_plan_strokes(plan_dir)
     config = load_board(board_file)
     program = build_program(plan, config)
     check_program(program)
@@ -206,11 +163,11 @@ def export(plan_file: Path, fmt: str, out_file: Path, page: str, landscape: bool
            pen_up: str, pen_down: str, draw_feed: float, travel_feed: float, dwell: float, device: str) -> None:
     """Export a plan (plan.json or strokes.json) for a pen plotter, in its drawing order."""
     from robocodraw.robot.export import ExportFormat, GcodeSettings, PageLayout, export_plan
-    from robocodraw.robot.plan import load_plan
+    from robocodraw.robot.plan import load_plan_strokes
 
     if draw_feed <= 0 or travel_feed <= 0 or dwell < 0 or margin_mm < 0 or (size_mm is not None and size_mm <= 0):
         raise RobocodrawError("feeds and --size-mm must be positive, --dwell and --margin-mm not negative")
-    plan = load_plan(plan_file)
+    plan = load_plan_strokes(plan_file)
     layout = PageLayout(page, landscape, size_mm, margin_mm)
     gcode = GcodeSettings(pen_up, pen_down, draw_feed, travel_feed, dwell)
     path = export_plan(plan, ExportFormat(fmt), out_file, layout, gcode, device)

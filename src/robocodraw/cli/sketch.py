@@ -9,89 +9,9 @@ import click
 
 from robocodraw.cli.output import debug, info
 from robocodraw.cli.plan import SOLVER_NAMES
-from robocodraw.errors import RobocodrawError
+from robocodraw.pipeline.sketch import sketch_image, write_sketch_outputs
 
 EDGE_CHOICES = ("fdog", "xdog")
-
-
-def sketch_image(gray, edges="fdog", shading: bool = False, fdog_config=None, xdog_config=None,
-                 hatch_config=None, stroke_config=None, source: str = "image", timings: dict | None = None):
-    """Contours and strokes of a grayscale image.
-
-    Parameters
-    ----------
-    gray : ndarray of uint8, shape (H, W)
-        The image.
-    edges : EdgeMethod or str
-        ``"fdog"`` or ``"xdog"``.
-    shading : bool
-        Add hatch lines in dark regions.
-    fdog_config, xdog_config, hatch_config, stroke_config
-        Parameters (defaults when None).
-    source : str
-        Name of the image, for the error message.
-    timings : dict, optional
-        Filled with the seconds spent in ``"contours"`` and ``"strokes"``.
-
-    Returns
-    -------
-    (lines, drawing)
-        The cleaned binary line image that the strokes trace (True = ink) and the :class:`Drawing`.
-
-    Raises
-    ------
-    RobocodrawError
-        If the image yields no stroke at all (e.g. a blank page).
-    """
-    from robocodraw.contours import EdgeMethod, FDoGConfig, HatchConfig, XDoGConfig, line_image
-    from robocodraw.strokes import StrokeConfig, clean_lines, strokes_from_clean
-
-    stroke_config = stroke_config or StrokeConfig()
-    start = time.perf_counter()
-    raw = line_image(gray, EdgeMethod(edges), shading, fdog_config or FDoGConfig(), xdog_config or XDoGConfig(),
-                     hatch_config or HatchConfig())
-    lines = clean_lines(raw, stroke_config.speck_area, stroke_config.hole_area, stroke_config.blob_width)
-    middle = time.perf_counter()
-    drawing = strokes_from_clean(lines, stroke_config)
-    end = time.perf_counter()
-    if timings is not None:
-        timings.update(contours=middle - start, strokes=end - middle)
-    if len(drawing) == 0:
-        raise RobocodrawError(f"no strokes found in {source}: the image has no lines (blank or too faint?)")
-    return lines, drawing
-
-
-def write_sketch_outputs(out_dir, gray, lines, drawing) -> dict[str, Path]:
-    """Write ``contours.png``, ``strokes.json``, ``sketch.svg`` and ``preview.png`` into ``out_dir``.
-
-    Returns
-    -------
-    dict
-        Name -> path of each written file.
-    """
-    import cv2
-
-    from robocodraw.files import write_atomic
-    from robocodraw.images import save_gray
-    from robocodraw.strokes.render import drawing_to_svg, render_preview
-
-    out = Path(out_dir)
-    if out.exists() and not out.is_dir():
-        raise RobocodrawError(f"--out {out} is a file, expected a folder")
-    preview = render_preview(gray, lines, drawing)
-    ok, png = cv2.imencode(".png", cv2.cvtColor(preview, cv2.COLOR_RGB2BGR))
-    if not ok:
-        raise RobocodrawError(f"could not encode {out / 'preview.png'}")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-        return {
-            "contours": save_gray(out / "contours.png", lines),
-            "strokes": drawing.save(out / "strokes.json"),
-            "svg": write_atomic(out / "sketch.svg", drawing_to_svg(drawing)),
-            "preview": write_atomic(out / "preview.png", png.tobytes()),
-        }
-    except OSError as exc:
-        raise RobocodrawError(f"cannot write the outputs to {out}: {exc.strerror or exc}") from None
 
 
 @click.command()
@@ -145,8 +65,9 @@ def sketch(image: Path, out_dir: Path, edges: str, shading: bool, sigma_c: float
     gray = load_gray(image)
     debug(f"loaded {image}: {gray.shape[1]}x{gray.shape[0]} in {time.perf_counter() - start:.2f} s")
     timings: dict[str, float] = {}
-    lines, drawing = sketch_image(gray, edges, shading, fdog_config, xdog_config, hatch_config, stroke_config,
-                                  source=str(image), timings=timings)
+    lines, drawing = sketch_image(gray, edges=edges, shading=shading, fdog_config=fdog_config, xdog_config=xdog_config,
+                                  hatch_config=hatch_config, stroke_config=stroke_config, source=str(image),
+                                  timings=timings)
     info(f"contours ({edges}{', shading' if shading else ''}): {int(lines.sum())} line pixels in {timings['contours']:.2f} s")
     info(f"strokes: {len(drawing)} strokes, {drawing.n_points} points, {drawing.length():.0f} px of pen-down "
          f"in {timings['strokes']:.3f} s")

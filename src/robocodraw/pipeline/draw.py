@@ -2,7 +2,8 @@
 
 Each stage writes its output into the run folder before the next starts, and
 ``summary.json`` records what is finished, so an interrupted run resumes where it stopped
-(``resume=True``) without redoing finished stages or redrawing finished strokes.
+(``resume=True``) without redoing finished stages or redrawing finished strokes. Without a run
+folder the stages up to the robot program run in memory.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from robocodraw.drawing import Drawing
+from robocodraw.drawing import Drawing, Plan
 from robocodraw.errors import RobocodrawError
 from robocodraw.files import read_json, write_json
 
@@ -67,10 +68,29 @@ class DrawConfig:
 
 @dataclass
 class DrawResult:
-    """What a run produced: its folder and the summary written there."""
+    """What a run produced.
 
-    out_dir: Path
+    Attributes
+    ----------
+    out_dir : Path or None
+        The run folder (None for a run in memory).
+    summary : dict
+        Seconds per stage, strokes, the plan's and greedy's costs and estimated drawing times
+        (what ``summary.json`` holds).
+    face, avatar : ndarray of uint8, shape (H, W)
+        The aligned face and its avatar.
+    drawing : Drawing
+        The avatar's strokes.
+    plan : Plan
+        Their drawing order and directions.
+    """
+
+    out_dir: Path | None
     summary: dict[str, Any] = field(default_factory=dict)
+    face: np.ndarray | None = field(default=None, repr=False)
+    avatar: np.ndarray | None = field(default=None, repr=False)
+    drawing: Drawing | None = None
+    plan: Plan | None = None
 
 
 def photo_digest(image: np.ndarray) -> str:
@@ -78,10 +98,14 @@ def photo_digest(image: np.ndarray) -> str:
     return hashlib.sha256(np.ascontiguousarray(image).tobytes()).hexdigest()[:16]
 
 
+def _new_summary(digest: str) -> dict[str, Any]:
+    return {"photo_sha256": digest, "finished": [], "seconds": {}}
+
+
 def _load_summary(out_dir: Path, digest: str, resume: bool) -> dict[str, Any]:
     path = out_dir / SUMMARY
     if not resume or not path.exists():
-        return {"photo_sha256": digest, "finished": [], "seconds": {}}
+        return _new_summary(digest)
     summary = read_json(path, "run summary")
     if not isinstance(summary, dict) or summary.get("photo_sha256") != digest:
         raise RobocodrawError(f"{out_dir} holds a run of another photo: choose another --out or drop --resume")
@@ -90,12 +114,59 @@ def _load_summary(out_dir: Path, digest: str, resume: bool) -> dict[str, Any]:
     return summary
 
 
+def _quiet(_: str) -> None:
+    pass
+
+
+def _align(photo: np.ndarray, config: DrawConfig) -> np.ndarray:
+    from robocodraw.style import align_face, prepare_unaligned
+
+    return align_face(photo).image if config.align else prepare_unaligned(photo)
+
+
+def _avatar(face: np.ndarray, config: DrawConfig) -> np.ndarray:
+    from robocodraw.style import load_default_model, load_generator, photo_to_avatar
+
+    model = load_generator(config.model) if config.model else load_default_model()
+    return photo_to_avatar(face, model)
+
+
+def _plans(drawing: Drawing, config: DrawConfig, summary: dict[str, Any]) -> tuple[Plan, Plan]:
+    """The plan with the configured solver and greedy's, for comparison, recorded in ``summary``."""
+    from robocodraw.planning import DEFAULT_SOLVER, PlanConfig, Solver, plan_drawing
+
+    solver = Solver(config.solver) if config.solver else DEFAULT_SOLVER
+    plan_config = PlanConfig(seed=config.seed, time_limit=config.time_limit)
+    plan = plan_drawing(drawing, solver, plan_config)
+    greedy = plan_drawing(drawing, Solver.GREEDY, plan_config)
+    summary["plan"] = {"solver": plan.solver, "cost": plan.cost, "lifts": plan.lifts, "travel_px": plan.travel_px}
+    summary["greedy"] = {"cost": greedy.cost, "lifts": greedy.lifts, "travel_px": greedy.travel_px}
+    return plan, greedy
+
+
+def _estimates(plan, greedy, board, summary: dict[str, Any]):
+    """The checked robot program of ``plan`` (PlanStrokes), its time estimate and greedy's (also in ``summary``)."""
+    from robocodraw.robot import build_program, check_program, estimate_time
+
+    program = build_program(plan, board)
+    check_program(program)
+    estimate = estimate_time(program, board.motion)
+    greedy_estimate = estimate_time(build_program(greedy, board), board.motion)
+    summary["estimated_drawing_s"] = {"chosen": round(estimate.total_s, 2), "greedy": round(greedy_estimate.total_s, 2)}
+    return program, estimate, greedy_estimate
+
+
+def _compute_s(seconds: dict[str, float]) -> float:
+    return round(sum(v for k, v in seconds.items() if k not in ("robot", "report")), 3)
+
+
 def draw_photo(
     photo: np.ndarray,
-    out_dir: str | Path,
+    out_dir: str | Path | None = None,
+    *,
     config: DrawConfig = DrawConfig(),
     resume: bool = False,
-    say: Callable[[str], None] = lambda _: None,
+    say: Callable[[str], None] = _quiet,
     execute: Callable[..., None] | None = None,
 ) -> DrawResult:
     """Photo to drawing: align, avatar, contours, strokes, plan, robot program, drawing, report.
@@ -104,8 +175,10 @@ def draw_photo(
     ----------
     photo : ndarray of uint8, (H, W, 3) RGB or (H, W) gray
         The photo.
-    out_dir : path-like
-        Run folder; every intermediate is written there.
+    out_dir : path-like, optional
+        Run folder; every intermediate is written there. Without it the stages up to the robot
+        program run in memory (nothing is written) and the robot and report stages, which keep
+        their state and pictures in the folder, are left out.
     config : DrawConfig
     resume : bool
         Reuse the finished stages recorded in ``out_dir/summary.json`` and continue an
@@ -114,7 +187,9 @@ def draw_photo(
         Receives one line per finished stage.
     execute : callable, optional
         ``execute(job, spec, speed, yes, preview)`` runs the robot job (default:
-        :func:`robocodraw.cli.robot.execute_job`, with the progress bar and confirmation).
+        :func:`robocodraw.robot.job.execute_job`, which prints nothing and asks nobody, so a
+        real robot moves only with ``config.yes``; the command passes its progress bar and
+        confirmation).
 
     Returns
     -------
@@ -125,6 +200,10 @@ def draw_photo(
     RobocodrawError
         Whatever a stage refuses (no face, no strokes, a plan off the board, ...).
     """
+    if out_dir is None:
+        if resume or config.robot != "sim":
+            raise RobocodrawError(f"{'resuming' if resume else f'drawing on {config.robot}'} needs a run folder (out_dir)")
+        return _draw_in_memory(photo, config, say)
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
         raise RobocodrawError(f"--out {out} is a file, expected a folder")
@@ -151,9 +230,7 @@ def draw_photo(
         from PIL import Image
 
         Image.fromarray(photo).save(out / "photo.png")
-        from robocodraw.style import align_face, prepare_unaligned
-
-        face = align_face(photo).image if config.align else prepare_unaligned(photo)
+        face = _align(photo, config)
         save_gray(out / "face.png", face)
         done("align", time.perf_counter() - start, "face.png" + ("" if config.align else " (whole photo, --no-align)"))
 
@@ -162,10 +239,7 @@ def draw_photo(
         avatar = load_gray(out / "avatar.png")
     else:
         start = time.perf_counter()
-        from robocodraw.style import load_default_model, load_generator, photo_to_avatar
-
-        model = load_generator(config.model) if config.model else load_default_model()
-        avatar = photo_to_avatar(face, model)
+        avatar = _avatar(face, config)
         save_gray(out / "avatar.png", avatar)
         done("avatar", time.perf_counter() - start, "avatar.png")
 
@@ -173,11 +247,11 @@ def draw_photo(
     if "strokes" in finished and (out / "strokes.json").exists():
         drawing = Drawing.load(out / "strokes.json")
     else:
-        from robocodraw.cli.sketch import sketch_image, write_sketch_outputs
+        from robocodraw.pipeline.sketch import sketch_image, write_sketch_outputs
 
         start = time.perf_counter()
         timings: dict[str, float] = {}
-        lines, drawing = sketch_image(avatar, "fdog", config.shading, source="the avatar", timings=timings)
+        lines, drawing = sketch_image(avatar, edges="fdog", shading=config.shading, source="the avatar", timings=timings)
         write_sketch_outputs(out, avatar, lines, drawing)
         summary["strokes"] = len(drawing)
         done("contours", timings["contours"], f"{int(lines.sum())} line pixels -> contours.png")
@@ -185,36 +259,28 @@ def draw_photo(
              f"{len(drawing)} strokes -> strokes.json, sketch.svg, preview.png")
 
     # 5. plan (and greedy, for comparison)
-    from robocodraw.planning import DEFAULT_SOLVER, PlanConfig, Solver, load_plan, plan_drawing, save_plan
+    from robocodraw.planning import load_plan, save_plan
 
     if "plan" in finished and (out / "plan.json").exists():
         plan = load_plan(out / "plan.json")
     else:
         start = time.perf_counter()
-        solver = Solver(config.solver) if config.solver else DEFAULT_SOLVER
-        plan_config = PlanConfig(seed=config.seed, time_limit=config.time_limit)
-        plan = plan_drawing(drawing, solver, plan_config)
+        plan, greedy = _plans(drawing, config, summary)
         save_plan(plan, out)
-        greedy = plan_drawing(drawing, Solver.GREEDY, plan_config)
         save_plan(greedy, out / "greedy")
-        summary["plan"] = {"solver": plan.solver, "cost": plan.cost, "lifts": plan.lifts, "travel_px": plan.travel_px}
-        summary["greedy"] = {"cost": greedy.cost, "lifts": greedy.lifts, "travel_px": greedy.travel_px}
         done("plan", time.perf_counter() - start, f"{plan.solver}: cost {plan.cost:.0f} px, {plan.lifts} lifts (greedy {greedy.cost:.0f}) -> plan.json, plan.svg")
 
     # 6. robot program and time estimates
-    from robocodraw.robot import build_program, check_program, estimate_time, load_board
-    from robocodraw.robot.plan import load_plan as load_plan_strokes
+    from robocodraw.robot import load_board
+    from robocodraw.robot.plan import load_plan_strokes
     from robocodraw.robot.urscript import write_urscript
 
     board = load_board(config.board)
     if "program" not in finished:
         start = time.perf_counter()
-        program = build_program(load_plan_strokes(out / "plan.json"), board)
-        check_program(program)
-        estimate = estimate_time(program, board.motion)
+        program, estimate, greedy_estimate = _estimates(load_plan_strokes(out / "plan.json"),
+                                                        load_plan_strokes(out / "greedy" / "plan.json"), board, summary)
         write_urscript(program, out / "program.urscript", estimate.total_s)
-        greedy_estimate = estimate_time(build_program(load_plan_strokes(out / "greedy" / "plan.json"), board), board.motion)
-        summary["estimated_drawing_s"] = {"chosen": round(estimate.total_s, 2), "greedy": round(greedy_estimate.total_s, 2)}
         done("program", time.perf_counter() - start, f"program.urscript; estimated drawing {estimate.total_s:.1f} s (greedy {greedy_estimate.total_s:.1f} s)")
 
     # 7. drawing on the robot (simulated by default)
@@ -222,7 +288,7 @@ def draw_photo(
         from robocodraw.robot.job import load_job, new_job
 
         if execute is None:
-            from robocodraw.cli.robot import execute_job as execute
+            from robocodraw.robot.job import execute_job as execute
         start = time.perf_counter()
         job_file = out / "job.json"
         job = load_job(out) if resume and job_file.exists() else new_job(out, load_plan_strokes(out / "plan.json"), board, config.robot)
@@ -233,9 +299,44 @@ def draw_photo(
     start = time.perf_counter()
     write_report(out, summary)
     done("report", time.perf_counter() - start, "report.png")
-    summary["compute_s"] = round(sum(v for k, v in seconds.items() if k not in ("robot", "report")), 3)
+    summary["compute_s"] = _compute_s(seconds)
     write_json(out / SUMMARY, summary)
-    return DrawResult(out, summary)
+    return DrawResult(out, summary, face, avatar, drawing, plan)
+
+
+def _draw_in_memory(photo: np.ndarray, config: DrawConfig, say: Callable[[str], None]) -> DrawResult:
+    """:func:`draw_photo` without a run folder: align, avatar, contours, strokes, plan, program."""
+    from robocodraw.pipeline.sketch import sketch_image
+    from robocodraw.robot import PlanStrokes, load_board
+
+    summary = _new_summary(photo_digest(photo))
+    summary["config"] = {k: (str(v) if isinstance(v, Path) else v) for k, v in config.__dict__.items()}
+    seconds: dict[str, float] = summary["seconds"]
+    clock = [time.perf_counter()]
+
+    def done(stage: str, line: str, elapsed: float | None = None) -> None:
+        now = time.perf_counter()
+        seconds[stage] = round(now - clock[0] if elapsed is None else elapsed, 4)
+        clock[0] = now
+        summary["finished"].append(stage)
+        say(f"{stage:9s} {seconds[stage]:6.2f} s  {line}")
+
+    face = _align(photo, config)
+    done("align", "aligned face" + ("" if config.align else " (whole photo)"))
+    avatar = _avatar(face, config)
+    done("avatar", "avatar")
+    timings: dict[str, float] = {}
+    lines, drawing = sketch_image(avatar, edges="fdog", shading=config.shading, source="the avatar", timings=timings)
+    summary["strokes"] = len(drawing)
+    done("contours", f"{int(lines.sum())} line pixels", timings["contours"])
+    done("strokes", f"{len(drawing)} strokes", timings["strokes"])
+    plan, greedy = _plans(drawing, config, summary)
+    done("plan", f"{plan.solver}: cost {plan.cost:.0f} px, {plan.lifts} lifts (greedy {greedy.cost:.0f})")
+    _, estimate, greedy_estimate = _estimates(PlanStrokes.from_plan(plan), PlanStrokes.from_plan(greedy),
+                                              load_board(config.board), summary)
+    done("program", f"estimated drawing {estimate.total_s:.1f} s (greedy {greedy_estimate.total_s:.1f} s)")
+    summary["compute_s"] = _compute_s(seconds)
+    return DrawResult(None, summary, face, avatar, drawing, plan)
 
 
 def write_report(out: Path, summary: dict[str, Any]) -> Path:

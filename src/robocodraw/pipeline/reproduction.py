@@ -250,14 +250,14 @@ class Sketched:
 
 def sketch_avatars(people: Sequence[str], frames: np.ndarray, model) -> tuple[list[Sketched], list[str]]:
     """AvatarGAN -> FDoG -> strokes for each frame; returns the sketches and the people that gave no stroke."""
-    from robocodraw.cli.sketch import sketch_image
+    from robocodraw.pipeline.sketch import sketch_image
     from robocodraw.style import photo_to_avatar
 
     done, failed = [], []
     for person, frame in zip(people, frames):
         avatar = photo_to_avatar(frame, model)
         try:
-            done.append(Sketched(person, avatar, sketch_image(avatar, "fdog", source=f"the avatar of {person}")[1]))
+            done.append(Sketched(person, avatar, sketch_image(avatar, edges="fdog", source=f"the avatar of {person}")[1]))
         except RobocodrawError:
             failed.append(person)
     return done, failed
@@ -354,8 +354,7 @@ def drawing_seconds(plan, board) -> float:
     """Estimated robot seconds of a :class:`robocodraw.planning.Plan` on ``board`` (motion model)."""
     from robocodraw.robot import PlanStrokes, build_program, estimate_time
 
-    strokes = PlanStrokes(plan.drawing.width, plan.drawing.height, plan.ordered_strokes(), list(plan.order),
-                          list(plan.reversed), plan.home, plan.solver)
+    strokes = PlanStrokes.from_plan(plan, plan.solver)
     return float(estimate_time(build_program(strokes, board), board.motion).total_s)
 
 
@@ -474,11 +473,11 @@ def timings(photos: Sequence[Path], model: Path | None, cold_runs: int, work: Pa
     def config(out: Path) -> DrawConfig:
         return DrawConfig(robot=f"urscript:{out / 'robot.urscript'}", model=model)
 
-    draw_photo(images[0], work / "warm-up", config(work / "warm-up"))
+    draw_photo(images[0], work / "warm-up", config=config(work / "warm-up"))
     summaries = []
     for i, image in enumerate(images):
         out = work / f"warm-{i}"
-        summaries.append(draw_photo(image, out, config(out)).summary)
+        summaries.append(draw_photo(image, out, config=config(out)).summary)
         say(f"warm photo {i + 1}/{len(images)}: {summaries[-1]['compute_s']:.2f} s")
     stage_s = {s: float(statistics.median(x["seconds"][s] for x in summaries)) for s in COMPUTE_STAGES}
     cold_wall, cold_compute = [], []

@@ -4,19 +4,20 @@ The core is plain functions over small dataclasses, shared by ``robocodraw run``
 ``robocodraw draw``::
 
     config = load_board(path_or_None)          # BoardConfig: board, layout, pen, motion
-    plan = load_plan("out/plan.json")          # PlanStrokes in drawing order
+    plan = load_plan_strokes("out/plan.json")  # PlanStrokes in drawing order
     program = build_program(plan, config)
     check_program(program)                     # refuses poses off the board
     estimate_time(program, config.motion)      # TimeEstimate
     job = new_job(out_dir, plan, config, "sim"); run_job(job, SimBackend(config.motion))
 
-``robocodraw.cli.robot.execute_job(job, spec)`` runs a job as ``robocodraw run`` does (estimate,
-operator confirmation for a real robot, progress bar, simulator preview).
+``robocodraw.robot.job.execute_job(job, spec)`` runs a job as ``robocodraw run`` does (estimate,
+operator confirmation for a real robot, progress, simulator preview); the command passes its
+messages, question and progress bar as callables.
 """
 
 from robocodraw.robot.board import Board, BoardConfig, Layout, PenSettings, default_board, frame_from_points, load_board, save_board
 from robocodraw.robot.motion import MotionModel, transition_seconds, trapezoid_seconds
-from robocodraw.robot.plan import PlanStrokes, load_plan
+from robocodraw.robot.plan import PlanStrokes, load_plan_strokes
 from robocodraw.robot.program import Program, TimeEstimate, build_program, check_program, estimate_time
 
 __all__ = [
@@ -34,7 +35,7 @@ __all__ = [
     "estimate_time",
     "frame_from_points",
     "load_board",
-    "load_plan",
+    "load_plan_strokes",
     "save_board",
     "transition_seconds",
     "trapezoid_seconds",

@@ -4,14 +4,15 @@ from __future__ import annotations
 
 import os
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import AbstractContextManager, contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from robocodraw.errors import RobocodrawError
 from robocodraw.files import read_json, write_json
-from robocodraw.robot.backends import RobotFault, URScriptBackend
+from robocodraw.robot.backends import RobotFault, SimBackend, URScriptBackend
 from robocodraw.robot.board import BoardConfig
 from robocodraw.robot.plan import PlanStrokes
 from robocodraw.robot.program import Program, build_program, check_program, estimate_time
@@ -197,3 +198,106 @@ def _finish(job: Job, record: dict[str, Any], status: str, reason: str) -> None:
 
 def _now() -> str:
     return time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
+
+
+#: ``progress(description, total)``: a context manager that yields ``update(done, total)``.
+Progress = Callable[[str, int], AbstractContextManager[Callable[[int, int], None]]]
+
+
+def _quiet(_: str) -> None:
+    pass
+
+
+@contextmanager
+def no_progress(description: str, total: int) -> Iterator[Callable[[int, int], None]]:
+    """The default :data:`Progress`: shows nothing."""
+    yield lambda done, total_=0: None
+
+
+def confirm_motion(spec: str, yes: bool, estimate_s: float, confirm: Callable[[str], bool] | None = None) -> None:
+    """A real robot moves only after the operator says so (or ``yes``).
+
+    Parameters
+    ----------
+    spec : str
+        The backend; only ``ur:IP`` asks.
+    yes : bool
+        Move without asking.
+    estimate_s : float
+        Estimated seconds, shown in the question.
+    confirm : callable, optional
+        ``confirm(question) -> bool`` asks the operator; None when nobody can be asked (the
+        robot then does not move).
+
+    Raises
+    ------
+    RobocodrawError
+        Nobody to ask, or the operator said no.
+    """
+    if not spec.startswith("ur:") or yes:
+        return
+    if confirm is None:
+        raise RobocodrawError(f"the robot at {spec[3:]} would move: run interactively to confirm, or pass --yes")
+    message = f"The UR robot at {spec[3:]} will move now (about {estimate_s:.0f} s). Is the workspace clear and the e-stop at hand?"
+    if not confirm(message):
+        raise RobocodrawError("cancelled by the operator; nothing moved")
+
+
+def execute_job(job: Job, spec: str, speed: float = 1.0, yes: bool = False, preview: bool = True, *,
+                say: Callable[[str], None] = _quiet, detail: Callable[[str], None] = _quiet,
+                confirm: Callable[[str], bool] | None = None, progress: Progress = no_progress) -> None:
+    """Run a job's unfinished strokes on the backend ``spec``: estimate, confirm, draw, preview.
+
+    ``robocodraw run``, ``robocodraw resume`` and ``robocodraw draw`` call this with their
+    messages, question and progress bar; the defaults print nothing and ask nobody (so a real
+    robot moves only with ``yes``).
+
+    Parameters
+    ----------
+    job : Job
+        From :func:`new_job` or :func:`load_job`.
+    spec : str
+        Backend: ``sim``, ``urscript:FILE`` or ``ur:IP``.
+    speed : float
+        Simulator speed (1 real time, 0 as fast as possible).
+    yes : bool
+        Do not ask before a real robot moves.
+    preview : bool
+        Write the simulator's preview (``drawing.png``, ``drawing.gif``) into the job folder.
+    say, detail : callable, optional
+        Receive the estimate and result lines, and the preview's file names.
+    confirm : callable, optional
+        ``confirm(question) -> bool`` asks the operator before a real robot moves.
+    progress : callable, optional
+        ``progress(description, total)``, a context manager yielding ``update(done, total)``.
+
+    Raises
+    ------
+    RobocodrawError
+        Refused plan, bad backend, declined confirmation, failed connection, interruption.
+    """
+    from robocodraw.robot.backends import parse_robot
+    from robocodraw.robot.board import image_to_board
+    from robocodraw.robot.preview import render_preview
+
+    first = job.strokes_done
+    estimate = estimate_time(job_program(job), job.config.motion)
+    say(f"{len(job.plan.strokes) - first} strokes to draw on {spec}: estimated {estimate.summary()}")
+    backend = parse_robot(spec, job.config.motion, speed, job.config.pen.lift_m)
+    if isinstance(backend, URScriptBackend):
+        backend.estimate_s = estimate.total_s
+    confirm_motion(spec, yes, estimate.total_s, confirm)
+    total = len(job.plan.strokes)
+    try:
+        with progress("drawing", total) as update:
+            update(first, total)
+            run_job(job, backend, robot=spec, on_progress=update)
+    finally:
+        if isinstance(backend, SimBackend) and preview:
+            done_before = [image_to_board(s, job.plan.width, job.plan.height, job.config.board, job.config.layout) for s in job.plan.strokes[:first]]
+            files = render_preview(backend.trace, job.config.board, job.dir, already_drawn=done_before)
+            detail("preview: " + ", ".join(str(f) for f in files))
+    if isinstance(backend, URScriptBackend):
+        say(f"wrote {backend.path} (URScript, {total - first} strokes); job state in {job.path}")
+    else:
+        say(f"done: {total} of {total} strokes drawn; job state in {job.path}")

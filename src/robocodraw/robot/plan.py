@@ -73,8 +73,14 @@ class PlanStrokes:
             raise RobocodrawError(f"{source}: bad home, source_index or reversed field") from None
         return cls(drawing.width, drawing.height, drawing.strokes, index, rev, home, str(data.get("source", source)))
 
+    @classmethod
+    def from_plan(cls, plan: Plan, source: str = "") -> "PlanStrokes":
+        """The strokes of a :class:`~robocodraw.drawing.Plan` in its drawing order, oriented as drawn."""
+        return cls(plan.drawing.width, plan.drawing.height, plan.ordered_strokes(), list(plan.order), list(plan.reversed),
+                   plan.home, source)
 
-def load_plan(path: str | os.PathLike) -> PlanStrokes:
+
+def load_plan_strokes(path: str | os.PathLike) -> PlanStrokes:
     """Read a plan: a ``plan.json`` file, a ``strokes.json`` file, or a folder holding one of them.
 
     A ``plan.json`` (it has an ``order``) is read and checked by
@@ -96,10 +102,7 @@ def load_plan(path: str | os.PathLike) -> PlanStrokes:
             raise RobocodrawError(f"{path} holds neither plan.json nor strokes.json; run robocodraw plan first")
     data = read_json(path, "plan file")
     if isinstance(data, dict) and "order" in data:
-        plan = Plan.from_dict(data, source=str(path))
-        drawing = plan.drawing
-        return PlanStrokes(drawing.width, drawing.height, plan.ordered_strokes(), list(plan.order), list(plan.reversed),
-                           plan.home, str(path))
+        return PlanStrokes.from_plan(Plan.from_dict(data, source=str(path)), str(path))
     drawing = Drawing.from_dict(data, source=str(path))
     n = len(drawing.strokes)
     return PlanStrokes(drawing.width, drawing.height, drawing.strokes, list(range(n)), [False] * n,

@@ -1,0 +1,102 @@
+"""The sketch stage: contours (:mod:`robocodraw.contours`) then strokes (:mod:`robocodraw.strokes`).
+
+:func:`sketch_image` traces a grayscale image into a :class:`~robocodraw.drawing.Drawing` in
+memory; :func:`write_sketch_outputs` writes what ``robocodraw sketch`` and ``robocodraw draw``
+keep of it. Both are called by the commands, the pipeline and the benchmarks.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+from robocodraw.errors import RobocodrawError
+
+
+def sketch_image(gray, *, edges="fdog", shading: bool = False, fdog_config=None, xdog_config=None,
+                 hatch_config=None, stroke_config=None, source: str = "image", timings: dict | None = None):
+    """Contours and strokes of a grayscale image.
+
+    Parameters
+    ----------
+    gray : ndarray of uint8, shape (H, W)
+        The image.
+    edges : EdgeMethod or str
+        ``"fdog"`` or ``"xdog"``.
+    shading : bool
+        Add hatch lines in dark regions.
+    fdog_config, xdog_config, hatch_config, stroke_config
+        Parameters (defaults when None).
+    source : str
+        Name of the image, for the error message.
+    timings : dict, optional
+        Filled with the seconds spent in ``"contours"`` and ``"strokes"``.
+
+    Returns
+    -------
+    (lines, drawing)
+        The cleaned binary line image that the strokes trace (True = ink) and the :class:`Drawing`.
+
+    Raises
+    ------
+    RobocodrawError
+        If the image yields no stroke at all (e.g. a blank page).
+    """
+    from robocodraw.contours import EdgeMethod, FDoGConfig, HatchConfig, XDoGConfig, line_image
+    from robocodraw.strokes import StrokeConfig, clean_lines, strokes_from_clean
+
+    stroke_config = stroke_config or StrokeConfig()
+    start = time.perf_counter()
+    raw = line_image(gray, EdgeMethod(edges), shading, fdog_config or FDoGConfig(), xdog_config or XDoGConfig(),
+                     hatch_config or HatchConfig())
+    lines = clean_lines(raw, stroke_config.speck_area, stroke_config.hole_area, stroke_config.blob_width)
+    middle = time.perf_counter()
+    drawing = strokes_from_clean(lines, stroke_config)
+    end = time.perf_counter()
+    if timings is not None:
+        timings.update(contours=middle - start, strokes=end - middle)
+    if len(drawing) == 0:
+        raise RobocodrawError(f"no strokes found in {source}: the image has no lines (blank or too faint?)")
+    return lines, drawing
+
+
+def write_sketch_outputs(out_dir, gray, lines, drawing) -> dict[str, Path]:
+    """Write ``contours.png``, ``strokes.json``, ``sketch.svg`` and ``preview.png`` into ``out_dir``.
+
+    Parameters
+    ----------
+    out_dir : path-like
+        Folder (made if missing).
+    gray : ndarray of uint8, shape (H, W)
+        The traced image, faded under the preview.
+    lines, drawing
+        What :func:`sketch_image` returned.
+
+    Returns
+    -------
+    dict
+        Name -> path of each written file.
+    """
+    import cv2
+
+    from robocodraw.files import write_atomic
+    from robocodraw.images import save_gray
+    from robocodraw.strokes.render import drawing_to_svg, render_preview
+
+    out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise RobocodrawError(f"--out {out} is a file, expected a folder")
+    preview = render_preview(gray, lines, drawing)
+    ok, png = cv2.imencode(".png", cv2.cvtColor(preview, cv2.COLOR_RGB2BGR))
+    if not ok:
+        raise RobocodrawError(f"could not encode {out / 'preview.png'}")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        return {
+            "contours": save_gray(out / "contours.png", lines),
+            "strokes": drawing.save(out / "strokes.json"),
+            "svg": write_atomic(out / "sketch.svg", drawing_to_svg(drawing)),
+            "preview": write_atomic(out / "preview.png", png.tobytes()),
+        }
+    except OSError as exc:
+        raise RobocodrawError(f"cannot write the outputs to {out}: {exc.strerror or exc}") from None
