@@ -1,3 +1,72 @@
-"""robocodraw: photo -> cartoon avatar -> contours -> strokes -> drawing path -> robot or plotter."""
+"""robocodraw: photo -> cartoon avatar -> contours -> strokes -> drawing path -> robot or plotter.
 
-__version__ = "0.1.0"
+The pipeline in a few names, each over the small data types of the stages::
+
+    import robocodraw as rcd
+
+    photo = rcd.load_photo("photo.jpg")              # ndarray (H, W, 3) uint8
+    face = rcd.align_face(photo).image               # aligned gray frame
+    avatar = rcd.photo_to_avatar(face)               # AvatarGAN, the shipped model
+    lines, drawing = rcd.sketch(avatar)              # FDoG contours, then a Drawing of strokes
+    plan = rcd.plan(drawing)                         # Plan: order and direction of every stroke
+    svg = rcd.plan_to_svg(plan)                      # str
+    result = rcd.draw(photo)                         # every stage in memory (or in a run folder)
+
+``load_photo`` is :func:`robocodraw.images.load_rgb`, ``align_face`` and ``photo_to_avatar``
+come from :mod:`robocodraw.style`, ``sketch`` is :func:`robocodraw.pipeline.sketch.sketch_image`,
+``plan`` is :func:`robocodraw.planning.plan_drawing` and ``draw`` is
+:func:`robocodraw.pipeline.draw.draw_photo`. Heavy modules (torch, numba, OpenCV) load on first
+use of a name that needs them. The command line (:mod:`robocodraw.cli`) calls these too.
+"""
+
+from __future__ import annotations
+
+import importlib
+from importlib.metadata import PackageNotFoundError, version
+from typing import TYPE_CHECKING, Any
+
+from robocodraw.drawing import Drawing, Plan, plan_to_svg
+from robocodraw.errors import RobocodrawError
+
+try:
+    __version__ = version("robocodraw")
+except PackageNotFoundError:  # a source tree that is not installed
+    __version__ = "0+unknown"
+
+#: Public name -> (module, name there), imported on first use.
+_LAZY = {
+    "load_photo": ("robocodraw.images", "load_rgb"),
+    "align_face": ("robocodraw.style", "align_face"),
+    "photo_to_avatar": ("robocodraw.style", "photo_to_avatar"),
+    "sketch": ("robocodraw.pipeline.sketch", "sketch_image"),
+    "plan": ("robocodraw.planning", "plan_drawing"),
+    "draw": ("robocodraw.pipeline.draw", "draw_photo"),
+    "DrawConfig": ("robocodraw.pipeline.draw", "DrawConfig"),
+    "DrawResult": ("robocodraw.pipeline.draw", "DrawResult"),
+    "PlanConfig": ("robocodraw.planning", "PlanConfig"),
+    "Solver": ("robocodraw.planning", "Solver"),
+}
+
+if TYPE_CHECKING:
+    from robocodraw.images import load_rgb as load_photo
+    from robocodraw.pipeline.draw import DrawConfig, DrawResult
+    from robocodraw.pipeline.draw import draw_photo as draw
+    from robocodraw.pipeline.sketch import sketch_image as sketch
+    from robocodraw.planning import PlanConfig, Solver
+    from robocodraw.planning import plan_drawing as plan
+    from robocodraw.style import align_face, photo_to_avatar
+
+__all__ = ["Drawing", "Plan", "RobocodrawError", "__version__", "plan_to_svg", *_LAZY]
+
+
+def __getattr__(name: str) -> Any:
+    if name in _LAZY:
+        module, attr = _LAZY[name]
+        value = getattr(importlib.import_module(module), attr)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'robocodraw' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_LAZY))

@@ -20,8 +20,9 @@ def load_generator(path, direction: str = "xy"):
     return load(path, direction)
 
 
-def photo_to_avatar(gray_aligned, model, threads: int | None = 1):
-    """Aligned gray frame -> uint8 gray avatar (see :func:`robocodraw.style.inference.photo_to_avatar`)."""
+def photo_to_avatar(gray_aligned, model=None, threads: int | None = 1):
+    """Aligned gray frame -> uint8 gray avatar, by ``model`` or the shipped one (see
+    :func:`robocodraw.style.inference.photo_to_avatar`)."""
     from robocodraw.style.inference import photo_to_avatar as run
 
     return run(gray_aligned, model, threads)

@@ -117,14 +117,15 @@ def load_default_model() -> AvatarModel:
     return load_generator(default_model_dir())
 
 
-def photo_to_avatar(gray_aligned: np.ndarray, model: AvatarModel, threads: int | None = 1) -> np.ndarray:
+def photo_to_avatar(gray_aligned: np.ndarray, model: AvatarModel | None = None, threads: int | None = 1) -> np.ndarray:
     """Translate an aligned grayscale face frame into an avatar.
 
     Parameters
     ----------
     gray_aligned : ndarray of uint8, shape (S, S)
         The frame of :func:`robocodraw.style.align_face` (or any square gray image).
-    model : AvatarModel
+    model : AvatarModel, optional
+        A generator from :func:`load_generator` (default: the shipped model).
     threads : int or None
         torch CPU threads for this call (restored afterwards); ``None`` keeps torch's setting.
         One thread (about 40 ms at 128²) is the default because two threads, though faster on
@@ -138,6 +139,8 @@ def photo_to_avatar(gray_aligned: np.ndarray, model: AvatarModel, threads: int |
     image = np.asarray(gray_aligned)
     if image.dtype != np.uint8 or image.ndim != 2 or image.shape[0] != image.shape[1]:
         raise RobocodrawError(f"expected a square 8-bit gray frame, got {image.dtype} {image.shape}")
+    if model is None:
+        model = load_default_model()
     side = image.shape[0]
     small = image if side == model.size else cv2.resize(image, (model.size, model.size), interpolation=cv2.INTER_AREA)
     x = torch.from_numpy(small).float().div_(127.5).sub_(1.0)[None, None]

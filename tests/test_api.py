@@ -1,0 +1,102 @@
+"""The library beneath the command line: ``import robocodraw as rcd``, the README's example, layering."""
+
+from __future__ import annotations
+
+import ast
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+
+import robocodraw as rcd
+
+REPO = Path(__file__).resolve().parent.parent
+PACKAGE = REPO / "src" / "robocodraw"
+SAMPLE = PACKAGE / "data" / "examples" / "photo.jpg"
+
+
+def _imported_modules(path: Path) -> set[str]:
+    """Every module that ``path`` imports, absolute (relative imports resolved)."""
+    tree = ast.parse(path.read_text(), filename=str(path))
+    package = ".".join(path.relative_to(PACKAGE.parent).with_suffix("").parts[:-1])
+    found = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            found |= {alias.name for alias in node.names}
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                parent = package.rsplit(".", node.level - 1)[0] if node.level > 1 else package
+                base = f"{parent}.{base}" if base else parent
+            found.add(base)
+            found |= {f"{base}.{alias.name}" for alias in node.names}
+    return found
+
+
+def test_nothing_outside_cli_imports_the_cli():
+    offenders = []
+    for path in sorted(PACKAGE.rglob("*.py")):
+        inside_cli = "cli" in path.relative_to(PACKAGE).parts[:1]
+        if inside_cli or path == PACKAGE / "__main__.py":
+            continue
+        if any(m == "robocodraw.cli" or m.startswith("robocodraw.cli.") for m in _imported_modules(path)):
+            offenders.append(str(path.relative_to(REPO)))
+    assert offenders == [], f"library modules importing robocodraw.cli: {offenders}"
+
+
+def test_robot_stage_does_not_import_the_planner():
+    offenders = [str(p.relative_to(REPO)) for p in sorted((PACKAGE / "robot").rglob("*.py"))
+                 if any(m.startswith("robocodraw.planning") for m in _imported_modules(p))]
+    assert offenders == []
+
+
+def test_import_robocodraw_is_light():
+    code = ("import sys, robocodraw as rcd; rcd.Drawing, rcd.Plan, rcd.RobocodrawError, rcd.__version__; "
+            "print(' '.join(m for m in ('torch', 'numba', 'cv2', 'click', 'robocodraw.cli') if m in sys.modules))")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert done.stdout.strip() == ""
+
+
+def test_public_names_have_docstrings():
+    for name in rcd.__all__:
+        value = getattr(rcd, name)
+        if callable(value):
+            assert value.__doc__ and value.__doc__.strip(), name
+
+
+def test_photo_array_to_plan_and_svg_without_the_disk(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    gray = np.full((96, 96), 255, np.uint8)
+    gray[20:76, 30:33] = 0
+    gray[46:49, 20:80] = 0
+    lines, drawing = rcd.sketch(gray)
+    plan = rcd.plan(drawing, rcd.Solver.GREEDY)
+    svg = rcd.plan_to_svg(plan)
+    assert isinstance(drawing, rcd.Drawing) and isinstance(plan, rcd.Plan) and len(plan.order) == len(drawing)
+    assert svg.startswith("<svg") and svg.count("<polyline") + svg.count("<circle") >= len(drawing)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_draw_in_memory_refuses_a_robot_without_a_folder():
+    import pytest
+
+    with pytest.raises(rcd.RobocodrawError, match="run folder"):
+        rcd.draw(np.zeros((8, 8, 3), np.uint8), config=rcd.DrawConfig(robot="ur:10.0.0.1"))
+
+
+def test_readme_python_example_runs(tmp_path, monkeypatch):
+    readme = (REPO / "README.md").read_text()
+    blocks = re.findall(r"```python\n(.*?)```", readme, flags=re.S)
+    assert len(blocks) == 1 and "robocodraw.cli" not in blocks[0]
+    shutil.copy(SAMPLE, tmp_path / "photo.jpg")
+    monkeypatch.chdir(tmp_path)
+    namespace: dict = {}
+    exec(compile(blocks[0], "README.md", "exec"), namespace)
+    assert isinstance(namespace["plan"], rcd.Plan)
+    result = namespace["result"]
+    assert result.out_dir is None and result.plan is not None
+    assert set(result.summary["finished"]) == {"align", "avatar", "contours", "strokes", "plan", "program"}
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["photo.jpg", "plan.svg"]
