@@ -28,7 +28,7 @@ from robocodraw.robot.board import PenSettings, default_board  # noqa: E402
 from robocodraw.robot.job import new_job, run_job  # noqa: E402
 from robocodraw.robot.motion import MotionModel, transition_seconds  # noqa: E402
 from robocodraw.robot.plan import PlanStrokes  # noqa: E402
-from robocodraw.robot.preview import render_preview  # noqa: E402
+from robocodraw.robot.preview import write_drawing_preview  # noqa: E402
 from robocodraw.robot.program import build_program, check_program, estimate_time  # noqa: E402
 from robocodraw.robot.urscript import program_to_urscript, rtde_path  # noqa: E402
 
@@ -139,7 +139,7 @@ def main() -> None:
         job = new_job(tmp / "job", big, default, "sim")
         sim = SimBackend(default.motion, speed=0)
         t_sim, _ = timed(lambda: run_job(job, sim), repeat=1)
-        t_prev, _ = timed(lambda: render_preview(sim.trace, default.board, tmp / "job"), repeat=1)
+        t_prev, _ = timed(lambda: write_drawing_preview(sim.trace, default.board, tmp / "job"), repeat=1)
 
     pen = PenSettings()
     body = f"""## robot

@@ -278,7 +278,7 @@ def execute_job(job: Job, spec: str, speed: float = 1.0, yes: bool = False, prev
     """
     from robocodraw.robot.backends import parse_robot
     from robocodraw.robot.board import image_to_board
-    from robocodraw.robot.preview import render_preview
+    from robocodraw.robot.preview import write_drawing_preview
 
     first = job.strokes_done
     estimate = estimate_time(job_program(job), job.config.motion)
@@ -295,7 +295,7 @@ def execute_job(job: Job, spec: str, speed: float = 1.0, yes: bool = False, prev
     finally:
         if isinstance(backend, SimBackend) and preview:
             done_before = [image_to_board(s, job.plan.width, job.plan.height, job.config.board, job.config.layout) for s in job.plan.strokes[:first]]
-            files = render_preview(backend.trace, job.config.board, job.dir, already_drawn=done_before)
+            files = write_drawing_preview(backend.trace, job.config.board, job.dir, already_drawn=done_before)
             detail("preview: " + ", ".join(str(f) for f in files))
     if isinstance(backend, URScriptBackend):
         say(f"wrote {backend.path} (URScript, {total - first} strokes); job state in {job.path}")

@@ -51,7 +51,7 @@ def _px(uv: np.ndarray, scale: float, height: int) -> tuple[float, float]:
     return float(uv[0] * scale), float(height - 1 - uv[1] * scale)  # board +v is up
 
 
-def render_preview(
+def write_drawing_preview(
     trace: SimTrace,
     board: Board,
     out_dir: str | os.PathLike,
