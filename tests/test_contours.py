@@ -196,3 +196,36 @@ def test_fdog_on_a_noisy_image_where_every_pixel_has_a_tangent():
     ink = draw(SHAPES["spiral"], 2)
     assert _near(ink, lines, 1.5) > 0.95
     assert _near(lines, ink, 2.0) > 0.9
+
+
+def test_a_thin_dark_line_is_drawn_once_along_its_centre():
+    import cv2
+
+    from robocodraw.pipeline.sketch import sketch_image
+
+    page = np.full((200, 260), 255, np.uint8)
+    cv2.line(page, (20, 40), (240, 60), 0, 3)
+    cv2.circle(page, (130, 130), 50, 0, 3)
+    _, drawing = sketch_image(page)
+    assert len(drawing) == 2, [len(s) for s in drawing.strokes]
+    # each stroke runs along the middle of its line: within 1 px of the true centre
+    line = np.array([[20.0, 40.0], [240.0, 60.0]])
+    direction = (line[1] - line[0]) / np.linalg.norm(line[1] - line[0])
+    for stroke in drawing.strokes:
+        offsets = stroke - line[0]
+        along = np.abs(offsets[:, 0] * direction[1] - offsets[:, 1] * direction[0])
+        radial = np.abs(np.hypot(stroke[:, 0] - 130, stroke[:, 1] - 130) - 50)
+        assert min(along.max(), radial.max()) <= 1.0
+
+
+def test_wide_dark_regions_keep_their_outline():
+    import cv2
+
+    from robocodraw.contours import thin_dark_features
+    from robocodraw.pipeline.sketch import sketch_image
+
+    page = np.full((200, 200), 255, np.uint8)
+    cv2.rectangle(page, (50, 50), (150, 130), 0, -1)
+    assert not thin_dark_features(page).any()
+    _, drawing = sketch_image(page)
+    assert len(drawing) == 1 and np.allclose(drawing.strokes[0][0], drawing.strokes[0][-1])  # one closed outline

@@ -30,7 +30,9 @@ def test_traced_strokes_cover_the_ink_and_stay_on_it(shape, width):
     lines = draw(SHAPES[shape], width)
     config = StrokeConfig()
     drawing = extract_strokes(lines, config)
-    cov = coverage(lines, drawing, tolerance=1.5)
+    # smoothed strokes leave the pixel centres: an edge pixel of the ink is up to half the line
+    # width plus half a pixel from the line's true centre
+    cov = coverage(lines, drawing, tolerance=max(1.5, width / 2 + 0.5))
     assert cov.ink_covered >= 0.99, cov
     assert cov.strokes_on_ink >= 0.99, cov
     assert len(drawing) >= 1
@@ -72,7 +74,7 @@ def test_spiral_and_curve_are_single_ordered_strokes():
 
 
 def test_unsimplified_strokes_are_8_connected_pixel_chains():
-    drawing = extract_strokes(draw(SHAPES["text"], 2), StrokeConfig(simplify_tolerance=0))
+    drawing = extract_strokes(draw(SHAPES["text"], 2), StrokeConfig(simplify_tolerance=0, smoothing=0))
     steps = np.vstack([np.abs(np.diff(stroke, axis=0)) for stroke in drawing.strokes]).max(axis=1)
     assert steps.max() <= StrokeConfig().junction_merge  # pixel neighbours, or into a merged junction's centre
     assert np.mean(steps <= 1.0) > 0.98
@@ -80,11 +82,11 @@ def test_unsimplified_strokes_are_8_connected_pixel_chains():
 
 def test_simplification_reduces_points_within_tolerance():
     lines = draw(SHAPES["curve"], 2)
-    dense = extract_strokes(lines, StrokeConfig(simplify_tolerance=0))
-    sparse = extract_strokes(lines, StrokeConfig(simplify_tolerance=1.0))
+    dense = extract_strokes(lines, StrokeConfig(simplify_tolerance=0, smoothing=0))
+    sparse = extract_strokes(lines, StrokeConfig(simplify_tolerance=1.0, smoothing=0))
     assert sparse.n_points < dense.n_points / 3
     straight = extract_strokes(draw(SHAPES["horizontal"], 3))
-    assert straight.n_points <= 4
+    assert straight.n_points <= 6 and np.abs(straight.strokes[0][:, 1] - 128).max() <= 1.0
 
 
 def test_smoothing_keeps_ends_and_loops():
@@ -184,7 +186,7 @@ def test_avatar_fdog_strokes(seed):
 
     gray = render_avatar(seed)
     lines, drawing = sketch_image(gray)
-    cov = coverage(lines, drawing, tolerance=1.5)
+    cov = coverage(lines, drawing, tolerance=2.0)  # smoothed strokes leave the pixel centres
     # Strokes continue through junctions, so a bald or short-haired avatar gives ~16 strokes.
     assert 10 <= len(drawing) <= 400, len(drawing)
     assert cov.ink_covered >= 0.98, cov

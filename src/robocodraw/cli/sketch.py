@@ -34,8 +34,10 @@ EDGE_CHOICES = ("fdog", "xdog")
               help="Shading: regions darker than this (0-255) are hatched.")
 @click.option("--min-length", type=float, default=3.0, show_default=True, help="Drop strokes shorter than this (px).")
 @click.option("--spur-length", type=int, default=2, show_default=True, help="Prune side branches shorter than this (px).")
-@click.option("--join-distance", type=float, default=1.5, show_default=True, help="Join stroke ends this close (px).")
-@click.option("--smooth", "smoothing", type=float, default=0.0, show_default=True,
+@click.option("--join-distance", type=float, default=3.0, show_default=True, help="Join stroke ends this close (px).")
+@click.option("--centre-width", type=int, default=5, show_default=True,
+              help="Dark lines at most this wide (px) are drawn once along their centre, not round both sides (0: off).")
+@click.option("--smooth", "smoothing", type=float, default=1.5, show_default=True,
               help="Smooth the pixel staircase of each stroke (Gaussian σ in points; 0 = follow every pixel).")
 @click.option("--plan", "plan_solver", type=click.Choice(SOLVER_NAMES), default=None,
               help="Also plan the drawing path with this solver: DIR/plan.json, DIR/plan.svg.")
@@ -43,7 +45,7 @@ EDGE_CHOICES = ("fdog", "xdog")
               help="Ramer-Douglas-Peucker tolerance (px); 0 keeps every pixel.")
 def sketch(image: Path, out_dir: Path, edges: str, shading: bool, sigma_c: float, sigma_m: float, rho: float,
            tau: float, iterations: int, etf_radius: int, etf_passes: int, xdog_epsilon: float, hatch_spacing: float,
-           hatch_threshold: float, min_length: float, spur_length: int, join_distance: float,
+           hatch_threshold: float, min_length: float, spur_length: int, join_distance: float, centre_width: int,
            smoothing: float, simplify_tolerance: float, plan_solver: str | None) -> None:
     """Trace IMAGE into contours and ordered strokes.
 
@@ -51,7 +53,7 @@ def sketch(image: Path, out_dir: Path, edges: str, shading: bool, sigma_c: float
     DIR/sketch.svg (one polyline per stroke) and DIR/preview.png (strokes in colour over the
     faded input, and over the contours).
     """
-    from robocodraw.contours import ETFConfig, FDoGConfig, HatchConfig, XDoGConfig
+    from robocodraw.contours import CentreLineConfig, ETFConfig, FDoGConfig, HatchConfig, XDoGConfig
     from robocodraw.images import load_gray
     from robocodraw.strokes import StrokeConfig
 
@@ -66,7 +68,8 @@ def sketch(image: Path, out_dir: Path, edges: str, shading: bool, sigma_c: float
     debug(f"loaded {image}: {gray.shape[1]}x{gray.shape[0]} in {time.perf_counter() - start:.2f} s")
     timings: dict[str, float] = {}
     lines, drawing = sketch_image(gray, edges=edges, shading=shading, fdog_config=fdog_config, xdog_config=xdog_config,
-                                  hatch_config=hatch_config, stroke_config=stroke_config, source=str(image),
+                                  hatch_config=hatch_config, stroke_config=stroke_config,
+                                  centre_config=CentreLineConfig(max_width=centre_width), source=str(image),
                                   timings=timings)
     info(f"contours ({edges}{', shading' if shading else ''}): {int(lines.sum())} line pixels in {timings['contours']:.2f} s")
     info(f"strokes: {len(drawing)} strokes, {drawing.n_points} points, {drawing.length():.0f} px of pen-down "

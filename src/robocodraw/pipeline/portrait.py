@@ -474,7 +474,7 @@ def figure(scores: list[PortraitScore], cell: int = 256) -> np.ndarray:
 
 def default_sketch(avatar: np.ndarray) -> Drawing:
     """The line stage exactly as ``draw`` runs it on an avatar."""
-    from robocodraw.cli.sketch import sketch_image
+    from robocodraw.pipeline.sketch import sketch_image
 
     return sketch_image(avatar, source="the avatar")[1]
 

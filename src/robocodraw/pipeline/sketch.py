@@ -14,7 +14,8 @@ from robocodraw.errors import RobocodrawError
 
 
 def sketch_image(gray, *, edges="fdog", shading: bool = False, fdog_config=None, xdog_config=None,
-                 hatch_config=None, stroke_config=None, source: str = "image", timings: dict | None = None):
+                 hatch_config=None, stroke_config=None, centre_config=None, source: str = "image",
+                 timings: dict | None = None):
     """Contours and strokes of a grayscale image.
 
     Parameters
@@ -25,8 +26,9 @@ def sketch_image(gray, *, edges="fdog", shading: bool = False, fdog_config=None,
         ``"fdog"`` or ``"xdog"``.
     shading : bool
         Add hatch lines in dark regions.
-    fdog_config, xdog_config, hatch_config, stroke_config
-        Parameters (defaults when None).
+    fdog_config, xdog_config, hatch_config, stroke_config, centre_config
+        Parameters (defaults when None); ``centre_config`` says which thin dark features are
+        drawn once along their centre (:class:`~robocodraw.contours.CentreLineConfig`).
     source : str
         Name of the image, for the error message.
     timings : dict, optional
@@ -42,13 +44,13 @@ def sketch_image(gray, *, edges="fdog", shading: bool = False, fdog_config=None,
     RobocodrawError
         If the image yields no stroke at all (e.g. a blank page).
     """
-    from robocodraw.contours import EdgeMethod, FDoGConfig, HatchConfig, XDoGConfig, line_image
+    from robocodraw.contours import CentreLineConfig, EdgeMethod, FDoGConfig, HatchConfig, XDoGConfig, line_image
     from robocodraw.strokes import StrokeConfig, clean_lines, strokes_from_clean
 
     stroke_config = stroke_config or StrokeConfig()
     start = time.perf_counter()
     raw = line_image(gray, EdgeMethod(edges), shading, fdog_config or FDoGConfig(), xdog_config or XDoGConfig(),
-                     hatch_config or HatchConfig())
+                     hatch_config or HatchConfig(), centre_config or CentreLineConfig())
     lines = clean_lines(raw, stroke_config.speck_area, stroke_config.hole_area, stroke_config.blob_width)
     middle = time.perf_counter()
     drawing = strokes_from_clean(lines, stroke_config)
