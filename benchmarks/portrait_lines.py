@@ -37,12 +37,13 @@ def variants() -> dict[str, tuple[FDoGConfig, CentreLineConfig, StrokeConfig]]:
     """The settings compared, by name; the first is the line stage as it was."""
     fdog, centre, strokes = FDoGConfig(), CentreLineConfig(), StrokeConfig()
     off = CentreLineConfig(max_width=0)
-    old = dataclasses.replace(strokes, smoothing=0.0, min_length=3.0, join_distance=1.5)
+    old = dataclasses.replace(strokes, smoothing=0.0, min_length=3.0, join_distance=1.5, fragment_length=0.0)
     return {
         "before (no centre lines, no smoothing)": (fdog, off, old),
         "centre lines": (fdog, centre, old),
         "centre lines + smoothing 1.5": (fdog, centre, dataclasses.replace(old, smoothing=1.5)),
-        "default now": (fdog, centre, strokes),
+        "centre lines + smoothing 1.5 + join 3": (fdog, centre, dataclasses.replace(old, smoothing=1.5, join_distance=3.0)),
+        "default now (+ fragments merged)": (fdog, centre, strokes),
         "default, centre width 4": (fdog, dataclasses.replace(centre, max_width=4), strokes),
         "default, centre width 7": (fdog, dataclasses.replace(centre, max_width=7), strokes),
         "default, min length 10": (fdog, centre, dataclasses.replace(strokes, min_length=10.0)),

@@ -191,3 +191,18 @@ def test_avatar_fdog_strokes(seed):
     assert 10 <= len(drawing) <= 400, len(drawing)
     assert cov.ink_covered >= 0.98, cov
     assert cov.strokes_on_ink >= 0.98, cov
+
+
+def test_short_fragments_are_merged_into_a_neighbour_or_dropped():
+    from robocodraw.strokes.extract import merge_fragments
+
+    long = np.column_stack([np.arange(0.0, 50.0), np.zeros(50)])
+    tail = np.array([[50.0, 1.0], [54.0, 4.0]])  # starts where `long` ends: appended to it
+    spur = np.array([[20.0, 1.0], [20.0, 7.0]])  # off the side of `long`, free at its top: dropped
+    bridge = np.array([[30.0, 20.0], [36.0, 20.0]])  # on its own: kept
+    loop = np.array([[80.0, 80.0], [82.0, 80.0], [82.0, 82.0], [80.0, 80.0]])  # a closed dot: kept
+    out = merge_fragments([long, tail, spur, bridge, loop], 10.0, 3.0)
+    assert len(out) == 3
+    assert np.allclose(out[0][-1], [54.0, 4.0]) and len(out[0]) == 52
+    assert any(np.array_equal(s, bridge) for s in out) and any(np.array_equal(s, loop) for s in out)
+    assert merge_fragments([long, spur], 0.0, 3.0)[1] is spur

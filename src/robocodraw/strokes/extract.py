@@ -42,6 +42,11 @@ class StrokeConfig:
         if that turns by at most this many degrees (at two chains they always are).
     min_length : float
         Strokes shorter than this (px) after joining are dropped.
+    fragment_length : float
+        Open strokes shorter than this (px) -- stubs between nearby junctions -- are appended
+        to the longest stroke that has an end where they have one (within ``join_distance``),
+        or dropped when they only retrace other strokes or are spurs off another stroke's side
+        with a free end (0 keeps them as they are).
     smoothing : float
         σ (in points along the chain) of a Gaussian that smooths the pixel staircase before
         simplification; the ends stay put (0 = none).
@@ -59,13 +64,14 @@ class StrokeConfig:
     tangent_length: int = 6
     max_turn: float = 60.0
     min_length: float = 3.0
+    fragment_length: float = 10.0
     smoothing: float = 1.5
     simplify_tolerance: float = 0.25
 
     def __post_init__(self) -> None:
         if min(self.speck_area, self.hole_area, self.blob_width, self.spur_length, self.junction_merge, self.extend_length) < 0:
             raise RobocodrawError("stroke extraction sizes must be >= 0")
-        if min(self.join_distance, self.min_length, self.simplify_tolerance, self.smoothing) < 0 or self.tangent_length < 1:
+        if min(self.join_distance, self.min_length, self.simplify_tolerance, self.smoothing, self.fragment_length) < 0 or self.tangent_length < 1:
             raise RobocodrawError("join_distance, min_length, smoothing, simplify_tolerance must be >= 0 and tangent_length >= 1")
 
 
@@ -110,11 +116,65 @@ def strokes_from_clean(ink: np.ndarray, config: StrokeConfig = StrokeConfig()) -
     links = _pair_at_junctions(branches, centres, config.tangent_length, config.max_turn)
     _join_touching_ends(branches, links, config.join_distance)
     strokes = []
-    for pts in _assemble(branches, centres, links):
+    for pts in merge_fragments(_assemble(branches, centres, links), config.fragment_length, config.join_distance):
         pts = simplify(smooth_polyline(pts, config.smoothing), config.simplify_tolerance)
         if polyline_length(pts) >= max(config.min_length, 1e-9):
             strokes.append(pts)
     return Drawing(w, h, strokes)
+
+
+def merge_fragments(strokes: list[np.ndarray], max_length: float, distance: float) -> list[np.ndarray]:
+    """Append short open strokes to a neighbour that ends where they end; drop retracing ones and spurs.
+
+    Parameters
+    ----------
+    strokes : list of ndarray, shape (N, 2)
+        Polylines (closed ones end on their first point).
+    max_length : float
+        Open strokes shorter than this (px) are fragments (0: return ``strokes`` unchanged).
+    distance : float
+        Ends at most this far apart (px) touch.
+
+    Returns
+    -------
+    list of ndarray
+    """
+    if max_length <= 0:
+        return strokes
+    strokes = [np.asarray(s, np.float64) for s in strokes]
+    is_closed = [len(s) > 3 and bool(np.allclose(s[0], s[-1])) for s in strokes]
+    order = sorted(range(len(strokes)), key=lambda i: polyline_length(strokes[i]))
+    alive = [True] * len(strokes)
+    for i in order:
+        fragment = strokes[i]
+        if is_closed[i] or polyline_length(fragment) >= max_length:
+            continue
+        best, best_length, how = -1, -1.0, None
+        for j, other in enumerate(strokes):
+            if j == i or not alive[j] or is_closed[j]:
+                continue
+            for end_self, end_other in ((0, 0), (0, -1), (-1, 0), (-1, -1)):
+                if np.hypot(*(fragment[end_self] - other[end_other])) <= distance:
+                    length = polyline_length(other)
+                    if length > best_length:
+                        best, best_length, how = j, length, (end_self, end_other)
+        alive[i] = False
+        if best >= 0:
+            end_self, end_other = how
+            piece = fragment if end_self == 0 else fragment[::-1]  # starts at the touching end
+            other = strokes[best]
+            strokes[best] = np.vstack([other, piece]) if end_other == -1 else np.vstack([piece[::-1], other])
+            continue
+        others = [s for j, s in enumerate(strokes) if alive[j]]
+        if others:
+            rest = np.vstack(others)
+            nearest = np.sqrt(((fragment[:, None, :] - rest[None, :, :]) ** 2).sum(axis=2)).min(axis=1)
+            if nearest.max() <= distance:
+                continue  # retraces other strokes: dropped
+            if (nearest[0] <= distance) != (nearest[-1] <= distance):
+                continue  # a short spur off another stroke's side, free at its other end: dropped
+        alive[i] = True
+    return [s for s, keep in zip(strokes, alive) if keep]
 
 
 def polyline_length(points: np.ndarray) -> float:
