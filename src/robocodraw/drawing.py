@@ -11,6 +11,10 @@ import numpy as np
 
 from robocodraw.errors import RobocodrawError
 from robocodraw.files import read_json, write_json
+from robocodraw.validation import MAX_COORDINATE_PX, whole_number
+
+#: Largest image side of a drawing, pixels (the image loader's limit).
+MAX_SIDE_PX = 20000
 
 
 @dataclass
@@ -60,32 +64,39 @@ class Drawing:
         Raises
         ------
         RobocodrawError
-            If a field is missing, of the wrong type, or a coordinate is not finite.
+            If a field is missing, of the wrong type, a coordinate is not finite or beyond
+            ±:data:`~robocodraw.validation.MAX_COORDINATE_PX`, or there is no stroke at all.
         """
         if not isinstance(data, dict):
             raise RobocodrawError(f"{source}: expected a JSON object with width, height and strokes")
         for key in ("width", "height", "strokes"):
             if key not in data:
                 raise RobocodrawError(f"{source}: missing field '{key}'")
-        width, height = data["width"], data["height"]
-        if not all(isinstance(v, (int, float)) and not isinstance(v, bool) and v > 0 for v in (width, height)):
-            raise RobocodrawError(f"{source}: width and height must be positive numbers")
+        width = whole_number(data["width"], f"{source}: width", 1, MAX_SIDE_PX)
+        height = whole_number(data["height"], f"{source}: height", 1, MAX_SIDE_PX)
         if not isinstance(data["strokes"], list):
             raise RobocodrawError(f"{source}: 'strokes' must be a list of polylines")
+        if not data["strokes"]:
+            raise RobocodrawError(f"{source}: the drawing has no strokes; an empty drawing cannot be planned, drawn or exported")
         strokes = []
         for i, raw in enumerate(data["strokes"]):
             try:
-                arr = np.asarray(raw, dtype=np.float64)
+                arr = np.asarray(raw)
             except (TypeError, ValueError):
                 raise RobocodrawError(f"{source}: stroke {i} is not a list of [x, y] points") from None
+            if arr.size and arr.dtype.kind not in "iuf":  # no booleans, texts or mixed lists
+                raise RobocodrawError(f"{source}: stroke {i} is not a list of [x, y] points (numbers)")
+            arr = arr.astype(np.float64)
             if arr.size == 0:
                 raise RobocodrawError(f"{source}: stroke {i} is empty")
             if arr.ndim != 2 or arr.shape[1] != 2:
                 raise RobocodrawError(f"{source}: stroke {i} is not a list of [x, y] points")
             if not np.isfinite(arr).all():
                 raise RobocodrawError(f"{source}: stroke {i} has a NaN or infinite coordinate")
+            if np.abs(arr).max() > MAX_COORDINATE_PX:
+                raise RobocodrawError(f"{source}: stroke {i} has a coordinate beyond ±{MAX_COORDINATE_PX:g} px")
             strokes.append(arr)
-        return cls(int(width), int(height), strokes)
+        return cls(width, height, strokes)
 
     def save(self, path: str | os.PathLike) -> Path:
         """Write the drawing as ``strokes.json`` (atomically)."""

@@ -19,7 +19,9 @@ import numpy as np
 
 from robocodraw.errors import RobocodrawError
 from robocodraw.files import write_atomic
+from robocodraw.robot import limits
 from robocodraw.robot.motion import MotionModel
+from robocodraw.validation import finite_float, finite_vector
 
 
 @dataclass
@@ -38,6 +40,10 @@ class Board:
         Allowed range of ``z`` (negative: pressing into the board).
     max_speed, max_accel : float
         Caps on every move's tool speed (m/s) and acceleration (m/s²).
+
+    Every value must lie within the absolute limits of :mod:`robocodraw.robot.limits`, and the
+    normal ``x × y`` must not point down (the tool comes from above: a mirrored point order
+    would send every lift into the table).
     """
 
     origin: tuple[float, float, float] = (-0.15, -0.60, 0.0)
@@ -51,17 +57,24 @@ class Board:
     max_accel: float = 2.0
 
     def __post_init__(self) -> None:
-        self.origin = _vec3(self.origin, "origin")
-        self.x_axis, self.y_axis = _vec3(self.x_axis, "x_axis"), _vec3(self.y_axis, "y_axis")
+        self.origin = finite_vector(self.origin, "[board] origin", 3, 2 * limits.MAX_REACH_M)  # type: ignore[assignment]
+        self.x_axis = finite_vector(self.x_axis, "[board] x_axis", 3, 1.0 + 1e-6)  # type: ignore[assignment]
+        self.y_axis = finite_vector(self.y_axis, "[board] y_axis", 3, 1.0 + 1e-6)  # type: ignore[assignment]
         x, y = np.array(self.x_axis), np.array(self.y_axis)
         if abs(np.linalg.norm(x) - 1) > 1e-6 or abs(np.linalg.norm(y) - 1) > 1e-6 or abs(x @ y) > 1e-6:
             raise RobocodrawError("board x_axis and y_axis must be orthogonal unit vectors")
-        if not (self.width_m > 0 and self.height_m > 0):
-            raise RobocodrawError("board width_m and height_m must be positive")
-        if not self.z_min_m <= 0 < self.z_max_m:
-            raise RobocodrawError("board z limits must satisfy z_min_m <= 0 < z_max_m")
-        if not (self.max_speed > 0 and self.max_accel > 0):
-            raise RobocodrawError("board max_speed and max_accel must be positive")
+        if np.cross(x, y)[2] < limits.MIN_NORMAL_UP:
+            raise RobocodrawError(
+                "board normal (x_axis × y_axis) points down, into the table: the y axis is mirrored "
+                "(teach the origin, then the +x point, then the +y point counter-clockwise seen from above)"
+            )
+        side = (limits.MIN_BOARD_SIDE_M, limits.MAX_BOARD_SIDE_M)
+        self.width_m = finite_float(self.width_m, "[board] width_m", *side)
+        self.height_m = finite_float(self.height_m, "[board] height_m", *side)
+        self.z_min_m = finite_float(self.z_min_m, "[board] z_min_m", -limits.MAX_PEN_DEPTH_M, 0.0)
+        self.z_max_m = finite_float(self.z_max_m, "[board] z_max_m", 0.0, limits.MAX_LIFT_M, low_open=True)
+        self.max_speed = finite_float(self.max_speed, "[board] max_speed", 0.0, limits.MAX_TCP_SPEED, low_open=True)
+        self.max_accel = finite_float(self.max_accel, "[board] max_accel", 0.0, limits.MAX_TCP_ACCEL, low_open=True)
 
     @property
     def rotation(self) -> np.ndarray:
@@ -112,10 +125,11 @@ class Layout:
     center_m: tuple[float, float] | None = None
 
     def __post_init__(self) -> None:
-        if not self.size_m > 0 or self.margin_m < 0:
-            raise RobocodrawError("layout size_m must be positive and margin_m not negative")
+        self.size_m = finite_float(self.size_m, "[layout] size_m", 0.0, limits.MAX_BOARD_SIDE_M, low_open=True)
+        self.margin_m = finite_float(self.margin_m, "[layout] margin_m", 0.0, limits.MAX_BOARD_SIDE_M)
+        self.rotation_deg = finite_float(self.rotation_deg, "[layout] rotation_deg", -360.0, 360.0)
         if self.center_m is not None:
-            self.center_m = tuple(float(c) for c in self.center_m)  # type: ignore[assignment]
+            self.center_m = finite_vector(self.center_m, "[layout] center_m", 2, limits.MAX_BOARD_SIDE_M)  # type: ignore[assignment]
 
 
 @dataclass
@@ -144,8 +158,11 @@ class PenSettings:
     safe_height_m: float = 0.05
 
     def __post_init__(self) -> None:
-        if self.depth_m < 0 or self.lift_m <= 0 or self.lift_threshold_m < 0 or self.min_spacing_m < 0:
-            raise RobocodrawError("pen settings: depth_m, lift_threshold_m, min_spacing_m >= 0 and lift_m > 0")
+        self.depth_m = finite_float(self.depth_m, "[pen] depth_m", 0.0, limits.MAX_PEN_DEPTH_M)
+        self.lift_m = finite_float(self.lift_m, "[pen] lift_m", 0.0, limits.MAX_LIFT_M, low_open=True)
+        self.lift_threshold_m = finite_float(self.lift_threshold_m, "[pen] lift_threshold_m", 0.0, limits.MAX_BOARD_SIDE_M)
+        self.min_spacing_m = finite_float(self.min_spacing_m, "[pen] min_spacing_m", 0.0, limits.MAX_BOARD_SIDE_M)
+        self.safe_height_m = finite_float(self.safe_height_m, "[pen] safe_height_m", 0.0, limits.MAX_LIFT_M)
         if self.safe_height_m < self.lift_m:
             raise RobocodrawError("pen settings: safe_height_m must be at least lift_m")
 
@@ -215,9 +232,17 @@ def frame_from_points(origin: Any, x_point: Any, y_point: Any, min_distance_m: f
     Raises
     ------
     RobocodrawError
-        If the points are too close together or (nearly) collinear.
+        If a point is not in metres (farther from the base than the arm reaches), the points are
+        too close together or (nearly) collinear, the board is larger than the limits allow, or
+        the point order is mirrored (the board normal would point down).
     """
-    p0, p1, p2 = (np.array(_vec3(p, name)) for p, name in ((origin, "origin"), (x_point, "x point"), (y_point, "y point")))
+    p0, p1, p2 = (np.array(finite_vector(p, name, 3)) for p, name in ((origin, "origin"), (x_point, "x point"), (y_point, "y point")))
+    for p, name in ((p0, "origin"), (p1, "x point"), (p2, "y point")):
+        if np.linalg.norm(p) > 2 * limits.MAX_REACH_M:
+            raise RobocodrawError(
+                f"the {name} {np.round(p, 4).tolist()} is {np.linalg.norm(p):.1f} m from the robot base, beyond the "
+                f"UR5's {limits.MAX_REACH_M:g} m reach: give points in metres, not millimetres"
+            )
     ex = p1 - p0
     width = float(np.linalg.norm(ex))
     if width < min_distance_m:
@@ -270,16 +295,6 @@ def _toml_value(value: Any) -> str:
     if isinstance(value, (list, tuple)):
         return "[" + ", ".join(_toml_value(v) for v in value) + "]"
     raise TypeError(f"cannot write {value!r} to TOML")
-
-
-def _vec3(value: Any, name: str) -> tuple[float, float, float]:
-    try:
-        arr = np.asarray(value, dtype=float).reshape(-1)
-    except (TypeError, ValueError):
-        raise RobocodrawError(f"{name} must be three numbers") from None
-    if arr.shape != (3,) or not np.isfinite(arr).all():
-        raise RobocodrawError(f"{name} must be three finite numbers")
-    return (float(arr[0]), float(arr[1]), float(arr[2]))
 
 
 def layout_transform(width: float, height: float, board: Board, layout: Layout) -> tuple[float, np.ndarray, np.ndarray]:

@@ -10,11 +10,12 @@ from pathlib import Path
 from typing import Any
 
 from robocodraw.errors import RobocodrawError
-from robocodraw.files import read_json, write_json
+from robocodraw.files import folder_lock, read_json, write_json
 from robocodraw.robot.backends import RobotFault, URScriptBackend
 from robocodraw.robot.board import BoardConfig
 from robocodraw.robot.plan import PlanStrokes
 from robocodraw.robot.program import Program, build_program, check_program, estimate_time
+from robocodraw.validation import whole_number
 
 JOB_FILE = "job.json"
 JOB_VERSION = 1
@@ -82,12 +83,13 @@ def new_job(job_dir: str | os.PathLike, plan: PlanStrokes, config: BoardConfig, 
     job_dir = Path(job_dir)
     if job_dir.exists() and not job_dir.is_dir():
         raise RobocodrawError(f"--out {job_dir} is a file, expected a folder")
-    if (job_dir / JOB_FILE).exists():
-        old = read_json(job_dir / JOB_FILE, "job file")
-        if isinstance(old, dict) and old.get("status") in ("running", "interrupted"):
-            raise RobocodrawError(f"{job_dir} holds an unfinished job: continue it with 'robocodraw resume {job_dir}' or choose another --out")
-    job = Job(job_dir, plan, config, robot)
-    job.save()
+    with folder_lock(job_dir, "--out"):
+        if (job_dir / JOB_FILE).exists():
+            old = read_json(job_dir / JOB_FILE, "job file")
+            if isinstance(old, dict) and old.get("status") in ("running", "interrupted"):
+                raise RobocodrawError(f"{job_dir} holds an unfinished job: continue it with 'robocodraw resume {job_dir}' or choose another --out")
+        job = Job(job_dir, plan, config, robot)
+        job.save()
     return job
 
 
@@ -109,10 +111,34 @@ def load_job(job_dir: str | os.PathLike) -> Job:
             raise RobocodrawError(f"{source}: missing field '{key}'")
     plan = PlanStrokes.from_dict(data["plan"], source=f"{source} plan")
     config = BoardConfig.from_dict(data["board"], source=f"{source} board")
-    done = data["strokes_done"]
-    if not isinstance(done, int) or not 0 <= done <= len(plan.strokes):
-        raise RobocodrawError(f"{source}: strokes_done must be a whole number from 0 to {len(plan.strokes)}")
-    return Job(job_dir, plan, config, str(data["robot"]), done, str(data.get("status", "")), str(data.get("reason", "")), list(data.get("runs", [])))
+    done = whole_number(data["strokes_done"], f"{source}: strokes_done", 0, len(plan.strokes))
+    if not isinstance(data["robot"], str):
+        raise RobocodrawError(f"{source}: robot must be a text like sim, urscript:FILE or ur:IP")
+    runs = data.get("runs", [])
+    if not isinstance(runs, list):
+        raise RobocodrawError(f"{source}: runs must be a list")
+    return Job(job_dir, plan, config, data["robot"], done, str(data.get("status", "")), str(data.get("reason", "")), runs)
+
+
+def resume_spec(job: Job, spec: str | None) -> str:
+    """The backend to resume a job on: ``spec`` when given, else the job's own.
+
+    A job file cannot choose where files are written: a job last written as URScript needs
+    ``--robot urscript:FILE`` again.
+
+    Raises
+    ------
+    RobocodrawError
+        If ``spec`` is None and the job's backend writes a file.
+    """
+    if spec is not None:
+        return spec
+    if job.robot.startswith("urscript:"):
+        raise RobocodrawError(
+            f"{job.path} was written as URScript ({job.robot}); a job file does not choose where files are written: "
+            "give --robot urscript:FILE (or sim, ur:IP)"
+        )
+    return job.robot
 
 
 def job_program(job: Job) -> Program:
@@ -148,6 +174,11 @@ def run_job(job: Job, backend, robot: str | None = None, on_progress: Callable[[
         connection, protective stop); the arm is stopped, the pen lifted where possible and
         ``job.json`` says where to resume.
     """
+    with folder_lock(job.dir, "job folder"):
+        return _run_locked(job, backend, robot, on_progress)
+
+
+def _run_locked(job: Job, backend, robot: str | None, on_progress: Callable[[int, int], None] | None) -> Job:
     program = job_program(job)
     estimate = estimate_time(program, job.config.motion)
     if robot is not None:

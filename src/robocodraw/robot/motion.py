@@ -14,7 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from robocodraw.errors import RobocodrawError
+from robocodraw.robot import limits
+from robocodraw.validation import finite_float
 
 
 @dataclass
@@ -46,12 +47,12 @@ class MotionModel:
     calibration: float = 1.0
 
     def __post_init__(self) -> None:
-        for name in ("draw_speed", "draw_accel", "travel_speed", "travel_accel", "z_speed", "z_accel", "calibration"):
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and value > 0):
-                raise RobocodrawError(f"motion setting {name} must be a positive number, got {value!r}")
-        if self.blend_radius_m < 0:
-            raise RobocodrawError("motion setting blend_radius_m must not be negative")
+        for name in ("draw_speed", "travel_speed", "z_speed"):
+            setattr(self, name, finite_float(getattr(self, name), f"[motion] {name}", 0.0, limits.MAX_TCP_SPEED, low_open=True))
+        for name in ("draw_accel", "travel_accel", "z_accel"):
+            setattr(self, name, finite_float(getattr(self, name), f"[motion] {name}", 0.0, limits.MAX_TCP_ACCEL, low_open=True))
+        self.blend_radius_m = finite_float(self.blend_radius_m, "[motion] blend_radius_m", 0.0, limits.MAX_BLEND_RADIUS_M)
+        self.calibration = finite_float(self.calibration, "[motion] calibration", 0.0, 100.0, low_open=True)
 
 
 def trapezoid_seconds(distance, speed, accel) -> np.ndarray:

@@ -12,6 +12,7 @@ import numpy as np
 from robocodraw.drawing import Drawing
 from robocodraw.errors import RobocodrawError
 from robocodraw.files import read_json
+from robocodraw.validation import MAX_COORDINATE_PX, finite_vector, whole_number
 
 
 @dataclass
@@ -65,12 +66,14 @@ class PlanStrokes:
     def from_dict(cls, data: Any, source: str = "plan") -> "PlanStrokes":
         """Inverse of :meth:`to_dict` (validated)."""
         drawing = Drawing.from_dict(data, source=source)
-        try:
-            home = tuple(float(v) for v in data.get("home", (0.0, drawing.height)))
-            index = [int(i) for i in data.get("source_index", [])]
-            rev = [bool(r) for r in data.get("reversed", [])]
-        except (TypeError, ValueError):
-            raise RobocodrawError(f"{source}: bad home, source_index or reversed field") from None
+        n = len(drawing.strokes)
+        home = finite_vector(data.get("home", (0.0, drawing.height)), f"{source}: home", 2, MAX_COORDINATE_PX)
+        index, rev = data.get("source_index", list(range(n))), data.get("reversed", [False] * n)
+        if not isinstance(index, list) or len(index) != n or not isinstance(rev, list) or len(rev) != n:
+            raise RobocodrawError(f"{source}: source_index and reversed must list one entry per stroke ({n})")
+        index = [whole_number(i, f"{source}: source_index", 0) for i in index]
+        if not all(isinstance(r, bool) for r in rev):
+            raise RobocodrawError(f"{source}: reversed must hold true or false per stroke")
         return cls(drawing.width, drawing.height, drawing.strokes, index, rev, home, str(data.get("source", source)))
 
 

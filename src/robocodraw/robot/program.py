@@ -8,6 +8,7 @@ from enum import Enum
 import numpy as np
 
 from robocodraw.errors import RobocodrawError
+from robocodraw.robot import limits
 from robocodraw.robot.board import Board, BoardConfig, image_to_board, layout_transform
 from robocodraw.robot.motion import MotionModel, run_segment_seconds
 from robocodraw.robot.plan import PlanStrokes
@@ -237,6 +238,11 @@ def _check_layout(plan: PlanStrokes, board: Board, config: BoardConfig) -> None:
 def check_program(program: Program, board: Board | None = None) -> None:
     """Refuse a program with any pose off the board rectangle or z limits, or an unsafe move.
 
+    Every target (the start pose included) must be finite, inside the board rectangle and its
+    z limits, inside the absolute limits of :mod:`robocodraw.robot.limits` (pen depth, lift
+    height, the arm's reach from its base) and every move within the board's and the absolute
+    speed and acceleration caps. Backends and the URScript writer call this before anything moves.
+
     Raises
     ------
     RobocodrawError
@@ -244,10 +250,14 @@ def check_program(program: Program, board: Board | None = None) -> None:
     """
     board = board or program.board
     tol = 1e-9
-    for target, move in [(np.asarray(program.start).reshape(1, 3), None)] + [(m.targets, m) for m in program.moves]:
+    z_low, z_high = max(board.z_min_m, -limits.MAX_PEN_DEPTH_M), min(board.z_max_m, limits.MAX_LIFT_M)
+    speed_cap, accel_cap = min(board.max_speed, limits.MAX_TCP_SPEED), min(board.max_accel, limits.MAX_TCP_ACCEL)
+    for target, move in [(np.asarray(program.start, dtype=float).reshape(1, 3), None)] + [(m.targets, m) for m in program.moves]:
         if not len(target):
             continue
         what = "the start pose" if move is None or move.stroke < 0 else program.stroke_name(move.stroke)
+        if not np.isfinite(target).all():
+            raise RobocodrawError(f"refused: {what} has a NaN or infinite coordinate; check the board file and the plan")
         u, v, z = target.T
         off = (u < -tol) | (u > board.width_m + tol) | (v < -tol) | (v > board.height_m + tol)
         if off.any():
@@ -256,21 +266,26 @@ def check_program(program: Program, board: Board | None = None) -> None:
                 f"refused: {what} leaves the board at ({u[i]:.4f}, {v[i]:.4f}) m, outside the "
                 f"{board.width_m:.3f} × {board.height_m:.3f} m rectangle; fix the plan or the layout"
             )
-        bad_z = (z < board.z_min_m - tol) | (z > board.z_max_m + tol)
+        bad_z = (z < z_low - tol) | (z > z_high + tol)
         if bad_z.any():
             i = int(np.argmax(bad_z))
             raise RobocodrawError(
                 f"refused: {what} goes to z = {z[i] * 1000:.1f} mm, outside the board's z limits "
-                f"[{board.z_min_m * 1000:.1f}, {board.z_max_m * 1000:.1f}] mm; check pen depth_m and lift_m"
+                f"[{z_low * 1000:.1f}, {z_high * 1000:.1f}] mm; check pen depth_m and lift_m"
             )
+        limits.check_reach(board.to_base(target), what)
         if move is None:
             continue
-        if move.speed > board.max_speed + tol or move.accel > board.max_accel + tol:
+        if not (np.isfinite([move.speed, move.accel]).all() and move.speed > 0 and move.accel > 0):
+            raise RobocodrawError(f"refused: {move.kind.value} moves of {what} have speed {move.speed!r} m/s, acceleration {move.accel!r} m/s²")
+        if move.speed > speed_cap + tol or move.accel > accel_cap + tol:
             raise RobocodrawError(
                 f"refused: {move.kind.value} moves of {what} at {move.speed:g} m/s, {move.accel:g} m/s² exceed the board's "
-                f"caps {board.max_speed:g} m/s, {board.max_accel:g} m/s²; lower the [motion] settings"
+                f"caps {speed_cap:g} m/s, {accel_cap:g} m/s²; lower the [motion] settings"
             )
     points, blend, _, _, index = program.waypoints()
+    if not np.isfinite(blend).all() or (blend > limits.MAX_BLEND_RADIUS_M).any():
+        raise RobocodrawError(f"refused: a blend radius is not a finite number up to {limits.MAX_BLEND_RADIUS_M:g} m")
     length = np.linalg.norm(np.diff(points, axis=0), axis=1)
     if len(blend) > 1:
         limit = np.minimum(length[:-1], length[1:]) / 2

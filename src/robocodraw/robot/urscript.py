@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from robocodraw.files import write_atomic
-from robocodraw.robot.program import MoveKind, Program
+from robocodraw.robot.program import MoveKind, Program, check_program
 
 START_JOINT_SPEED = 0.5  # rad/s for the joint move to the start pose
 START_JOINT_ACCEL = 0.5  # rad/s²
@@ -24,8 +24,10 @@ def program_to_urscript(program: Program, estimate_s: float | None = None) -> st
     The robot first joint-moves to the pose above home, then runs blended ``movel`` commands;
     the TCP must be set to the pen tip on the teach pendant (or with ``set_tcp``). Send the
     file to the controller's script port or load it on the pendant: the controller runs the
-    ``def`` block as the program.
+    ``def`` block as the program. The program is checked first (:func:`check_program`), so
+    no pose off the board, out of reach or not finite is ever written.
     """
+    check_program(program)
     board = program.board
     lines = [
         "def robocodraw():",
@@ -56,9 +58,11 @@ def rtde_path(program: Program):
 
     Entry 0 is a joint move to the start pose (the controller solves its inverse
     kinematics); then one linear entry ``[x, y, z, rx, ry, rz, v, a, r]`` per target of
-    :meth:`Program.waypoints`, in order.
+    :meth:`Program.waypoints`, in order. The program is checked first (:func:`check_program`).
     """
     import rtde_control
+
+    check_program(program)
 
     path = rtde_control.Path()
     entry = rtde_control.PathEntry
