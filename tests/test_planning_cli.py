@@ -73,8 +73,12 @@ def test_bad_inputs_give_one_line_errors(tmp_path):
     one_line_error(run_cli("plan", src, "--out", tmp_path / "afile"))
 
 
-def test_empty_single_and_duplicate_drawings_plan(tmp_path):
-    for name, strokes in {"empty": [], "one": [[[5, 5], [9, 9]]], "points": [[[3, 3]], [[3, 3]], [[7, 1]]],
+def test_single_and_duplicate_drawings_plan_and_an_empty_one_is_refused(tmp_path):
+    empty = write_strokes(tmp_path / "empty.json", [])
+    proc = run_cli("plan", empty, "--out", tmp_path / "empty")
+    one_line_error(proc)
+    assert "no strokes" in proc.stderr
+    for name, strokes in {"one": [[[5, 5], [9, 9]]], "points": [[[3, 3]], [[3, 3]], [[7, 1]]],
                           "dups": [[[1, 1], [4, 4]]] * 4}.items():
         src = write_strokes(tmp_path / f"{name}.json", strokes)
         proc = run_cli("plan", src, "--out", tmp_path / name)

@@ -13,8 +13,10 @@ from robocodraw.errors import RobocodrawError
 
 #: Images whose header claims this many pixels on a side or more are refused before decoding.
 MAX_SIDE = 20000
-#: Images with more pixels than this are refused before decoding, whatever their shape.
-MAX_PIXELS = 120_000_000
+#: Images with more pixels than this are refused before decoding, whatever their shape: 40 MP
+#: covers camera photos and 8K frames, and decodes in under a second and 160 MB (a 10000² image,
+#: 100 MP, took 60 s and 6.5 GB through the stages).
+MAX_PIXELS = 40_000_000
 
 
 def load_gray(path: str | os.PathLike, max_side: int = MAX_SIDE) -> np.ndarray:

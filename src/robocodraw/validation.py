@@ -17,6 +17,8 @@ from robocodraw.errors import RobocodrawError
 
 #: Largest absolute pixel coordinate in a drawing, plan or home point (keeps every cost finite).
 MAX_COORDINATE_PX = 1e6
+#: Largest seed of the randomised stages (numpy and LKH take 32-bit seeds).
+MAX_SEED = 2**31 - 2
 
 
 def _is_number(value: Any) -> bool:

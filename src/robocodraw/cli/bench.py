@@ -6,6 +6,7 @@ from pathlib import Path
 
 import click
 
+from robocodraw.cli.options import SECONDS, WholeNumber
 from robocodraw.cli.output import info
 from robocodraw.errors import RobocodrawError
 
@@ -27,8 +28,8 @@ def bench() -> None:
 @click.option("--avatars", type=click.Path(path_type=Path), default=None,
               help="Avatars not used in training, for Table 1 (default: render fresh ones).")
 @click.option("--out", type=click.Path(dir_okay=False, path_type=Path), default=Path("docs/reproduction.md"), show_default=True)
-@click.option("--trials", type=int, default=10, show_default=True, help="Seeds per group for RKGA and LKH.")
-@click.option("--exact-time-limit", type=float, default=60.0, show_default=True, help="Seconds for the exact MILP per group.")
+@click.option("--trials", type=WholeNumber(1, 1000), default=10, show_default=True, help="Seeds per group for RKGA and LKH.")
+@click.option("--exact-time-limit", type=SECONDS, default=60.0, show_default=True, help="Seconds for the exact MILP per group.")
 @click.option("--quick", is_flag=True, help="Few photos, groups and trials: a smoke test in well under a minute.")
 def paper(faces: Path | None, model: Path | None, cyclegan: Path | None, avatars: Path | None, out: Path, trials: int,
           exact_time_limit: float, quick: bool) -> None:

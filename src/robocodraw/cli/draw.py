@@ -7,6 +7,7 @@ from pathlib import Path
 
 import click
 
+from robocodraw.cli.options import SECONDS, SEED, SIM_SPEED, WholeNumber
 from robocodraw.cli.output import info
 from robocodraw.errors import RobocodrawError
 
@@ -20,11 +21,11 @@ ROBOT_HELP = "sim (simulated, default), urscript:FILE (write a URScript program)
 @click.option("--solver", default=None, help="Path planner (see 'robocodraw plan --help'); default: the best.")
 @click.option("--shading/--no-shading", default=False, show_default=True, help="Hatch dark filled regions (hair).")
 @click.option("--no-align", is_flag=True, help="Use the whole photo instead of detecting and aligning the face.")
-@click.option("--camera", type=int, default=None, help="Take the photo from webcam N (with a countdown) instead of a file.")
-@click.option("--seed", type=int, default=0, show_default=True, help="Planner seed.")
-@click.option("--time-limit", type=float, default=None, help="Planner time limit in seconds.")
+@click.option("--camera", type=WholeNumber(0, 99), default=None, help="Take the photo from webcam N (with a countdown) instead of a file.")
+@click.option("--seed", type=SEED, default=0, show_default=True, help="Planner seed.")
+@click.option("--time-limit", type=SECONDS, default=None, help="Planner time limit in seconds.")
 @click.option("--board", "board_file", type=click.Path(path_type=Path), default=None, help="Board TOML file (default: built-in board).")
-@click.option("--speed", type=float, default=0.0, show_default=True, help="Simulator speed: 1 real time, 0 as fast as possible.")
+@click.option("--speed", type=SIM_SPEED, default=0.0, show_default=True, help="Simulator speed: 1 real time, 0 as fast as possible.")
 @click.option("--model", type=click.Path(path_type=Path), default=None, help="AvatarGAN model folder (default: the shipped model).")
 @click.option("--resume", is_flag=True, help="Continue an interrupted run in DIR: finished stages and strokes are kept.")
 @click.option("--yes", is_flag=True, help="Do not ask before a real robot moves.")

@@ -7,6 +7,8 @@ from pathlib import Path
 
 import click
 
+from robocodraw.cli.options import SECONDS, SEED
+
 GTSP_SOLVER_NAMES = ("greedy", "greedy-2opt", "greedy-lk", "rkga-2opt", "rkga-lk")
 
 
@@ -14,14 +16,12 @@ GTSP_SOLVER_NAMES = ("greedy", "greedy-2opt", "greedy-lk", "rkga-2opt", "rkga-lk
 @click.argument("gtsp_file", type=click.Path(path_type=Path))
 @click.option("--solver", type=click.Choice(GTSP_SOLVER_NAMES), default="rkga-lk", show_default=True,
               help="Solver (clusters of any size).")
-@click.option("--seed", type=int, default=0, show_default=True, help="Seed of the randomised solvers.")
-@click.option("--time-limit", type=float, default=None, help="Seconds for the solver.")
+@click.option("--seed", type=SEED, default=0, show_default=True, help="Seed of the randomised solvers.")
+@click.option("--time-limit", type=SECONDS, default=None, help="Seconds for the solver.")
 def gtsp(gtsp_file: Path, solver: str, seed: int, time_limit: float | None) -> None:
     """Solve the Generalized TSP in GTSP_FILE (GTSPLIB format) and print
     {"instance", "cost", "seconds", "tour"} as one JSON line (tour: 1-based node numbers)."""
     from robocodraw.planning import Solver, read_gtsp, solve_gtsp
-    from robocodraw.planning.plan import PlanConfig
 
-    PlanConfig(time_limit=time_limit)  # validates the time limit
     result = solve_gtsp(read_gtsp(gtsp_file), Solver(solver), seed=seed, time_limit=time_limit)
     click.echo(json.dumps(result.to_dict()))

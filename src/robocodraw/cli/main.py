@@ -9,16 +9,28 @@ import click
 from robocodraw import __version__
 from robocodraw.cli.output import VERBOSITY, error
 from robocodraw.errors import RobocodrawError
+from robocodraw.files import os_reason
 
 
 class _Group(click.Group):
-    """A click group that turns :class:`RobocodrawError` (and Ctrl-C) into one line and exit status 2."""
+    """A click group that turns :class:`RobocodrawError` (and Ctrl-C) into one line and exit status 2.
+
+    An ``OSError`` that no stage turned into a message (a full disk, a vanished folder) and
+    running out of memory end the same way: one line naming the file, never a traceback.
+    """
 
     def invoke(self, ctx: click.Context):
         try:
             return super().invoke(ctx)
         except RobocodrawError as exc:
-            error(str(exc))
+            error(" ".join(str(exc).split()))
+            sys.exit(2)
+        except OSError as exc:
+            where = f" {exc.filename}" if exc.filename else ""
+            error(f"cannot access{where}: {os_reason(exc)}")
+            sys.exit(2)
+        except MemoryError:
+            error("out of memory: the input is too large for this machine")
             sys.exit(2)
         except KeyboardInterrupt:
             error("interrupted")

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import click
 
+from robocodraw.cli.options import SECONDS, SEED, FiniteFloat
 from robocodraw.cli.output import debug, info
 from robocodraw.errors import RobocodrawError
 
@@ -34,11 +35,11 @@ def parse_home(text: str | None) -> tuple[float, float] | None:
 @click.option("--solver", type=click.Choice(SOLVER_NAMES), default=DEFAULT_SOLVER_NAME, show_default=True,
               help="greedy: nearest endpoint; -2opt/-lk: with local search; rkga-*: the paper's genetic "
                    "algorithm; lkh: LKH-3; exact: MILP optimum (small drawings).")
-@click.option("--seed", type=int, default=0, show_default=True, help="Seed of the randomised solvers.")
-@click.option("--time-limit", type=float, default=None,
+@click.option("--seed", type=SEED, default=0, show_default=True, help="Seed of the randomised solvers.")
+@click.option("--time-limit", type=SECONDS, default=None,
               help="Seconds for the search (greedy and its first local search always finish: ms at 74 strokes).")
-@click.option("--lift-cost", type=float, default=30.0, show_default=True, help="Cost of a pen lift (pixels).")
-@click.option("--lift-threshold", type=float, default=3.0, show_default=True,
+@click.option("--lift-cost", type=FiniteFloat(0.0, 1e6), default=30.0, show_default=True, help="Cost of a pen lift (pixels).")
+@click.option("--lift-threshold", type=FiniteFloat(0.0, 1e6), default=3.0, show_default=True,
               help="Gaps up to this many pixels are drawn without a lift.")
 @click.option("--home", type=str, default=None, help="Pen start/end point X,Y in pixels [default: bottom-left 0,H].")
 @click.option("--objective", type=click.Choice(("pixels", "time")), default="pixels", show_default=True,

@@ -7,9 +7,11 @@ from pathlib import Path
 
 import click
 
+from robocodraw.cli.options import SIM_SPEED, FiniteFloat
 from robocodraw.cli.output import debug, info, progress_bar
 from robocodraw.errors import RobocodrawError
 
+TOOL_LENGTH = FiniteFloat(0.0, 0.5)
 ROBOT_HELP = "Backend: sim (simulator), urscript:FILE (write a URScript program), ur:IP (a real UR robot)."
 
 
@@ -71,10 +73,10 @@ def execute_job(job, spec: str, speed: float = 1.0, yes: bool = False, preview: 
 @click.option("--out", "out_dir", required=True, type=click.Path(path_type=Path), help="Job folder: job.json, previews.")
 @click.option("--dry-run", is_flag=True, help="Check the plan and print what would happen; move nothing, write nothing.")
 @click.option("--yes", is_flag=True, help="Do not ask before a real robot moves.")
-@click.option("--speed", default=1.0, show_default=True, type=float, help="Simulator speed: 1 real time, 10 ten times faster, 0 as fast as possible.")
+@click.option("--speed", default=1.0, show_default=True, type=SIM_SPEED, help="Simulator speed: 1 real time, 10 ten times faster, 0 as fast as possible.")
 @click.option("--no-preview", is_flag=True, help="Skip the simulator's GIF/PNG preview.")
 @click.option("--check-reach", is_flag=True, help="Also solve every pose on a UR5 model (reach, joint limits, singularities).")
-@click.option("--tool-length", default=0.12, show_default=True, type=float, help="With --check-reach: pen tip distance from the flange, m.")
+@click.option("--tool-length", default=0.12, show_default=True, type=TOOL_LENGTH, help="With --check-reach: pen tip distance from the flange, m.")
 def run(plan_dir: Path, spec: str, board_file: Path | None, out_dir: Path, dry_run: bool, yes: bool, speed: float, no_preview: bool,
         check_reach: bool, tool_length: float) -> None:
     """Draw a plan (plan.json or strokes.json, or a folder holding one) on a backend."""
@@ -113,25 +115,26 @@ def _check_reach(program, tool_length: float) -> None:
 @click.argument("job_dir", type=click.Path(path_type=Path))
 @click.option("--robot", "spec", default=None, help=ROBOT_HELP + " Default: the job's.")
 @click.option("--yes", is_flag=True, help="Do not ask before a real robot moves.")
-@click.option("--speed", default=1.0, show_default=True, type=float, help="Simulator speed (0: as fast as possible).")
+@click.option("--speed", default=1.0, show_default=True, type=SIM_SPEED, help="Simulator speed (0: as fast as possible).")
 @click.option("--no-preview", is_flag=True, help="Skip the simulator's GIF/PNG preview.")
 def resume(job_dir: Path, spec: str | None, yes: bool, speed: float, no_preview: bool) -> None:
     """Continue an interrupted run from its first unfinished stroke."""
-    from robocodraw.robot.job import load_job
+    from robocodraw.robot.job import load_job, resume_spec
 
     job = load_job(job_dir)
     if job.strokes_done >= len(job.plan.strokes):
         info(f"{job_dir}: all {len(job.plan.strokes)} strokes are already drawn")
         return
+    spec = resume_spec(job, spec)
     info(f"resuming at stroke {job.strokes_done} of {len(job.plan.strokes)} (last run: {job.status}{', ' + job.reason if job.reason else ''})")
-    execute_job(job, spec or job.robot, speed, yes, not no_preview)
+    execute_job(job, spec, speed, yes, not no_preview)
 
 
 @click.command("estimate")
 @click.argument("plan_dir", type=click.Path(path_type=Path))
 @click.option("--board", "board_file", type=click.Path(path_type=Path), help="Board TOML file (default: the built-in board).")
 @click.option("--check-reach", is_flag=True, help="Also solve every pose on a UR5 model (reach, joint limits, singularities).")
-@click.option("--tool-length", default=0.12, show_default=True, type=float, help="With --check-reach: pen tip distance from the flange, m.")
+@click.option("--tool-length", default=0.12, show_default=True, type=TOOL_LENGTH, help="With --check-reach: pen tip distance from the flange, m.")
 def estimate(plan_dir: Path, board_file: Path | None, check_reach: bool, tool_length: float) -> None:
     """Print the estimated drawing time of a plan and its breakdown."""
     from robocodraw.robot.board import load_board
@@ -194,13 +197,13 @@ def calibrate(spec: str | None, poses: tuple[str, str, str] | None, base_file: P
 @click.option("--out", "out_file", required=True, type=click.Path(path_type=Path), help="File to write.")
 @click.option("--page", default="a4", show_default=True, help="Page: a6..a0, letter, legal, tabloid, or WIDTHxHEIGHT in mm.")
 @click.option("--landscape", is_flag=True, help="Landscape page.")
-@click.option("--size-mm", type=float, default=None, help="Longer side of the drawing (default: fit the page).")
-@click.option("--margin-mm", type=float, default=15.0, show_default=True, help="Page margin.")
+@click.option("--size-mm", type=FiniteFloat(), default=None, help="Longer side of the drawing (default: fit the page).")
+@click.option("--margin-mm", type=FiniteFloat(), default=15.0, show_default=True, help="Page margin.")
 @click.option("--pen-up", default="G0 Z5", show_default=True, help="G-code: pen up command (\\n separates lines).")
 @click.option("--pen-down", default="G1 Z0 F1000", show_default=True, help="G-code: pen down command.")
-@click.option("--draw-feed", type=float, default=2000.0, show_default=True, help="G-code: drawing feed, mm/min.")
-@click.option("--travel-feed", type=float, default=5000.0, show_default=True, help="G-code: pen-up feed, mm/min.")
-@click.option("--dwell", type=float, default=0.1, show_default=True, help="G-code: pause after pen up/down, seconds.")
+@click.option("--draw-feed", type=FiniteFloat(), default=2000.0, show_default=True, help="G-code: drawing feed, mm/min.")
+@click.option("--travel-feed", type=FiniteFloat(), default=5000.0, show_default=True, help="G-code: pen-up feed, mm/min.")
+@click.option("--dwell", type=FiniteFloat(), default=0.1, show_default=True, help="G-code: pause after pen up/down, seconds.")
 @click.option("--device", default="hp7475a", show_default=True, help="HPGL: vpype plotter device.")
 def export(plan_file: Path, fmt: str, out_file: Path, page: str, landscape: bool, size_mm: float | None, margin_mm: float,
            pen_up: str, pen_down: str, draw_feed: float, travel_feed: float, dwell: float, device: str) -> None:
@@ -208,11 +211,10 @@ def export(plan_file: Path, fmt: str, out_file: Path, page: str, landscape: bool
     from robocodraw.robot.export import ExportFormat, GcodeSettings, PageLayout, export_plan
     from robocodraw.robot.plan import load_plan
 
-    if draw_feed <= 0 or travel_feed <= 0 or dwell < 0 or margin_mm < 0 or (size_mm is not None and size_mm <= 0):
-        raise RobocodrawError("feeds and --size-mm must be positive, --dwell and --margin-mm not negative")
-    plan = load_plan(plan_file)
     layout = PageLayout(page, landscape, size_mm, margin_mm)
     gcode = GcodeSettings(pen_up, pen_down, draw_feed, travel_feed, dwell)
+    layout.page_mm()  # refuse a bad --page before reading the plan
+    plan = load_plan(plan_file)
     path = export_plan(plan, ExportFormat(fmt), out_file, layout, gcode, device)
     info(f"wrote {path} ({fmt}, {len(plan.strokes)} strokes)")
 

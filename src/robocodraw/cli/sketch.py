@@ -7,6 +7,7 @@ from pathlib import Path
 
 import click
 
+from robocodraw.cli.options import FiniteFloat, WholeNumber
 from robocodraw.cli.output import debug, info
 from robocodraw.cli.plan import SOLVER_NAMES
 from robocodraw.errors import RobocodrawError
@@ -100,26 +101,26 @@ def write_sketch_outputs(out_dir, gray, lines, drawing) -> dict[str, Path]:
 @click.option("--edges", type=click.Choice(EDGE_CHOICES), default="fdog", show_default=True,
               help="Line filter: flow-based DoG (smooth, coherent) or XDoG (fast).")
 @click.option("--shading/--no-shading", default=False, show_default=True, help="Hatch dark filled regions (hair).")
-@click.option("--sigma-c", type=float, default=1.0, show_default=True, help="FDoG: σ_c of the DoG across the flow.")
-@click.option("--sigma-m", type=float, default=3.0, show_default=True, help="FDoG: σ_m along the flow.")
-@click.option("--rho", type=float, default=0.99, show_default=True, help="FDoG: weight ρ of the surround Gaussian.")
-@click.option("--tau", type=float, default=0.7, show_default=True,
+@click.option("--sigma-c", type=FiniteFloat(0.0, 50.0), default=1.0, show_default=True, help="FDoG: σ_c of the DoG across the flow.")
+@click.option("--sigma-m", type=FiniteFloat(0.0, 100.0), default=3.0, show_default=True, help="FDoG: σ_m along the flow.")
+@click.option("--rho", type=FiniteFloat(), default=0.99, show_default=True, help="FDoG: weight ρ of the surround Gaussian.")
+@click.option("--tau", type=FiniteFloat(), default=0.7, show_default=True,
               help="FDoG: threshold τ (line where H < 0 and 1 + tanh(H) < τ, H on the 0-255 scale).")
-@click.option("--iterations", type=int, default=2, show_default=True, help="FDoG: passes of iterated FDoG.")
-@click.option("--etf-radius", type=int, default=5, show_default=True, help="ETF: kernel radius μ.")
-@click.option("--etf-passes", type=int, default=3, show_default=True, help="ETF: refinement passes.")
-@click.option("--xdog-epsilon", type=float, default=0.2, show_default=True, help="XDoG: darkness threshold ε.")
-@click.option("--hatch-spacing", type=float, default=8.0, show_default=True, help="Shading: px between hatch lines.")
-@click.option("--hatch-threshold", type=float, default=64.0, show_default=True,
+@click.option("--iterations", type=WholeNumber(1, 20), default=2, show_default=True, help="FDoG: passes of iterated FDoG.")
+@click.option("--etf-radius", type=WholeNumber(1, 50), default=5, show_default=True, help="ETF: kernel radius μ.")
+@click.option("--etf-passes", type=WholeNumber(0, 20), default=3, show_default=True, help="ETF: refinement passes.")
+@click.option("--xdog-epsilon", type=FiniteFloat(), default=0.2, show_default=True, help="XDoG: darkness threshold ε.")
+@click.option("--hatch-spacing", type=FiniteFloat(0.0, 1000.0), default=8.0, show_default=True, help="Shading: px between hatch lines.")
+@click.option("--hatch-threshold", type=FiniteFloat(0.0, 255.0), default=64.0, show_default=True,
               help="Shading: regions darker than this (0-255) are hatched.")
-@click.option("--min-length", type=float, default=3.0, show_default=True, help="Drop strokes shorter than this (px).")
-@click.option("--spur-length", type=int, default=2, show_default=True, help="Prune side branches shorter than this (px).")
-@click.option("--join-distance", type=float, default=1.5, show_default=True, help="Join stroke ends this close (px).")
-@click.option("--smooth", "smoothing", type=float, default=0.0, show_default=True,
+@click.option("--min-length", type=FiniteFloat(0.0, 1e6), default=3.0, show_default=True, help="Drop strokes shorter than this (px).")
+@click.option("--spur-length", type=WholeNumber(0, 10000), default=2, show_default=True, help="Prune side branches shorter than this (px).")
+@click.option("--join-distance", type=FiniteFloat(0.0, 1e4), default=1.5, show_default=True, help="Join stroke ends this close (px).")
+@click.option("--smooth", "smoothing", type=FiniteFloat(0.0, 100.0), default=0.0, show_default=True,
               help="Smooth the pixel staircase of each stroke (Gaussian σ in points; 0 = follow every pixel).")
 @click.option("--plan", "plan_solver", type=click.Choice(SOLVER_NAMES), default=None,
               help="Also plan the drawing path with this solver: DIR/plan.json, DIR/plan.svg.")
-@click.option("--simplify", "simplify_tolerance", type=float, default=0.25, show_default=True,
+@click.option("--simplify", "simplify_tolerance", type=FiniteFloat(0.0, 1e4), default=0.25, show_default=True,
               help="Ramer-Douglas-Peucker tolerance (px); 0 keeps every pixel.")
 def sketch(image: Path, out_dir: Path, edges: str, shading: bool, sigma_c: float, sigma_m: float, rho: float,
            tau: float, iterations: int, etf_radius: int, etf_passes: int, xdog_epsilon: float, hatch_spacing: float,

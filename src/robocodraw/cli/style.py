@@ -6,6 +6,7 @@ from pathlib import Path
 
 import click
 
+from robocodraw.cli.options import SEED, FiniteFloat, WholeNumber
 from robocodraw.cli.output import debug, info, progress_bar
 from robocodraw.errors import RobocodrawError
 
@@ -13,10 +14,10 @@ _PRESETS = ("paper", "small", "tiny")
 
 
 @click.command("make-avatars")
-@click.option("--n", "count", type=int, default=852, show_default=True, help="Number of avatars.")
+@click.option("--n", "count", type=WholeNumber(1, 1_000_000), default=852, show_default=True, help="Number of avatars.")
 @click.option("--out", type=click.Path(file_okay=False, path_type=Path), required=True, help="Output folder.")
-@click.option("--seed", type=int, default=0, show_default=True, help="Sampling seed.")
-@click.option("--size", type=int, default=256, show_default=True, help="Side in pixels.")
+@click.option("--seed", type=SEED, default=0, show_default=True, help="Sampling seed.")
+@click.option("--size", type=WholeNumber(16, 2048), default=256, show_default=True, help="Side in pixels.")
 def make_avatars_command(count: int, out: Path, seed: int, size: int) -> None:
     """Render random photo-like Avataaars, grayscale on white, as PNG files."""
     from robocodraw.style.avatars import make_avatars
@@ -31,7 +32,7 @@ def make_avatars_command(count: int, out: Path, seed: int, size: int) -> None:
 @click.option("--avatars", type=click.Path(path_type=Path), required=True, help="Folder of avatar images.")
 @click.option("--out", type=click.Path(file_okay=False, path_type=Path), required=True, help="Run folder.")
 @click.option("--preset", type=click.Choice(_PRESETS), default="small", show_default=True, help="Network sizes.")
-@click.option("--steps", type=int, default=5000, show_default=True, help="Training steps (batch 1 per process).")
+@click.option("--steps", type=WholeNumber(1, 10_000_000), default=5000, show_default=True, help="Training steps (batch 1 per process).")
 @click.option("--cyclegan", is_flag=True, help="Turn the facial stream off: vanilla CycleGAN.")
 @click.option("--gan-loss", type=click.Choice(["lsgan", "vanilla"]), default="lsgan", show_default=True)
 @click.option(
@@ -39,11 +40,11 @@ def make_avatars_command(count: int, out: Path, seed: int, size: int) -> None:
     is_flag=True,
     help="Sum both streams' adversarial losses unweighted (the paper's formula) instead of weighting them by alpha (the authors' code).",
 )
-@click.option("--alpha", type=float, default=0.2, show_default=True, help="Weight of the whole-image stream.")
-@click.option("--lam", "lam", type=float, default=10.0, show_default=True, help="Weight of the cycle loss.")
-@click.option("--test-people", type=int, default=24, show_default=True, help="People held out for evaluation.")
-@click.option("--seed", type=int, default=0, show_default=True)
-@click.option("--threads", type=int, default=0, help="CPU threads (0: all).")
+@click.option("--alpha", type=FiniteFloat(0.0, 1e6), default=0.2, show_default=True, help="Weight of the whole-image stream.")
+@click.option("--lam", "lam", type=FiniteFloat(0.0, 1e6), default=10.0, show_default=True, help="Weight of the cycle loss.")
+@click.option("--test-people", type=WholeNumber(0, 100_000), default=24, show_default=True, help="People held out for evaluation.")
+@click.option("--seed", type=SEED, default=0, show_default=True)
+@click.option("--threads", type=WholeNumber(0, 1024), default=0, help="CPU threads (0: all).")
 @click.option("--no-bf16", is_flag=True, help="Train in fp32 instead of bf16 autocast.")
 @click.option("--resume", is_flag=True, help="Continue from the run folder's checkpoint.")
 def train_command(
@@ -92,8 +93,8 @@ def train_command(
 @click.option("--faces", type=click.Path(path_type=Path), required=True, help="Face photos (held-out people are used).")
 @click.option("--avatars", type=click.Path(path_type=Path), required=True, help="Avatars not used in training.")
 @click.option("--out", type=click.Path(file_okay=False, path_type=Path), default=Path("eval-gan"), show_default=True)
-@click.option("--max-avatars", type=int, default=200, show_default=True)
-@click.option("--rows", type=int, default=8, show_default=True, help="People in the Fig. 7 grid.")
+@click.option("--max-avatars", type=WholeNumber(1, 1_000_000), default=200, show_default=True)
+@click.option("--rows", type=WholeNumber(1, 100), default=8, show_default=True, help="People in the Fig. 7 grid.")
 def eval_gan_command(model: Path | None, baseline: Path | None, faces: Path, avatars: Path, out: Path, max_avatars: int, rows: int) -> None:
     """Table 1 cycle losses, likeness top-1 and a Fig. 7-like grid for a model (and a CycleGAN)."""
     import dataclasses

@@ -8,6 +8,7 @@ Each stage writes its output into the run folder before the next starts, and
 from __future__ import annotations
 
 import hashlib
+import json
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -18,7 +19,7 @@ import numpy as np
 
 from robocodraw.drawing import Drawing
 from robocodraw.errors import RobocodrawError
-from robocodraw.files import read_json, write_json
+from robocodraw.files import folder_lock, read_json, write_json
 
 SUMMARY = "summary.json"
 #: Stages in order; each name is also the key of its seconds in ``summary.json``.
@@ -123,13 +124,56 @@ def draw_photo(
     Raises
     ------
     RobocodrawError
-        Whatever a stage refuses (no face, no strokes, a plan off the board, ...).
+        A bad board file, solver, seed or time limit (checked before the first stage); another
+        process using ``out_dir`` (the folder is locked while the run writes it); a resumed run
+        folder made with other options (:func:`stage_options`); whatever a stage refuses (no
+        face, no strokes, a plan off the board, ...).
     """
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
         raise RobocodrawError(f"--out {out} is a file, expected a folder")
-    out.mkdir(parents=True, exist_ok=True)
+    from robocodraw.planning import DEFAULT_SOLVER, PlanConfig, Solver
+    from robocodraw.robot import load_board
+
+    # every option is checked before the first stage runs
+    board = load_board(config.board)
+    solver = Solver(config.solver) if config.solver else DEFAULT_SOLVER
+    plan_config = PlanConfig(seed=config.seed, time_limit=config.time_limit)
+    options = stage_options(config, solver, board)
+    with folder_lock(out, "--out"):
+        return _draw_locked(photo, out, config, resume, say, execute, board, solver, plan_config, options)
+
+
+def stage_options(config: DrawConfig, solver, board) -> dict[str, Any]:
+    """The options that decide what the finished stages of a run folder hold (compared on resume)."""
+    board_text = json.dumps(board.to_dict(), sort_keys=True)
+    return {
+        "align": config.align,
+        "model": str(config.model) if config.model else None,
+        "shading": config.shading,
+        "solver": solver.value,
+        "seed": config.seed,
+        "time_limit": config.time_limit,
+        "board_sha256": hashlib.sha256(board_text.encode()).hexdigest()[:16],
+    }
+
+
+def _check_same_options(out: Path, before: Any, now: dict[str, Any]) -> None:
+    """Refuse to resume a run folder whose finished stages were made with other options."""
+    if not isinstance(before, dict):
+        return  # a run folder from before the options were recorded
+    changed = [key for key in now if key in before and before[key] != now[key]]
+    if changed:
+        names = ", ".join("board file" if key == "board_sha256" else key.replace("_", "-") for key in changed)
+        raise RobocodrawError(f"{out} was run with another {names}; resume with the same options, or drop --resume to start again")
+
+
+def _draw_locked(photo, out: Path, config: DrawConfig, resume: bool, say, execute, board, solver, plan_config,
+                 options: dict[str, Any]) -> DrawResult:
     summary = _load_summary(out, photo_digest(photo), resume)
+    if resume:
+        _check_same_options(out, summary.get("options"), options)
+    summary["options"] = options
     summary["config"] = {k: (str(v) if isinstance(v, Path) else v) for k, v in config.__dict__.items()}
     seconds: dict[str, float] = summary["seconds"]
     finished: list[str] = summary["finished"]
@@ -185,14 +229,12 @@ def draw_photo(
              f"{len(drawing)} strokes -> strokes.json, sketch.svg, preview.png")
 
     # 5. plan (and greedy, for comparison)
-    from robocodraw.planning import DEFAULT_SOLVER, PlanConfig, Solver, load_plan, plan_drawing, save_plan
+    from robocodraw.planning import Solver, load_plan, plan_drawing, save_plan
 
     if "plan" in finished and (out / "plan.json").exists():
         plan = load_plan(out / "plan.json")
     else:
         start = time.perf_counter()
-        solver = Solver(config.solver) if config.solver else DEFAULT_SOLVER
-        plan_config = PlanConfig(seed=config.seed, time_limit=config.time_limit)
         plan = plan_drawing(drawing, solver, plan_config)
         save_plan(plan, out)
         greedy = plan_drawing(drawing, Solver.GREEDY, plan_config)
@@ -202,11 +244,10 @@ def draw_photo(
         done("plan", time.perf_counter() - start, f"{plan.solver}: cost {plan.cost:.0f} px, {plan.lifts} lifts (greedy {greedy.cost:.0f}) -> plan.json, plan.svg")
 
     # 6. robot program and time estimates
-    from robocodraw.robot import build_program, check_program, estimate_time, load_board
+    from robocodraw.robot import build_program, check_program, estimate_time
     from robocodraw.robot.plan import load_plan as load_plan_strokes
     from robocodraw.robot.urscript import write_urscript
 
-    board = load_board(config.board)
     if "program" not in finished:
         start = time.perf_counter()
         program = build_program(load_plan_strokes(out / "plan.json"), board)

@@ -128,6 +128,10 @@ def _explicit(vals: np.ndarray, n: int, fmt: str, source: str) -> np.ndarray:
         raise RobocodrawError(f"{source}: EDGE_WEIGHT_FORMAT '{fmt or 'missing'}' not supported ({', '.join(counts)})")
     if vals.size != counts[fmt]:
         raise RobocodrawError(f"{source}: {fmt} of dimension {n} needs {counts[fmt]} weights, found {vals.size}")
+    if not np.isfinite(vals).all():
+        raise RobocodrawError(f"{source}: edge weights must be finite")
+    if (vals < 0).any():
+        raise RobocodrawError(f"{source}: edge weights must not be negative, found {vals.min():g}")
     if fmt == "FULL_MATRIX":
         cost = vals.reshape(n, n)
         return np.minimum(cost, cost.T)

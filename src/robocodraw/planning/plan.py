@@ -7,7 +7,6 @@ the input ``strokes``, ``reversed[i]`` says whether the i-th drawn stroke runs e
 
 from __future__ import annotations
 
-import math
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -22,6 +21,10 @@ from robocodraw.files import read_json, write_atomic, write_json
 from robocodraw.planning.problem import TransitionCost, drawing_problem, pixel_cost
 from robocodraw.planning.rkga import RKGAConfig
 from robocodraw.planning.solvers import DEFAULT_SOLVER, Solver, solve
+from robocodraw.validation import MAX_COORDINATE_PX, MAX_SEED, finite_float, finite_vector, whole_number
+
+#: Longest solver time limit, seconds (a day).
+MAX_TIME_LIMIT_S = 86400.0
 
 
 @dataclass
@@ -57,16 +60,12 @@ class PlanConfig:
 
     def __post_init__(self) -> None:
         for name in ("lift_cost", "lift_threshold"):
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
-                raise RobocodrawError(f"{name.replace('_', '-')} must be a non-negative number, got {value!r}")
-        if self.time_limit is not None and not (math.isfinite(self.time_limit) and self.time_limit > 0):
-            raise RobocodrawError(f"time limit must be a positive number of seconds, got {self.time_limit!r}")
+            setattr(self, name, finite_float(getattr(self, name), name.replace("_", "-"), 0.0, MAX_COORDINATE_PX))
+        self.seed = whole_number(self.seed, "seed", 0, MAX_SEED)
+        if self.time_limit is not None:
+            self.time_limit = finite_float(self.time_limit, "time limit (seconds)", 0.0, MAX_TIME_LIMIT_S, low_open=True)
         if self.home is not None:
-            home = tuple(float(v) for v in self.home)
-            if len(home) != 2 or not all(math.isfinite(v) for v in home):
-                raise RobocodrawError("home must be two finite numbers x,y")
-            self.home = home  # type: ignore[assignment]
+            self.home = finite_vector(self.home, "home", 2, MAX_COORDINATE_PX)  # type: ignore[assignment]
 
 
 @dataclass
@@ -154,28 +153,14 @@ class Plan:
             raise RobocodrawError(f"{source}: 'order' must list every one of the {n} strokes exactly once")
         if not isinstance(rev, list) or len(rev) != n or not all(isinstance(r, bool) for r in rev):
             raise RobocodrawError(f"{source}: 'reversed' must be {n} booleans")
-        if (not isinstance(home, list) or len(home) != 2
-                or not all(_is_number(v) and math.isfinite(v) for v in home)):
-            raise RobocodrawError(f"{source}: 'home' must be [x, y]")
-        numbers = {}
-        for key in ("cost", "travel_px", "seconds"):
-            value = data.get(key, 0.0)
-            if not _is_number(value) or not math.isfinite(value):
-                raise RobocodrawError(f"{source}: '{key}' must be a number")
-            numbers[key] = float(value)
-        lifts = data.get("lifts", 0)
-        if not isinstance(lifts, int) or isinstance(lifts, bool) or lifts < 0:
-            raise RobocodrawError(f"{source}: 'lifts' must be a non-negative integer")
+        home = finite_vector(home, f"{source}: 'home'", 2, MAX_COORDINATE_PX)
+        numbers = {key: finite_float(data.get(key, 0.0), f"{source}: {key}", 0.0) for key in ("cost", "travel_px", "seconds")}
+        lifts = whole_number(data.get("lifts", 0), f"{source}: lifts", 0)
         seed = data.get("seed")
-        if seed is not None and (not isinstance(seed, int) or isinstance(seed, bool)):
-            raise RobocodrawError(f"{source}: 'seed' must be an integer or null")
+        if seed is not None:
+            seed = whole_number(seed, f"{source}: seed")
         return cls(drawing, list(order), list(rev), numbers["cost"], lifts, numbers["travel_px"], numbers["seconds"],
-                   str(data.get("solver", "")), seed, (float(home[0]), float(home[1])),
-                   str(data.get("objective", "pixels")))
-
-
-def _is_number(value: Any) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool)
+                   str(data.get("solver", "")), seed, (home[0], home[1]), str(data.get("objective", "pixels")))
 
 
 MAX_STROKES = 4000  # the cost matrix has (2K + 1)^2 entries: 0.5 GB at 4000 strokes

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field, replace
 from enum import Enum
@@ -13,6 +14,8 @@ from robocodraw.planning.problem import Problem
 from robocodraw.planning.rkga import LK_BREADTH, LK_DEPTH, RKGAConfig, rkga
 
 EXACT_DEFAULT_LIMIT = 60.0
+#: Seconds LKH gets when no time limit is given (74 strokes take 0.06 s, 2000 strokes 1 % of the bound in 30 s).
+LKH_DEFAULT_LIMIT = 60.0
 
 
 class Solver(str, Enum):
@@ -85,13 +88,13 @@ def solve(
     time_limit : float, optional
         Seconds for the whole solve. Greedy and the first local search always run to the end
         (milliseconds at 74 strokes, 0.6 s at 2000); the RKGA checks the limit between batches of
-        individuals; LKH gets what is left as its ``TIME_LIMIT``; ``exact`` defaults to 60 s and
-        then returns its best tour, unproved.
+        individuals; LKH gets what is left as its ``TIME_LIMIT`` (by default
+        :data:`LKH_DEFAULT_LIMIT`); ``exact`` defaults to 60 s and then returns its best tour, unproved.
     rkga_config : RKGAConfig, optional
         RKGA parameters (the paper's by default).
     """
     solver = Solver(solver)
-    if time_limit is not None and not (time_limit > 0):
+    if time_limit is not None and not (math.isfinite(time_limit) and time_limit > 0):
         raise RobocodrawError("time limit must be a positive number of seconds")
     t0 = time.perf_counter()
     info: dict = {}
@@ -114,7 +117,7 @@ def solve(
     if solver == Solver.LKH:
         from robocodraw.planning.lkh import solve_lkh
 
-        left = None if time_limit is None else max(0.01, time_limit - (time.perf_counter() - t0))
+        left = max(0.01, (time_limit or LKH_DEFAULT_LIMIT) - (time.perf_counter() - t0))
         found = solve_lkh(problem, problem.tour_cost(tour), seed=seed, time_limit=left)
         if problem.tour_cost(found) <= problem.tour_cost(tour):
             tour = found

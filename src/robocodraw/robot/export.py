@@ -15,9 +15,13 @@ import numpy as np
 from robocodraw.errors import RobocodrawError
 from robocodraw.files import write_atomic
 from robocodraw.robot.plan import PlanStrokes
+from robocodraw.validation import finite_float
 
 MM = 96.0 / 25.4  # vpype works in CSS pixels
 GWRITE_PROFILE = "robocodraw_grbl"
+MAX_PAGE_MM = 5000.0  # longest page side (A0 is 1189 mm)
+MAX_FEED = 100_000.0  # mm/min
+MAX_DWELL_S = 60.0
 
 
 class ExportFormat(str, Enum):
@@ -49,6 +53,11 @@ class PageLayout:
     size_mm: float | None = None
     margin_mm: float = 15.0
 
+    def __post_init__(self) -> None:
+        if self.size_mm is not None:
+            self.size_mm = finite_float(self.size_mm, "--size-mm", 0.0, MAX_PAGE_MM, low_open=True)
+        self.margin_mm = finite_float(self.margin_mm, "--margin-mm", 0.0, MAX_PAGE_MM)
+
     def page_mm(self) -> tuple[float, float]:
         """Page width and height in mm."""
         import vpype
@@ -61,8 +70,8 @@ class PageLayout:
                 w, h = (float(v) for v in name.split("x"))
             except ValueError:
                 raise RobocodrawError(f"unknown page '{self.page}': use {', '.join(k for k in vpype.PAGE_SIZES if k != 'tight')} or WIDTHxHEIGHT in mm") from None
-            if w <= 0 or h <= 0:
-                raise RobocodrawError(f"page '{self.page}' must have a positive width and height")
+            w = finite_float(w, f"page '{self.page}' width (mm)", 0.0, MAX_PAGE_MM, low_open=True)
+            h = finite_float(h, f"page '{self.page}' height (mm)", 0.0, MAX_PAGE_MM, low_open=True)
         return (max(w, h), min(w, h)) if self.landscape else (w, h)
 
 
@@ -85,6 +94,11 @@ class GcodeSettings:
     draw_feed: float = 2000.0
     travel_feed: float = 5000.0
     dwell_s: float = 0.1
+
+    def __post_init__(self) -> None:
+        self.draw_feed = finite_float(self.draw_feed, "--draw-feed", 0.0, MAX_FEED, low_open=True)
+        self.travel_feed = finite_float(self.travel_feed, "--travel-feed", 0.0, MAX_FEED, low_open=True)
+        self.dwell_s = finite_float(self.dwell_s, "--dwell", 0.0, MAX_DWELL_S)
 
     def profile(self) -> dict[str, object]:
         """The vpype-gcode ``gwrite`` profile."""
@@ -121,6 +135,10 @@ def plan_document(plan: PlanStrokes, layout: PageLayout):
     if room_w <= 0 or room_h <= 0 or scale > fit * (1 + 1e-9):
         raise RobocodrawError(f"the drawing does not fit the {page_w:.0f} × {page_h:.0f} mm page with {layout.margin_mm:g} mm margins; lower --size-mm or --margin-mm")
     offset = np.array([page_w - scale * plan.width, page_h - scale * plan.height]) / 2
+    points = np.vstack(plan.strokes) * scale + offset
+    if not np.isfinite(points).all() or points.min(initial=0) < 0 or (points.max(axis=0, initial=0) > (page_w, page_h)).any():
+        raise RobocodrawError(f"the plan's strokes leave the {page_w:.0f} × {page_h:.0f} mm page: a stroke lies far outside its "
+                              f"{plan.width} × {plan.height} px image")
     lines = vpype.LineCollection()
     for stroke in plan.strokes:
         mm = stroke * scale + offset
@@ -177,7 +195,7 @@ def export_plan(
         except (ValueError, KeyError) as exc:
             raise RobocodrawError(f"HPGL for device '{hpgl_device}' on page '{layout.page}' failed: {' '.join(str(exc).split())}") from None
         return write_atomic(out, buffer.getvalue())
-    return _write_gcode(document, Path(out), gcode or GcodeSettings())
+    return _write_gcode(document, Path(out), gcode or GcodeSettings(), layout.page_mm())
 
 
 def _svg_size_in_mm(svg: str, width_mm: float, height_mm: float) -> str:
@@ -190,15 +208,34 @@ def _svg_size_in_mm(svg: str, width_mm: float, height_mm: float) -> str:
     return re.sub(r"<svg\b[^>]*>", fix, svg, count=1)
 
 
-def _write_gcode(document, out: Path, settings: GcodeSettings) -> Path:
+def _write_gcode(document, out: Path, settings: GcodeSettings, page_mm: tuple[float, float]) -> Path:
     import tempfile
 
     import vpype
     import vpype_cli
 
     vpype.config_manager.config.setdefault("gwrite", {})[GWRITE_PROFILE] = settings.profile()
-    out.parent.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory(dir=out.parent) as tmp:
-        tmp_file = Path(tmp) / out.name
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp_file = Path(tmp) / "plan.gcode"
         vpype_cli.execute(f"gwrite --profile {GWRITE_PROFILE} {shlex.quote(str(tmp_file))}", document=document)
-        return write_atomic(out, tmp_file.read_text())
+        text = tmp_file.read_text()
+    check_gcode(text, *page_mm)
+    return write_atomic(out, text)
+
+
+def check_gcode(text: str, width_mm: float, height_mm: float) -> None:
+    """Refuse G-code with a non-finite number or an X/Y coordinate off the page.
+
+    Raises
+    ------
+    RobocodrawError
+        Naming the first bad line.
+    """
+    tol = 1e-3
+    for number, line in enumerate(text.splitlines(), 1):
+        code = line.split(";")[0]
+        for letter, value in re.findall(r"\b([A-Za-z])\s*([-+]?(?:nan|inf|(?:\d+\.?\d*|\.\d+)(?:e[-+]?\d+)?))", code, flags=re.IGNORECASE):
+            v = float(value)
+            limit = {"X": width_mm, "Y": height_mm}.get(letter.upper())
+            if not np.isfinite(v) or (limit is not None and not -tol <= v <= limit + tol):
+                raise RobocodrawError(f"refused: G-code line {number} '{line.strip()[:40]}' has {letter}{value}, off the {width_mm:g} × {height_mm:g} mm page or not finite")

@@ -17,8 +17,13 @@ from robocodraw.errors import RobocodrawError
 from robocodraw.files import read_json, write_json
 from robocodraw.style import checkpoints as ckpt
 from robocodraw.style.networks import GeneratorConfig, ResnetGenerator
+from robocodraw.validation import whole_number
 
 MODEL_FORMAT = "robocodraw-avatargan-model-1"
+#: Bounds on a model description's network sizes, checked before any network is built.
+MAX_MODEL_SIZE = 1024
+MAX_NGF = 256
+MAX_BLOCKS = 32
 #: Generator weights in an exported model folder, by direction.
 WEIGHT_FILES = {"xy": "g_xy.safetensors", "yx": "g_yx.safetensors"}
 
@@ -85,12 +90,14 @@ def load_generator(path: str | os.PathLike, direction: str = "xy") -> AvatarMode
     """
     folder = Path(path)
     info, kind = _model_info(folder)
-    try:
-        config = info["config"]
-        gen_config = GeneratorConfig(ngf=int(config["ngf"]), n_blocks=int(config["n_blocks"]))
-        size = int(config["size"])
-    except (KeyError, TypeError, ValueError):
-        raise RobocodrawError(f"{folder}: the model description lacks its network configuration") from None
+    config = info.get("config")
+    if not isinstance(config, dict) or not {"ngf", "n_blocks", "size"} <= set(config):
+        raise RobocodrawError(f"{folder}: the model description lacks its network configuration")
+    gen_config = GeneratorConfig(ngf=whole_number(config["ngf"], f"{folder}: config ngf", 1, MAX_NGF),
+                                 n_blocks=whole_number(config["n_blocks"], f"{folder}: config n_blocks", 0, MAX_BLOCKS))
+    size = whole_number(config["size"], f"{folder}: config size", 16, MAX_MODEL_SIZE)
+    if size % 4:
+        raise RobocodrawError(f"{folder}: config size must be a multiple of 4, got {size}")
     prefix = "G_XY" if direction == "xy" else "G_YX"
     if kind == "model":
         weights = folder / WEIGHT_FILES[direction]
