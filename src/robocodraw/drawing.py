@@ -84,7 +84,7 @@ class Drawing:
                 arr = np.asarray(raw)
             except (TypeError, ValueError):
                 raise RobocodrawError(f"{source}: stroke {i} is not a list of [x, y] points") from None
-            if arr.size and arr.dtype.kind not in "iuf":  # no booleans, texts or mixed lists
+            if arr.size and (arr.dtype.kind not in "iuf" or _has_bool(raw)):  # no booleans, texts or mixed lists
                 raise RobocodrawError(f"{source}: stroke {i} is not a list of [x, y] points (numbers)")
             arr = arr.astype(np.float64)
             if arr.size == 0:
@@ -106,3 +106,8 @@ class Drawing:
     def load(cls, path: str | os.PathLike) -> "Drawing":
         """Read a ``strokes.json`` file (or any JSON holding width, height and strokes)."""
         return cls.from_dict(read_json(path, "strokes file"), source=str(path))
+
+
+def _has_bool(raw: Any) -> bool:
+    """Whether a JSON stroke (a list of ``[x, y]`` lists) holds ``true`` or ``false`` among its numbers."""
+    return isinstance(raw, list) and any(isinstance(v, bool) for point in raw if isinstance(point, list) for v in point)

@@ -25,12 +25,16 @@ def _is_number(value: Any) -> bool:
     return isinstance(value, numbers.Real) and not isinstance(value, (bool, np.bool_))
 
 
+def _text(number: float) -> str:
+    return str(number) if isinstance(number, int) else f"{number:g}"
+
+
 def _range_text(low: float | None, high: float | None, low_open: bool) -> str:
     if low is not None and high is not None:
-        return f"above {low:g} and at most {high:g}" if low_open else f"from {low:g} to {high:g}"
+        return f"above {_text(low)} and at most {_text(high)}" if low_open else f"from {_text(low)} to {_text(high)}"
     if low is not None:
-        return f"{'above' if low_open else 'at least'} {low:g}"
-    return f"at most {high:g}"
+        return f"{'above' if low_open else 'at least'} {_text(low)}"
+    return f"at most {_text(high)}"
 
 
 def finite_float(value: Any, field: str, low: float | None = None, high: float | None = None, low_open: bool = False) -> float:
