@@ -9,7 +9,7 @@ import pytest
 from robot_fixtures import first_pen_down, parse_urscript, random_strokes, write_plan
 
 from robocodraw.errors import RobocodrawError
-from robocodraw.robot.backends import FaultKind, SimBackend, SimFault, URBackend, URScriptBackend
+from robocodraw.robot.backends import WATCHDOG_HZ, FaultKind, SimBackend, SimFault, URBackend, URScriptBackend
 from robocodraw.robot.board import default_board, image_to_board
 from robocodraw.robot.job import load_job, new_job, run_job
 from robocodraw.robot.plan import load_plan
@@ -94,6 +94,12 @@ class FakeUR:
         self.entry, self.n_entries = -1, 0
         self.calls: list[str] = []
         self.script = ""
+
+    def setWatchdog(self, min_frequency: float) -> None:
+        self.watchdog_hz = min_frequency
+
+    def kickWatchdog(self) -> None:
+        self.kicks = getattr(self, "kicks", 0) + 1
 
     def movePath(self, path, asynchronous: bool) -> bool:
         assert asynchronous
@@ -193,4 +199,5 @@ def test_ur_backend_lifts_after_ctrl_c(tmp_path, plan) -> None:
     with pytest.raises(RobocodrawError, match=r"interrupted \(Ctrl-C\) after 5 of 30"):
         run_job(job, backend, on_progress=interrupt)
     assert fake.calls[:2] == ["stopL", "moveL z=0.013"]  # lifted 15 mm along the board normal
+    assert fake.watchdog_hz == WATCHDOG_HZ and fake.kicks >= 5  # the arm stops if this process dies
     assert "stopScript" in fake.calls

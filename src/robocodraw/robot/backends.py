@@ -25,6 +25,9 @@ from robocodraw.robot.urscript import rtde_path, write_urscript
 
 StrokeDone = Callable[[int], None]
 START_TIMEOUT_S = 5.0  # how long a sent path may take to start on the controller
+#: The controller stops the arm when this client has not kicked its watchdog for 1 / WATCHDOG_HZ s
+#: (the client died, hung or lost the link); the client kicks it at every progress poll.
+WATCHDOG_HZ = 2.0
 
 
 class RobotFault(Exception):
@@ -224,6 +227,9 @@ def connect_ur(host: str):
 class URBackend:
     """A real UR robot through ``ur-rtde``: the whole program as one asynchronous path.
 
+    The ur-rtde watchdog is on while the path runs (:data:`WATCHDOG_HZ`): if this process
+    dies or the link drops, the controller stops the arm.
+
     Parameters
     ----------
     host : str
@@ -252,10 +258,12 @@ class URBackend:
         last_entry = {stroke: j + 1 for stroke, j in program.stroke_ends().items()}  # entry 0 is the start move
         pending = sorted(last_entry)
         try:
+            self.ctrl.setWatchdog(WATCHDOG_HZ)
             if not self.ctrl.movePath(path, True):
                 raise RobotFault("the controller refused the path")
             started, sent = False, time.monotonic()
             while True:
+                self.ctrl.kickWatchdog()
                 status = self.ctrl.getAsyncOperationProgressEx()
                 self._check_motion()
                 running = status.isAsyncOperationRunning()
