@@ -200,6 +200,29 @@ def test_unwritable_out_is_one_line(tmp_path, plan_dir) -> None:
     assert "cannot write" in one_error("run", plan_dir, "--speed", "0", "--out", under_file)
     assert "cannot" in one_error("run", plan_dir, "--robot", f"urscript:{under_file}", "--out", tmp_path / "j")
     assert "cannot" in one_error("make-avatars", "--n", "1", "--size", "64", "--out", under_file)
+    from PIL import Image
+
+    Image.fromarray(np.full((64, 64, 3), 128, np.uint8)).save(tmp_path / "face.png")
+    assert "cannot" in one_error("draw", tmp_path / "face.png", "--out", under_file)
+    assert "cannot" in one_error("avatar", tmp_path / "face.png", "--no-align", "--out", under_file / "a.png")
+
+
+def test_lkh_gets_a_default_time_limit(monkeypatch) -> None:
+    import robocodraw.planning.lkh as lkh
+    from robocodraw.planning import Solver, plan_drawing
+    from robocodraw.drawing import Drawing
+    from robocodraw.planning.solvers import LKH_DEFAULT_LIMIT
+
+    seen = []
+    real = lkh.solve_lkh
+
+    def spy(problem, upper, seed=0, time_limit=None, runs=1):
+        seen.append(time_limit)
+        return real(problem, upper, seed=seed, time_limit=time_limit, runs=runs)
+
+    monkeypatch.setattr(lkh, "solve_lkh", spy)
+    plan_drawing(Drawing(256, 256, [np.array(s) for s in random_strokes(20, seed=4)]), Solver.LKH)
+    assert len(seen) == 1 and 0 < seen[0] <= LKH_DEFAULT_LIMIT
 
 
 def test_disk_full_is_one_line(tmp_path, plan_dir, monkeypatch) -> None:
