@@ -427,3 +427,57 @@ def test_absolute_limits_bound_every_board() -> None:
         data["board"][key] *= over
         with pytest.raises(RobocodrawError, match=key):
             BoardConfig.from_dict(data)
+
+
+def _mutate(data, rng) -> None:
+    """Replace one random leaf or list of a nested JSON value by a special value (in place)."""
+    node = data
+    while True:
+        keys = list(node) if isinstance(node, dict) else list(range(len(node)))
+        if not keys:
+            return
+        key = keys[int(rng.integers(len(keys)))]
+        child = node[key]
+        if isinstance(child, (dict, list)) and child and rng.random() < 0.7:
+            node = child
+            continue
+        specials = SPECIALS + [-1, 10**12, 2**63, 0.5, "", {}, [], [[0, 0]]]
+        node[key] = specials[int(rng.integers(len(specials)))]
+        return
+
+
+@pytest.mark.parametrize("kind", ["plan", "job"])
+def test_fuzzed_plan_and_job_files_never_reach_urscript(tmp_path, kind) -> None:
+    """Seeded mutations of a valid plan.json or job.json: refused in one line, or URScript inside every limit."""
+    from robocodraw.robot.job import JOB_FILE, Job, load_job
+    from robocodraw.robot.plan import load_plan
+
+    rng = np.random.default_rng(20 if kind == "plan" else 21)
+    path = write_plan(tmp_path / "base", random_strokes(5, seed=6, size=64, step=2.0), width=64, height=64, home=(0, 64))
+    if kind == "job":
+        Job(tmp_path / "base", load_plan(path), default_board(), "sim").save()
+        path = tmp_path / "base" / JOB_FILE
+    original = json.loads(path.read_text())
+    counts = {"refused": 0, "written": 0}
+    for trial in range(150):
+        data = json.loads(json.dumps(original))
+        for _ in range(int(rng.integers(1, 3))):
+            _mutate(data, rng)
+        folder = tmp_path / f"t{trial}"
+        folder.mkdir()
+        (folder / path.name).write_text(json.dumps(data))
+        try:
+            if kind == "plan":
+                plan, config = load_plan(folder / path.name), default_board()
+            else:
+                job = load_job(folder)
+                plan, config = job.plan, job.config
+            program = build_program(plan, config)
+            text = program_to_urscript(program)
+        except RobocodrawError as exc:
+            assert "\n" not in str(exc)
+            counts["refused"] += 1
+            continue
+        _check_urscript_inside_limits(text, config)
+        counts["written"] += 1
+    assert counts["refused"] > 30 and counts["written"] > 5, counts
