@@ -303,26 +303,25 @@ def test_draw_checks_options_before_any_stage(tmp_path) -> None:
 
     bad = _board_toml(tmp_path, "pen", "lift_m = nan")
     with pytest.raises(RobocodrawError, match="lift_m"):
-        draw_photo(np.zeros((64, 64, 3), np.uint8), tmp_path / "run", DrawConfig(board=bad))
+        draw_photo(np.zeros((64, 64, 3), np.uint8), tmp_path / "run", config=DrawConfig(board=bad))
     with pytest.raises(RobocodrawError, match="time limit"):
-        draw_photo(np.zeros((64, 64, 3), np.uint8), tmp_path / "run", DrawConfig(time_limit=math.nan))
+        draw_photo(np.zeros((64, 64, 3), np.uint8), tmp_path / "run", config=DrawConfig(time_limit=math.nan))
     with pytest.raises(ValueError):
-        draw_photo(np.zeros((64, 64, 3), np.uint8), tmp_path / "run", DrawConfig(solver="fastest"))
+        draw_photo(np.zeros((64, 64, 3), np.uint8), tmp_path / "run", config=DrawConfig(solver="fastest"))
     assert not (tmp_path / "run").exists()
 
 
 def test_resume_with_changed_options_is_refused(tmp_path) -> None:
-    from robocodraw.pipeline.draw import DrawConfig, _check_same_options, stage_options
-    from robocodraw.planning import Solver
+    from robocodraw.pipeline.draw import DrawConfig, _check_same_options, checked_options
 
-    board = default_board()
-    before = stage_options(DrawConfig(), Solver.LKH, board)
-    _check_same_options(tmp_path, before, stage_options(DrawConfig(speed=5.0, yes=True), Solver.LKH, board))
+    _, before = checked_options(DrawConfig(solver="lkh"))
+    _check_same_options(tmp_path, before, checked_options(DrawConfig(solver="lkh", speed=5.0, yes=True))[1])
     with pytest.raises(RobocodrawError, match="another solver"):
-        _check_same_options(tmp_path, before, stage_options(DrawConfig(), Solver.GREEDY, board))
-    moved = BoardConfig.from_dict({**board.to_dict(), "layout": {"size_m": 0.2}})
+        _check_same_options(tmp_path, before, checked_options(DrawConfig(solver="greedy"))[1])
+    moved = tmp_path / "moved.toml"
+    save_board(BoardConfig.from_dict({"layout": {"size_m": 0.2}}), moved)
     with pytest.raises(RobocodrawError, match="another board file"):
-        _check_same_options(tmp_path, before, stage_options(DrawConfig(), Solver.LKH, moved))
+        _check_same_options(tmp_path, before, checked_options(DrawConfig(solver="lkh", board=moved))[1])
 
 
 def test_gcode_check_and_export_confinement(tmp_path) -> None:
@@ -450,7 +449,7 @@ def _mutate(data, rng) -> None:
 def test_fuzzed_plan_and_job_files_never_reach_urscript(tmp_path, kind) -> None:
     """Seeded mutations of a valid plan.json or job.json: refused in one line, or URScript inside every limit."""
     from robocodraw.robot.job import JOB_FILE, Job, load_job
-    from robocodraw.robot.plan import load_plan
+    from robocodraw.robot.plan import load_plan_strokes as load_plan
 
     rng = np.random.default_rng(20 if kind == "plan" else 21)
     path = write_plan(tmp_path / "base", random_strokes(5, seed=6, size=64, step=2.0), width=64, height=64, home=(0, 64))

@@ -10,89 +10,9 @@ import click
 from robocodraw.cli.options import FiniteFloat, WholeNumber
 from robocodraw.cli.output import debug, info
 from robocodraw.cli.plan import SOLVER_NAMES
-from robocodraw.errors import RobocodrawError
+from robocodraw.pipeline.sketch import sketch_image, write_sketch_outputs
 
 EDGE_CHOICES = ("fdog", "xdog")
-
-
-def sketch_image(gray, edges="fdog", shading: bool = False, fdog_config=None, xdog_config=None,
-                 hatch_config=None, stroke_config=None, source: str = "image", timings: dict | None = None):
-    """Contours and strokes of a grayscale image.
-
-    Parameters
-    ----------
-    gray : ndarray of uint8, shape (H, W)
-        The image.
-    edges : EdgeMethod or str
-        ``"fdog"`` or ``"xdog"``.
-    shading : bool
-        Add hatch lines in dark regions.
-    fdog_config, xdog_config, hatch_config, stroke_config
-        Parameters (defaults when None).
-    source : str
-        Name of the image, for the error message.
-    timings : dict, optional
-        Filled with the seconds spent in ``"contours"`` and ``"strokes"``.
-
-    Returns
-    -------
-    (lines, drawing)
-        The cleaned binary line image that the strokes trace (True = ink) and the :class:`Drawing`.
-
-    Raises
-    ------
-    RobocodrawError
-        If the image yields no stroke at all (e.g. a blank page).
-    """
-    from robocodraw.contours import EdgeMethod, FDoGConfig, HatchConfig, XDoGConfig, line_image
-    from robocodraw.strokes import StrokeConfig, clean_lines, strokes_from_clean
-
-    stroke_config = stroke_config or StrokeConfig()
-    start = time.perf_counter()
-    raw = line_image(gray, EdgeMethod(edges), shading, fdog_config or FDoGConfig(), xdog_config or XDoGConfig(),
-                     hatch_config or HatchConfig())
-    lines = clean_lines(raw, stroke_config.speck_area, stroke_config.hole_area, stroke_config.blob_width)
-    middle = time.perf_counter()
-    drawing = strokes_from_clean(lines, stroke_config)
-    end = time.perf_counter()
-    if timings is not None:
-        timings.update(contours=middle - start, strokes=end - middle)
-    if len(drawing) == 0:
-        raise RobocodrawError(f"no strokes found in {source}: the image has no lines (blank or too faint?)")
-    return lines, drawing
-
-
-def write_sketch_outputs(out_dir, gray, lines, drawing) -> dict[str, Path]:
-    """Write ``contours.png``, ``strokes.json``, ``sketch.svg`` and ``preview.png`` into ``out_dir``.
-
-    Returns
-    -------
-    dict
-        Name -> path of each written file.
-    """
-    import cv2
-
-    from robocodraw.files import write_atomic
-    from robocodraw.images import save_gray
-    from robocodraw.strokes.render import drawing_to_svg, render_preview
-
-    out = Path(out_dir)
-    if out.exists() and not out.is_dir():
-        raise RobocodrawError(f"--out {out} is a file, expected a folder")
-    preview = render_preview(gray, lines, drawing)
-    ok, png = cv2.imencode(".png", cv2.cvtColor(preview, cv2.COLOR_RGB2BGR))
-    if not ok:
-        raise RobocodrawError(f"could not encode {out / 'preview.png'}")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-        return {
-            "contours": save_gray(out / "contours.png", lines),
-            "strokes": drawing.save(out / "strokes.json"),
-            "svg": write_atomic(out / "sketch.svg", drawing_to_svg(drawing)),
-            "preview": write_atomic(out / "preview.png", png.tobytes()),
-        }
-    except OSError as exc:
-        raise RobocodrawError(f"cannot write the outputs to {out}: {exc.strerror or exc}") from None
 
 
 @click.command()
@@ -115,8 +35,10 @@ def write_sketch_outputs(out_dir, gray, lines, drawing) -> dict[str, Path]:
               help="Shading: regions darker than this (0-255) are hatched.")
 @click.option("--min-length", type=FiniteFloat(0.0, 1e6), default=3.0, show_default=True, help="Drop strokes shorter than this (px).")
 @click.option("--spur-length", type=WholeNumber(0, 10000), default=2, show_default=True, help="Prune side branches shorter than this (px).")
-@click.option("--join-distance", type=FiniteFloat(0.0, 1e4), default=1.5, show_default=True, help="Join stroke ends this close (px).")
-@click.option("--smooth", "smoothing", type=FiniteFloat(0.0, 100.0), default=0.0, show_default=True,
+@click.option("--join-distance", type=FiniteFloat(0.0, 1e4), default=3.0, show_default=True, help="Join stroke ends this close (px).")
+@click.option("--centre-width", type=WholeNumber(0, 1000), default=5, show_default=True,
+              help="Dark lines at most this wide (px) are drawn once along their centre, not round both sides (0: off).")
+@click.option("--smooth", "smoothing", type=FiniteFloat(0.0, 100.0), default=1.5, show_default=True,
               help="Smooth the pixel staircase of each stroke (Gaussian σ in points; 0 = follow every pixel).")
 @click.option("--plan", "plan_solver", type=click.Choice(SOLVER_NAMES), default=None,
               help="Also plan the drawing path with this solver: DIR/plan.json, DIR/plan.svg.")
@@ -124,7 +46,7 @@ def write_sketch_outputs(out_dir, gray, lines, drawing) -> dict[str, Path]:
               help="Ramer-Douglas-Peucker tolerance (px); 0 keeps every pixel.")
 def sketch(image: Path, out_dir: Path, edges: str, shading: bool, sigma_c: float, sigma_m: float, rho: float,
            tau: float, iterations: int, etf_radius: int, etf_passes: int, xdog_epsilon: float, hatch_spacing: float,
-           hatch_threshold: float, min_length: float, spur_length: int, join_distance: float,
+           hatch_threshold: float, min_length: float, spur_length: int, join_distance: float, centre_width: int,
            smoothing: float, simplify_tolerance: float, plan_solver: str | None) -> None:
     """Trace IMAGE into contours and ordered strokes.
 
@@ -132,7 +54,7 @@ def sketch(image: Path, out_dir: Path, edges: str, shading: bool, sigma_c: float
     DIR/sketch.svg (one polyline per stroke) and DIR/preview.png (strokes in colour over the
     faded input, and over the contours).
     """
-    from robocodraw.contours import ETFConfig, FDoGConfig, HatchConfig, XDoGConfig
+    from robocodraw.contours import CentreLineConfig, ETFConfig, FDoGConfig, HatchConfig, XDoGConfig
     from robocodraw.images import load_gray
     from robocodraw.strokes import StrokeConfig
 
@@ -146,8 +68,10 @@ def sketch(image: Path, out_dir: Path, edges: str, shading: bool, sigma_c: float
     gray = load_gray(image)
     debug(f"loaded {image}: {gray.shape[1]}x{gray.shape[0]} in {time.perf_counter() - start:.2f} s")
     timings: dict[str, float] = {}
-    lines, drawing = sketch_image(gray, edges, shading, fdog_config, xdog_config, hatch_config, stroke_config,
-                                  source=str(image), timings=timings)
+    lines, drawing = sketch_image(gray, edges=edges, shading=shading, fdog_config=fdog_config, xdog_config=xdog_config,
+                                  hatch_config=hatch_config, stroke_config=stroke_config,
+                                  centre_config=CentreLineConfig(max_width=centre_width), source=str(image),
+                                  timings=timings)
     info(f"contours ({edges}{', shading' if shading else ''}): {int(lines.sum())} line pixels in {timings['contours']:.2f} s")
     info(f"strokes: {len(drawing)} strokes, {drawing.n_points} points, {drawing.length():.0f} px of pen-down "
          f"in {timings['strokes']:.3f} s")

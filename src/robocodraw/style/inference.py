@@ -16,7 +16,7 @@ import torch
 from robocodraw.errors import RobocodrawError
 from robocodraw.files import read_json, write_json
 from robocodraw.style import checkpoints as ckpt
-from robocodraw.style.networks import GeneratorConfig, ResnetGenerator
+from robocodraw.style.networks import GeneratorConfig, ResnetGenerator, Upsample
 from robocodraw.validation import whole_number
 
 MODEL_FORMAT = "robocodraw-avatargan-model-1"
@@ -93,8 +93,14 @@ def load_generator(path: str | os.PathLike, direction: str = "xy") -> AvatarMode
     config = info.get("config")
     if not isinstance(config, dict) or not {"ngf", "n_blocks", "size"} <= set(config):
         raise RobocodrawError(f"{folder}: the model description lacks its network configuration")
+    try:
+        # models from before the nearest-neighbour upsampling have no "upsample" field
+        upsample = Upsample(config.get("upsample", Upsample.TRANSPOSE.value))
+    except ValueError:
+        raise RobocodrawError(f"{folder}: config upsample must be one of {', '.join(u.value for u in Upsample)}") from None
     gen_config = GeneratorConfig(ngf=whole_number(config["ngf"], f"{folder}: config ngf", 1, MAX_NGF),
-                                 n_blocks=whole_number(config["n_blocks"], f"{folder}: config n_blocks", 0, MAX_BLOCKS))
+                                 n_blocks=whole_number(config["n_blocks"], f"{folder}: config n_blocks", 0, MAX_BLOCKS),
+                                 upsample=upsample)
     size = whole_number(config["size"], f"{folder}: config size", 16, MAX_MODEL_SIZE)
     if size % 4:
         raise RobocodrawError(f"{folder}: config size must be a multiple of 4, got {size}")
@@ -124,14 +130,15 @@ def load_default_model() -> AvatarModel:
     return load_generator(default_model_dir())
 
 
-def photo_to_avatar(gray_aligned: np.ndarray, model: AvatarModel, threads: int | None = 1) -> np.ndarray:
+def photo_to_avatar(gray_aligned: np.ndarray, model: AvatarModel | None = None, threads: int | None = 1) -> np.ndarray:
     """Translate an aligned grayscale face frame into an avatar.
 
     Parameters
     ----------
     gray_aligned : ndarray of uint8, shape (S, S)
         The frame of :func:`robocodraw.style.align_face` (or any square gray image).
-    model : AvatarModel
+    model : AvatarModel, optional
+        A generator from :func:`load_generator` (default: the shipped model).
     threads : int or None
         torch CPU threads for this call (restored afterwards); ``None`` keeps torch's setting.
         One thread (about 40 ms at 128²) is the default because two threads, though faster on
@@ -145,6 +152,8 @@ def photo_to_avatar(gray_aligned: np.ndarray, model: AvatarModel, threads: int |
     image = np.asarray(gray_aligned)
     if image.dtype != np.uint8 or image.ndim != 2 or image.shape[0] != image.shape[1]:
         raise RobocodrawError(f"expected a square 8-bit gray frame, got {image.dtype} {image.shape}")
+    if model is None:
+        model = load_default_model()
     side = image.shape[0]
     small = image if side == model.size else cv2.resize(image, (model.size, model.size), interpolation=cv2.INTER_AREA)
     x = torch.from_numpy(small).float().div_(127.5).sub_(1.0)[None, None]
