@@ -8,7 +8,6 @@ the input ``strokes``, ``reversed[i]`` says whether the i-th drawn stroke runs e
 
 from __future__ import annotations
 
-import math
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -19,6 +18,10 @@ import numpy as np
 
 from robocodraw.errors import RobocodrawError
 from robocodraw.files import read_json, write_json
+from robocodraw.validation import MAX_COORDINATE_PX, finite_float, finite_vector, whole_number
+
+#: Largest image side of a drawing, pixels (the image loader's limit).
+MAX_SIDE_PX = 20000
 
 
 @dataclass
@@ -68,32 +71,39 @@ class Drawing:
         Raises
         ------
         RobocodrawError
-            If a field is missing, of the wrong type, or a coordinate is not finite.
+            If a field is missing, of the wrong type, a coordinate is not finite or beyond
+            ±:data:`~robocodraw.validation.MAX_COORDINATE_PX`, or there is no stroke at all.
         """
         if not isinstance(data, dict):
             raise RobocodrawError(f"{source}: expected a JSON object with width, height and strokes")
         for key in ("width", "height", "strokes"):
             if key not in data:
                 raise RobocodrawError(f"{source}: missing field '{key}'")
-        width, height = data["width"], data["height"]
-        if not all(isinstance(v, (int, float)) and not isinstance(v, bool) and v > 0 for v in (width, height)):
-            raise RobocodrawError(f"{source}: width and height must be positive numbers")
+        width = whole_number(data["width"], f"{source}: width", 1, MAX_SIDE_PX)
+        height = whole_number(data["height"], f"{source}: height", 1, MAX_SIDE_PX)
         if not isinstance(data["strokes"], list):
             raise RobocodrawError(f"{source}: 'strokes' must be a list of polylines")
+        if not data["strokes"]:
+            raise RobocodrawError(f"{source}: the drawing has no strokes; an empty drawing cannot be planned, drawn or exported")
         strokes = []
         for i, raw in enumerate(data["strokes"]):
             try:
-                arr = np.asarray(raw, dtype=np.float64)
+                arr = np.asarray(raw)
             except (TypeError, ValueError):
                 raise RobocodrawError(f"{source}: stroke {i} is not a list of [x, y] points") from None
+            if arr.size and (arr.dtype.kind not in "iuf" or _has_bool(raw)):  # no booleans, texts or mixed lists
+                raise RobocodrawError(f"{source}: stroke {i} is not a list of [x, y] points (numbers)")
+            arr = arr.astype(np.float64)
             if arr.size == 0:
                 raise RobocodrawError(f"{source}: stroke {i} is empty")
             if arr.ndim != 2 or arr.shape[1] != 2:
                 raise RobocodrawError(f"{source}: stroke {i} is not a list of [x, y] points")
             if not np.isfinite(arr).all():
                 raise RobocodrawError(f"{source}: stroke {i} has a NaN or infinite coordinate")
+            if np.abs(arr).max() > MAX_COORDINATE_PX:
+                raise RobocodrawError(f"{source}: stroke {i} has a coordinate beyond ±{MAX_COORDINATE_PX:g} px")
             strokes.append(arr)
-        return cls(int(width), int(height), strokes)
+        return cls(width, height, strokes)
 
     def save(self, path: str | os.PathLike) -> Path:
         """Write the drawing as ``strokes.json`` (atomically)."""
@@ -190,28 +200,14 @@ class Plan:
             raise RobocodrawError(f"{source}: 'order' must list every one of the {n} strokes exactly once")
         if not isinstance(rev, list) or len(rev) != n or not all(isinstance(r, bool) for r in rev):
             raise RobocodrawError(f"{source}: 'reversed' must be {n} booleans")
-        if (not isinstance(home, list) or len(home) != 2
-                or not all(_is_number(v) and math.isfinite(v) for v in home)):
-            raise RobocodrawError(f"{source}: 'home' must be [x, y]")
-        numbers = {}
-        for key in ("cost", "travel_px", "seconds"):
-            value = data.get(key, 0.0)
-            if not _is_number(value) or not math.isfinite(value):
-                raise RobocodrawError(f"{source}: '{key}' must be a number")
-            numbers[key] = float(value)
-        lifts = data.get("lifts", 0)
-        if not isinstance(lifts, int) or isinstance(lifts, bool) or lifts < 0:
-            raise RobocodrawError(f"{source}: 'lifts' must be a non-negative integer")
+        home = finite_vector(home, f"{source}: 'home'", 2, MAX_COORDINATE_PX)
+        numbers = {key: finite_float(data.get(key, 0.0), f"{source}: {key}", 0.0) for key in ("cost", "travel_px", "seconds")}
+        lifts = whole_number(data.get("lifts", 0), f"{source}: lifts", 0)
         seed = data.get("seed")
-        if seed is not None and (not isinstance(seed, int) or isinstance(seed, bool)):
-            raise RobocodrawError(f"{source}: 'seed' must be an integer or null")
+        if seed is not None:
+            seed = whole_number(seed, f"{source}: seed")
         return cls(drawing, list(order), list(rev), numbers["cost"], lifts, numbers["travel_px"], numbers["seconds"],
-                   str(data.get("solver", "")), seed, (float(home[0]), float(home[1])),
-                   str(data.get("objective", "pixels")))
-
-
-def _is_number(value: Any) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool)
+                   str(data.get("solver", "")), seed, (home[0], home[1]), str(data.get("objective", "pixels")))
 
 
 def plan_to_svg(plan: Plan) -> str:
@@ -246,3 +242,8 @@ def plan_to_svg(plan: Plan) -> str:
     parts.append(f'<circle cx="{hx:.2f}" cy="{hy:.2f}" r="{3 * sw:.3g}" fill="green"><title>home</title></circle>')
     parts.append("</svg>")
     return "\n".join(parts) + "\n"
+
+
+def _has_bool(raw: Any) -> bool:
+    """Whether a JSON stroke (a list of ``[x, y]`` lists) holds ``true`` or ``false`` among its numbers."""
+    return isinstance(raw, list) and any(isinstance(v, bool) for point in raw if isinstance(point, list) for v in point)
