@@ -14,7 +14,7 @@ The pipeline in a few names, each over the small data types of the stages::
 
 ``load_photo`` is :func:`robocodraw.images.load_rgb`, ``align_face`` and ``photo_to_avatar``
 come from :mod:`robocodraw.style`, ``sketch`` is :func:`robocodraw.pipeline.sketch.sketch_image`,
-``plan`` is :func:`robocodraw.planning.plan_drawing` and ``draw`` is
+``plan`` is :func:`robocodraw.layers.plan_layers` (:func:`robocodraw.planning.plan_drawing` per layer) and ``draw`` is
 :func:`robocodraw.pipeline.draw.draw_photo`. Heavy modules (torch, numba, OpenCV) load on first
 use of a name that needs them. The command line (:mod:`robocodraw.cli`) calls these too.
 """
@@ -39,7 +39,7 @@ _LAZY = {
     "align_face": ("robocodraw.style", "align_face"),
     "photo_to_avatar": ("robocodraw.style", "photo_to_avatar"),
     "sketch": ("robocodraw.pipeline.sketch", "sketch_image"),
-    "plan": ("robocodraw.planning", "plan_drawing"),
+    "plan": ("robocodraw.layers", "plan_layers"),
     "draw": ("robocodraw.pipeline.draw", "draw_photo"),
     "DrawConfig": ("robocodraw.pipeline.draw", "DrawConfig"),
     "DrawResult": ("robocodraw.pipeline.draw", "DrawResult"),
@@ -53,7 +53,7 @@ if TYPE_CHECKING:
     from robocodraw.pipeline.draw import draw_photo as draw
     from robocodraw.pipeline.sketch import sketch_image as sketch
     from robocodraw.planning import PlanConfig, Solver
-    from robocodraw.planning import plan_drawing as plan
+    from robocodraw.layers import plan_layers as plan
     from robocodraw.style import align_face, photo_to_avatar
 
 __all__ = ["Drawing", "Plan", "RobocodrawError", "__version__", "plan_to_svg", *_LAZY]

@@ -2,14 +2,17 @@
 
 A :class:`Plan` says which stroke of a :class:`Drawing` to draw when and in which direction; its
 ``plan.json`` form = ``{"solver", "seed", "seconds", "cost", "lifts", "travel_px", "home": [x, y],
-"order": [...], "reversed": [...], "objective", "width", "height", "strokes"}``: ``order`` indexes
-the input ``strokes``, ``reversed[i]`` says whether the i-th drawn stroke runs end to start.
+"order": [...], "reversed": [...], "objective", "width", "height", "strokes", "layers", "layer_order"}``:
+``order`` indexes the input ``strokes``, ``reversed[i]`` says whether the i-th drawn stroke runs end
+to start. Every stroke belongs to a layer (a pen): ``layers[i]`` of input stroke ``i``, 1 (contours)
+when a file has no ``layers``; ``layer_order`` lists the layers in the order they are drawn.
 """
 
 from __future__ import annotations
 
 import os
 from dataclasses import dataclass, field
+from enum import IntEnum
 from pathlib import Path
 from typing import Any
 from xml.sax.saxutils import escape
@@ -22,6 +25,41 @@ from robocodraw.validation import MAX_COORDINATE_PX, finite_float, finite_vector
 
 #: Largest image side of a drawing, pixels (the image loader's limit).
 MAX_SIDE_PX = 20000
+#: Largest layer number (a pen; vpype numbers layers from 1).
+MAX_LAYER = 1000
+
+
+class Layer(IntEnum):
+    """The layers the sketch stage makes; any number from 1 to :data:`MAX_LAYER` is a layer."""
+
+    CONTOURS = 1
+    SHADING = 2
+
+
+def layer_name(layer: int) -> str:
+    """``"contours"``, ``"shading"`` or ``"layer N"``."""
+    return Layer(layer).name.lower() if layer in Layer._value2member_map_ else f"layer {layer}"
+
+
+#: RGB colour of a layer in previews (contours black, shading blue, then red, green, ...).
+LAYER_COLOURS = ((20, 20, 20), (31, 95, 191), (200, 40, 40), (30, 140, 60), (150, 60, 170), (220, 130, 20))
+
+
+def layer_colour(layer: int) -> tuple[int, int, int]:
+    """Preview colour of a layer."""
+    return LAYER_COLOURS[(layer - 1) % len(LAYER_COLOURS)]
+
+
+def layer_hex(layer: int) -> str:
+    """Preview colour of a layer as ``#rrggbb``."""
+    return "#%02x%02x%02x" % layer_colour(layer)
+
+
+def check_layers(layers: Any, n: int, source: str) -> list[int]:
+    """``n`` layer numbers (whole numbers from 1 to :data:`MAX_LAYER`) as a list of ints."""
+    if not isinstance(layers, list) or len(layers) != n:
+        raise RobocodrawError(f"{source}: 'layers' must list one layer number per stroke ({n})")
+    return [whole_number(v, f"{source}: layers[{i}]", 1, MAX_LAYER) for i, v in enumerate(layers)]
 
 
 @dataclass
@@ -35,14 +73,28 @@ class Drawing:
     strokes : list of ndarray
         Each stroke is a float ``(N, 2)`` array of ``(x, y)`` points, ``x`` the column and
         ``y`` the row, in pixels. A closed stroke repeats its first point at the end.
+    layers : list of int
+        The layer (pen) of each stroke: :attr:`Layer.CONTOURS`, :attr:`Layer.SHADING`, ...;
+        empty means every stroke is on layer 1.
     """
 
     width: int
     height: int
     strokes: list[np.ndarray] = field(default_factory=list)
+    layers: list[int] = field(default_factory=list)
 
     def __post_init__(self) -> None:
         self.strokes = [np.asarray(s, dtype=np.float64).reshape(-1, 2) for s in self.strokes]
+        self.layers = check_layers(list(self.layers) or [int(Layer.CONTOURS)] * len(self.strokes), len(self.strokes), "drawing")
+
+    def layer_ids(self) -> list[int]:
+        """The layers that hold strokes, ascending."""
+        return sorted(set(self.layers))
+
+    def layer(self, layer: int) -> tuple["Drawing", list[int]]:
+        """The strokes of one layer as a drawing of their own, and their indices in this drawing."""
+        index = [i for i, v in enumerate(self.layers) if v == layer]
+        return Drawing(self.width, self.height, [self.strokes[i] for i in index], [layer] * len(index)), index
 
     def __len__(self) -> int:
         return len(self.strokes)
@@ -57,11 +109,12 @@ class Drawing:
         return float(sum(np.linalg.norm(np.diff(s, axis=0), axis=1).sum() for s in self.strokes))
 
     def to_dict(self) -> dict[str, Any]:
-        """The ``strokes.json`` form: ``{"width", "height", "strokes": [[[x, y], ...], ...]}``."""
+        """The ``strokes.json`` form: ``{"width", "height", "strokes": [[[x, y], ...], ...], "layers": [...]}``."""
         return {
             "width": int(self.width),
             "height": int(self.height),
             "strokes": [np.round(s, 3).tolist() for s in self.strokes],
+            "layers": [int(v) for v in self.layers],
         }
 
     @classmethod
@@ -103,7 +156,8 @@ class Drawing:
             if np.abs(arr).max() > MAX_COORDINATE_PX:
                 raise RobocodrawError(f"{source}: stroke {i} has a coordinate beyond ±{MAX_COORDINATE_PX:g} px")
             strokes.append(arr)
-        return cls(width, height, strokes)
+        layers = check_layers(data["layers"], len(strokes), source) if "layers" in data else []
+        return cls(width, height, strokes, layers)
 
     def save(self, path: str | os.PathLike) -> Path:
         """Write the drawing as ``strokes.json`` (atomically)."""
@@ -143,6 +197,9 @@ class Plan:
         Start and end point.
     objective : str
         Unit of ``cost``.
+    layer_order : list of int
+        The drawing's layers in the order they are drawn (empty: ascending); ``order`` draws
+        each layer's strokes together when the plan comes from :func:`robocodraw.layers.plan_layers`.
     """
 
     drawing: Drawing
@@ -156,6 +213,17 @@ class Plan:
     seed: int | None
     home: tuple[float, float]
     objective: str = "pixels"
+    layer_order: list[int] = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        present = self.drawing.layer_ids()
+        self.layer_order = list(self.layer_order) or present
+        if sorted(self.layer_order) != present:
+            raise RobocodrawError(f"plan: layer_order {self.layer_order} must list each of the drawing's layers {present} once")
+
+    def ordered_layers(self) -> list[int]:
+        """The layer of each drawn stroke, in drawing order."""
+        return [self.drawing.layers[i] for i in self.order]
 
     def ordered_strokes(self) -> list[np.ndarray]:
         """The strokes in drawing order, each oriented as drawn."""
@@ -182,6 +250,7 @@ class Plan:
             "order": [int(i) for i in self.order],
             "reversed": [bool(r) for r in self.reversed],
             "objective": self.objective,
+            "layer_order": [int(v) for v in self.layer_order],
             **self.drawing.to_dict(),
         }
 
@@ -206,12 +275,20 @@ class Plan:
         seed = data.get("seed")
         if seed is not None:
             seed = whole_number(seed, f"{source}: seed")
+        layer_order = data.get("layer_order", [])
+        if not isinstance(layer_order, list):
+            raise RobocodrawError(f"{source}: 'layer_order' must be a list of layer numbers")
+        layer_order = [whole_number(v, f"{source}: layer_order[{i}]", 1, MAX_LAYER) for i, v in enumerate(layer_order)]
+        if layer_order and sorted(layer_order) != drawing.layer_ids():
+            raise RobocodrawError(f"{source}: 'layer_order' must list each of the layers {drawing.layer_ids()} once")
         return cls(drawing, list(order), list(rev), numbers["cost"], lifts, numbers["travel_px"], numbers["seconds"],
-                   str(data.get("solver", "")), seed, (home[0], home[1]), str(data.get("objective", "pixels")))
+                   str(data.get("solver", "")), seed, (home[0], home[1]), str(data.get("objective", "pixels")),
+                   layer_order or drawing.layer_ids())
 
 
 def plan_to_svg(plan: Plan) -> str:
-    """SVG of the plan: strokes in black, pen-up travel dashed red, drawn strokes numbered from 1."""
+    """SVG of the plan: strokes in their layer's colour (contours black, shading blue), pen-up travel
+    dashed red, drawn strokes numbered from 1."""
     w, h = plan.drawing.width, plan.drawing.height
     sw = max(w, h) / 400.0
     parts = [
@@ -219,15 +296,16 @@ def plan_to_svg(plan: Plan) -> str:
         f"<title>{escape(plan.solver)} plan: cost {plan.cost:.1f}, {plan.lifts} lifts, "
         f"{plan.travel_px:.1f} px pen-up travel</title>",
         '<rect width="100%" height="100%" fill="white"/>',
-        f'<g fill="none" stroke="black" stroke-width="{2 * sw:.3g}" stroke-linecap="round" stroke-linejoin="round">',
+        f'<g fill="none" stroke-width="{2 * sw:.3g}" stroke-linecap="round" stroke-linejoin="round">',
     ]
     strokes = plan.ordered_strokes()
-    for s in strokes:
+    for s, layer in zip(strokes, plan.ordered_layers()):
+        colour = layer_hex(layer)
         if len(s) == 1:
-            parts.append(f'<circle cx="{s[0, 0]:.2f}" cy="{s[0, 1]:.2f}" r="{sw:.3g}" fill="black"/>')
+            parts.append(f'<circle cx="{s[0, 0]:.2f}" cy="{s[0, 1]:.2f}" r="{sw:.3g}" fill="{colour}"/>')
         else:
             pts = " ".join(f"{x:.2f},{y:.2f}" for x, y in s)
-            parts.append(f'<polyline points="{pts}"/>')
+            parts.append(f'<polyline stroke="{colour}" points="{pts}"/>')
     parts.append("</g>")
     a, b = plan.transitions()
     parts.append(f'<g stroke="red" stroke-width="{sw:.3g}" stroke-dasharray="{4 * sw:.3g},{3 * sw:.3g}" fill="none">')

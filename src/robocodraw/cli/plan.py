@@ -44,23 +44,26 @@ def parse_home(text: str | None) -> tuple[float, float] | None:
 @click.option("--home", type=str, default=None, help="Pen start/end point X,Y in pixels [default: bottom-left 0,H].")
 @click.option("--objective", type=click.Choice(("pixels", "time")), default="pixels", show_default=True,
               help="pixels: travel + lift cost (the paper); time: robot seconds from the motion model.")
+@click.option("--layer-order", default=None, help="Layers in drawing order, e.g. 2,1 (default ascending: contours, then shading).")
 @click.option("--out", "out_dir", required=True, type=click.Path(path_type=Path), help="Folder for plan.json and plan.svg.")
 def plan(strokes_file: Path, solver: str, seed: int, time_limit: float | None, lift_cost: float,
-         lift_threshold: float, home: str | None, objective: str, out_dir: Path) -> None:
+         lift_threshold: float, home: str | None, objective: str, layer_order: str | None, out_dir: Path) -> None:
     """Plan the drawing order and direction of every stroke of STROKES_FILE (strokes.json).
 
-    Writes DIR/plan.json (order, directions, cost, lifts, pen-up travel and the input strokes)
-    and DIR/plan.svg (strokes, with pen-up travel dashed and numbered).
+    Each layer (contours, shading) is planned on its own and the layers are drawn one after
+    another. Writes DIR/plan.json (order, directions, cost, lifts, pen-up travel and the input
+    strokes) and DIR/plan.svg (strokes in layer colours, with pen-up travel dashed and numbered).
     """
     from robocodraw.drawing import Drawing
-    from robocodraw.planning import PlanConfig, Solver, plan_drawing, save_plan, time_transition_cost
+    from robocodraw.layers import parse_layer_order, plan_layers
+    from robocodraw.planning import PlanConfig, Solver, save_plan, time_transition_cost
 
     drawing = Drawing.load(strokes_file)
     config = PlanConfig(lift_cost=lift_cost, lift_threshold=lift_threshold, home=parse_home(home), seed=seed,
                         time_limit=time_limit, objective=objective)
     cost_fn = time_transition_cost(drawing.width, drawing.height) if objective == "time" else None
     debug(f"planning {len(drawing)} strokes with {solver}")
-    result = plan_drawing(drawing, Solver(solver), config, transition_cost=cost_fn)
+    result = plan_layers(drawing, Solver(solver), config, cost_fn, parse_layer_order(layer_order))
     path = save_plan(result, out_dir)
     unit = "s" if objective == "time" else "px"
     info(f"{solver}: {len(drawing)} strokes, cost {result.cost:.2f} {unit}, {result.lifts} lifts, "

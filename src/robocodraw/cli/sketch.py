@@ -79,9 +79,10 @@ def sketch(image: Path, out_dir: Path, edges: str, shading: bool, sigma_c: float
     for path in paths.values():
         debug(f"wrote {path}")
     if plan_solver is not None:
-        from robocodraw.planning import Solver, plan_drawing, save_plan
+        from robocodraw.layers import plan_layers
+        from robocodraw.planning import Solver, save_plan
 
-        plan = plan_drawing(drawing, Solver(plan_solver))
+        plan = plan_layers(drawing, Solver(plan_solver))
         paths["plan"] = save_plan(plan, out_dir)
         info(f"plan ({plan.solver}): cost {plan.cost:.0f} px, {plan.lifts} lifts, {plan.travel_px:.0f} px pen-up travel "
              f"in {plan.seconds:.2f} s")

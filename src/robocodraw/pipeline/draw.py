@@ -134,12 +134,13 @@ def _avatar(face: np.ndarray, config: DrawConfig) -> np.ndarray:
 
 def _plans(drawing: Drawing, config: DrawConfig, summary: dict[str, Any]) -> tuple[Plan, Plan]:
     """The plan with the configured solver and greedy's, for comparison, recorded in ``summary``."""
-    from robocodraw.planning import DEFAULT_SOLVER, PlanConfig, Solver, plan_drawing
+    from robocodraw.layers import plan_layers
+    from robocodraw.planning import DEFAULT_SOLVER, PlanConfig, Solver
 
     solver = Solver(config.solver) if config.solver else DEFAULT_SOLVER
     plan_config = PlanConfig(seed=config.seed, time_limit=config.time_limit)
-    plan = plan_drawing(drawing, solver, plan_config)
-    greedy = plan_drawing(drawing, Solver.GREEDY, plan_config)
+    plan = plan_layers(drawing, solver, plan_config)
+    greedy = plan_layers(drawing, Solver.GREEDY, plan_config)
     summary["plan"] = {"solver": plan.solver, "cost": plan.cost, "lifts": plan.lifts, "travel_px": plan.travel_px}
     summary["greedy"] = {"cost": greedy.cost, "lifts": greedy.lifts, "travel_px": greedy.travel_px}
     return plan, greedy

@@ -25,7 +25,8 @@ def sketch_image(gray, *, edges="fdog", shading: bool = False, fdog_config=None,
     edges : EdgeMethod or str
         ``"fdog"`` or ``"xdog"``.
     shading : bool
-        Add hatch lines in dark regions.
+        Add hatch lines in dark regions, as a layer of their own (:attr:`Layer.SHADING`; the
+        contours are :attr:`Layer.CONTOURS`).
     fdog_config, xdog_config, hatch_config, stroke_config, centre_config
         Parameters (defaults when None); ``centre_config`` says which thin dark features are
         drawn once along their centre (:class:`~robocodraw.contours.CentreLineConfig`).
@@ -44,16 +45,27 @@ def sketch_image(gray, *, edges="fdog", shading: bool = False, fdog_config=None,
     RobocodrawError
         If the image yields no stroke at all (e.g. a blank page).
     """
-    from robocodraw.contours import CentreLineConfig, EdgeMethod, FDoGConfig, HatchConfig, XDoGConfig, line_image
+    import numpy as np
+
+    from robocodraw.contours import CentreLineConfig, EdgeMethod, FDoGConfig, HatchConfig, XDoGConfig, hatch_shading, line_image
+    from robocodraw.drawing import Drawing, Layer
     from robocodraw.strokes import StrokeConfig, clean_lines, strokes_from_clean
 
     stroke_config = stroke_config or StrokeConfig()
     start = time.perf_counter()
-    raw = line_image(gray, EdgeMethod(edges), shading, fdog_config or FDoGConfig(), xdog_config or XDoGConfig(),
-                     hatch_config or HatchConfig(), centre_config or CentreLineConfig())
-    lines = clean_lines(raw, stroke_config.speck_area, stroke_config.hole_area, stroke_config.blob_width)
+    raw = line_image(gray, EdgeMethod(edges), False, fdog_config or FDoGConfig(), xdog_config or XDoGConfig(),
+                     centre_config=centre_config or CentreLineConfig())
+    layers = [(Layer.CONTOURS, raw)] + ([(Layer.SHADING, hatch_shading(gray, hatch_config or HatchConfig()))] if shading else [])
+    cleaned = [(layer, clean_lines(ink, stroke_config.speck_area, stroke_config.hole_area, stroke_config.blob_width))
+               for layer, ink in layers]
+    lines = np.logical_or.reduce([ink for _, ink in cleaned])
     middle = time.perf_counter()
-    drawing = strokes_from_clean(lines, stroke_config)
+    strokes, stroke_layers = [], []
+    for layer, ink in cleaned:  # each layer traced on its own: hatching never joins a contour
+        part = strokes_from_clean(ink, stroke_config)
+        strokes += part.strokes
+        stroke_layers += [int(layer)] * len(part.strokes)
+    drawing = Drawing(lines.shape[1], lines.shape[0], strokes, stroke_layers)
     end = time.perf_counter()
     if timings is not None:
         timings.update(contours=middle - start, strokes=end - middle)

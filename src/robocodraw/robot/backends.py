@@ -53,10 +53,12 @@ class SimFault:
 
 @dataclass
 class SimTrace:
-    """What the simulated tool did: positions (board ``(u, v, z)``) at times (seconds)."""
+    """What the simulated tool did: positions (board ``(u, v, z)``) at times (seconds), and the
+    drawn-order stroke of the move to each position (-1 for the start and the way home)."""
 
     times: list[float] = field(default_factory=list)
     points: list[np.ndarray] = field(default_factory=list)
+    strokes: list[int] = field(default_factory=list)
 
 
 class SimBackend:
@@ -96,6 +98,7 @@ class SimBackend:
         clock = self.trace.times[-1] if self.trace.times else 0.0
         self.trace.times.append(clock)
         self.trace.points.append(points[0])
+        self.trace.strokes.append(-1)
         wall_start, sim_start = time.monotonic(), clock
         for j in range(len(index)):
             if j == fault_at:
@@ -103,6 +106,7 @@ class SimBackend:
             clock += float(seconds[j])
             self.trace.times.append(clock)
             self.trace.points.append(points[j + 1])
+            self.trace.strokes.append(program.moves[index[j]].stroke)
             self.pen_down = points[j + 1][2] <= 0
             if self.speed > 0:
                 lag = (clock - sim_start) / self.speed - (time.monotonic() - wall_start)
@@ -131,6 +135,7 @@ class SimBackend:
             here = np.array(self.trace.points[-1], dtype=float)
             self.trace.times.append(self.trace.times[-1] + 0.3)
             self.trace.points.append(np.array([here[0], here[1], self.lift_m]))
+            self.trace.strokes.append(-1)
             self.pen_down = False
 
     def close(self) -> None:

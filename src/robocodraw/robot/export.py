@@ -1,4 +1,8 @@
-"""Pen-plotter exports of a plan through vpype: SVG in mm on a page, GRBL G-code, HPGL."""
+"""Pen-plotter exports of a plan through vpype: SVG in mm on a page with Inkscape layers, GRBL G-code, HPGL.
+
+A plan's layers (contours, shading) become vpype layers; G-code pauses for a pen change between
+them (``M0``) and HPGL selects the next pen (``SP``).
+"""
 
 from __future__ import annotations
 
@@ -9,9 +13,11 @@ import shlex
 from dataclasses import dataclass
 from enum import Enum
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
+from robocodraw.drawing import layer_hex, layer_name
 from robocodraw.errors import RobocodrawError
 from robocodraw.files import write_atomic
 from robocodraw.robot.plan import PlanStrokes
@@ -75,6 +81,13 @@ class PageLayout:
         return (max(w, h), min(w, h)) if self.landscape else (w, h)
 
 
+#: Comments that the G-code profile writes before each stroke, each layer and the end; they split
+#: the file into the blocks that ``robocodraw run --robot grbl:PORT`` streams and resumes.
+STROKE_MARK = "; stroke"
+LAYER_MARK = "; layer"
+END_MARK = "; end"
+
+
 @dataclass
 class GcodeSettings:
     """G-code for GRBL-style plotters (absolute mm, origin at the page's bottom-left corner).
@@ -86,7 +99,11 @@ class GcodeSettings:
     draw_feed, travel_feed : float
         Feed rates in mm/min for drawing and pen-up moves.
     dwell_s : float
-        Pause after each pen command (``G4 P..``), 0 for none.
+        Pause after each pen command (``G4 P..``). Every stroke ends with one, ``G4 P0`` when 0:
+        GRBL answers it only once the stroke is drawn.
+    pen_change : str
+        Command between layers, after the pen is up (``M0``: pause until cycle start, ``~``);
+        empty for none.
     """
 
     pen_up: str = "G0 Z5"
@@ -94,6 +111,7 @@ class GcodeSettings:
     draw_feed: float = 2000.0
     travel_feed: float = 5000.0
     dwell_s: float = 0.1
+    pen_change: str = "M0"
 
     def __post_init__(self) -> None:
         self.draw_feed = finite_float(self.draw_feed, "--draw-feed", 0.0, MAX_FEED, low_open=True)
@@ -103,23 +121,49 @@ class GcodeSettings:
     def profile(self) -> dict[str, object]:
         """The vpype-gcode ``gwrite`` profile."""
 
-        def command(text: str) -> str:
-            text = text.replace("{", "{{").replace("}", "}}").replace("\\n", "\n").strip()
-            return text + "\n" + (f"G4 P{self.dwell_s:g}\n" if self.dwell_s > 0 else "")
+        def command(text: str, dwell: bool = False) -> str:
+            text = _escape(text)
+            return text + "\n" + (f"G4 P{self.dwell_s:g}\n" if dwell or self.dwell_s > 0 else "")
 
+        change = _escape(self.pen_change)
         return {
             "document_start": "; robocodraw G-code (GRBL, mm)\nG21\nG90\n" + command(self.pen_up),
+            "layer_start": LAYER_MARK + " {layer_index1}: {vp_name}\n",
+            "layer_join": (change + " ; change the pen\n") if change else "",
+            "line_start": STROKE_MARK + " {lines_index1}\n",
             "segment_first": f"G1 X{{x:.3f}} Y{{y:.3f}} F{self.travel_feed:g}\n" + command(self.pen_down),
             "segment": f"G1 X{{x:.3f}} Y{{y:.3f}} F{self.draw_feed:g}\n",
-            "line_end": command(self.pen_up),
-            "document_end": f"G1 X0 Y0 F{self.travel_feed:g}\nM2\n",
+            "line_end": command(self.pen_up, dwell=True),
+            "document_end": f"{END_MARK}\nG1 X0 Y0 F{self.travel_feed:g}\nM2\n",
             "unit": "mm",
             "vertical_flip": True,
         }
 
+    def to_dict(self) -> dict[str, object]:
+        """JSON form (kept in ``job.json``)."""
+        return {"pen_up": self.pen_up, "pen_down": self.pen_down, "draw_feed": self.draw_feed, "travel_feed": self.travel_feed,
+                "dwell_s": self.dwell_s, "pen_change": self.pen_change}
+
+    @classmethod
+    def from_dict(cls, data: Any, source: str = "gcode") -> "GcodeSettings":
+        """Inverse of :meth:`to_dict` (checked)."""
+        if not isinstance(data, dict) or not all(isinstance(data.get(k, ""), str) for k in ("pen_up", "pen_down", "pen_change")):
+            raise RobocodrawError(f"{source}: expected pen_up, pen_down and pen_change texts and numbers draw_feed, travel_feed, dwell_s")
+        known = {k: data[k] for k in ("pen_up", "pen_down", "draw_feed", "travel_feed", "dwell_s", "pen_change") if k in data}
+        return cls(**known)
+
+
+def _escape(text: str) -> str:
+    """A pen command for a ``gwrite`` template: braces kept literally, ``\\n`` separating lines."""
+    return text.replace("{", "{{").replace("}", "}}").replace("\\n", "\n").strip()
+
 
 def plan_document(plan: PlanStrokes, layout: PageLayout):
-    """The plan as a one-layer ``vpype.Document`` on the page, in drawing order.
+    """The plan as a ``vpype.Document`` on the page, in drawing order, with one layer per pen.
+
+    Each run of consecutive drawn strokes on one layer becomes a vpype layer, numbered from 1 in
+    drawing order (every plotter tool draws layers in ascending order), named after the
+    drawing's layer (``contours``, ``shading``) and coloured as in the previews.
 
     Raises
     ------
@@ -128,6 +172,30 @@ def plan_document(plan: PlanStrokes, layout: PageLayout):
     """
     import vpype
 
+    page_w, page_h = layout.page_mm()
+    scale, offset = page_transform(plan, layout)
+    document = vpype.Document(page_size=(page_w * MM, page_h * MM))
+    for number, (layer, first, end) in enumerate(plan.layer_runs(), 1):
+        lines = vpype.LineCollection()
+        for stroke in plan.strokes[first:end]:
+            mm = stroke * scale + offset
+            if len(mm) == 1:
+                mm = np.vstack([mm, mm])
+            lines.append((mm[:, 0] + 1j * mm[:, 1]) * MM)
+        document.add(lines, number)
+        document.layers[number].set_property("vp_name", layer_name(layer))
+        document.layers[number].set_property("vp_color", layer_hex(layer))
+    return document
+
+
+def page_transform(plan: PlanStrokes, layout: PageLayout) -> tuple[float, np.ndarray]:
+    """Scale (mm per pixel) and offset (mm) that place the plan's image on the page (y down, as SVG).
+
+    Raises
+    ------
+    RobocodrawError
+        If the drawing does not fit the page inside the margins, or a stroke leaves the page.
+    """
     page_w, page_h = layout.page_mm()
     room_w, room_h = page_w - 2 * layout.margin_mm, page_h - 2 * layout.margin_mm
     fit = min(room_w / plan.width, room_h / plan.height)
@@ -139,15 +207,7 @@ def plan_document(plan: PlanStrokes, layout: PageLayout):
     if not np.isfinite(points).all() or points.min(initial=0) < 0 or (points.max(axis=0, initial=0) > (page_w, page_h)).any():
         raise RobocodrawError(f"the plan's strokes leave the {page_w:.0f} × {page_h:.0f} mm page: a stroke lies far outside its "
                               f"{plan.width} × {plan.height} px image")
-    lines = vpype.LineCollection()
-    for stroke in plan.strokes:
-        mm = stroke * scale + offset
-        if len(mm) == 1:
-            mm = np.vstack([mm, mm])
-        lines.append((mm[:, 0] + 1j * mm[:, 1]) * MM)
-    document = vpype.Document(page_size=(page_w * MM, page_h * MM))
-    document.add(lines, 1)
-    return document
+    return scale, offset
 
 
 def export_plan(
@@ -209,6 +269,12 @@ def _svg_size_in_mm(svg: str, width_mm: float, height_mm: float) -> str:
 
 
 def _write_gcode(document, out: Path, settings: GcodeSettings, page_mm: tuple[float, float]) -> Path:
+    text = gcode_text(document, settings, page_mm)
+    return write_atomic(out, text)
+
+
+def gcode_text(document, settings: GcodeSettings, page_mm: tuple[float, float]) -> str:
+    """The document's G-code (through vpype-gcode's ``gwrite``), checked with :func:`check_gcode`."""
     import tempfile
 
     import vpype
@@ -220,7 +286,7 @@ def _write_gcode(document, out: Path, settings: GcodeSettings, page_mm: tuple[fl
         vpype_cli.execute(f"gwrite --profile {GWRITE_PROFILE} {shlex.quote(str(tmp_file))}", document=document)
         text = tmp_file.read_text()
     check_gcode(text, *page_mm)
-    return write_atomic(out, text)
+    return text
 
 
 def check_gcode(text: str, width_mm: float, height_mm: float) -> None:

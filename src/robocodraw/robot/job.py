@@ -307,6 +307,7 @@ def execute_job(job: Job, spec: str, speed: float = 1.0, yes: bool = False, prev
     RobocodrawError
         Refused plan, bad backend, declined confirmation, failed connection, interruption.
     """
+    from robocodraw.drawing import layer_colour
     from robocodraw.robot.backends import parse_robot
     from robocodraw.robot.board import image_to_board
     from robocodraw.robot.preview import write_drawing_preview
@@ -327,7 +328,8 @@ def execute_job(job: Job, spec: str, speed: float = 1.0, yes: bool = False, prev
         finally:
             if isinstance(backend, SimBackend) and preview:
                 done_before = [image_to_board(s, job.plan.width, job.plan.height, job.config.board, job.config.layout) for s in job.plan.strokes[:first]]
-                files = write_drawing_preview(backend.trace, job.config.board, job.dir, already_drawn=done_before)
+                inks = [layer_colour(layer) for layer in job.plan.layers]
+                files = write_drawing_preview(backend.trace, job.config.board, job.dir, already_drawn=done_before, inks=inks)
                 detail("preview: " + ", ".join(str(f) for f in files))
     if isinstance(backend, URScriptBackend):
         say(f"wrote {backend.path} (URScript, {total - first} strokes); job state in {job.path}")

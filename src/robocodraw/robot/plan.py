@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from robocodraw.drawing import Drawing, Plan
+from robocodraw.drawing import Drawing, Layer, Plan, check_layers
 from robocodraw.errors import RobocodrawError
 from robocodraw.files import read_json
 from robocodraw.validation import MAX_COORDINATE_PX, finite_vector, whole_number
@@ -33,6 +33,8 @@ class PlanStrokes:
         Pen-up start and end point, image pixels (bottom-left corner when not given).
     source : str
         Where the plan came from.
+    layers : list of int
+        The layer (pen) of each drawn stroke; empty means every stroke is on layer 1.
     """
 
     width: int
@@ -42,6 +44,7 @@ class PlanStrokes:
     reversed: list[bool] = field(default_factory=list)
     home: tuple[float, float] = (0.0, 0.0)
     source: str = ""
+    layers: list[int] = field(default_factory=list)
 
     def __post_init__(self) -> None:
         self.strokes = [np.asarray(s, dtype=float).reshape(-1, 2) for s in self.strokes]
@@ -49,6 +52,18 @@ class PlanStrokes:
             self.source_index = list(range(len(self.strokes)))
         if not self.reversed:
             self.reversed = [False] * len(self.strokes)
+        self.layers = check_layers(list(self.layers) or [int(Layer.CONTOURS)] * len(self.strokes), len(self.strokes), "plan")
+
+    def layer_runs(self) -> list[tuple[int, int, int]]:
+        """``(layer, first, end)`` of every run of consecutive drawn strokes on one layer: a pen change
+        comes before each run but the first."""
+        runs: list[tuple[int, int, int]] = []
+        for k, layer in enumerate(self.layers):
+            if runs and runs[-1][0] == layer:
+                runs[-1] = (layer, runs[-1][1], k + 1)
+            else:
+                runs.append((layer, k, k + 1))
+        return runs
 
     def to_dict(self) -> dict[str, Any]:
         """JSON form kept in ``job.json`` (drawn order, oriented)."""
@@ -60,6 +75,7 @@ class PlanStrokes:
             "source_index": list(self.source_index),
             "reversed": list(self.reversed),
             "strokes": [np.round(s, 4).tolist() for s in self.strokes],
+            "layers": [int(v) for v in self.layers],
         }
 
     @classmethod
@@ -74,13 +90,13 @@ class PlanStrokes:
         index = [whole_number(i, f"{source}: source_index", 0) for i in index]
         if not all(isinstance(r, bool) for r in rev):
             raise RobocodrawError(f"{source}: reversed must hold true or false per stroke")
-        return cls(drawing.width, drawing.height, drawing.strokes, index, rev, home, str(data.get("source", source)))
+        return cls(drawing.width, drawing.height, drawing.strokes, index, rev, home, str(data.get("source", source)), drawing.layers)
 
     @classmethod
     def from_plan(cls, plan: Plan, source: str = "") -> "PlanStrokes":
         """The strokes of a :class:`~robocodraw.drawing.Plan` in its drawing order, oriented as drawn."""
         return cls(plan.drawing.width, plan.drawing.height, plan.ordered_strokes(), list(plan.order), list(plan.reversed),
-                   plan.home, source)
+                   plan.home, source, plan.ordered_layers())
 
 
 def load_plan_strokes(path: str | os.PathLike) -> PlanStrokes:
@@ -109,4 +125,4 @@ def load_plan_strokes(path: str | os.PathLike) -> PlanStrokes:
     drawing = Drawing.from_dict(data, source=str(path))
     n = len(drawing.strokes)
     return PlanStrokes(drawing.width, drawing.height, drawing.strokes, list(range(n)), [False] * n,
-                       (0.0, float(drawing.height)), str(path))
+                       (0.0, float(drawing.height)), str(path), drawing.layers)

@@ -57,6 +57,7 @@ def write_drawing_preview(
     out_dir: str | os.PathLike,
     already_drawn: list[np.ndarray] | None = None,
     settings: PreviewSettings | None = None,
+    inks: list[tuple[int, int, int]] | None = None,
 ) -> list[Path]:
     """Write ``drawing.gif`` (and ``drawing.mp4`` when possible) and ``drawing.png``.
 
@@ -71,6 +72,8 @@ def write_drawing_preview(
     already_drawn : list of ndarray (n, 2), optional
         Board ``(u, v)`` polylines finished by earlier runs, drawn from the first frame.
     settings : PreviewSettings, optional
+    inks : list of RGB, optional
+        Ink colour of each drawn-order stroke (its layer's colour); default all :data:`INK`.
 
     Returns
     -------
@@ -83,11 +86,16 @@ def write_drawing_preview(
     base, scale = _canvas(board, settings.size_px)
     height = base.height
     draw = ImageDraw.Draw(base)
-    for line in already_drawn or []:
+
+    def ink(stroke: int) -> tuple[int, int, int]:
+        return inks[stroke] if inks is not None and 0 <= stroke < len(inks) else INK
+
+    for k, line in enumerate(already_drawn or []):
         if len(line) > 1:
-            draw.line([_px(p, scale, height) for p in line], fill=INK, width=2)
+            draw.line([_px(p, scale, height) for p in line], fill=ink(k), width=2)
     times = np.asarray(trace.times, dtype=float)
     points = np.asarray(trace.points, dtype=float).reshape(-1, 3)
+    colours = [ink(k) for k in (trace.strokes if len(trace.strokes) == len(times) else [-1] * len(times))]
     frames: list[Image.Image] = []
     if len(times) > 1:
         n_frames = max(2, min(settings.max_frames, math.ceil((times[-1] - times[0]) * settings.fps / 4) + 1))
@@ -95,14 +103,14 @@ def write_drawing_preview(
         j = 0
         for t in frame_times:
             while j + 1 < len(times) and times[j + 1] <= t:
-                _segment(draw, points[j], points[j + 1], scale, height)
+                _segment(draw, points[j], points[j + 1], scale, height, colours[j + 1])
                 j += 1
             pen = points[j]
             frame = base.copy()
             if j + 1 < len(times) and times[j + 1] > times[j]:
                 f = (t - times[j]) / (times[j + 1] - times[j])
                 pen = points[j] + f * (points[j + 1] - points[j])
-                _segment(ImageDraw.Draw(frame), points[j], pen, scale, height)
+                _segment(ImageDraw.Draw(frame), points[j], pen, scale, height, colours[j + 1])
             x, y = _px(pen, scale, height)
             r = 3 if pen[2] <= 0 else 5
             ImageDraw.Draw(frame).ellipse([x - r, y - r, x + r, y + r], outline=PEN, width=2)
@@ -120,9 +128,9 @@ def write_drawing_preview(
     return written + ([mp4] if mp4 else [])
 
 
-def _segment(draw: ImageDraw.ImageDraw, a: np.ndarray, b: np.ndarray, scale: float, height: int) -> None:
+def _segment(draw: ImageDraw.ImageDraw, a: np.ndarray, b: np.ndarray, scale: float, height: int, ink=INK) -> None:
     down = a[2] <= 1e-9 and b[2] <= 1e-9
-    draw.line([_px(a, scale, height), _px(b, scale, height)], fill=INK if down else TRAVEL, width=2 if down else 1)
+    draw.line([_px(a, scale, height), _px(b, scale, height)], fill=ink if down else TRAVEL, width=2 if down else 1)
 
 
 def _write_mp4(frames: list[Image.Image], path: Path, fps: float) -> Path | None:

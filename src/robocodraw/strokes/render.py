@@ -7,7 +7,7 @@ import colorsys
 import cv2
 import numpy as np
 
-from robocodraw.drawing import Drawing
+from robocodraw.drawing import Drawing, layer_hex, layer_name
 
 
 def stroke_colours(count: int) -> list[tuple[int, int, int]]:
@@ -29,22 +29,28 @@ def drawing_to_svg(drawing: Drawing, stroke_width: float = 1.0, colour: str = "b
     stroke_width : float
         Line width in pixels.
     colour : str
-        SVG colour of every stroke (ignored when ``coloured``).
+        SVG colour of every stroke (ignored when ``coloured``); a drawing with several layers
+        gets one group per layer, in the layer's colour.
     coloured : bool
         Give each stroke its own colour.
     """
     w, h = int(drawing.width), int(drawing.height)
     colours = stroke_colours(len(drawing.strokes))
+    several = len(drawing.layer_ids()) > 1
     lines = [
         '<?xml version="1.0" encoding="UTF-8"?>',
         f'<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" viewBox="0 0 {w} {h}">',
-        f'<g fill="none" stroke="{colour}" stroke-width="{stroke_width:g}" stroke-linecap="round" stroke-linejoin="round">',
     ]
-    for i, stroke in enumerate(drawing.strokes):
-        pts = " ".join(f"{x:.2f},{y:.2f}" for x, y in stroke)
-        style = ' stroke="#%02x%02x%02x"' % colours[i] if coloured else ""
-        lines.append(f'<polyline id="stroke{i}"{style} points="{pts}"/>')
-    lines += ["</g>", "</svg>", ""]
+    for layer in drawing.layer_ids():
+        ink = layer_hex(layer) if several else colour
+        lines.append(f'<g id="{layer_name(layer).replace(" ", "")}" fill="none" stroke="{ink}" stroke-width="{stroke_width:g}" '
+                     'stroke-linecap="round" stroke-linejoin="round">')
+        for i in (i for i, v in enumerate(drawing.layers) if v == layer):
+            pts = " ".join(f"{x:.2f},{y:.2f}" for x, y in drawing.strokes[i])
+            style = ' stroke="#%02x%02x%02x"' % colours[i] if coloured else ""
+            lines.append(f'<polyline id="stroke{i}"{style} points="{pts}"/>')
+        lines.append("</g>")
+    lines += ["</svg>", ""]
     return "\n".join(lines)
 
 

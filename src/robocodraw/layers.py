@@ -1,0 +1,87 @@
+"""Layers through planning: each layer (pen) of a drawing planned on its own, layers in a chosen order.
+
+A plotter draws one layer, then pauses for a pen change, then draws the next; so the strokes of a
+layer are drawn together and the planner orders them within their layer. :func:`plan_layers`
+calls :func:`robocodraw.planning.plan_drawing` once per layer (each layer's tour starts and ends
+at home) and joins the tours in ``layer_order``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from robocodraw.drawing import Drawing, Plan
+from robocodraw.errors import RobocodrawError
+
+
+def parse_layer_order(text: str | None) -> list[int] | None:
+    """``"2,1"`` -> ``[2, 1]``; ``None`` stays ``None`` (ascending)."""
+    if text is None:
+        return None
+    try:
+        return [int(part) for part in text.replace(" ", "").split(",")]
+    except ValueError:
+        raise RobocodrawError(f"--layer-order must be layer numbers separated by commas, e.g. 1,2; got {text!r}") from None
+
+
+def plan_layers(drawing: Drawing, solver=None, config=None, transition_cost=None, layer_order: Sequence[int] | None = None) -> Plan:
+    """Plan every layer of a drawing on its own and draw the layers one after another.
+
+    Parameters
+    ----------
+    drawing : Drawing
+        Strokes with their layers (a drawing with one layer is planned as by ``plan_drawing``).
+    solver : Solver, optional
+        Algorithm (default: :data:`robocodraw.planning.DEFAULT_SOLVER`).
+    config : PlanConfig, optional
+        Lift cost and threshold, home, seed, time limit (the same for every layer).
+    transition_cost : callable, optional
+        As for :func:`robocodraw.planning.plan_drawing`.
+    layer_order : sequence of int, optional
+        The drawing's layers in drawing order (default: ascending).
+
+    Returns
+    -------
+    Plan
+        ``order`` draws the layers in ``layer_order``; ``cost`` and ``seconds`` are the sums over
+        the layers, ``lifts`` and ``travel_px`` are measured on the joined plan.
+
+    Raises
+    ------
+    RobocodrawError
+        If ``layer_order`` does not list each of the drawing's layers once.
+    """
+    from robocodraw.planning import DEFAULT_SOLVER, PlanConfig, plan_drawing
+
+    config = config or PlanConfig()
+    solver = DEFAULT_SOLVER if solver is None else solver
+    present = drawing.layer_ids()
+    order_of_layers = list(layer_order) if layer_order is not None else present
+    if sorted(order_of_layers) != present:
+        raise RobocodrawError(f"--layer-order {','.join(map(str, order_of_layers))} must list each of the drawing's layers "
+                              f"{','.join(map(str, present))} once")
+    if len(present) <= 1:
+        plan = plan_drawing(drawing, solver, config, transition_cost)
+        plan.layer_order = order_of_layers
+        return plan
+    order: list[int] = []
+    rev: list[bool] = []
+    cost = seconds = 0.0
+    parts = []
+    for layer in order_of_layers:
+        sub, index = drawing.layer(layer)
+        part = plan_drawing(sub, solver, config, transition_cost)
+        order += [index[i] for i in part.order]
+        rev += part.reversed
+        cost += part.cost
+        seconds += part.seconds
+        parts.append(part)
+    first = parts[0]
+    plan = Plan(drawing, order, rev, cost, 0, 0.0, seconds, first.solver, first.seed, first.home, first.objective, order_of_layers)
+    a, b = plan.transitions()
+    gaps = np.hypot(*(b - a).T)
+    plan.lifts = int((gaps > config.lift_threshold).sum())
+    plan.travel_px = float(gaps.sum())
+    return plan
