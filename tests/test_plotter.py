@@ -5,10 +5,12 @@ from __future__ import annotations
 
 import json
 import re
+import time
 
 import numpy as np
 import pytest
 from click.testing import CliRunner
+from conftest import REPO
 from robot_fixtures import random_strokes
 
 from robocodraw.cli.main import cli
@@ -127,3 +129,234 @@ def test_simulator_preview_in_layer_colours(tmp_path) -> None:
     pixels = np.asarray(__import__("PIL.Image", fromlist=["Image"]).open(tmp_path / "job" / "drawing.png").convert("RGB")).reshape(-1, 3)
     colours = {tuple(p) for p in pixels}
     assert (31, 95, 191) in colours and (20, 20, 20) in colours
+
+
+# --- the plotter time model ---------------------------------------------------------------------
+
+
+def test_plotter_motion_model() -> None:
+    from robocodraw.robot.motion import trapezoid_seconds
+    from robocodraw.robot.plotter import PlotterModel, PlotterPreset, estimate_plotter, stroke_seconds
+
+    grbl = PlotterModel.preset(PlotterPreset.GRBL)
+    straight = np.column_stack([np.linspace(0, 100, 51), np.zeros(51)])
+    # collinear waypoints do not slow the pen: the same as one 100 mm move
+    assert stroke_seconds(straight, grbl) == pytest.approx(float(trapezoid_seconds(100, grbl.draw_speed, grbl.accel)), rel=1e-6)
+    zigzag = np.column_stack([np.linspace(0, 100, 51), np.tile([0.0, 2.0], 26)[:51]])
+    assert stroke_seconds(zigzag, grbl) > 2 * stroke_seconds(straight, grbl)  # sharp corners nearly stop
+    estimate = estimate_plotter([straight + [10, 10], straight + [10, 20]], grbl)
+    assert estimate.n_lifts == 2 and estimate.lifts_s == pytest.approx(2 * (grbl.pen_lift_s + grbl.pen_drop_s))
+    assert estimate.total_s == pytest.approx(estimate.drawing_s + estimate.travel_s + estimate.lifts_s)
+    assert estimate.drawing_m == pytest.approx(0.2)
+    axidraw = PlotterModel.preset("axidraw")
+    assert estimate_plotter([straight], axidraw).drawing_s < estimate_plotter([straight], grbl).drawing_s
+    with pytest.raises(RobocodrawError, match="draw_speed .* must be a finite number"):
+        PlotterModel(draw_speed=float("nan"))
+    with pytest.raises(RobocodrawError, match="draw_speed .* must be above 0 and at most 1000"):
+        PlotterModel(draw_speed=5000)
+    with pytest.raises(RobocodrawError, match="accel"):
+        PlotterModel(accel=-1)
+
+
+def test_estimate_command_with_a_plotter(tmp_path) -> None:
+    layered_drawing().save(tmp_path / "strokes.json")
+    code, out, err = invoke("estimate", tmp_path / "strokes.json", "--plotter", "axidraw", "--page", "a5")
+    assert code == 0 and "on a axidraw plotter" in out and "24 strokes, 24 pen lifts" in out, err
+    code, out, _ = invoke("estimate", tmp_path / "strokes.json")
+    assert code == 0 and "plotter" not in out  # the UR model without --plotter
+    assert "larger than the plotter's 300 × 218 mm travel" in one_line_error(["estimate", tmp_path / "strokes.json", "--plotter", "axidraw", "--page", "a3"])
+    assert "--bed must be WIDTHxHEIGHT" in one_line_error(["estimate", tmp_path / "strokes.json", "--plotter", "grbl", "--bed", "big"])
+    assert "--bed width" in one_line_error(["estimate", tmp_path / "strokes.json", "--plotter", "grbl", "--bed", "nanx100"])
+
+
+# --- live GRBL streaming on a simulated controller ------------------------------------------------
+
+
+@pytest.fixture()
+def sims():
+    made = []
+
+    def make(**kwargs):
+        from grbl_sim import GrblSimulator
+
+        made.append(GrblSimulator(**kwargs))
+        return made[-1]
+
+    yield make
+    for sim in made:
+        sim.close()
+
+
+def servo_config(page: str = "a4"):
+    from robocodraw.robot.export import GcodeSettings
+    from robocodraw.robot.plotter import plotter_config
+
+    return plotter_config("grbl", PageLayout(page), GcodeSettings("M5", "M3 S1000"))
+
+
+def plotter_plan() -> PlanStrokes:
+    return PlanStrokes.from_plan(plan_layers(layered_drawing(), Solver.GREEDY))
+
+
+def drawn_exactly(polylines, strokes_mm) -> bool:
+    return len(polylines) == len(strokes_mm) and all(
+        np.allclose(np.array(p), s, atol=2e-3) for p, s in zip(polylines, strokes_mm))
+
+
+def test_grbl_stream_draws_the_plan_without_overflowing(tmp_path, sims) -> None:
+    from robocodraw.robot.job import execute_job, new_job
+    from robocodraw.robot.plotter import build_plotter_program
+
+    sim = sims()
+    plan, config = plotter_plan(), servo_config()
+    job = new_job(tmp_path / "job", plan, config, f"grbl:{sim.path}")
+    changes, seen = [], []
+
+    def confirm(question: str) -> bool:
+        changes.append(question)
+        return True
+
+    def check_progress(done: int, total: int) -> None:
+        seen.append(json.loads((tmp_path / "job" / "job.json").read_text())["strokes_done"])
+
+    from contextlib import contextmanager
+
+    @contextmanager
+    def progress(description, total):
+        yield check_progress
+
+    execute_job(job, f"grbl:{sim.path}", yes=False, confirm=confirm, progress=progress)
+    program = build_plotter_program(plan, config)
+    assert drawn_exactly(sim.polylines, program.strokes_mm)  # the drawn path is the plan, stroke by stroke
+    assert not sim.overflowed and sim.max_rx <= 127
+    assert seen[1:] == list(range(1, 25))  # job.json after every stroke
+    assert len(changes) == 2 and "Next layer: shading" in changes[1]  # the start, then one pen change
+    assert sim.position[:2] == [0.0, 0.0] and not sim.pen_down
+    saved = json.loads((tmp_path / "job" / "job.json").read_text())
+    assert saved["status"] == "done" and saved["plotter"]["layout"]["page"] == "a4" and "board" not in saved
+
+
+def test_unplugged_mid_drawing_then_resume_draws_every_stroke_once(tmp_path, sims) -> None:
+    from robocodraw.robot.job import execute_job, load_job, new_job
+    from robocodraw.robot.plotter import build_plotter_program
+
+    plan, config = plotter_plan(), servo_config()
+    first = sims(unplug_in_stroke=9)
+    job = new_job(tmp_path / "job", plan, config, f"grbl:{first.path}")
+    with pytest.raises(RobocodrawError, match=r"lost connection to the plotter .* after 9 of 24 strokes.*robocodraw resume"):
+        execute_job(job, f"grbl:{first.path}", yes=True)
+    saved = load_job(tmp_path / "job")
+    assert saved.status == "interrupted" and saved.strokes_done == 9
+    second = sims()  # plugged in again (a new device path)
+    code, out, err = invoke("resume", tmp_path / "job", "--robot", f"grbl:{second.path}", "--yes")
+    assert code == 0, err
+    strokes = build_plotter_program(plan, config).strokes_mm
+    assert drawn_exactly(first.polylines[:9], strokes[:9])  # finished before the cable came out
+    assert len(first.polylines) == 10 and len(first.polylines[9]) < len(strokes[9])  # stroke 9 was cut short
+    assert drawn_exactly(second.polylines, strokes[9:])  # redrawn from its start, nothing finished drawn again
+    final = load_job(tmp_path / "job")
+    assert final.status == "done" and final.strokes_done == 24 and [r["first_stroke"] for r in final.runs] == [0, 9]
+
+
+def test_grbl_alarm_errors_and_bounds_in_one_line(tmp_path, sims) -> None:
+    from robocodraw.robot.grbl import GrblBackend
+    from robocodraw.robot.plotter import build_plotter_program
+
+    plan = plotter_plan()
+    alarmed = sims(alarm=True)
+    strokes = tmp_path / "plan"
+    plan_layers_file = strokes / "plan.json"
+    strokes.mkdir()
+    plan_layers_file.write_text(json.dumps(plan_layers(layered_drawing(), Solver.GREEDY).to_dict()))
+    base = ["run", plan_layers_file, "--robot", f"grbl:{alarmed.path}", "--yes"]
+    assert "is in an alarm" in one_line_error(base + ["--out", tmp_path / "j1"]) and alarmed.lines == []
+    code, _, err = invoke(*base, "--out", tmp_path / "j2", "--unlock")
+    assert code == 0, err
+    assert len(alarmed.polylines) == 24
+    # bounds are checked before anything moves: a page larger than the machine
+    small = sims(travel_mm=(200.0, 200.0))
+    assert "larger than the plotter's 200 × 200 mm travel" in one_line_error(
+        ["run", plan_layers_file, "--robot", f"grbl:{small.path}", "--bed", "200x200", "--yes", "--out", tmp_path / "j3"])
+    assert small.lines == []
+    # a machine smaller than it says: GRBL's soft limit stops it, reported in one line
+    assert "ALARM:2 (soft limit" in one_line_error(["run", plan_layers_file, "--robot", f"grbl:{small.path}", "--yes", "--out", tmp_path / "j4"])
+    assert "cannot open the plotter on /dev/nonexistent" in one_line_error(
+        ["run", plan_layers_file, "--robot", "grbl:/dev/nonexistent", "--yes", "--out", tmp_path / "j5"])
+    # an error:N names the line
+    sim = sims()
+    program = build_plotter_program(plan, servo_config())
+    program.blocks[3].insert(1, "G91.1")
+    backend = GrblBackend(sim.path)
+    backend.connect()
+    with pytest.raises(Exception, match=r"GRBL error:20 \(unsupported or invalid G-code command\) on line 'G91.1'"):
+        backend.execute(program, lambda k: None)
+    backend.stop()
+    backend.close()
+    assert not sim.pen_down and sim.resets >= 2
+
+
+def test_ctrl_c_holds_then_stops_with_the_pen_up(tmp_path, sims) -> None:
+    from robocodraw.robot.grbl import GrblBackend
+    from robocodraw.robot.plotter import build_plotter_program
+
+    sim = sims(time_scale=200.0)
+    program = build_plotter_program(plotter_plan(), servo_config())
+    backend = GrblBackend(sim.path, poll_s=0.02)
+    backend.connect()
+    questions, done = [], []
+
+    def stroke_done(k: int) -> None:
+        done.append(k)
+        if k in (2, 5):
+            backend._interrupted = True  # what Ctrl-C does while streaming
+
+    backend.ask = lambda question: questions.append(question) or len(questions) == 1  # continue once, then stop
+    with pytest.raises(KeyboardInterrupt):
+        backend.execute(program, stroke_done)
+    assert len(questions) == 2 and "Feed hold" in questions[0]
+    deadline = time.monotonic() + 2
+    while not sim.held and time.monotonic() < deadline:  # the simulator reads the '!' in its own thread
+        time.sleep(0.005)
+    assert sim.held
+    backend.stop()
+    backend.close()
+    assert not sim.held and not sim.pen_down and sim.state == "Idle"  # held before the reset: no alarm, position kept
+    assert done == list(range(len(done))) and 6 <= len(done) < 24
+
+
+def test_grbl_specs_and_job_kinds(tmp_path) -> None:
+    from robocodraw.robot.backends import RobotKind, robot_kind
+    from robocodraw.robot.board import default_board
+    from robocodraw.robot.job import check_target, new_job
+
+    assert robot_kind("grbl:/dev/ttyUSB0") == (RobotKind.GRBL, "/dev/ttyUSB0")
+    for bad in ("grbl", "grbl:", "sim:x", "kuka:1"):
+        with pytest.raises(RobocodrawError, match="unknown robot"):
+            robot_kind(bad)
+    with pytest.raises(RobocodrawError, match="cannot draw a job made for a UR board"):
+        check_target(default_board(), "grbl:/dev/ttyUSB0")
+    job = new_job(tmp_path / "job", plotter_plan(), servo_config(), "grbl:/dev/x")
+    with pytest.raises(RobocodrawError, match="made for a plotter"):
+        check_target(job.config, "sim")
+    assert "cannot draw a job made for a plotter" in one_line_error(["resume", tmp_path / "job", "--robot", "sim"])
+    plotter_plan_file = tmp_path / "plan.json"
+    plotter_plan_file.write_text(json.dumps(plan_layers(layered_drawing(), Solver.GREEDY).to_dict()))
+    code, out, err = invoke("run", plotter_plan_file, "--robot", "grbl:/dev/x", "--dry-run", "--page", "a5", "--out", tmp_path / "j")
+    assert code == 0 and "148 × 210 mm page inside the 300 × 300 mm travel" in out and "would run on grbl:/dev/x" in out, err
+
+
+def test_draw_on_a_grbl_plotter_with_the_estimate_in_the_summary(tmp_path, sims) -> None:
+    from robocodraw.images import load_rgb
+    from robocodraw.pipeline.draw import DrawConfig, draw_photo
+    from robocodraw.robot.job import load_job
+
+    photo = load_rgb(REPO / "src" / "robocodraw" / "data" / "examples" / "photo.jpg")
+    sim = sims()
+    result = draw_photo(photo, tmp_path / "run", config=DrawConfig(robot=f"grbl:{sim.path}", solver="greedy", shading=True, yes=True))
+    plotter = result.summary["estimated_plotter_s"]
+    assert plotter["page"] == "a4" and 0 < plotter["chosen"] <= plotter["greedy"] * 1.5 and plotter["machine"]["accel"] == 500.0
+    saved = json.loads((tmp_path / "run" / "summary.json").read_text())
+    assert saved["estimated_plotter_s"] == plotter and saved["options"]["plotter"] == "grbl"
+    job = load_job(tmp_path / "run")
+    assert job.status == "done" and len(sim.polylines) == len(job.plan.strokes) and not sim.overflowed
+    assert set(job.plan.layers) <= {1, 2} and job.plan.layers == sorted(job.plan.layers)  # contours, then shading

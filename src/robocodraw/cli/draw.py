@@ -12,7 +12,8 @@ from robocodraw.cli.output import info
 from robocodraw.cli.plan import SOLVER_NAMES
 from robocodraw.errors import RobocodrawError
 
-ROBOT_HELP = "sim (simulated, default), urscript:FILE (write a URScript program) or ur:IP (a real UR robot over RTDE)."
+ROBOT_HELP = ("sim (simulated, default), urscript:FILE (write a URScript program), ur:IP (a real UR robot over RTDE) "
+              "or grbl:PORT (a GRBL pen plotter, A4).")
 
 
 @click.command()
@@ -30,9 +31,11 @@ ROBOT_HELP = "sim (simulated, default), urscript:FILE (write a URScript program)
 @click.option("--model", type=click.Path(path_type=Path), default=None, help="AvatarGAN model folder (default: the shipped model).")
 @click.option("--resume", is_flag=True, help="Continue an interrupted run in DIR: finished stages and strokes are kept.")
 @click.option("--yes", is_flag=True, help="Do not ask before a real robot moves.")
+@click.option("--plotter", type=click.Choice(("grbl", "axidraw")), default=None,
+              help="Also estimate the time on this pen plotter (A4) in summary.json; grbl by default with --robot grbl:PORT.")
 def draw(photo: Path | None, out_dir: Path, robot: str, solver: str | None, shading: bool, no_align: bool, camera: int | None,
          seed: int, time_limit: float | None, board_file: Path | None, speed: float, model: Path | None, resume: bool,
-         yes: bool) -> None:
+         yes: bool, plotter: str | None) -> None:
     """Photo -> aligned face -> avatar -> contours -> strokes -> plan -> drawing.
 
     Writes into DIR: photo.png, face.png, avatar.png, contours.png, strokes.json, sketch.svg,
@@ -48,10 +51,9 @@ def draw(photo: Path | None, out_dir: Path, robot: str, solver: str | None, shad
         raise RobocodrawError("give either a PHOTO file or --camera N")
     if solver is not None and solver not in SOLVER_NAMES:
         raise RobocodrawError(f"unknown solver '{solver}': use one of {', '.join(SOLVER_NAMES)}")
-    from robocodraw.robot import MotionModel
-    from robocodraw.robot.backends import parse_robot
+    from robocodraw.robot.backends import robot_kind
 
-    parse_robot(robot, MotionModel())  # refuse a bad --robot before any work
+    robot_kind(robot)  # refuse a bad --robot before any work
     if camera is not None:
         from robocodraw.pipeline.camera import capture_photo
 
@@ -61,7 +63,7 @@ def draw(photo: Path | None, out_dir: Path, robot: str, solver: str | None, shad
 
         image = load_rgb(photo)
     config = DrawConfig(robot=robot, solver=solver, shading=shading, align=not no_align, seed=seed, time_limit=time_limit,
-                        board=board_file, speed=speed, yes=yes, model=model)
+                        board=board_file, speed=speed, yes=yes, model=model, plotter=plotter)
     result = draw_photo(image, out_dir, config=config, resume=resume, say=info, execute=execute_job)
     summary = result.summary
     info(f"done in {time.perf_counter() - start:.1f} s ({summary['compute_s']:.2f} s of computation): "

@@ -7,20 +7,55 @@ from pathlib import Path
 
 import click
 
-from robocodraw.cli.options import SIM_SPEED, FiniteFloat
+from robocodraw.cli.options import SIM_SPEED, FiniteFloat, WholeNumber
 from robocodraw.cli.output import debug, info, progress_bar
 from robocodraw.errors import RobocodrawError
 
 TOOL_LENGTH = FiniteFloat(0.0, 0.5)
-ROBOT_HELP = "Backend: sim (simulator), urscript:FILE (write a URScript program), ur:IP (a real UR robot)."
+ROBOT_HELP = ("Backend: sim (simulator), urscript:FILE (write a URScript program), ur:IP (a real UR robot), "
+              "grbl:PORT (a GRBL pen plotter on a serial port, e.g. grbl:/dev/ttyUSB0).")
+PLOTTERS = ("grbl", "axidraw")  # the values of robocodraw.robot.plotter.PlotterPreset
 
 
-def execute_job(job, spec: str, speed: float = 1.0, yes: bool = False, preview: bool = True) -> None:
+def execute_job(job, spec: str, speed: float = 1.0, yes: bool = False, preview: bool = True, grbl=None) -> None:
     """:func:`robocodraw.robot.job.execute_job` with this command line's messages, question and progress bar."""
     from robocodraw.robot.job import execute_job as execute
 
     confirm = (lambda message: click.confirm(message, default=False)) if sys.stdin.isatty() else None
-    execute(job, spec, speed, yes, preview, say=info, detail=debug, confirm=confirm, progress=progress_bar)
+    execute(job, spec, speed, yes, preview, say=info, detail=debug, confirm=confirm, progress=progress_bar, grbl=grbl)
+
+
+def page_options(command):
+    """The page options of ``export``, ``run`` and ``estimate`` (plotters)."""
+    for option in reversed((
+        click.option("--page", default="a4", show_default=True, help="Page: a6..a0, letter, legal, tabloid, or WIDTHxHEIGHT in mm."),
+        click.option("--landscape", is_flag=True, help="Landscape page."),
+        click.option("--size-mm", type=FiniteFloat(), default=None, help="Longer side of the drawing (default: fit the page)."),
+        click.option("--margin-mm", type=FiniteFloat(), default=15.0, show_default=True, help="Page margin."),
+    )):
+        command = option(command)
+    return command
+
+
+def plotter_options(command):
+    """The plotter options of ``run`` and ``estimate``."""
+    for option in reversed((
+        click.option("--plotter", type=click.Choice(PLOTTERS), default=None,
+                     help="Plotter motion model: grbl (GRBL servo-pen plotter) or axidraw; default grbl with --robot grbl:PORT."),
+        click.option("--bed", default=None, help="Plotter travel WIDTHxHEIGHT in mm (default: the plotter model's)."),
+        click.option("--pen-up", default="M5", show_default=True, help="GRBL: pen up command (\\n separates lines)."),
+        click.option("--pen-down", default="M3 S1000", show_default=True, help="GRBL: pen down command."),
+    )):
+        command = option(command)
+    return page_options(command)
+
+
+def _plotter_config(plotter: str | None, page: str, landscape: bool, size_mm: float | None, margin_mm: float, bed: str | None,
+                    pen_up: str, pen_down: str):
+    from robocodraw.robot.export import GcodeSettings, PageLayout
+    from robocodraw.robot.plotter import plotter_config
+
+    return plotter_config(plotter or "grbl", PageLayout(page, landscape, size_mm, margin_mm), GcodeSettings(pen_up, pen_down), bed)
 
 
 @click.command("run")
@@ -34,31 +69,47 @@ def execute_job(job, spec: str, speed: float = 1.0, yes: bool = False, preview: 
 @click.option("--no-preview", is_flag=True, help="Skip the simulator's GIF/PNG preview.")
 @click.option("--check-reach", is_flag=True, help="Also solve every pose on a UR5 model (reach, joint limits, singularities).")
 @click.option("--tool-length", default=0.12, show_default=True, type=TOOL_LENGTH, help="With --check-reach: pen tip distance from the flange, m.")
+@plotter_options
+@click.option("--baud", type=WholeNumber(300, 4_000_000), default=115200, show_default=True, help="GRBL: serial baud rate.")
+@click.option("--home", "home", is_flag=True, help="GRBL: home the machine ($H) before drawing.")
+@click.option("--unlock", is_flag=True, help="GRBL: clear an alarm ($X) before drawing; check the head is at the page origin first.")
 def run(plan_dir: Path, spec: str, board_file: Path | None, out_dir: Path, dry_run: bool, yes: bool, speed: float, no_preview: bool,
-        check_reach: bool, tool_length: float) -> None:
-    """Draw a plan (plan.json or strokes.json, or a folder holding one) on a backend."""
-    from robocodraw.robot.backends import parse_robot
-    from robocodraw.robot.board import load_board
-    from robocodraw.robot.job import new_job
-    from robocodraw.robot.plan import load_plan_strokes
-    from robocodraw.robot.program import build_program, check_program, estimate_time
+        check_reach: bool, tool_length: float, plotter: str | None, bed: str | None, pen_up: str, pen_down: str, page: str,
+        landscape: bool, size_mm: float | None, margin_mm: float, baud: int, home: bool, unlock: bool) -> None:
+    """Draw a plan (plan.json or strokes.json, or a folder holding one) on a backend.
 
+    With --robot grbl:PORT the plan is streamed live to a GRBL pen plotter, placed on --page
+    (origin: the page's bottom-left corner at the machine's zero); job.json records every
+    finished stroke, and 'robocodraw resume DIR' continues after a stop, a pulled cable or Ctrl-C.
+    """
+    from robocodraw.robot.backends import robot_kind
+    from robocodraw.robot.board import load_board
+    from robocodraw.robot.job import GrblOptions, checked_program, new_job, program_estimate
+    from robocodraw.robot.plan import load_plan_strokes
+
+    kind, _ = robot_kind(spec)  # refuse a bad --robot before anything else
     plan = load_plan_strokes(plan_dir)
-    config = load_board(board_file)
-    parse_robot(spec, config.motion, speed)  # refuse a bad --robot before anything else
-    program = build_program(plan, config)
-    check_program(program)
-    if check_reach:
+    if kind.is_plotter:
+        config = _plotter_config(plotter, page, landscape, size_mm, margin_mm, bed, pen_up, pen_down)
+    else:
+        config = load_board(board_file)
+    program = checked_program(plan, config)
+    if check_reach and not kind.is_plotter:
         _check_reach(program, tool_length)
     if dry_run:
-        estimate = estimate_time(program, config.motion)
-        b = config.board
-        info(f"plan: {plan.source}, {len(plan.strokes)} strokes, {plan.width}×{plan.height} px, {program.px_to_m * 1000:.3f} mm per px")
-        info(f"board: {b.width_m:.3f} × {b.height_m:.3f} m at {tuple(round(v, 4) for v in b.origin)} m; all poses inside the board and z limits")
-        info(f"would run on {spec}: {len(program.moves)} moves; estimated {estimate.summary()}")
+        estimate = program_estimate(program, config)
+        info(f"plan: {plan.source}, {len(plan.strokes)} strokes, {plan.width}×{plan.height} px, {len(plan.layer_runs())} layer run(s)")
+        if kind.is_plotter:
+            m, (w, h) = config.machine, config.layout.page_mm()
+            info(f"plotter: {w:g} × {h:g} mm page inside the {m.width_mm:g} × {m.height_mm:g} mm travel; every point on the page")
+        else:
+            b = config.board
+            info(f"board: {b.width_m:.3f} × {b.height_m:.3f} m at {tuple(round(v, 4) for v in b.origin)} m, {program.px_to_m * 1000:.3f} mm per px; "
+                 "all poses inside the board and z limits")
+        info(f"would run on {spec}; estimated {estimate.summary()}")
         return
     job = new_job(out_dir, plan, config, spec)
-    execute_job(job, spec, speed, yes, not no_preview)
+    execute_job(job, spec, speed, yes, not no_preview, GrblOptions(baud, home, unlock))
 
 
 def _check_reach(program, tool_length: float) -> None:
@@ -74,9 +125,12 @@ def _check_reach(program, tool_length: float) -> None:
 @click.option("--yes", is_flag=True, help="Do not ask before a real robot moves.")
 @click.option("--speed", default=1.0, show_default=True, type=SIM_SPEED, help="Simulator speed (0: as fast as possible).")
 @click.option("--no-preview", is_flag=True, help="Skip the simulator's GIF/PNG preview.")
-def resume(job_dir: Path, spec: str | None, yes: bool, speed: float, no_preview: bool) -> None:
+@click.option("--baud", type=WholeNumber(300, 4_000_000), default=115200, show_default=True, help="GRBL: serial baud rate.")
+@click.option("--home", "home", is_flag=True, help="GRBL: home the machine ($H) first (after a pulled cable or a reset the position is lost).")
+@click.option("--unlock", is_flag=True, help="GRBL: clear an alarm ($X); check the head is where GRBL thinks it is first.")
+def resume(job_dir: Path, spec: str | None, yes: bool, speed: float, no_preview: bool, baud: int, home: bool, unlock: bool) -> None:
     """Continue an interrupted run from its first unfinished stroke."""
-    from robocodraw.robot.job import load_job, resume_spec
+    from robocodraw.robot.job import GrblOptions, load_job, resume_spec
 
     job = load_job(job_dir)
     if job.strokes_done >= len(job.plan.strokes):
@@ -84,7 +138,7 @@ def resume(job_dir: Path, spec: str | None, yes: bool, speed: float, no_preview:
         return
     spec = resume_spec(job, spec)
     info(f"resuming at stroke {job.strokes_done} of {len(job.plan.strokes)} (last run: {job.status}{', ' + job.reason if job.reason else ''})")
-    execute_job(job, spec, speed, yes, not no_preview)
+    execute_job(job, spec, speed, yes, not no_preview, GrblOptions(baud, home, unlock))
 
 
 @click.command("estimate")
@@ -92,19 +146,23 @@ def resume(job_dir: Path, spec: str | None, yes: bool, speed: float, no_preview:
 @click.option("--board", "board_file", type=click.Path(path_type=Path), help="Board TOML file (default: the built-in board).")
 @click.option("--check-reach", is_flag=True, help="Also solve every pose on a UR5 model (reach, joint limits, singularities).")
 @click.option("--tool-length", default=0.12, show_default=True, type=TOOL_LENGTH, help="With --check-reach: pen tip distance from the flange, m.")
-def estimate(plan_dir: Path, board_file: Path | None, check_reach: bool, tool_length: float) -> None:
-    """Print the estimated drawing time of a plan and its breakdown."""
+@plotter_options
+def estimate(plan_dir: Path, board_file: Path | None, check_reach: bool, tool_length: float, plotter: str | None, bed: str | None,
+             pen_up: str, pen_down: str, page: str, landscape: bool, size_mm: float | None, margin_mm: float) -> None:
+    """Print the estimated drawing time of a plan and its breakdown (a UR arm, or --plotter grbl|axidraw on --page)."""
     from robocodraw.robot.board import load_board
+    from robocodraw.robot.job import checked_program, program_estimate
     from robocodraw.robot.plan import load_plan_strokes
-    from robocodraw.robot.program import build_program, check_program, estimate_time
 
     plan = load_plan_strokes(plan_dir)
-    config = load_board(board_file)
-    program = build_program(plan, config)
-    check_program(program)
-    if check_reach:
+    if plotter is not None:
+        config = _plotter_config(plotter, page, landscape, size_mm, margin_mm, bed, pen_up, pen_down)
+    else:
+        config = load_board(board_file)
+    program = checked_program(plan, config)
+    if check_reach and plotter is None:
         _check_reach(program, tool_length)
-    info(f"estimated {estimate_time(program, config.motion).summary()}")
+    info(f"estimated{' on a ' + plotter + ' plotter' if plotter else ''} {program_estimate(program, config).summary()}")
 
 
 @click.command("calibrate")
@@ -152,24 +210,22 @@ def calibrate(spec: str | None, poses: tuple[str, str, str] | None, base_file: P
 @click.argument("plan_file", type=click.Path(path_type=Path))
 @click.option("--format", "fmt", required=True, type=click.Choice(["svg", "gcode", "hpgl"]), help="Plotter file format.")
 @click.option("--out", "out_file", required=True, type=click.Path(path_type=Path), help="File to write.")
-@click.option("--page", default="a4", show_default=True, help="Page: a6..a0, letter, legal, tabloid, or WIDTHxHEIGHT in mm.")
-@click.option("--landscape", is_flag=True, help="Landscape page.")
-@click.option("--size-mm", type=FiniteFloat(), default=None, help="Longer side of the drawing (default: fit the page).")
-@click.option("--margin-mm", type=FiniteFloat(), default=15.0, show_default=True, help="Page margin.")
+@page_options
 @click.option("--pen-up", default="G0 Z5", show_default=True, help="G-code: pen up command (\\n separates lines).")
 @click.option("--pen-down", default="G1 Z0 F1000", show_default=True, help="G-code: pen down command.")
 @click.option("--draw-feed", type=FiniteFloat(), default=2000.0, show_default=True, help="G-code: drawing feed, mm/min.")
 @click.option("--travel-feed", type=FiniteFloat(), default=5000.0, show_default=True, help="G-code: pen-up feed, mm/min.")
 @click.option("--dwell", type=FiniteFloat(), default=0.1, show_default=True, help="G-code: pause after pen up/down, seconds.")
+@click.option("--pen-change", default="M0", show_default=True, help="G-code: command between layers, pen up (M0 pauses for a pen change; '' for none).")
 @click.option("--device", default="hp7475a", show_default=True, help="HPGL: vpype plotter device.")
 def export(plan_file: Path, fmt: str, out_file: Path, page: str, landscape: bool, size_mm: float | None, margin_mm: float,
-           pen_up: str, pen_down: str, draw_feed: float, travel_feed: float, dwell: float, device: str) -> None:
+           pen_up: str, pen_down: str, draw_feed: float, travel_feed: float, dwell: float, pen_change: str, device: str) -> None:
     """Export a plan (plan.json or strokes.json) for a pen plotter, in its drawing order."""
     from robocodraw.robot.export import ExportFormat, GcodeSettings, PageLayout, export_plan
     from robocodraw.robot.plan import load_plan_strokes
 
     layout = PageLayout(page, landscape, size_mm, margin_mm)
-    gcode = GcodeSettings(pen_up, pen_down, draw_feed, travel_feed, dwell)
+    gcode = GcodeSettings(pen_up, pen_down, draw_feed, travel_feed, dwell, pen_change)
     layout.page_mm()  # refuse a bad --page before reading the plan
     plan = load_plan_strokes(plan_file)
     path = export_plan(plan, ExportFormat(fmt), out_file, layout, gcode, device)

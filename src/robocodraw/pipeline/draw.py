@@ -34,7 +34,7 @@ class DrawConfig:
     Attributes
     ----------
     robot : str
-        Backend: ``sim``, ``urscript:FILE`` or ``ur:IP``.
+        Backend: ``sim``, ``urscript:FILE``, ``ur:IP`` or ``grbl:PORT`` (a GRBL pen plotter: an A4 page).
     solver : str
         Planning solver (a :class:`robocodraw.planning.Solver` value); None for the default.
     shading : bool
@@ -53,6 +53,9 @@ class DrawConfig:
         Do not ask before a real robot moves.
     model : Path or None
         AvatarGAN model folder (None: the shipped model).
+    plotter : str or None
+        A :class:`~robocodraw.robot.plotter.PlotterPreset` (``grbl``, ``axidraw``): ``summary.json``
+        also holds the plotter's time estimate; ``grbl`` by default with ``robot="grbl:PORT"``.
     """
 
     robot: str = "sim"
@@ -65,6 +68,13 @@ class DrawConfig:
     speed: float = 0.0
     yes: bool = False
     model: Path | None = None
+    plotter: str | None = None
+
+    def plotter_preset(self) -> str | None:
+        """The plotter whose estimate goes into ``summary.json`` (None: no plotter)."""
+        from robocodraw.robot.backends import robot_kind
+
+        return self.plotter or ("grbl" if robot_kind(self.robot)[0].is_plotter else None)
 
 
 @dataclass
@@ -146,16 +156,31 @@ def _plans(drawing: Drawing, config: DrawConfig, summary: dict[str, Any]) -> tup
     return plan, greedy
 
 
-def _estimates(plan, greedy, board, summary: dict[str, Any]):
-    """The checked robot program of ``plan`` (PlanStrokes), its time estimate and greedy's (also in ``summary``)."""
+def _estimates(plan, greedy, board, summary: dict[str, Any], plotter=None):
+    """The checked robot program of ``plan`` (PlanStrokes), its time estimate and greedy's (also in ``summary``);
+    with a plotter (a PlotterConfig) its estimates too, as ``summary["estimated_plotter_s"]``."""
     from robocodraw.robot import build_program, check_program, estimate_time
+    from robocodraw.robot.plotter import estimate_plotter, plotter_strokes_mm
 
     program = build_program(plan, board)
     check_program(program)
     estimate = estimate_time(program, board.motion)
     greedy_estimate = estimate_time(build_program(greedy, board), board.motion)
     summary["estimated_drawing_s"] = {"chosen": round(estimate.total_s, 2), "greedy": round(greedy_estimate.total_s, 2)}
+    if plotter is not None:
+        chosen, other = (estimate_plotter(plotter_strokes_mm(p, plotter), plotter.machine).total_s for p in (plan, greedy))
+        summary["estimated_plotter_s"] = {"page": plotter.layout.page, "chosen": round(chosen, 2), "greedy": round(other, 2),
+                                          "machine": plotter.machine.to_dict()}
     return program, estimate, greedy_estimate
+
+
+def _plotter(config: DrawConfig):
+    """The run's PlotterConfig (an A4 page, a servo pen: M5 up, M3 S1000 down), or None without a plotter."""
+    from robocodraw.robot.export import GcodeSettings
+    from robocodraw.robot.plotter import plotter_config
+
+    preset = config.plotter_preset()
+    return None if preset is None else plotter_config(preset, gcode=GcodeSettings("M5", "M3 S1000"))
 
 
 def _compute_s(seconds: dict[str, float]) -> float:
@@ -233,6 +258,7 @@ def checked_options(config: DrawConfig):
     from robocodraw.robot import load_board
 
     board = load_board(config.board)
+    config.plotter_preset()  # refuses a bad --robot
     solver = Solver(config.solver) if config.solver else DEFAULT_SOLVER
     PlanConfig(seed=config.seed, time_limit=config.time_limit)
     board_text = json.dumps(board.to_dict(), sort_keys=True)
@@ -244,6 +270,7 @@ def checked_options(config: DrawConfig):
         "seed": config.seed,
         "time_limit": config.time_limit,
         "board_sha256": hashlib.sha256(board_text.encode()).hexdigest()[:16],
+        "plotter": config.plotter_preset(),
     }
 
 
@@ -330,19 +357,21 @@ def _draw_locked(photo, out: Path, config: DrawConfig, resume: bool, say, execut
     if "program" not in finished:
         start = time.perf_counter()
         program, estimate, greedy_estimate = _estimates(load_plan_strokes(out / "plan.json"),
-                                                        load_plan_strokes(out / "greedy" / "plan.json"), board, summary)
+                                                        load_plan_strokes(out / "greedy" / "plan.json"), board, summary, _plotter(config))
         write_urscript(program, out / "program.urscript", estimate.total_s)
         done("program", time.perf_counter() - start, f"program.urscript; estimated drawing {estimate.total_s:.1f} s (greedy {greedy_estimate.total_s:.1f} s)")
 
     # 7. drawing on the robot (simulated by default)
     if "robot" not in finished:
+        from robocodraw.robot.backends import robot_kind
         from robocodraw.robot.job import load_job, new_job
 
         if execute is None:
             from robocodraw.robot.job import execute_job as execute
         start = time.perf_counter()
         job_file = out / "job.json"
-        job = load_job(out) if resume and job_file.exists() else new_job(out, load_plan_strokes(out / "plan.json"), board, config.robot)
+        target = _plotter(config) if robot_kind(config.robot)[0].is_plotter else board
+        job = load_job(out) if resume and job_file.exists() else new_job(out, load_plan_strokes(out / "plan.json"), target, config.robot)
         execute(job, config.robot, config.speed, config.yes, True)
         done("robot", time.perf_counter() - start, f"{config.robot}: job.json" + (", drawing.gif, drawing.png" if config.robot == "sim" else ""))
 
@@ -383,7 +412,7 @@ def _draw_in_memory(photo: np.ndarray, config: DrawConfig, say: Callable[[str], 
     done("strokes", f"{len(drawing)} strokes", timings["strokes"])
     plan, greedy = _plans(drawing, config, summary)
     done("plan", f"{plan.solver}: cost {plan.cost:.0f} px, {plan.lifts} lifts (greedy {greedy.cost:.0f})")
-    _, estimate, greedy_estimate = _estimates(PlanStrokes.from_plan(plan), PlanStrokes.from_plan(greedy), board, summary)
+    _, estimate, greedy_estimate = _estimates(PlanStrokes.from_plan(plan), PlanStrokes.from_plan(greedy), board, summary, _plotter(config))
     done("program", f"estimated drawing {estimate.total_s:.1f} s (greedy {greedy_estimate.total_s:.1f} s)")
     summary["compute_s"] = _compute_s(seconds)
     return DrawResult(None, summary, face, avatar, drawing, plan)

@@ -317,8 +317,27 @@ class URBackend:
         self.ctrl = self.recv = None
 
 
-def parse_robot(spec: str, motion: MotionModel, speed: float = 1.0, lift_m: float = 0.015):
-    """The backend named by ``--robot``: ``sim``, ``urscript:FILE`` or ``ur:IP``.
+class RobotKind(str, Enum):
+    """The ``--robot`` backends: ``sim``, ``urscript:FILE``, ``ur:IP``, ``grbl:PORT``."""
+
+    SIM = "sim"
+    URSCRIPT = "urscript"
+    UR = "ur"
+    GRBL = "grbl"
+
+    @property
+    def is_plotter(self) -> bool:
+        """Whether the backend draws a plotter job (page, G-code) rather than a UR board job."""
+        return self is RobotKind.GRBL
+
+    @property
+    def moves(self) -> bool:
+        """Whether a real machine moves (the operator confirms first)."""
+        return self in (RobotKind.UR, RobotKind.GRBL)
+
+
+def robot_kind(spec: str) -> tuple[RobotKind, str]:
+    """``--robot`` as ``(kind, argument)``: ``sim``, ``urscript:FILE``, ``ur:IP`` or ``grbl:PORT``.
 
     Raises
     ------
@@ -326,10 +345,27 @@ def parse_robot(spec: str, motion: MotionModel, speed: float = 1.0, lift_m: floa
         For any other spelling.
     """
     kind, _, arg = spec.partition(":")
-    if kind == "sim" and not arg:
+    if kind in RobotKind._value2member_map_ and (bool(arg) != (kind == RobotKind.SIM.value)):
+        return RobotKind(kind), arg
+    raise RobocodrawError(f"unknown robot '{spec}': use sim, urscript:FILE, ur:IP or grbl:PORT (e.g. grbl:/dev/ttyUSB0)")
+
+
+def parse_robot(spec: str, motion: MotionModel, speed: float = 1.0, lift_m: float = 0.015, baud: int = 115200,
+                home: bool = False, unlock: bool = False):
+    """The backend named by ``--robot`` (see :func:`robot_kind`); ``baud``, ``home`` and ``unlock`` are GRBL's.
+
+    Raises
+    ------
+    RobocodrawError
+        For an unknown spelling.
+    """
+    kind, arg = robot_kind(spec)
+    if kind is RobotKind.SIM:
         return SimBackend(motion, speed, lift_m=lift_m)
-    if kind == "urscript" and arg:
+    if kind is RobotKind.URSCRIPT:
         return URScriptBackend(arg)
-    if kind == "ur" and arg:
+    if kind is RobotKind.UR:
         return URBackend(arg, lift_m)
-    raise RobocodrawError(f"unknown robot '{spec}': use sim, urscript:FILE or ur:IP")
+    from robocodraw.robot.grbl import GrblBackend
+
+    return GrblBackend(arg, baud, home, unlock)

@@ -80,6 +80,35 @@ class PageLayout:
             h = finite_float(h, f"page '{self.page}' height (mm)", 0.0, MAX_PAGE_MM, low_open=True)
         return (max(w, h), min(w, h)) if self.landscape else (w, h)
 
+    def scale(self, width: float, height: float) -> float:
+        """Millimetres per pixel of a ``width`` × ``height`` px image placed on the page.
+
+        Raises
+        ------
+        RobocodrawError
+            If the drawing does not fit the page inside the margins.
+        """
+        page_w, page_h = self.page_mm()
+        room_w, room_h = page_w - 2 * self.margin_mm, page_h - 2 * self.margin_mm
+        fit = min(room_w / width, room_h / height)
+        scale = fit if self.size_mm is None else self.size_mm / max(width, height)
+        if room_w <= 0 or room_h <= 0 or scale > fit * (1 + 1e-9):
+            raise RobocodrawError(f"the drawing does not fit the {page_w:.0f} × {page_h:.0f} mm page with {self.margin_mm:g} mm margins; lower --size-mm or --margin-mm")
+        return scale
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON form (kept in ``job.json``)."""
+        return {"page": self.page, "landscape": self.landscape, "size_mm": self.size_mm, "margin_mm": self.margin_mm}
+
+    @classmethod
+    def from_dict(cls, data: Any, source: str = "layout") -> "PageLayout":
+        """Inverse of :meth:`to_dict` (checked)."""
+        if not isinstance(data, dict) or not isinstance(data.get("page", "a4"), str) or not isinstance(data.get("landscape", False), bool):
+            raise RobocodrawError(f"{source}: expected page (text), landscape (true/false), size_mm and margin_mm")
+        layout = cls(data.get("page", "a4"), data.get("landscape", False), data.get("size_mm"), data.get("margin_mm", 15.0))
+        layout.page_mm()
+        return layout
+
 
 #: Comments that the G-code profile writes before each stroke, each layer and the end; they split
 #: the file into the blocks that ``robocodraw run --robot grbl:PORT`` streams and resumes.
@@ -197,11 +226,7 @@ def page_transform(plan: PlanStrokes, layout: PageLayout) -> tuple[float, np.nda
         If the drawing does not fit the page inside the margins, or a stroke leaves the page.
     """
     page_w, page_h = layout.page_mm()
-    room_w, room_h = page_w - 2 * layout.margin_mm, page_h - 2 * layout.margin_mm
-    fit = min(room_w / plan.width, room_h / plan.height)
-    scale = fit if layout.size_mm is None else layout.size_mm / max(plan.width, plan.height)
-    if room_w <= 0 or room_h <= 0 or scale > fit * (1 + 1e-9):
-        raise RobocodrawError(f"the drawing does not fit the {page_w:.0f} × {page_h:.0f} mm page with {layout.margin_mm:g} mm margins; lower --size-mm or --margin-mm")
+    scale = layout.scale(plan.width, plan.height)
     offset = np.array([page_w - scale * plan.width, page_h - scale * plan.height]) / 2
     points = np.vstack(plan.strokes) * scale + offset
     if not np.isfinite(points).all() or points.min(initial=0) < 0 or (points.max(axis=0, initial=0) > (page_w, page_h)).any():

@@ -1,4 +1,4 @@
-"""A drawing job: the plan, the board and the progress, kept in ``DIR/job.json`` so a run can resume."""
+"""A drawing job: the plan, the board (a UR) or the plotter, and the progress, kept in ``DIR/job.json`` so a run can resume."""
 
 from __future__ import annotations
 
@@ -12,14 +12,24 @@ from typing import Any
 
 from robocodraw.errors import RobocodrawError
 from robocodraw.files import folder_lock, read_json, write_json
-from robocodraw.robot.backends import RobotFault, SimBackend, URScriptBackend
+from robocodraw.robot.backends import RobotFault, RobotKind, SimBackend, URScriptBackend, robot_kind
 from robocodraw.robot.board import BoardConfig
 from robocodraw.robot.plan import PlanStrokes
-from robocodraw.robot.program import Program, build_program, check_program, estimate_time
+from robocodraw.robot.plotter import PlotterConfig, PlotterProgram, build_plotter_program, estimate_plotter
+from robocodraw.robot.program import Program, TimeEstimate, build_program, check_program, estimate_time
 from robocodraw.validation import whole_number
 
 JOB_FILE = "job.json"
 JOB_VERSION = 1
+
+
+@dataclass(frozen=True)
+class GrblOptions:
+    """How to talk to a GRBL plotter: baud rate, and whether to home (``$H``) or unlock (``$X``) on connect."""
+
+    baud: int = 115200
+    home: bool = False
+    unlock: bool = False
 
 
 @dataclass
@@ -32,8 +42,9 @@ class Job:
         The job folder (``job.json`` and previews live there).
     plan : PlanStrokes
         The strokes in drawing order.
-    config : BoardConfig
-        Board, layout, pen and motion used for every run of the job.
+    config : BoardConfig or PlotterConfig
+        Board, layout, pen and motion (a UR job), or machine, page and pen commands (a plotter
+        job), used for every run of the job.
     robot : str
         The ``--robot`` backend of the last run.
     strokes_done : int
@@ -48,7 +59,7 @@ class Job:
 
     dir: Path
     plan: PlanStrokes
-    config: BoardConfig
+    config: BoardConfig | PlotterConfig
     robot: str
     strokes_done: int = 0
     status: str = "new"
@@ -73,13 +84,13 @@ class Job:
                 "strokes_total": len(self.plan.strokes),
                 "updated": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
                 "runs": self.runs,
-                "board": self.config.to_dict(),
+                ("plotter" if isinstance(self.config, PlotterConfig) else "board"): self.config.to_dict(),
                 "plan": self.plan.to_dict(),
             },
         )
 
 
-def new_job(job_dir: str | os.PathLike, plan: PlanStrokes, config: BoardConfig, robot: str) -> Job:
+def new_job(job_dir: str | os.PathLike, plan: PlanStrokes, config: BoardConfig | PlotterConfig, robot: str) -> Job:
     """Create a job folder for a plan (an existing unfinished job there is refused)."""
     job_dir = Path(job_dir)
     if job_dir.exists() and not job_dir.is_dir():
@@ -107,11 +118,14 @@ def load_job(job_dir: str | os.PathLike) -> Job:
     source = str(job_dir / JOB_FILE)
     if not isinstance(data, dict) or data.get("version") != JOB_VERSION:
         raise RobocodrawError(f"{source} is not a robocodraw job file (version {JOB_VERSION})")
-    for key in ("plan", "board", "robot", "strokes_done"):
+    for key in ("plan", "plotter" if "plotter" in data else "board", "robot", "strokes_done"):
         if key not in data:
             raise RobocodrawError(f"{source}: missing field '{key}'")
     plan = PlanStrokes.from_dict(data["plan"], source=f"{source} plan")
-    config = BoardConfig.from_dict(data["board"], source=f"{source} board")
+    if "plotter" in data:
+        config: BoardConfig | PlotterConfig = PlotterConfig.from_dict(data["plotter"], source=f"{source} plotter")
+    else:
+        config = BoardConfig.from_dict(data["board"], source=f"{source} board")
     done = whole_number(data["strokes_done"], f"{source}: strokes_done", 0, len(plan.strokes))
     if not isinstance(data["robot"], str):
         raise RobocodrawError(f"{source}: robot must be a text like sim, urscript:FILE or ur:IP")
@@ -134,7 +148,7 @@ def resume_spec(job: Job, spec: str | None) -> str:
     """
     if spec is not None:
         return spec
-    if job.robot.startswith("urscript:"):
+    if robot_kind(job.robot)[0] is RobotKind.URSCRIPT:
         raise RobocodrawError(
             f"{job.path} was written as URScript ({job.robot}); a job file does not choose where files are written: "
             "give --robot urscript:FILE (or sim, ur:IP)"
@@ -142,11 +156,45 @@ def resume_spec(job: Job, spec: str | None) -> str:
     return job.robot
 
 
-def job_program(job: Job) -> Program:
-    """The checked program for the job's unfinished strokes (raises on a refused plan)."""
-    program = build_program(job.plan, job.config, first_stroke=job.strokes_done)
+def checked_program(plan: PlanStrokes, config: BoardConfig | PlotterConfig, first_stroke: int = 0) -> Program | PlotterProgram:
+    """The program that draws ``plan.strokes[first_stroke:]``, checked before anything moves.
+
+    A UR program has every pose checked against the board and the absolute limits
+    (:func:`~robocodraw.robot.program.check_program`); a plotter program every point against the
+    page and the machine's travel (:func:`~robocodraw.robot.plotter.build_plotter_program`).
+
+    Raises
+    ------
+    RobocodrawError
+        A refused plan.
+    """
+    if isinstance(config, PlotterConfig):
+        return build_plotter_program(plan, config, first_stroke)
+    program = build_program(plan, config, first_stroke=first_stroke)
     check_program(program)
     return program
+
+
+def program_estimate(program: Program | PlotterProgram, config: BoardConfig | PlotterConfig) -> TimeEstimate:
+    """The time estimate of a program: the UR motion model, or the plotter's."""
+    if isinstance(program, PlotterProgram):
+        return estimate_plotter(program.strokes_mm, config.machine, program.first_stroke)
+    return estimate_time(program, config.motion)
+
+
+def check_target(config: BoardConfig | PlotterConfig, spec: str) -> RobotKind:
+    """The kind of ``spec``, refused when it does not draw this kind of job (a plotter job on a UR, ...)."""
+    kind, _ = robot_kind(spec)
+    if kind.is_plotter != isinstance(config, PlotterConfig):
+        have = "a plotter (page, G-code)" if isinstance(config, PlotterConfig) else "a UR board"
+        raise RobocodrawError(f"--robot {spec} cannot draw a job made for {have}; use "
+                              f"{'grbl:PORT' if isinstance(config, PlotterConfig) else 'sim, urscript:FILE or ur:IP'}, or start a new job with robocodraw run")
+    return kind
+
+
+def job_program(job: Job) -> Program | PlotterProgram:
+    """The checked program for the job's unfinished strokes (raises on a refused plan)."""
+    return checked_program(job.plan, job.config, job.strokes_done)
 
 
 def run_job(job: Job, backend, robot: str | None = None, on_progress: Callable[[int, int], None] | None = None) -> Job:
@@ -181,7 +229,7 @@ def run_job(job: Job, backend, robot: str | None = None, on_progress: Callable[[
 
 def _run_locked(job: Job, backend, robot: str | None, on_progress: Callable[[int, int], None] | None) -> Job:
     program = job_program(job)
-    estimate = estimate_time(program, job.config.motion)
+    estimate = program_estimate(program, job.config)
     if robot is not None:
         job.robot = robot
     total = len(job.plan.strokes)
@@ -251,7 +299,7 @@ def confirm_motion(spec: str, yes: bool, estimate_s: float, confirm: Callable[[s
     Parameters
     ----------
     spec : str
-        The backend; only ``ur:IP`` asks.
+        The backend; ``ur:IP`` and ``grbl:PORT`` ask.
     yes : bool
         Move without asking.
     estimate_s : float
@@ -265,18 +313,23 @@ def confirm_motion(spec: str, yes: bool, estimate_s: float, confirm: Callable[[s
     RobocodrawError
         Nobody to ask, or the operator said no.
     """
-    if not spec.startswith("ur:") or yes:
+    kind, where = robot_kind(spec)
+    if not kind.moves or yes:
         return
     if confirm is None:
-        raise RobocodrawError(f"the robot at {spec[3:]} would move: run interactively to confirm, or pass --yes")
-    message = f"The UR robot at {spec[3:]} will move now (about {estimate_s:.0f} s). Is the workspace clear and the e-stop at hand?"
+        raise RobocodrawError(f"the {'plotter on' if kind.is_plotter else 'robot at'} {where} would move: run interactively to confirm, or pass --yes")
+    if kind.is_plotter:
+        message = f"The plotter on {where} will move now (about {estimate_s:.0f} s). Is the page in place and the pen in its holder?"
+    else:
+        message = f"The UR robot at {where} will move now (about {estimate_s:.0f} s). Is the workspace clear and the e-stop at hand?"
     if not confirm(message):
         raise RobocodrawError("cancelled by the operator; nothing moved")
 
 
 def execute_job(job: Job, spec: str, speed: float = 1.0, yes: bool = False, preview: bool = True, *,
                 say: Callable[[str], None] = _quiet, detail: Callable[[str], None] = _quiet,
-                confirm: Callable[[str], bool] | None = None, progress: Progress = no_progress) -> None:
+                confirm: Callable[[str], bool] | None = None, progress: Progress = no_progress,
+                grbl: GrblOptions | None = None) -> None:
     """Run a job's unfinished strokes on the backend ``spec``: estimate, confirm, draw, preview.
 
     ``robocodraw run``, ``robocodraw resume`` and ``robocodraw draw`` call this with their
@@ -288,7 +341,7 @@ def execute_job(job: Job, spec: str, speed: float = 1.0, yes: bool = False, prev
     job : Job
         From :func:`new_job` or :func:`load_job`.
     spec : str
-        Backend: ``sim``, ``urscript:FILE`` or ``ur:IP``.
+        Backend: ``sim``, ``urscript:FILE`` or ``ur:IP`` for a board job, ``grbl:PORT`` for a plotter job.
     speed : float
         Simulator speed (1 real time, 0 as fast as possible).
     yes : bool
@@ -301,6 +354,10 @@ def execute_job(job: Job, spec: str, speed: float = 1.0, yes: bool = False, prev
         ``confirm(question) -> bool`` asks the operator before a real robot moves.
     progress : callable, optional
         ``progress(description, total)``, a context manager yielding ``update(done, total)``.
+    grbl : GrblOptions, optional
+        Baud rate, homing and unlock of a GRBL plotter. Before each new layer the operator is
+        asked to change the pen (not with ``yes``: every layer is drawn with the pen in place);
+        Ctrl-C holds the feed and asks whether to continue.
 
     Raises
     ------
@@ -309,13 +366,22 @@ def execute_job(job: Job, spec: str, speed: float = 1.0, yes: bool = False, prev
     """
     from robocodraw.drawing import layer_colour
     from robocodraw.robot.backends import parse_robot
+    from robocodraw.robot.motion import MotionModel
     from robocodraw.robot.board import image_to_board
     from robocodraw.robot.preview import write_drawing_preview
 
     first = job.strokes_done
-    estimate = estimate_time(job_program(job), job.config.motion)
+    kind = check_target(job.config, spec)
+    estimate = program_estimate(job_program(job), job.config)
     say(f"{len(job.plan.strokes) - first} strokes to draw on {spec}: estimated {estimate.summary()}")
-    backend = parse_robot(spec, job.config.motion, speed, job.config.pen.lift_m)
+    if kind.is_plotter:
+        options = grbl or GrblOptions()
+        backend = parse_robot(spec, MotionModel(), baud=options.baud, home=options.home, unlock=options.unlock)
+        if not yes and confirm is not None:
+            backend.pen_change = lambda layer: confirm(f"Next layer: {layer}. Put its pen in the holder; continue?")
+        backend.ask = confirm
+    else:
+        backend = parse_robot(spec, job.config.motion, speed, job.config.pen.lift_m)
     if isinstance(backend, URScriptBackend):
         backend.estimate_s = estimate.total_s
     confirm_motion(spec, yes, estimate.total_s, confirm)

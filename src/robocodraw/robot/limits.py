@@ -1,4 +1,4 @@
-"""Absolute safety limits of the UR5 drawing setup: no board, job or plan file can raise them.
+"""Absolute safety limits of the UR5 drawing setup and of pen plotters: no board, job or plan file can raise them.
 
 They come from the UR5 data sheet (850 mm reach, about 1 m/s tool speed) and from drawing with a
 spring-loaded pen on a table-mounted arm. Board files set their own, lower caps; these bound
@@ -55,3 +55,15 @@ def check_reach(xyz: np.ndarray, what: str = "a pose") -> None:
             f"refused: {what} at {np.round(xyz[i], 4).tolist()} m in the base frame is outside the UR5 workspace "
             f"(at most {MAX_REACH_M:g} m from the shoulder, at least {MIN_RADIUS_M:g} m from the base axis); move the board"
         )
+
+
+# Pen plotters (``robocodraw run --robot grbl:PORT``, ``estimate --plotter``): no plotter setting can exceed these.
+
+#: Largest plotter speed, mm/s (an AxiDraw tops out near 380 mm/s; fast GRBL machines at a few hundred).
+MAX_PLOTTER_SPEED_MM_S = 1000.0
+#: Largest plotter acceleration, mm/s².
+MAX_PLOTTER_ACCEL_MM_S2 = 50000.0
+#: Longest pen lift or drop, s.
+MAX_PEN_DELAY_S = 10.0
+#: Largest plotter bed side, mm (A0 is 1189 mm).
+MAX_BED_MM = 5000.0

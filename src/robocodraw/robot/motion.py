@@ -175,11 +175,34 @@ def run_segment_seconds(points: np.ndarray, blend: np.ndarray, speed: np.ndarray
     """
     points = np.asarray(points, dtype=float)
     blend, speed, accel = (np.asarray(x, dtype=float).reshape(-1) for x in (blend, speed, accel))
-    n = len(blend)
-    if n == 0:
+    if len(blend) == 0:
         return np.zeros(0)
     length = np.linalg.norm(np.diff(points, axis=0), axis=1)
-    caps = corner_speed_caps(points, blend, accel, speed)
+    return profile_seconds(length, corner_speed_caps(points, blend, accel, speed), speed, accel)
+
+
+def profile_seconds(length: np.ndarray, caps: np.ndarray, speed: np.ndarray, accel: np.ndarray) -> np.ndarray:
+    """Seconds of each segment of a run whose speed at each waypoint is at most ``caps``.
+
+    The speed profile is computed forwards (what accelerating allows) and backwards (what braking
+    to the next waypoint allows); each segment is then a trapezoid (or triangle) between its end speeds.
+
+    Parameters
+    ----------
+    length : ndarray (n,)
+        Segment lengths.
+    caps : ndarray (n + 1,)
+        Speed cap at the start, at each waypoint and at the end (0: stop there).
+    speed, accel : ndarray (n,)
+        Speed cap and acceleration of each segment.
+
+    Returns
+    -------
+    ndarray (n,)
+        Seconds per segment.
+    """
+    length, caps, speed, accel = (np.asarray(x, dtype=float).reshape(-1) for x in (length, caps, speed, accel))
+    n = len(length)
     vel = caps.copy()
     for i in range(n):  # forward: what accelerating from the previous waypoint allows
         vel[i + 1] = min(vel[i + 1], np.sqrt(vel[i] ** 2 + 2 * accel[i] * length[i]))
