@@ -360,3 +360,73 @@ def test_draw_on_a_grbl_plotter_with_the_estimate_in_the_summary(tmp_path, sims)
     job = load_job(tmp_path / "run")
     assert job.status == "done" and len(sim.polylines) == len(job.plan.strokes) and not sim.overflowed
     assert set(job.plan.layers) <= {1, 2} and job.plan.layers == sorted(job.plan.layers)  # contours, then shading
+
+
+def test_time_objective_on_a_plotter(tmp_path) -> None:
+    from robocodraw.planning import PlanConfig
+    from robocodraw.robot.plotter import PlotterModel, plotter_transition_cost
+
+    model = PlotterModel.preset("axidraw")
+    cost = plotter_transition_cost(model, 0.5)
+    assert cost(np.array([[0.0, 0.0]]), np.array([[0.0, 0.0]]))[0] == pytest.approx(model.pen_lift_s + model.pen_drop_s)
+    drawing = layered_drawing()
+    plan = plan_layers(drawing, Solver.GREEDY_2OPT, PlanConfig(objective="time"), cost)
+    assert plan.objective == "time" and plan.ordered_layers() == sorted(plan.ordered_layers())
+    drawing.save(tmp_path / "strokes.json")
+    code, out, err = invoke("plan", tmp_path / "strokes.json", "--solver", "greedy", "--objective", "time", "--plotter", "axidraw",
+                            "--out", tmp_path / "p")
+    assert code == 0 and " s, " in out, err
+
+
+# --- the vpype plug-in ----------------------------------------------------------------------------
+
+
+def test_vpype_entry_points_name_importable_commands() -> None:
+    import importlib
+    import tomllib
+
+    import click as click_
+
+    entry = tomllib.loads((REPO / "pyproject.toml").read_text())["project"]["entry-points"]["vpype.plugins"]
+    assert set(entry) == {"robocodraw", "robocodraw-sketch"}
+    for name, target in entry.items():
+        module, attr = target.split(":")
+        command = getattr(importlib.import_module(module), attr)
+        assert isinstance(command, click_.Command) and command.name == name
+
+
+@pytest.fixture(scope="module")
+def vpype_with_plugin():
+    import vpype_cli
+
+    from robocodraw.vpype_plugin import robocodraw_command, sketch_command
+
+    for command in (robocodraw_command, sketch_command):
+        vpype_cli.cli.add_command(command)
+    return vpype_cli
+
+
+def test_vpype_sketch_command_gives_layers_for_any_vpype_pipeline(tmp_path, vpype_with_plugin) -> None:
+    from PIL import Image
+
+    gray = np.full((120, 160), 230, np.uint8)
+    gray[20:100, 20:60] = 10
+    gray[30:90, 100:102] = 0
+    Image.fromarray(gray).save(tmp_path / "image.png")
+    out = tmp_path / "out.gcode"
+    document = vpype_with_plugin.execute(
+        f"robocodraw-sketch --shading --size 10cm --solver greedy {tmp_path / 'image.png'} linemerge layout a4 gwrite --profile gcode {out}")
+    assert sorted(document.layers) == [1, 2]
+    assert [document.layers[i].property("vp_name") for i in (1, 2)] == ["contours", "shading"]
+    width, height = document.bounds()[2] - document.bounds()[0], document.bounds()[3] - document.bounds()[1]
+    assert max(width, height) <= 10 * 96 / 2.54 + 1e-6 and document.page_size == pytest.approx((793.7, 1122.5), abs=0.1)
+    assert out.exists() and out.read_text().count("G") > 20
+    with pytest.raises(Exception, match="unknown solver"):
+        vpype_with_plugin.execute(f"robocodraw-sketch --solver best {tmp_path / 'image.png'}")
+
+
+def test_vpype_robocodraw_command_from_a_photo(tmp_path, vpype_with_plugin) -> None:
+    photo = REPO / "src" / "robocodraw" / "data" / "examples" / "photo.jpg"
+    document = vpype_with_plugin.execute(f"robocodraw --solver greedy {photo} linemerge layout a4 write {tmp_path / 'out.svg'}")
+    assert document.layers[1].property("vp_name") == "contours" and len(document.layers[1]) > 10
+    assert 'inkscape:label="contours"' in (tmp_path / "out.svg").read_text()

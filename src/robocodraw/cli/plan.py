@@ -44,10 +44,12 @@ def parse_home(text: str | None) -> tuple[float, float] | None:
 @click.option("--home", type=str, default=None, help="Pen start/end point X,Y in pixels [default: bottom-left 0,H].")
 @click.option("--objective", type=click.Choice(("pixels", "time")), default="pixels", show_default=True,
               help="pixels: travel + lift cost (the paper); time: robot seconds from the motion model.")
+@click.option("--plotter", type=click.Choice(("grbl", "axidraw")), default=None,
+              help="With --objective time: seconds on this pen plotter (drawing fitted to an A4 page) instead of the UR arm.")
 @click.option("--layer-order", default=None, help="Layers in drawing order, e.g. 2,1 (default ascending: contours, then shading).")
 @click.option("--out", "out_dir", required=True, type=click.Path(path_type=Path), help="Folder for plan.json and plan.svg.")
 def plan(strokes_file: Path, solver: str, seed: int, time_limit: float | None, lift_cost: float,
-         lift_threshold: float, home: str | None, objective: str, layer_order: str | None, out_dir: Path) -> None:
+         lift_threshold: float, home: str | None, objective: str, plotter: str | None, layer_order: str | None, out_dir: Path) -> None:
     """Plan the drawing order and direction of every stroke of STROKES_FILE (strokes.json).
 
     Each layer (contours, shading) is planned on its own and the layers are drawn one after
@@ -61,7 +63,14 @@ def plan(strokes_file: Path, solver: str, seed: int, time_limit: float | None, l
     drawing = Drawing.load(strokes_file)
     config = PlanConfig(lift_cost=lift_cost, lift_threshold=lift_threshold, home=parse_home(home), seed=seed,
                         time_limit=time_limit, objective=objective)
-    cost_fn = time_transition_cost(drawing.width, drawing.height) if objective == "time" else None
+    cost_fn = None
+    if objective == "time" and plotter is not None:
+        from robocodraw.robot.export import PageLayout
+        from robocodraw.robot.plotter import PlotterModel, plotter_transition_cost
+
+        cost_fn = plotter_transition_cost(PlotterModel.preset(plotter), PageLayout().scale(drawing.width, drawing.height))
+    elif objective == "time":
+        cost_fn = time_transition_cost(drawing.width, drawing.height)
     debug(f"planning {len(drawing)} strokes with {solver}")
     result = plan_layers(drawing, Solver(solver), config, cost_fn, parse_layer_order(layer_order))
     path = save_plan(result, out_dir)

@@ -219,7 +219,8 @@ def estimate_plotter(strokes_mm: list[np.ndarray], model: PlotterModel, first_st
 def plotter_transition_cost(model: PlotterModel, mm_per_px: float):
     """The ``time`` planning objective on a plotter: seconds of a pen lift, the travel and a pen drop.
 
-    Returns ``cost(from_xy_px (M, 2), to_xy_px (M, 2)) -> (M,)`` for :func:`robocodraw.planning.plan_drawing`.
+    Returns ``cost(from_xy_px (M, 2), to_xy_px (M, 2)) -> (M,)`` for :func:`robocodraw.planning.plan_drawing`
+    (e.g. ``plotter_transition_cost(PlotterModel.preset("axidraw"), PageLayout().scale(width, height))``).
     """
 
     def cost(a: np.ndarray, b: np.ndarray) -> np.ndarray:
