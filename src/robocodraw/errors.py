@@ -7,3 +7,7 @@ class RobocodrawError(Exception):
     The message must be one actionable line; the command line prints it as
     ``error: <message>`` and exits with status 2, without a traceback.
     """
+
+
+class NoFaceError(RobocodrawError):
+    """The photo holds no face that can be used (none found, or too small)."""

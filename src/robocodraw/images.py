@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import io
 import os
 import warnings
 from pathlib import Path
@@ -47,35 +48,75 @@ def load_rgb(path: str | os.PathLike, max_side: int = MAX_SIDE) -> np.ndarray:
     return np.asarray(_open(path, max_side).convert("RGB"))
 
 
+def decode_rgb(data: bytes, name: str = "the upload", *, formats: tuple[str, ...] = ("JPEG", "PNG", "WEBP"),
+               max_side: int = MAX_SIDE, max_pixels: int = MAX_PIXELS, fit: int | None = None) -> np.ndarray:
+    """Decode an image held in memory (an upload) as 8-bit RGB, ``(H, W, 3)``.
+
+    The format and the header's size are checked before any pixel is decoded.
+
+    Parameters
+    ----------
+    data : bytes
+        The encoded image.
+    name : str
+        How messages name it.
+    formats : tuple of str
+        PIL format names accepted.
+    max_side, max_pixels : int
+        Refuse images this large (a side of ``max_side`` or more, over ``max_pixels`` pixels).
+    fit : int, optional
+        Shrink the image to at most ``fit`` pixels on its longer side (JPEGs are decoded at a
+        reduced scale, which is faster).
+
+    Raises
+    ------
+    RobocodrawError
+        Not an image, another format, too large, corrupt or truncated.
+    """
+    image = _checked_open(io.BytesIO(data), name, max_side, max_pixels, formats, fit)
+    if fit is not None and max(image.size) > fit:
+        image.thumbnail((fit, fit), Image.Resampling.LANCZOS)
+    return np.asarray(image.convert("RGB"))
+
+
 def _open(path: str | os.PathLike, max_side: int) -> Image.Image:
     path = Path(path)
     if not path.exists():
         raise RobocodrawError(f"image not found: {path}")
     if path.is_dir():
         raise RobocodrawError(f"{path} is a directory, expected an image file")
+    return _checked_open(path, str(path), max_side, MAX_PIXELS)
+
+
+def _checked_open(source: Path | io.BytesIO, name: str, max_side: int, max_pixels: int,
+                  formats: tuple[str, ...] | None = None, fit: int | None = None) -> Image.Image:
+    """Open, check format and header size, then decode (EXIF orientation applied, flattened to RGB or gray)."""
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", Image.DecompressionBombWarning)
             limit, Image.MAX_IMAGE_PIXELS = Image.MAX_IMAGE_PIXELS, None  # our own size checks below
             try:
-                image = Image.open(path)
+                image = Image.open(source, formats=formats)
             finally:
                 Image.MAX_IMAGE_PIXELS = limit
             width, height = image.size
-            if width >= max_side or height >= max_side or width * height > MAX_PIXELS:
+            if width >= max_side or height >= max_side or width * height > max_pixels:
                 raise RobocodrawError(
-                    f"{path}: image is {width}x{height}, refusing images of {max_side} px or more on a side "
-                    f"or over {MAX_PIXELS // 1_000_000} megapixels"
+                    f"{name}: image is {width}x{height}, refusing images of {max_side} px or more on a side "
+                    f"or over {max_pixels / 1_000_000:g} megapixels"
                 )
+            if fit is not None and image.format == "JPEG":
+                image.draft("RGB", (fit, fit))
             image.load()
     except RobocodrawError:
         raise
     except UnidentifiedImageError:
-        raise RobocodrawError(f"{path} is not an image file PIL can read") from None
+        accepted = "" if formats is None else f" ({', '.join(formats)} accepted)"
+        raise RobocodrawError(f"{name} is not an image file PIL can read{accepted}") from None
     except (Image.DecompressionBombError, Image.DecompressionBombWarning):
-        raise RobocodrawError(f"{path}: image is too large to decode safely") from None
+        raise RobocodrawError(f"{name}: image is too large to decode safely") from None
     except (OSError, SyntaxError, ValueError) as exc:
-        raise RobocodrawError(f"{path}: corrupt or truncated image ({exc})") from None
+        raise RobocodrawError(f"{name}: corrupt or truncated image ({exc})") from None
     image = ImageOps.exif_transpose(image)
     return _flatten(image)
 

@@ -60,6 +60,9 @@ def _register() -> None:
     from robocodraw.cli.bench import bench
 
     cli.add_command(bench)
+    from robocodraw.cli.serve import serve
+
+    cli.add_command(serve)
 
 
 _register()

@@ -168,6 +168,8 @@ def draw_photo(
     resume: bool = False,
     say: Callable[[str], None] = _quiet,
     execute: Callable[..., None] | None = None,
+    on_stage: Callable[[str], None] | None = None,
+    stop_before_robot: bool = False,
 ) -> DrawResult:
     """Photo to drawing: align, avatar, contours, strokes, plan, robot program, drawing, report.
 
@@ -190,6 +192,12 @@ def draw_photo(
         :func:`robocodraw.robot.job.execute_job`, which prints nothing and asks nobody, so a
         real robot moves only with ``config.yes``; the command passes its progress bar and
         confirmation).
+    on_stage : callable, optional
+        ``on_stage(stage)`` after each stage (a name in :data:`STAGES`) is finished and its
+        files are written (the booth shows them).
+    stop_before_robot : bool
+        Return after the robot program: nothing is drawn and no report is made (a later call
+        with ``resume=True`` draws; the booth computes while the robot draws someone else).
 
     Returns
     -------
@@ -219,6 +227,8 @@ def draw_photo(
             finished.append(stage)
         write_json(out / SUMMARY, summary)
         say(f"{stage:9s} {seconds[stage]:6.2f} s  {line}")
+        if on_stage is not None:
+            on_stage(stage)
 
     from robocodraw.images import load_gray, save_gray
 
@@ -282,6 +292,8 @@ def draw_photo(
                                                         load_plan_strokes(out / "greedy" / "plan.json"), board, summary)
         write_urscript(program, out / "program.urscript", estimate.total_s)
         done("program", time.perf_counter() - start, f"program.urscript; estimated drawing {estimate.total_s:.1f} s (greedy {greedy_estimate.total_s:.1f} s)")
+    if stop_before_robot:
+        return DrawResult(out, summary, face, avatar, drawing, plan)
 
     # 7. drawing on the robot (simulated by default)
     if "robot" not in finished:

@@ -3,13 +3,16 @@
 Every backend has ``connect()``, ``execute(program, stroke_done)`` (blocks; calls
 ``stroke_done(k)`` as stroke ``k`` is finished; raises :class:`RobotFault` or
 ``KeyboardInterrupt``), ``stop()`` (stop the arm and lift the pen where possible; never
-raises) and ``close()``.
+raises) and ``close()``. The simulator and the UR backend also take a ``halt`` event: setting it
+from another thread makes ``execute`` raise :class:`RobotFault` within one waypoint (simulator)
+or one polling period (UR), as a stop button does.
 """
 
 from __future__ import annotations
 
 import contextlib
 import os
+import threading
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
@@ -25,6 +28,7 @@ from robocodraw.robot.urscript import rtde_path, write_urscript
 
 StrokeDone = Callable[[int], None]
 START_TIMEOUT_S = 5.0  # how long a sent path may take to start on the controller
+HALTED = "stopped by the operator"
 
 
 class RobotFault(Exception):
@@ -69,14 +73,18 @@ class SimBackend:
         A fault to inject (tests and demonstrations).
     lift_m : float
         How far :meth:`stop` lifts the pen.
+    halt : threading.Event, optional
+        Set from another thread to stop the run (:class:`RobotFault`).
     """
 
     name = "sim"
 
-    def __init__(self, motion: MotionModel, speed: float = 1.0, fault: SimFault | None = None, lift_m: float = 0.015) -> None:
+    def __init__(self, motion: MotionModel, speed: float = 1.0, fault: SimFault | None = None, lift_m: float = 0.015,
+                 halt: threading.Event | None = None) -> None:
         if speed < 0:
             raise RobocodrawError("--speed must be 0 (as fast as possible) or positive")
         self.motion, self.speed, self.fault, self.lift_m = motion, speed, fault, lift_m
+        self.halt = halt or threading.Event()
         self.trace = SimTrace()
         self.completed: list[int] = []
         self.pen_down = False
@@ -97,14 +105,16 @@ class SimBackend:
         for j in range(len(index)):
             if j == fault_at:
                 self._raise_fault()
+            if self.halt.is_set():
+                raise RobotFault(HALTED)
             clock += float(seconds[j])
             self.trace.times.append(clock)
             self.trace.points.append(points[j + 1])
             self.pen_down = points[j + 1][2] <= 0
             if self.speed > 0:
                 lag = (clock - sim_start) / self.speed - (time.monotonic() - wall_start)
-                if lag > 0.02:
-                    time.sleep(lag)
+                if lag > 0.02 and self.halt.wait(lag):
+                    raise RobotFault(HALTED)
             if j in done_after:
                 self.completed.append(done_after[j])
                 stroke_done(done_after[j])
@@ -232,12 +242,15 @@ class URBackend:
         How far to lift the pen after a stop.
     poll_s : float
         Progress polling period.
+    halt : threading.Event, optional
+        Set from another thread to stop the run (:class:`RobotFault`; the caller then calls :meth:`stop`).
     """
 
     name = "ur"
 
-    def __init__(self, host: str, lift_m: float = 0.015, poll_s: float = 0.05) -> None:
+    def __init__(self, host: str, lift_m: float = 0.015, poll_s: float = 0.05, halt: threading.Event | None = None) -> None:
         self.host, self.lift_m, self.poll_s = host, lift_m, poll_s
+        self.halt = halt or threading.Event()
         self.ctrl = self.recv = None
         self.board = None
 
@@ -274,6 +287,8 @@ class URBackend:
             raise RobotFault(f"the robot program ended before stroke {pending[0]} was finished (stopped on the pendant?)")
 
     def _check_motion(self) -> None:
+        if self.halt.is_set():
+            raise RobotFault(HALTED)
         if not (self.ctrl.isConnected() and self.recv.isConnected()):
             raise RobotFault("lost connection to the robot")
         if self.recv.isEmergencyStopped():
@@ -304,8 +319,10 @@ class URBackend:
         self.ctrl = self.recv = None
 
 
-def parse_robot(spec: str, motion: MotionModel, speed: float = 1.0, lift_m: float = 0.015):
+def parse_robot(spec: str, motion: MotionModel, speed: float = 1.0, lift_m: float = 0.015, halt: threading.Event | None = None):
     """The backend named by ``--robot``: ``sim``, ``urscript:FILE`` or ``ur:IP``.
+
+    ``halt``, set from another thread, stops a run on the simulator or the UR robot.
 
     Raises
     ------
@@ -314,9 +331,9 @@ def parse_robot(spec: str, motion: MotionModel, speed: float = 1.0, lift_m: floa
     """
     kind, _, arg = spec.partition(":")
     if kind == "sim" and not arg:
-        return SimBackend(motion, speed, lift_m=lift_m)
+        return SimBackend(motion, speed, lift_m=lift_m, halt=halt)
     if kind == "urscript" and arg:
         return URScriptBackend(arg)
     if kind == "ur" and arg:
-        return URBackend(arg, lift_m)
+        return URBackend(arg, lift_m, halt=halt)
     raise RobocodrawError(f"unknown robot '{spec}': use sim, urscript:FILE or ur:IP")

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import threading
 import time
 from collections.abc import Callable, Iterator
 from contextlib import AbstractContextManager, contextmanager
@@ -245,7 +246,8 @@ def confirm_motion(spec: str, yes: bool, estimate_s: float, confirm: Callable[[s
 
 def execute_job(job: Job, spec: str, speed: float = 1.0, yes: bool = False, preview: bool = True, *,
                 say: Callable[[str], None] = _quiet, detail: Callable[[str], None] = _quiet,
-                confirm: Callable[[str], bool] | None = None, progress: Progress = no_progress) -> None:
+                confirm: Callable[[str], bool] | None = None, progress: Progress = no_progress,
+                halt: threading.Event | None = None) -> None:
     """Run a job's unfinished strokes on the backend ``spec``: estimate, confirm, draw, preview.
 
     ``robocodraw run``, ``robocodraw resume`` and ``robocodraw draw`` call this with their
@@ -269,7 +271,11 @@ def execute_job(job: Job, spec: str, speed: float = 1.0, yes: bool = False, prev
     confirm : callable, optional
         ``confirm(question) -> bool`` asks the operator before a real robot moves.
     progress : callable, optional
-        ``progress(description, total)``, a context manager yielding ``update(done, total)``.
+        ``progress(description, total)``, a context manager yielding ``update(done, total)``;
+        an ``update`` that raises :class:`~robocodraw.robot.backends.RobotFault` ends the run
+        after that stroke, as an interruption (the booth's pause).
+    halt : threading.Event, optional
+        Set from another thread to stop the arm now and lift the pen (the booth's stop button).
 
     Raises
     ------
@@ -283,7 +289,7 @@ def execute_job(job: Job, spec: str, speed: float = 1.0, yes: bool = False, prev
     first = job.strokes_done
     estimate = estimate_time(job_program(job), job.config.motion)
     say(f"{len(job.plan.strokes) - first} strokes to draw on {spec}: estimated {estimate.summary()}")
-    backend = parse_robot(spec, job.config.motion, speed, job.config.pen.lift_m)
+    backend = parse_robot(spec, job.config.motion, speed, job.config.pen.lift_m, halt)
     if isinstance(backend, URScriptBackend):
         backend.estimate_s = estimate.total_s
     confirm_motion(spec, yes, estimate.total_s, confirm)

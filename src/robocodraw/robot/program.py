@@ -286,6 +286,12 @@ def segment_seconds(program: Program, motion: MotionModel) -> np.ndarray:
     return motion.calibration * run_segment_seconds(points, blend, speed, accel)
 
 
+def stroke_end_seconds(program: Program, motion: MotionModel) -> dict[int, float]:
+    """Modelled seconds from the program's start to the end of each stroke it draws (drawn-order index -> s)."""
+    elapsed = np.cumsum(segment_seconds(program, motion))
+    return {stroke: float(elapsed[j]) for stroke, j in program.stroke_ends().items()}
+
+
 def estimate_time(program: Program, motion: MotionModel) -> TimeEstimate:
     """Estimate the program's execution time with the motion model.
 

@@ -20,7 +20,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from robocodraw.errors import RobocodrawError
+from robocodraw.errors import NoFaceError, RobocodrawError
 
 #: Facial area as fractions (x0, y0, x1, y1) of the aligned frame: forehead to chin, cheek to
 #: cheek, for photos and for the rendered avatars alike.
@@ -171,7 +171,7 @@ def detect_landmarks(gray: np.ndarray, min_face: int = 48) -> FaceLandmarks:
     if not faces:  # small faces and low-contrast photos: upsample once, equalise
         faces = list(detector(small, 1)) or list(detector(cv2.equalizeHist(small), 1))
     if not faces:
-        raise RobocodrawError("no face found in the photo; use a frontal, well-lit portrait or pass --no-align")
+        raise NoFaceError("no face found in the photo; use a frontal, well-lit portrait or pass --no-align")
     face = max(faces, key=lambda r: r.width() * r.height())
     rect = dlib.rectangle(
         round(face.left() / scale), round(face.top() / scale), round(face.right() / scale), round(face.bottom() / scale)
@@ -183,7 +183,7 @@ def detect_landmarks(gray: np.ndarray, min_face: int = 48) -> FaceLandmarks:
     box = (rect.left(), rect.top(), rect.width(), rect.height())
     size = 2.5 * float(np.linalg.norm(eyes[1] - eyes[0]))
     if size < min_face:
-        raise RobocodrawError(f"the face is too small to use ({size:.0f} px wide, need {min_face}); use a closer or larger photo")
+        raise NoFaceError(f"the face is too small to use ({size:.0f} px wide, need {min_face}); use a closer or larger photo")
     return FaceLandmarks(box=box, eyes=eyes, nose=points[4])
 
 

@@ -1,0 +1,534 @@
+"""The booth's queue: photos are computed one at a time, drawn one at a time, under the operator's control.
+
+Two worker threads do the work. The compute worker runs every stage of
+:func:`robocodraw.pipeline.draw.draw_photo` up to the robot program for each approved photo, in
+arrival order, so the next visitor's avatar is ready while the robot draws. The robot worker
+then draws the visits in the same order, one at a time, by calling ``draw_photo`` again with
+``resume=True`` on the same run folder: every visit is an ordinary run folder, and
+``robocodraw resume RUN`` or ``robocodraw draw --resume`` continue it after an interruption.
+
+Pause ends the drawing after the current stroke, stop ends it at once (the arm stops and the pen
+lifts, as Ctrl-C does in ``robocodraw run``); resume continues either from its first unfinished
+stroke. State changes bump :attr:`Booth.changes`, which the event streams of the web page wait on.
+"""
+
+from __future__ import annotations
+
+import logging
+import re
+import secrets
+import threading
+import time
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from enum import Enum
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from robocodraw.booth.changes import Changes
+from robocodraw.errors import NoFaceError, RobocodrawError
+from robocodraw.files import read_json
+from robocodraw.pipeline.draw import SUMMARY, DrawConfig, draw_photo
+
+log = logging.getLogger("robocodraw.booth")
+
+#: Run folders (and visit ids): made by the server, never taken from a request.
+RUN_ID = re.compile(r"^\d{8}-\d{6}-[0-9a-f]{12}$")
+#: The stages a visitor sees, in order.
+SHOWN_STAGES = ("align", "avatar", "contours", "strokes", "plan")
+NO_FACE = "We could not find a face in this photo. Look straight at the camera, come a little closer, and try again."
+PAUSED = "paused by the operator"
+
+
+class BoothRefusal(RobocodrawError):
+    """A request the booth refuses; ``status`` is the HTTP status the web server answers with."""
+
+    def __init__(self, message: str, status: int = 409) -> None:
+        super().__init__(message)
+        self.status = status
+
+
+class VisitState(str, Enum):
+    """Where a visitor's drawing is."""
+
+    COMPUTING = "computing"  # the stages up to the robot program
+    WAITING = "waiting"  # for the robot
+    DRAWING = "drawing"
+    PAUSED = "paused"
+    STOPPED = "stopped"
+    DONE = "done"
+    FAILED = "failed"
+
+
+class RobotState(str, Enum):
+    """What the robot is doing."""
+
+    IDLE = "idle"  # nobody to draw
+    READY = "ready"  # a drawing waits for the operator's start
+    DRAWING = "drawing"
+    PAUSING = "pausing"  # finishing the current stroke
+    PAUSED = "paused"
+    STOPPED = "stopped"
+
+
+class OperatorAction(str, Enum):
+    """The operator's buttons."""
+
+    START = "start"  # draw the next visitor (abandoning a paused or stopped drawing)
+    PAUSE = "pause"  # after the current stroke
+    RESUME = "resume"  # a paused or stopped drawing, from its first unfinished stroke
+    STOP = "stop"  # now: the arm stops and the pen lifts
+
+
+@dataclass(frozen=True)
+class BoothConfig:
+    """Options of ``robocodraw serve``.
+
+    Attributes
+    ----------
+    runs : Path
+        Folder of the run folders, one per visitor.
+    robot : str
+        Backend: ``sim``, ``urscript:FILE`` or ``ur:IP``.
+    board : Path or None
+        Board TOML file (None: the built-in board).
+    speed : float
+        Simulator speed (1 real time).
+    hold : bool
+        Each drawing waits for the operator's start (to change the paper); always so on a real robot.
+    max_upload_bytes : int
+        Largest photo upload accepted.
+    max_pixels : int
+        Largest photo accepted, in pixels (checked from the header, before decoding).
+    photo_side : int
+        Photos are shrunk to at most this many pixels on their longer side.
+    max_waiting : int
+        Visitors who may wait (computing or waiting for the robot) before uploads are refused.
+    warm_up : bool
+        Load the models and compile the planner at start, so the first visitor does not wait for it.
+    """
+
+    runs: Path = Path("booth-runs")
+    robot: str = "sim"
+    board: Path | None = None
+    speed: float = 1.0
+    hold: bool = False
+    max_upload_bytes: int = 12 * 2**20
+    max_pixels: int = 50_000_000
+    photo_side: int = 1600
+    max_waiting: int = 10
+    warm_up: bool = True
+
+    @property
+    def needs_start(self) -> bool:
+        """Whether the operator starts each drawing (``hold``, or a real robot)."""
+        return self.hold or self.robot.startswith("ur:")
+
+    @property
+    def seconds_per_model_second(self) -> float:
+        """Wall-clock seconds per second of the motion model (0: the simulator runs as fast as it can, or a file is written)."""
+        if self.robot == "sim":
+            return 1.0 / self.speed if self.speed > 0 else 0.0
+        return 1.0 if self.robot.startswith("ur:") else 0.0
+
+    def draw_config(self) -> DrawConfig:
+        """The pipeline options of every visit (the operator's start is the robot's confirmation)."""
+        return DrawConfig(robot=self.robot, board=self.board, speed=self.speed, yes=True)
+
+
+@dataclass
+class Visit:
+    """One visitor's photo and drawing.
+
+    Attributes
+    ----------
+    id : str
+        Server-made id, also the run folder's name.
+    number : int
+        The visitor's number, shown on the page.
+    dir : Path
+        The run folder.
+    state : VisitState
+    message : str
+        Why it failed or stopped.
+    stages : list of str
+        Finished stages among :data:`SHOWN_STAGES`.
+    strokes_done, strokes_total : int
+        Drawing progress.
+    stroke_ends_s : list of float
+        Wall-clock seconds from the drawing's start to the end of each stroke (estimated).
+    updated : float
+        ``time.time()`` of the last progress.
+    """
+
+    id: str
+    number: int
+    dir: Path
+    state: VisitState = VisitState.COMPUTING
+    message: str = ""
+    stages: list[str] = field(default_factory=list)
+    strokes_done: int = 0
+    strokes_total: int = 0
+    stroke_ends_s: list[float] = field(default_factory=list, repr=False)
+    updated: float = field(default_factory=time.time)
+    photo: np.ndarray | None = field(default=None, repr=False)
+
+    def remaining_s(self) -> float:
+        """Estimated seconds of drawing left."""
+        if not self.stroke_ends_s:
+            return 0.0
+        done = self.stroke_ends_s[self.strokes_done - 1] if self.strokes_done else 0.0
+        return max(0.0, self.stroke_ends_s[-1] - done)
+
+    def public(self) -> dict[str, Any]:
+        """What the visitor's page shows."""
+        return {
+            "id": self.id,
+            "number": self.number,
+            "state": self.state.value,
+            "message": self.message,
+            "stages": list(self.stages),
+            "strokes_done": self.strokes_done,
+            "strokes_total": self.strokes_total,
+            "drawing_s": round(self.stroke_ends_s[-1], 2) if self.stroke_ends_s else 0.0,
+            "remaining_s": round(self.remaining_s(), 2),
+            "updated": self.updated,
+        }
+
+
+def _stroke_ends_s(run: Path, config: BoothConfig) -> list[float]:
+    """Estimated wall-clock seconds from the start of the drawing to the end of each stroke of ``run/plan.json``."""
+    from robocodraw.robot import build_program, load_board
+    from robocodraw.robot.plan import load_plan_strokes
+    from robocodraw.robot.program import stroke_end_seconds
+
+    board = load_board(config.board)
+    plan = load_plan_strokes(run / "plan.json")
+    ends = stroke_end_seconds(build_program(plan, board), board.motion)
+    scale, last, out = config.seconds_per_model_second, 0.0, []
+    for k in range(len(plan.strokes)):
+        last = ends.get(k, last)
+        out.append(round(last * scale, 3))
+    return out
+
+
+class Booth:
+    """The visitors, the queue, the two workers and the operator's actions.
+
+    Parameters
+    ----------
+    config : BoothConfig
+
+    Raises
+    ------
+    RobocodrawError
+        A bad robot spec or board file, or a runs folder that cannot be made.
+    """
+
+    def __init__(self, config: BoothConfig) -> None:
+        from robocodraw.robot import MotionModel, load_board
+        from robocodraw.robot.backends import parse_robot
+
+        if config.speed < 0:
+            raise RobocodrawError("--speed must be 0 (as fast as possible) or positive")
+        parse_robot(config.robot, MotionModel())
+        load_board(config.board)
+        if config.runs.exists() and not config.runs.is_dir():
+            raise RobocodrawError(f"--runs {config.runs} is a file, expected a folder")
+        config.runs.mkdir(parents=True, exist_ok=True)
+        self.config = config
+        self.changes = Changes()
+        self._lock = threading.Condition()
+        self._visits: dict[str, Visit] = {}  # arrival order
+        self._to_compute: list[Visit] = []
+        self._current: Visit | None = None  # the visit at the robot
+        self._start = self._resume = self._pause = self._closing = False
+        self._pausing = False  # the pause has been raised in the robot job; the drawing is ending
+        self._halt = threading.Event()
+        self._threads: list[threading.Thread] = []
+        self._load_finished_runs()
+
+    # ------------------------------------------------------------------ lifecycle
+
+    def start(self) -> None:
+        """Start the compute and robot workers."""
+        for target in (self._compute_loop, self._robot_loop):
+            thread = threading.Thread(target=target, name=f"booth-{target.__name__.strip('_')}", daemon=True)
+            thread.start()
+            self._threads.append(thread)
+
+    def close(self, timeout: float = 10.0) -> None:
+        """Stop the workers; a drawing in progress is stopped (arm stopped, pen lifted) and stays resumable."""
+        with self._lock:
+            self._closing = True
+            self._halt.set()
+            self._lock.notify_all()
+        for thread in self._threads:
+            thread.join(timeout)
+        self._threads.clear()
+
+    # ------------------------------------------------------------------ visitors
+
+    def add_photo(self, photo: np.ndarray) -> Visit:
+        """Queue an approved photo; it is computed and drawn in turn.
+
+        Raises
+        ------
+        BoothRefusal
+            The queue is full (status 503).
+        """
+        with self._lock:
+            waiting = sum(v.state in (VisitState.COMPUTING, VisitState.WAITING) for v in self._visits.values())
+            if waiting >= self.config.max_waiting:
+                raise BoothRefusal(f"the queue is full ({waiting} visitors are waiting); please try again in a few minutes", 503)
+            visit_id = f"{time.strftime('%Y%m%d-%H%M%S')}-{secrets.token_hex(6)}"
+            number = max((v.number for v in self._visits.values()), default=0) + 1
+            visit = Visit(visit_id, number, self.config.runs / visit_id, photo=photo)
+            visit.dir.mkdir()
+            self._visits[visit_id] = visit
+            self._to_compute.append(visit)
+            self._lock.notify_all()
+        self.changes.bump()
+        return visit
+
+    def visit(self, visit_id: str) -> Visit | None:
+        """The visit with this id, or None (ids are only ever looked up, never turned into paths)."""
+        with self._lock:
+            return self._visits.get(visit_id)
+
+    # ------------------------------------------------------------------ operator
+
+    def act(self, action: OperatorAction) -> None:
+        """Carry out an operator's action.
+
+        Raises
+        ------
+        BoothRefusal
+            The action does not apply now (status 409), e.g. pause while nothing is drawn.
+        """
+        with self._lock:
+            current = self._current
+            drawing = current is not None and current.state is VisitState.DRAWING
+            if action is OperatorAction.START:
+                if drawing:
+                    raise BoothRefusal("the robot is already drawing: pause or stop it first")
+                if current is None and self._next_waiting() is None:
+                    raise BoothRefusal("nobody is waiting to be drawn")
+                if current is not None:  # a paused or stopped drawing is left as it is, resumable from the command line
+                    current.state = VisitState.STOPPED
+                    current.message = current.message or "stopped by the operator"
+                    self._current = None
+                self._start = True
+            elif action is OperatorAction.PAUSE:
+                if not drawing or self._pause:
+                    raise BoothRefusal("nothing to pause: the robot is not drawing")
+                self._pause = True
+            elif action is OperatorAction.RESUME:
+                if drawing and self._pause and not self._pausing:  # not paused yet: carry on
+                    self._pause = False
+                elif (drawing and self._pausing) or (current is not None and current.state in (VisitState.PAUSED, VisitState.STOPPED)):
+                    self._resume = True
+                else:
+                    raise BoothRefusal("nothing to resume: no drawing is paused or stopped")
+            elif action is OperatorAction.STOP:
+                if drawing:
+                    self._halt.set()
+                elif current is not None and current.state is VisitState.PAUSED:
+                    current.state, current.message = VisitState.STOPPED, "stopped by the operator"
+                else:
+                    raise BoothRefusal("nothing to stop: the robot is not drawing")
+            self._lock.notify_all()
+        self.changes.bump()
+
+    # ------------------------------------------------------------------ snapshots
+
+    def robot_state(self) -> RobotState:
+        """What the robot is doing now."""
+        with self._lock:
+            current = self._current
+            if current is None:
+                return RobotState.READY if self.config.needs_start and self._next_waiting() else RobotState.IDLE
+            if current.state is VisitState.DRAWING:
+                return RobotState.PAUSING if self._pause else RobotState.DRAWING
+            return RobotState.PAUSED if current.state is VisitState.PAUSED else RobotState.STOPPED
+
+    def snapshot(self, visit_id: str | None = None, operator: bool = False) -> dict[str, Any]:
+        """The state a page shows: the robot, the queue, the visitor's own visit; with ``operator`` every visit and the gallery."""
+        robot = self.robot_state()
+        with self._lock:
+            line = [v for v in self._visits.values() if v is self._current or v.state in (VisitState.COMPUTING, VisitState.WAITING)]
+            line.sort(key=lambda v: (v is not self._current, v.number))
+            state: dict[str, Any] = {
+                "robot": {"state": robot.value, "needs_start": self.config.needs_start, "robot": self.config.robot.partition(":")[0],
+                          "drawing": self._current.number if self._current else None},
+                "queue": [{"number": v.number, "state": v.state.value} for v in line],
+                "visit": None,
+            }
+            mine = self._visits.get(visit_id) if visit_id else None
+            if mine is not None:
+                state["visit"] = mine.public() | {"ahead": line.index(mine) if mine in line else 0}
+            if operator:
+                state["visits"] = [v.public() for v in line]
+                state["gallery"] = [v.public() for v in reversed(self._visits.values()) if v.state is VisitState.DONE]
+                state["stopped"] = [v.public() for v in reversed(self._visits.values())
+                                    if v.state in (VisitState.STOPPED, VisitState.FAILED) and v is not self._current]
+            return state
+
+    # ------------------------------------------------------------------ workers
+
+    def _next_waiting(self) -> Visit | None:
+        return next((v for v in self._visits.values() if v.state is VisitState.WAITING and v is not self._current), None)
+
+    def _set(self, visit: Visit, state: VisitState, message: str = "") -> None:
+        with self._lock:
+            visit.state, visit.message, visit.updated = state, message, time.time()
+            if state in (VisitState.DONE, VisitState.FAILED):
+                visit.photo = None
+                if visit is self._current:
+                    self._current = None
+            self._lock.notify_all()
+        self.changes.bump()
+
+    def _compute_loop(self) -> None:
+        if self.config.warm_up:
+            self._warm_up()
+        while True:
+            with self._lock:
+                while not self._to_compute and not self._closing:
+                    self._lock.wait()
+                if self._closing:
+                    return
+                visit = self._to_compute.pop(0)
+            self._compute(visit)
+
+    def _warm_up(self) -> None:
+        """Load the models and compile the planner on the sample photo (the first visitor then waits less)."""
+        from importlib.resources import as_file, files
+
+        from robocodraw.images import load_rgb
+
+        start = time.perf_counter()
+        try:
+            with as_file(files("robocodraw").joinpath("data/examples/photo.jpg")) as sample:
+                draw_photo(load_rgb(sample), config=DrawConfig(board=self.config.board))
+            log.info("warmed up in %.1f s", time.perf_counter() - start)
+        except Exception:  # noqa: BLE001 - the first visitor then pays for it; the booth still works
+            log.exception("warm-up failed")
+
+    def _compute(self, visit: Visit) -> None:
+        def stage_done(stage: str) -> None:
+            if stage in SHOWN_STAGES:
+                with self._lock:
+                    visit.stages.append(stage)
+                    visit.updated = time.time()
+                self.changes.bump()
+
+        try:
+            draw_photo(visit.photo, visit.dir, config=self.config.draw_config(), stop_before_robot=True, on_stage=stage_done)
+            ends = _stroke_ends_s(visit.dir, self.config)
+        except NoFaceError:
+            self._set(visit, VisitState.FAILED, NO_FACE)
+            return
+        except RobocodrawError as exc:
+            self._set(visit, VisitState.FAILED, f"This photo cannot be drawn: {exc}")
+            return
+        except Exception:  # noqa: BLE001 - one visitor's failure must not stop the booth
+            log.exception("visit %s failed", visit.id)
+            self._set(visit, VisitState.FAILED, "Something went wrong with this photo; please try again.")
+            return
+        with self._lock:
+            visit.strokes_total, visit.stroke_ends_s = len(ends), ends
+        self._set(visit, VisitState.WAITING)
+
+    def _robot_loop(self) -> None:
+        while True:
+            with self._lock:
+                visit = self._next_turn()
+            if visit is None:
+                return
+            self._draw(visit)
+
+    def _next_turn(self) -> Visit | None:
+        """Wait (lock held) for the next drawing to start or resume; None when closing."""
+        while not self._closing:
+            current = self._current
+            if current is not None and self._resume:
+                return self._begin(current)
+            if current is None:
+                waiting = self._next_waiting()
+                if waiting is not None and (self._start or not self.config.needs_start):
+                    self._current = waiting
+                    return self._begin(waiting)
+            self._lock.wait()
+        return None
+
+    def _begin(self, visit: Visit) -> Visit:
+        self._start = self._resume = self._pause = self._pausing = False
+        self._halt.clear()
+        visit.state, visit.message, visit.updated = VisitState.DRAWING, "", time.time()
+        self.changes.bump()
+        return visit
+
+    def _draw(self, visit: Visit) -> None:
+        def execute(job, spec: str, speed: float, yes: bool, preview: bool) -> None:
+            from robocodraw.robot.job import execute_job
+
+            with self._lock:
+                visit.strokes_done, visit.strokes_total, visit.updated = job.strokes_done, len(job.plan.strokes), time.time()
+            self.changes.bump()
+            execute_job(job, spec, speed, yes, preview, progress=self._progress(visit), halt=self._halt)
+
+        try:
+            draw_photo(visit.photo, visit.dir, config=self.config.draw_config(), resume=True, execute=execute)
+        except RobocodrawError as exc:
+            with self._lock:
+                paused = self._pausing and not self._halt.is_set()
+            if paused:
+                self._set(visit, VisitState.PAUSED, PAUSED)
+            elif self._halt.is_set():
+                self._set(visit, VisitState.STOPPED, "stopped by the operator")
+            else:
+                self._set(visit, VisitState.FAILED, f"The drawing stopped: {exc}")
+            return
+        except Exception:  # noqa: BLE001 - the robot stage failed; the run folder says where it stopped
+            log.exception("drawing %s failed", visit.id)
+            self._set(visit, VisitState.FAILED, "The drawing stopped because of an internal error.")
+            return
+        self._set(visit, VisitState.DONE)
+
+    def _progress(self, visit: Visit) -> Callable[[str, int], Any]:
+        """A :data:`robocodraw.robot.job.Progress` that publishes each stroke and pauses when asked."""
+        from robocodraw.robot.backends import RobotFault
+
+        @contextmanager
+        def progress(description: str, total: int) -> Iterator[Callable[[int, int], None]]:
+            first = [True]
+
+            def update(done: int, total_: int = total) -> None:
+                with self._lock:
+                    visit.strokes_done, visit.updated = done, time.time()
+                    pause = self._pause and not first[0] and done < total_
+                    self._pausing = self._pausing or pause
+                first[0] = False
+                self.changes.bump()
+                if pause:
+                    raise RobotFault(PAUSED)
+
+            yield update
+
+        return progress
+
+    def _load_finished_runs(self) -> None:
+        """Earlier runs in the runs folder that were drawn to the end join the gallery."""
+        for run in sorted(p for p in self.config.runs.iterdir() if p.is_dir() and RUN_ID.match(p.name)):
+            try:
+                summary = read_json(run / SUMMARY, "run summary")
+            except RobocodrawError:
+                continue
+            if isinstance(summary, dict) and "robot" in summary.get("finished", []):
+                visit = Visit(run.name, len(self._visits) + 1, run, VisitState.DONE, stages=list(SHOWN_STAGES))
+                visit.updated = run.stat().st_mtime
+                self._visits[run.name] = visit

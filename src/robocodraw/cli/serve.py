@@ -1,0 +1,51 @@
+"""``robocodraw serve``: the booth's web page (see :mod:`robocodraw.booth`)."""
+
+from __future__ import annotations
+
+import secrets
+from pathlib import Path
+
+import click
+
+from robocodraw.cli.output import info
+from robocodraw.errors import RobocodrawError
+
+LOCAL_HOSTS = ("127.0.0.1", "localhost")
+
+
+@click.command("serve")
+@click.option("--robot", default="sim", show_default=True, help="sim (simulated), urscript:FILE or ur:IP (a real UR robot).")
+@click.option("--board", "board_file", type=click.Path(path_type=Path), default=None, help="Board TOML file (default: built-in board).")
+@click.option("--host", default="127.0.0.1", show_default=True, help="Address to listen on; another than this machine needs --token.")
+@click.option("--port", default=8000, show_default=True, type=click.IntRange(0, 65535), help="Port to listen on.")
+@click.option("--runs", "runs_dir", default=Path("booth-runs"), show_default=True, type=click.Path(path_type=Path),
+              help="Folder of the run folders, one per visitor.")
+@click.option("--token", default=None, help="Operator token (default: a new one, printed at start).")
+@click.option("--speed", default=1.0, show_default=True, type=float, help="Simulator speed: 1 real time, 5 five times faster.")
+@click.option("--hold", is_flag=True, help="Each drawing waits for the operator's Start (to change the paper); always so with ur:IP.")
+@click.option("--max-upload-mb", default=12.0, show_default=True, type=float, help="Largest photo upload accepted.")
+def serve(robot: str, board_file: Path | None, host: str, port: int, runs_dir: Path, token: str | None, speed: float,
+          hold: bool, max_upload_mb: float) -> None:
+    """Serve the booth: visitors take their photo in the browser and watch the robot draw it."""
+    import uvicorn
+
+    from robocodraw.booth import Booth, BoothConfig
+    from robocodraw.booth.app import create_app
+
+    local = host in LOCAL_HOSTS
+    if not local and not token:
+        raise RobocodrawError(f"listening on {host} lets other machines in: give an operator --token (12 characters or more)")
+    if token is not None and len(token) < 12:
+        raise RobocodrawError("--token must have 12 characters or more")
+    if max_upload_mb <= 0:
+        raise RobocodrawError("--max-upload-mb must be positive")
+    config = BoothConfig(runs=runs_dir, robot=robot, board=board_file, speed=speed, hold=hold,
+                         max_upload_bytes=int(max_upload_mb * 2**20))
+    booth = Booth(config)
+    given = token is not None
+    token = token or secrets.token_urlsafe(18)
+    app = create_app(booth, token, allowed_hosts=list(LOCAL_HOSTS) if local else None)
+    where = f"http://{host}:{port}/"
+    info(f"booth: {where} (robot {robot}, runs in {runs_dir})")
+    info(f"operator: {where}#operator" + ("" if given else f"={token}   (operator token {token})"))
+    uvicorn.run(app, host=host, port=port, log_level="warning", timeout_graceful_shutdown=2)
