@@ -4,16 +4,19 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: install test test-slow demo bench reproduce clean
+.PHONY: install test test-slow demo serve bench reproduce clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --upgrade pip
 
 # torch first, pinned, so that no dependency pulls a multi-GB CUDA build.
+# Chromium from Debian for the booth's browser tests (Playwright cannot download its own browser here).
 $(STAMP): $(BIN)/python pyproject.toml
 	$(BIN)/pip install -q torch==2.13.0
 	$(BIN)/pip install -q -e '.[dev]'
+	test -x /usr/bin/chromium || (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium) \
+		|| echo "warning: could not install chromium (apt-get needs root); the booth's browser tests will be skipped"
 	touch $(STAMP)
 
 install: $(STAMP)
@@ -28,6 +31,9 @@ demo: $(STAMP)
 	$(BIN)/robocodraw draw src/robocodraw/data/examples/photo.jpg --out out/demo
 	@echo "results in out/demo/: report.png (the whole pipeline), drawing.gif (the simulated drawing),"
 	@echo "plan.svg, program.urscript, summary.json (seconds per stage, strokes, estimated drawing time)"
+
+serve: $(STAMP)
+	$(BIN)/robocodraw serve
 
 bench: $(STAMP)
 	for script in benchmarks/[a-z]*.py; do $(BIN)/python $$script || exit 1; done

@@ -62,7 +62,7 @@ class Download(str, Enum):
 
 
 _FILES = {Download.PHOTO: "photo.png", Download.FACE: "face.png", Download.AVATAR: "avatar.png",
-          Download.CONTOURS: "contours.png", Download.STROKES: "preview.png", Download.PLAN: "plan.svg",
+          Download.CONTOURS: "contours.png", Download.STROKES: "sketch.svg", Download.PLAN: "plan.svg",
           Download.SVG: "drawing.svg", Download.GCODE: "drawing.gcode"}
 
 

@@ -321,9 +321,12 @@ function animate() {
   const elapsed = start + fraction * span;
   if (done !== page.drawn || moving) {
     const base = page.base.getContext("2d");
-    if (done < page.drawn || page.drawn < 0) {
+    if (done < page.drawn || page.drawn < 0) {  // a fresh sheet, with the whole drawing faintly pencilled in
       base.fillStyle = "#fdfbf5";
       base.fillRect(0, 0, page.base.width, page.base.height);
+      setInk(base);
+      base.strokeStyle = "#e6e1d3";
+      for (const points of plan.strokes) strokePath(base, points, 1);
       page.drawn = 0;
     }
     setInk(base);
@@ -407,6 +410,7 @@ function renderOperator(snap) {
   $("op-resume").disabled = !["pausing", "paused", "stopped"].includes(robot);
   $("op-stop").disabled = !["drawing", "pausing", "paused"].includes(robot);
 
+  $("op-queue").parentElement.hidden = snap.visits.length === 0;
   const tbody = $("op-queue");
   tbody.replaceChildren();
   for (const v of snap.visits) {
@@ -421,6 +425,11 @@ function renderOperator(snap) {
 
   const stopped = $("op-stopped");
   stopped.replaceChildren();
+  if (snap.stopped.length) {
+    const h = document.createElement("h3");
+    h.textContent = "Stopped or failed";
+    stopped.appendChild(h);
+  }
   for (const v of snap.stopped.slice(0, 6)) {
     const p = document.createElement("p");
     p.className = "stopped-item";
