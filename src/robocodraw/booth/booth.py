@@ -31,6 +31,7 @@ import numpy as np
 from robocodraw.booth.changes import Changes
 from robocodraw.errors import NoFaceError, RobocodrawError
 from robocodraw.files import read_json
+from robocodraw.images import MAX_PIXELS
 from robocodraw.pipeline.draw import SUMMARY, DrawConfig, draw_photo
 
 log = logging.getLogger("robocodraw.booth")
@@ -117,7 +118,7 @@ class BoothConfig:
     speed: float = 1.0
     hold: bool = False
     max_upload_bytes: int = 12 * 2**20
-    max_pixels: int = 50_000_000
+    max_pixels: int = MAX_PIXELS
     photo_side: int = 1600
     max_waiting: int = 10
     warm_up: bool = True

@@ -9,6 +9,7 @@ folder the stages up to the robot program run in memory.
 from __future__ import annotations
 
 import hashlib
+import json
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -19,7 +20,7 @@ import numpy as np
 
 from robocodraw.drawing import Drawing, Plan
 from robocodraw.errors import RobocodrawError
-from robocodraw.files import read_json, write_json
+from robocodraw.files import folder_lock, read_json, write_json
 
 SUMMARY = "summary.json"
 #: Stages in order; each name is also the key of its seconds in ``summary.json``.
@@ -206,17 +207,69 @@ def draw_photo(
     Raises
     ------
     RobocodrawError
-        Whatever a stage refuses (no face, no strokes, a plan off the board, ...).
+        A bad board file, solver, seed or time limit (checked before the first stage); another
+        process using ``out_dir`` (the folder is locked while the run writes it); a resumed run
+        folder made with other options (:func:`checked_options`); whatever a stage refuses (no
+        face, no strokes, a plan off the board, ...).
     """
+    board, options = checked_options(config)  # every option is checked before the first stage runs
     if out_dir is None:
         if resume or config.robot != "sim":
             raise RobocodrawError(f"{'resuming' if resume else f'drawing on {config.robot}'} needs a run folder (out_dir)")
-        return _draw_in_memory(photo, config, say)
+        return _draw_in_memory(photo, config, say, board)
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
         raise RobocodrawError(f"--out {out} is a file, expected a folder")
-    out.mkdir(parents=True, exist_ok=True)
+    with folder_lock(out, "--out"):
+        return _draw_locked(photo, out, config, resume, say, execute, board, options, on_stage, stop_before_robot)
+
+
+def checked_options(config: DrawConfig):
+    """The run's board and the options that decide what its finished stages hold (compared on resume).
+
+    Returns
+    -------
+    (BoardConfig, dict)
+
+    Raises
+    ------
+    RobocodrawError
+        A bad board file, seed or time limit (``ValueError`` for an unknown solver).
+    """
+    from robocodraw.planning import DEFAULT_SOLVER, PlanConfig, Solver
+    from robocodraw.robot import load_board
+
+    board = load_board(config.board)
+    solver = Solver(config.solver) if config.solver else DEFAULT_SOLVER
+    PlanConfig(seed=config.seed, time_limit=config.time_limit)
+    board_text = json.dumps(board.to_dict(), sort_keys=True)
+    return board, {
+        "align": config.align,
+        "model": str(config.model) if config.model else None,
+        "shading": config.shading,
+        "solver": solver.value,
+        "seed": config.seed,
+        "time_limit": config.time_limit,
+        "board_sha256": hashlib.sha256(board_text.encode()).hexdigest()[:16],
+    }
+
+
+def _check_same_options(out: Path, before: Any, now: dict[str, Any]) -> None:
+    """Refuse to resume a run folder whose finished stages were made with other options."""
+    if not isinstance(before, dict):
+        return  # a run folder from before the options were recorded
+    changed = [key for key in now if key in before and before[key] != now[key]]
+    if changed:
+        names = ", ".join("board file" if key == "board_sha256" else key.replace("_", "-") for key in changed)
+        raise RobocodrawError(f"{out} was run with another {names}; resume with the same options, or drop --resume to start again")
+
+
+def _draw_locked(photo, out: Path, config: DrawConfig, resume: bool, say, execute, board, options: dict[str, Any],
+                 on_stage: Callable[[str], None] | None, stop_before_robot: bool) -> DrawResult:
     summary = _load_summary(out, photo_digest(photo), resume)
+    if resume:
+        _check_same_options(out, summary.get("options"), options)
+    summary["options"] = options
     summary["config"] = {k: (str(v) if isinstance(v, Path) else v) for k, v in config.__dict__.items()}
     seconds: dict[str, float] = summary["seconds"]
     finished: list[str] = summary["finished"]
@@ -281,11 +334,9 @@ def draw_photo(
         done("plan", time.perf_counter() - start, f"{plan.solver}: cost {plan.cost:.0f} px, {plan.lifts} lifts (greedy {greedy.cost:.0f}) -> plan.json, plan.svg")
 
     # 6. robot program and time estimates
-    from robocodraw.robot import load_board
     from robocodraw.robot.plan import load_plan_strokes
     from robocodraw.robot.urscript import write_urscript
 
-    board = load_board(config.board)
     if "program" not in finished:
         start = time.perf_counter()
         program, estimate, greedy_estimate = _estimates(load_plan_strokes(out / "plan.json"),
@@ -316,10 +367,10 @@ def draw_photo(
     return DrawResult(out, summary, face, avatar, drawing, plan)
 
 
-def _draw_in_memory(photo: np.ndarray, config: DrawConfig, say: Callable[[str], None]) -> DrawResult:
+def _draw_in_memory(photo: np.ndarray, config: DrawConfig, say: Callable[[str], None], board) -> DrawResult:
     """:func:`draw_photo` without a run folder: align, avatar, contours, strokes, plan, program."""
     from robocodraw.pipeline.sketch import sketch_image
-    from robocodraw.robot import PlanStrokes, load_board
+    from robocodraw.robot import PlanStrokes
 
     summary = _new_summary(photo_digest(photo))
     summary["config"] = {k: (str(v) if isinstance(v, Path) else v) for k, v in config.__dict__.items()}
@@ -344,8 +395,7 @@ def _draw_in_memory(photo: np.ndarray, config: DrawConfig, say: Callable[[str], 
     done("strokes", f"{len(drawing)} strokes", timings["strokes"])
     plan, greedy = _plans(drawing, config, summary)
     done("plan", f"{plan.solver}: cost {plan.cost:.0f} px, {plan.lifts} lifts (greedy {greedy.cost:.0f})")
-    _, estimate, greedy_estimate = _estimates(PlanStrokes.from_plan(plan), PlanStrokes.from_plan(greedy),
-                                              load_board(config.board), summary)
+    _, estimate, greedy_estimate = _estimates(PlanStrokes.from_plan(plan), PlanStrokes.from_plan(greedy), board, summary)
     done("program", f"estimated drawing {estimate.total_s:.1f} s (greedy {greedy_estimate.total_s:.1f} s)")
     summary["compute_s"] = _compute_s(seconds)
     return DrawResult(None, summary, face, avatar, drawing, plan)

@@ -7,7 +7,6 @@ reads plans without depending on the optimiser; they are re-exported here.
 
 from __future__ import annotations
 
-import math
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -20,6 +19,10 @@ from robocodraw.files import read_json, write_atomic, write_json
 from robocodraw.planning.problem import TransitionCost, drawing_problem, pixel_cost
 from robocodraw.planning.rkga import RKGAConfig
 from robocodraw.planning.solvers import DEFAULT_SOLVER, Solver, solve
+from robocodraw.validation import MAX_COORDINATE_PX, MAX_SEED, finite_float, finite_vector, whole_number
+
+#: Longest solver time limit, seconds (a day).
+MAX_TIME_LIMIT_S = 86400.0
 
 
 @dataclass
@@ -55,16 +58,12 @@ class PlanConfig:
 
     def __post_init__(self) -> None:
         for name in ("lift_cost", "lift_threshold"):
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
-                raise RobocodrawError(f"{name.replace('_', '-')} must be a non-negative number, got {value!r}")
-        if self.time_limit is not None and not (math.isfinite(self.time_limit) and self.time_limit > 0):
-            raise RobocodrawError(f"time limit must be a positive number of seconds, got {self.time_limit!r}")
+            setattr(self, name, finite_float(getattr(self, name), name.replace("_", "-"), 0.0, MAX_COORDINATE_PX))
+        self.seed = whole_number(self.seed, "seed", 0, MAX_SEED)
+        if self.time_limit is not None:
+            self.time_limit = finite_float(self.time_limit, "time limit (seconds)", 0.0, MAX_TIME_LIMIT_S, low_open=True)
         if self.home is not None:
-            home = tuple(float(v) for v in self.home)
-            if len(home) != 2 or not all(math.isfinite(v) for v in home):
-                raise RobocodrawError("home must be two finite numbers x,y")
-            self.home = home  # type: ignore[assignment]
+            self.home = finite_vector(self.home, "home", 2, MAX_COORDINATE_PX)  # type: ignore[assignment]
 
 
 MAX_STROKES = 4000  # the cost matrix has (2K + 1)^2 entries: 0.5 GB at 4000 strokes
