@@ -265,3 +265,20 @@ def test_several_faces_align_the_largest(shared_dir):
     aligned = align_face(canvas, AlignConfig(remove_background=False))
     x, _, w, _ = aligned.source_box
     assert x + w <= 450 and w > 150, "the larger (left) face must be the one aligned"
+
+
+def test_sharp_upscaling_keeps_a_flat_cartoon_crisp():
+    import cv2
+
+    from robocodraw.style.inference import upscale_sharp
+
+    image = np.full((128, 128), 230, np.uint8)
+    cv2.circle(image, (64, 64), 30, 40, -1)
+    cubic = cv2.resize(image, (256, 256), interpolation=cv2.INTER_CUBIC).astype(np.float32)
+    sharp = upscale_sharp(image, 256).astype(np.float32)
+
+    def p99(x):
+        return np.percentile(np.hypot(cv2.Sobel(x, cv2.CV_32F, 1, 0), cv2.Sobel(x, cv2.CV_32F, 0, 1)), 99)
+
+    assert p99(sharp) > 1.1 * p99(cubic)
+    assert np.abs(sharp - cubic).mean() < 3.0  # flat areas stay as they were
