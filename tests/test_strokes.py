@@ -147,7 +147,7 @@ def test_touching_ends_are_joined():
     a = np.array([[20.0, 60.0], [100.0, 60.0]])
     b = np.array([[102.0, 60.0], [200.0, 60.0]])  # a one-pixel gap between the two lines
     lines = draw([a], 1.6) | draw([b], 1.6)
-    assert len(extract_strokes(lines, StrokeConfig(join_distance=1.0))) == 2
+    assert len(extract_strokes(lines, StrokeConfig(join_distance=1.0, bridge_distance=0))) == 2
     joined = extract_strokes(lines, StrokeConfig(join_distance=2.5))
     assert len(joined) == 1
 
@@ -206,3 +206,15 @@ def test_short_fragments_are_merged_into_a_neighbour_or_dropped():
     assert np.allclose(out[0][-1], [54.0, 4.0]) and len(out[0]) == 52
     assert any(np.array_equal(s, bridge) for s in out) and any(np.array_equal(s, loop) for s in out)
     assert merge_fragments([long, spur], 0.0, 3.0)[1] is spur
+
+
+def test_a_dashed_line_is_bridged_into_one_stroke_but_a_corner_gap_is_not():
+    dashes = [np.array([[x, 80.0 + 0.1 * x], [x + 14.0, 80.0 + 0.1 * (x + 14)]]) for x in range(20, 200, 19)]  # 5 px gaps
+    lines = np.zeros((256, 256), bool)
+    for dash in dashes:
+        lines |= draw([dash], 2)
+    assert len(extract_strokes(lines, StrokeConfig(bridge_distance=0, fragment_length=0))) == len(dashes)
+    assert len(extract_strokes(lines)) == 1
+    # two lines ending 5 px apart at a right angle are not one line
+    corner = draw([np.array([[20.0, 20.0], [100.0, 20.0]])], 2) | draw([np.array([[104.0, 24.0], [104.0, 120.0]])], 2)
+    assert len(extract_strokes(corner)) == 2

@@ -9,6 +9,7 @@ import numpy as np
 
 from robocodraw.drawing import Drawing
 from robocodraw.errors import RobocodrawError
+from robocodraw.strokes.bridge import bridge_gaps
 from robocodraw.strokes.clean import _as_mask, clean_lines
 from robocodraw.strokes.graph import Branch, merge_close_junctions, skeleton_graph
 from robocodraw.strokes.thinning import medial_thin
@@ -42,6 +43,11 @@ class StrokeConfig:
         if that turns by at most this many degrees (at two chains they always are).
     min_length : float
         Strokes shorter than this (px) after joining are dropped.
+    bridge_distance : float
+        Free stroke ends at most this far apart (px) that point at each other (within
+        ``bridge_angle``) are joined across the gap: a dashed line becomes one stroke (0: off).
+    bridge_angle : float
+        Largest angle (degrees) between an end's direction and the gap it bridges.
     fragment_length : float
         Open strokes shorter than this (px) -- stubs between nearby junctions -- are appended
         to the longest stroke that has an end where they have one (within ``join_distance``),
@@ -64,6 +70,8 @@ class StrokeConfig:
     tangent_length: int = 6
     max_turn: float = 60.0
     min_length: float = 3.0
+    bridge_distance: float = 8.0
+    bridge_angle: float = 35.0
     fragment_length: float = 10.0
     smoothing: float = 1.5
     simplify_tolerance: float = 0.25
@@ -71,7 +79,7 @@ class StrokeConfig:
     def __post_init__(self) -> None:
         if min(self.speck_area, self.hole_area, self.blob_width, self.spur_length, self.junction_merge, self.extend_length) < 0:
             raise RobocodrawError("stroke extraction sizes must be >= 0")
-        if min(self.join_distance, self.min_length, self.simplify_tolerance, self.smoothing, self.fragment_length) < 0 or self.tangent_length < 1:
+        if min(self.join_distance, self.min_length, self.simplify_tolerance, self.smoothing, self.fragment_length, self.bridge_distance) < 0 or self.tangent_length < 1:
             raise RobocodrawError("join_distance, min_length, smoothing, simplify_tolerance must be >= 0 and tangent_length >= 1")
 
 
@@ -116,7 +124,8 @@ def strokes_from_clean(ink: np.ndarray, config: StrokeConfig = StrokeConfig()) -
     links = _pair_at_junctions(branches, centres, config.tangent_length, config.max_turn)
     _join_touching_ends(branches, links, config.join_distance)
     strokes = []
-    for pts in merge_fragments(_assemble(branches, centres, links), config.fragment_length, config.join_distance):
+    chains = bridge_gaps(_assemble(branches, centres, links), config.bridge_distance, config.bridge_angle)
+    for pts in merge_fragments(chains, config.fragment_length, config.join_distance):
         pts = simplify(smooth_polyline(pts, config.smoothing), config.simplify_tolerance)
         if polyline_length(pts) >= max(config.min_length, 1e-9):
             strokes.append(pts)
