@@ -430,3 +430,22 @@ def test_vpype_robocodraw_command_from_a_photo(tmp_path, vpype_with_plugin) -> N
     document = vpype_with_plugin.execute(f"robocodraw --solver greedy {photo} linemerge layout a4 write {tmp_path / 'out.svg'}")
     assert document.layers[1].property("vp_name") == "contours" and len(document.layers[1]) > 10
     assert 'inkscape:label="contours"' in (tmp_path / "out.svg").read_text()
+
+
+def test_halt_event_stops_the_plotter(sims) -> None:
+    import threading
+
+    from robocodraw.robot.backends import HALTED, RobotFault
+    from robocodraw.robot.grbl import GrblBackend
+    from robocodraw.robot.plotter import build_plotter_program
+
+    sim = sims()
+    halt = threading.Event()
+    backend = GrblBackend(sim.path, halt=halt)
+    backend.connect()
+    done = []
+    with pytest.raises(RobotFault, match=HALTED):
+        backend.execute(build_plotter_program(plotter_plan(), servo_config()), lambda k: (done.append(k), k == 3 and halt.set()))
+    backend.stop()
+    backend.close()
+    assert done[:4] == [0, 1, 2, 3] and len(done) < 24 and not sim.pen_down

@@ -195,6 +195,8 @@ def draw_photo(
     resume: bool = False,
     say: Callable[[str], None] = _quiet,
     execute: Callable[..., None] | None = None,
+    on_stage: Callable[[str], None] | None = None,
+    stop_before_robot: bool = False,
 ) -> DrawResult:
     """Photo to drawing: align, avatar, contours, strokes, plan, robot program, drawing, report.
 
@@ -217,6 +219,12 @@ def draw_photo(
         :func:`robocodraw.robot.job.execute_job`, which prints nothing and asks nobody, so a
         real robot moves only with ``config.yes``; the command passes its progress bar and
         confirmation).
+    on_stage : callable, optional
+        ``on_stage(stage)`` after each stage (a name in :data:`STAGES`) is finished and its
+        files are written (the booth shows them).
+    stop_before_robot : bool
+        Return after the robot program: nothing is drawn and no report is made (a later call
+        with ``resume=True`` draws; the booth computes while the robot draws someone else).
 
     Returns
     -------
@@ -239,7 +247,7 @@ def draw_photo(
     if out.exists() and not out.is_dir():
         raise RobocodrawError(f"--out {out} is a file, expected a folder")
     with folder_lock(out, "--out"):
-        return _draw_locked(photo, out, config, resume, say, execute, board, options)
+        return _draw_locked(photo, out, config, resume, say, execute, board, options, on_stage, stop_before_robot)
 
 
 def checked_options(config: DrawConfig):
@@ -284,7 +292,8 @@ def _check_same_options(out: Path, before: Any, now: dict[str, Any]) -> None:
         raise RobocodrawError(f"{out} was run with another {names}; resume with the same options, or drop --resume to start again")
 
 
-def _draw_locked(photo, out: Path, config: DrawConfig, resume: bool, say, execute, board, options: dict[str, Any]) -> DrawResult:
+def _draw_locked(photo, out: Path, config: DrawConfig, resume: bool, say, execute, board, options: dict[str, Any],
+                 on_stage: Callable[[str], None] | None, stop_before_robot: bool) -> DrawResult:
     summary = _load_summary(out, photo_digest(photo), resume)
     if resume:
         _check_same_options(out, summary.get("options"), options)
@@ -299,6 +308,8 @@ def _draw_locked(photo, out: Path, config: DrawConfig, resume: bool, say, execut
             finished.append(stage)
         write_json(out / SUMMARY, summary)
         say(f"{stage:9s} {seconds[stage]:6.2f} s  {line}")
+        if on_stage is not None:
+            on_stage(stage)
 
     from robocodraw.images import load_gray, save_gray
 
@@ -360,6 +371,8 @@ def _draw_locked(photo, out: Path, config: DrawConfig, resume: bool, say, execut
                                                         load_plan_strokes(out / "greedy" / "plan.json"), board, summary, _plotter(config))
         write_urscript(program, out / "program.urscript", estimate.total_s)
         done("program", time.perf_counter() - start, f"program.urscript; estimated drawing {estimate.total_s:.1f} s (greedy {greedy_estimate.total_s:.1f} s)")
+    if stop_before_robot:
+        return DrawResult(out, summary, face, avatar, drawing, plan)
 
     # 7. drawing on the robot (simulated by default)
     if "robot" not in finished:

@@ -21,7 +21,7 @@ from collections import deque
 from collections.abc import Callable
 
 from robocodraw.errors import RobocodrawError
-from robocodraw.robot.backends import RobotFault, StrokeDone
+from robocodraw.robot.backends import HALTED, RobotFault, StrokeDone
 from robocodraw.robot.plotter import PlotterProgram
 
 #: Characters of GRBL's serial receive buffer that a host may fill (the ring buffer holds 128).
@@ -58,6 +58,8 @@ class GrblBackend:
         Period of the ``?`` status polls.
     link_timeout_s : float
         A controller that answers nothing (not even a status report) this long is lost.
+    halt : threading.Event, optional
+        Set from another thread to stop the run (:class:`RobotFault`; the caller then calls :meth:`stop`).
 
     Attributes
     ----------
@@ -76,8 +78,10 @@ class GrblBackend:
     name = "grbl"
 
     def __init__(self, port: str, baud: int = DEFAULT_BAUD, home: bool = False, unlock: bool = False,
-                 poll_s: float = 0.2, link_timeout_s: float = 5.0, open_timeout_s: float = 3.0) -> None:
+                 poll_s: float = 0.2, link_timeout_s: float = 5.0, open_timeout_s: float = 3.0,
+                 halt: threading.Event | None = None) -> None:
         self.port, self.baud, self.home, self.unlock = port, baud, home, unlock
+        self.halt = halt or threading.Event()
         self.poll_s, self.link_timeout_s, self.open_timeout_s = poll_s, link_timeout_s, open_timeout_s
         self.pen_change: Callable[[str], bool] | None = None
         self.ask: Callable[[str], bool] | None = None
@@ -229,6 +233,8 @@ class GrblBackend:
             raise RobotFault(f"the plotter on {self.port} stopped answering (nothing for {self.link_timeout_s:g} s)")
         for reply in replies:
             self._handle(reply, stroke_done)
+        if self.halt.is_set():
+            raise RobotFault(HALTED)
         if self._interrupted:
             self._interrupted = False
             self._hold()

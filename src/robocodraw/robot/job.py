@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import threading
 import time
 from collections.abc import Callable, Iterator
 from contextlib import AbstractContextManager, contextmanager
@@ -329,7 +330,7 @@ def confirm_motion(spec: str, yes: bool, estimate_s: float, confirm: Callable[[s
 def execute_job(job: Job, spec: str, speed: float = 1.0, yes: bool = False, preview: bool = True, *,
                 say: Callable[[str], None] = _quiet, detail: Callable[[str], None] = _quiet,
                 confirm: Callable[[str], bool] | None = None, progress: Progress = no_progress,
-                grbl: GrblOptions | None = None) -> None:
+                grbl: GrblOptions | None = None, halt: threading.Event | None = None) -> None:
     """Run a job's unfinished strokes on the backend ``spec``: estimate, confirm, draw, preview.
 
     ``robocodraw run``, ``robocodraw resume`` and ``robocodraw draw`` call this with their
@@ -353,11 +354,15 @@ def execute_job(job: Job, spec: str, speed: float = 1.0, yes: bool = False, prev
     confirm : callable, optional
         ``confirm(question) -> bool`` asks the operator before a real robot moves.
     progress : callable, optional
-        ``progress(description, total)``, a context manager yielding ``update(done, total)``.
+        ``progress(description, total)``, a context manager yielding ``update(done, total)``;
+        an ``update`` that raises :class:`~robocodraw.robot.backends.RobotFault` ends the run
+        after that stroke, as an interruption (the booth's pause).
     grbl : GrblOptions, optional
         Baud rate, homing and unlock of a GRBL plotter. Before each new layer the operator is
         asked to change the pen (not with ``yes``: every layer is drawn with the pen in place);
         Ctrl-C holds the feed and asks whether to continue.
+    halt : threading.Event, optional
+        Set from another thread to stop the arm (or plotter) now and lift the pen (the booth's stop button).
 
     Raises
     ------
@@ -376,12 +381,12 @@ def execute_job(job: Job, spec: str, speed: float = 1.0, yes: bool = False, prev
     say(f"{len(job.plan.strokes) - first} strokes to draw on {spec}: estimated {estimate.summary()}")
     if kind.is_plotter:
         options = grbl or GrblOptions()
-        backend = parse_robot(spec, MotionModel(), baud=options.baud, home=options.home, unlock=options.unlock)
+        backend = parse_robot(spec, MotionModel(), halt=halt, baud=options.baud, home=options.home, unlock=options.unlock)
         if not yes and confirm is not None:
             backend.pen_change = lambda layer: confirm(f"Next layer: {layer}. Put its pen in the holder; continue?")
         backend.ask = confirm
     else:
-        backend = parse_robot(spec, job.config.motion, speed, job.config.pen.lift_m)
+        backend = parse_robot(spec, job.config.motion, speed, job.config.pen.lift_m, halt)
     if isinstance(backend, URScriptBackend):
         backend.estimate_s = estimate.total_s
     confirm_motion(spec, yes, estimate.total_s, confirm)
