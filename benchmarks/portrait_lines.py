@@ -37,13 +37,15 @@ def variants() -> dict[str, tuple[FDoGConfig, CentreLineConfig, StrokeConfig]]:
     """The settings compared, by name; the first is the line stage as it was."""
     fdog, centre, strokes = FDoGConfig(), CentreLineConfig(), StrokeConfig()
     off = CentreLineConfig(max_width=0)
-    old = dataclasses.replace(strokes, smoothing=0.0, min_length=3.0, join_distance=1.5, fragment_length=0.0)
+    old = dataclasses.replace(strokes, smoothing=0.0, min_length=3.0, join_distance=1.5, fragment_length=0.0, bridge_distance=0.0)
     return {
         "before (no centre lines, no smoothing)": (fdog, off, old),
         "centre lines": (fdog, centre, old),
         "centre lines + smoothing 1.5": (fdog, centre, dataclasses.replace(old, smoothing=1.5)),
         "centre lines + smoothing 1.5 + join 3": (fdog, centre, dataclasses.replace(old, smoothing=1.5, join_distance=3.0)),
-        "default now (+ fragments merged)": (fdog, centre, strokes),
+        "+ fragments merged": (fdog, centre, dataclasses.replace(strokes, bridge_distance=0.0)),
+        "default now (+ gaps bridged)": (fdog, centre, strokes),
+        "default, bridge 12 px": (fdog, centre, dataclasses.replace(strokes, bridge_distance=12.0)),
         "default, centre width 4": (fdog, dataclasses.replace(centre, max_width=4), strokes),
         "default, centre width 7": (fdog, dataclasses.replace(centre, max_width=7), strokes),
         "default, min length 10": (fdog, centre, dataclasses.replace(strokes, min_length=10.0)),
