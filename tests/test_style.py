@@ -282,3 +282,18 @@ def test_sharp_upscaling_keeps_a_flat_cartoon_crisp():
 
     assert p99(sharp) > 1.1 * p99(cubic)
     assert np.abs(sharp - cubic).mean() < 3.0  # flat areas stay as they were
+
+
+def test_facial_detail_changes_only_the_facial_area(shared_dir):
+    from robocodraw.style.align import FACE_AREA
+
+    frame = align_face(load_rgb(shared_dir / "data/faces/london/neutral/001_03.jpg")).image
+    model = load_default_model()
+    plain = photo_to_avatar(frame, model, facial_detail=False)
+    detailed = photo_to_avatar(frame, model)
+    x0, y0, x1, y1 = (round(v * frame.shape[0]) for v in FACE_AREA)
+    outside = np.ones(frame.shape, bool)
+    outside[y0:y1, x0:x1] = False
+    assert np.array_equal(plain[outside], detailed[outside])
+    inner = (slice(y0 + 20, y1 - 20), slice(x0 + 20, x1 - 20))
+    assert np.abs(plain[inner].astype(int) - detailed[inner]).mean() > 2

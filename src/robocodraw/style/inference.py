@@ -16,6 +16,7 @@ import torch
 from robocodraw.errors import RobocodrawError
 from robocodraw.files import read_json, write_json
 from robocodraw.style import checkpoints as ckpt
+from robocodraw.style.align import FACE_AREA
 from robocodraw.style.networks import GeneratorConfig, ResnetGenerator, Upsample
 from robocodraw.validation import whole_number
 
@@ -130,7 +131,12 @@ def load_default_model() -> AvatarModel:
     return load_generator(default_model_dir())
 
 
-def photo_to_avatar(gray_aligned: np.ndarray, model: AvatarModel | None = None, threads: int | None = 1) -> np.ndarray:
+def photo_to_avatar(
+    gray_aligned: np.ndarray,
+    model: AvatarModel | None = None,
+    threads: int | None = 1,
+    facial_detail: bool = True,
+) -> np.ndarray:
     """Translate an aligned grayscale face frame into an avatar.
 
     Parameters
@@ -141,8 +147,13 @@ def photo_to_avatar(gray_aligned: np.ndarray, model: AvatarModel | None = None, 
         A generator from :func:`load_generator` (default: the shipped model).
     threads : int or None
         torch CPU threads for this call (restored afterwards); ``None`` keeps torch's setting.
-        One thread (about 40 ms at 128²) is the default because two threads, though faster on
-        an idle machine, slow down many times when another process holds a core.
+        One thread (about 40 ms per network pass at 128²) is the default because two threads,
+        though faster on an idle machine, slow down many times when another process holds a core.
+    facial_detail : bool
+        Two-stream inference: also translate the fixed facial area on its own, at the network's
+        full resolution (as the facial stream was trained), and blend it into the whole-frame
+        avatar with a feathered edge. The face then gets about twice the detail. Off: one pass
+        over the whole frame (the paper's inference).
 
     Returns
     -------
@@ -155,21 +166,47 @@ def photo_to_avatar(gray_aligned: np.ndarray, model: AvatarModel | None = None, 
     if model is None:
         model = load_default_model()
     side = image.shape[0]
-    small = image if side == model.size else cv2.resize(image, (model.size, model.size), interpolation=cv2.INTER_AREA)
-    x = torch.from_numpy(small).float().div_(127.5).sub_(1.0)[None, None]
     before = torch.get_num_threads()
     if threads is not None and threads != before:
         torch.set_num_threads(threads)
     try:
-        with torch.inference_mode():
-            y = model.generator(x)[0, 0]
+        avatar = _translate(image, model, side)
+        if facial_detail:
+            x0, y0, x1, y1 = (round(v * side) for v in FACE_AREA)
+            face = _translate(image[y0:y1, x0:x1], model, x1 - x0)
+            avatar = _blend_face(avatar, face, (x0, y0, x1, y1))
     finally:
         if torch.get_num_threads() != before:
             torch.set_num_threads(before)
-    avatar = ((y.clamp(-1, 1) + 1.0) * 127.5).round().byte().numpy()
-    if side != model.size:
-        avatar = upscale_sharp(avatar, side) if side > model.size else cv2.resize(avatar, (side, side), interpolation=cv2.INTER_AREA)
     return avatar
+
+
+def _translate(image: np.ndarray, model: AvatarModel, out_side: int) -> np.ndarray:
+    """One generator pass: a square gray image at any size -> the avatar at ``out_side``."""
+    n = model.size
+    small = image if image.shape[0] == n else cv2.resize(
+        image, (n, n), interpolation=cv2.INTER_AREA if image.shape[0] > n else cv2.INTER_CUBIC
+    )
+    x = torch.from_numpy(np.ascontiguousarray(small)).float().div_(127.5).sub_(1.0)[None, None]
+    with torch.inference_mode():
+        y = model.generator(x)[0, 0]
+    avatar = ((y.clamp(-1, 1) + 1.0) * 127.5).round().byte().numpy()
+    if out_side == n:
+        return avatar
+    return upscale_sharp(avatar, out_side) if out_side > n else cv2.resize(avatar, (out_side, out_side), interpolation=cv2.INTER_AREA)
+
+
+def _blend_face(avatar: np.ndarray, face: np.ndarray, area: tuple[int, int, int, int], feather: int = 14) -> np.ndarray:
+    """Paste the facial-area avatar into the whole one, fading over ``feather`` pixels at its edge."""
+    x0, y0, x1, y1 = area
+    side = avatar.shape[0]
+    mask = np.zeros((side, side), np.float32)
+    mask[y0 + feather : y1 - feather, x0 + feather : x1 - feather] = 1.0
+    mask = cv2.GaussianBlur(mask, (0, 0), feather / 2.5)
+    pasted = avatar.astype(np.float32)
+    pasted[y0:y1, x0:x1] = face
+    out = mask * pasted + (1.0 - mask) * avatar.astype(np.float32)
+    return np.clip(np.rint(out), 0, 255).astype(np.uint8)
 
 
 def upscale_sharp(image: np.ndarray, side: int, amount: float = 0.5, sigma: float = 1.0) -> np.ndarray:
