@@ -289,11 +289,22 @@ def test_facial_detail_changes_only_the_facial_area(shared_dir):
 
     frame = align_face(load_rgb(shared_dir / "data/faces/london/neutral/001_03.jpg")).image
     model = load_default_model()
-    plain = photo_to_avatar(frame, model, facial_detail=False)
-    detailed = photo_to_avatar(frame, model)
+    plain = photo_to_avatar(frame, model, facial_detail=False, auto_levels=False)
+    detailed = photo_to_avatar(frame, model, auto_levels=False)
     x0, y0, x1, y1 = (round(v * frame.shape[0]) for v in FACE_AREA)
     outside = np.ones(frame.shape, bool)
     outside[y0:y1, x0:x1] = False
     assert np.array_equal(plain[outside], detailed[outside])
     inner = (slice(y0 + 20, y1 - 20), slice(x0 + 20, x1 - 20))
     assert np.abs(plain[inner].astype(int) - detailed[inner]).mean() > 2
+
+
+def test_levels_keep_white_and_darken_the_darkest_tones():
+    from robocodraw.style.inference import stretch_levels
+
+    image = np.linspace(100, 255, 256 * 64).reshape(64, 256).round().astype(np.uint8)
+    out = stretch_levels(image)
+    assert out.max() == 255 and abs(float(np.percentile(out, 1)) - 30) < 2
+    assert np.all(np.diff(out.astype(int), axis=1) >= 0)  # the order of tones is kept
+    dark = np.full((8, 8), 10, np.uint8)
+    assert stretch_levels(dark) is dark

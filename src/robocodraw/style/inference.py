@@ -136,6 +136,7 @@ def photo_to_avatar(
     model: AvatarModel | None = None,
     threads: int | None = 1,
     facial_detail: bool = True,
+    auto_levels: bool = True,
 ) -> np.ndarray:
     """Translate an aligned grayscale face frame into an avatar.
 
@@ -154,6 +155,10 @@ def photo_to_avatar(
         full resolution (as the facial stream was trained), and blend it into the whole-frame
         avatar with a feathered edge. The face then gets about twice the detail. Off: one pass
         over the whole frame (the paper's inference).
+    auto_levels : bool
+        Stretch the tones so that the darkest 1 % of the avatar becomes near-black (30) while
+        white stays white (:func:`stretch_levels`): the bold contrast of the Avataaars art, which
+        the generator's output lacks.
 
     Returns
     -------
@@ -178,7 +183,30 @@ def photo_to_avatar(
     finally:
         if torch.get_num_threads() != before:
             torch.set_num_threads(before)
-    return avatar
+    return stretch_levels(avatar) if auto_levels else avatar
+
+
+def stretch_levels(image: np.ndarray, percentile: float = 1.0, black: float = 30.0) -> np.ndarray:
+    """Linear tone stretch that keeps white and maps the ``percentile``-th darkest level to ``black``.
+
+    Parameters
+    ----------
+    image : ndarray of uint8
+    percentile : float
+        Which dark level becomes ``black`` (darker pixels clip to 0 where they fall below).
+    black : float
+        Its new grey level.
+
+    Returns
+    -------
+    ndarray of uint8
+        ``image`` unchanged when it is already that dark, or nearly white everywhere.
+    """
+    level = float(np.percentile(image, percentile))
+    if level <= black or level >= 250.0:
+        return image
+    out = 255.0 - (255.0 - image.astype(np.float32)) * (255.0 - black) / (255.0 - level)
+    return np.clip(np.rint(out), 0, 255).astype(np.uint8)
 
 
 def _translate(image: np.ndarray, model: AvatarModel, out_side: int) -> np.ndarray:
@@ -287,5 +315,6 @@ __all__ = [
     "load_generator",
     "model_summary",
     "photo_to_avatar",
+    "stretch_levels",
     "upscale_sharp",
 ]
