@@ -45,13 +45,14 @@ def variants() -> dict[str, tuple[FDoGConfig, CentreLineConfig, StrokeConfig]]:
         "centre lines + smoothing 1.5 + join 3": (fdog, centre, dataclasses.replace(old, smoothing=1.5, join_distance=3.0)),
         "+ fragments merged": (fdog, centre, dataclasses.replace(strokes, bridge_distance=0.0)),
         "default now (+ gaps bridged)": (fdog, centre, strokes),
-        "default, bridge 12 px": (fdog, centre, dataclasses.replace(strokes, bridge_distance=12.0)),
-        "default, centre width 4": (fdog, dataclasses.replace(centre, max_width=4), strokes),
-        "default, centre width 7": (fdog, dataclasses.replace(centre, max_width=7), strokes),
+        "default, centre width 3": (fdog, dataclasses.replace(centre, max_width=3), strokes),
+        "default, centre width 5": (fdog, dataclasses.replace(centre, max_width=5), strokes),
+        "default, no centre lines": (fdog, CentreLineConfig(max_width=0), strokes),
         "default, min length 10": (fdog, centre, dataclasses.replace(strokes, min_length=10.0)),
         "default, FDoG tau 0.8": (dataclasses.replace(fdog, tau=0.8), centre, strokes),
         "default, FDoG sigma_c 1.4": (dataclasses.replace(fdog, sigma_c=1.4), centre, strokes),
         "default, FDoG 1 iteration": (dataclasses.replace(fdog, iterations=1), centre, strokes),
+        "default, no smoothing": (fdog, centre, dataclasses.replace(strokes, smoothing=0.0)),
     }
 
 

@@ -33,7 +33,7 @@ class CentreLineConfig:
         are removed.
     """
 
-    max_width: int = 5
+    max_width: int = 4
     contrast: float = 40.0
     min_length: int = 8
     edge_margin: int = 2
