@@ -204,8 +204,9 @@ def test_a_thin_dark_line_is_drawn_once_along_its_centre():
     from robocodraw.pipeline.sketch import sketch_image
 
     page = np.full((200, 260), 255, np.uint8)
-    cv2.line(page, (20, 40), (240, 60), 0, 3)
-    cv2.circle(page, (130, 130), 50, 0, 3)
+    cv2.line(page, (20, 40), (240, 60), 0, 2)  # OpenCV's thickness 2: lines 3 px wide
+    cv2.circle(page, (130, 130), 50, 0, 2)
+    assert (page[:, 130] < 128).sum() == 3 + 2 * 3  # column 130 crosses the line once, the circle twice
     _, drawing = sketch_image(page)
     assert len(drawing) == 2, [len(s) for s in drawing.strokes]
     # each stroke runs along the middle of its line: within 1 px of the true centre

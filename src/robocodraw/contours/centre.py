@@ -70,14 +70,15 @@ def thin_dark_features(gray: np.ndarray, config: CentreLineConfig = CentreLineCo
     count, labels, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8)
     if count <= 1:
         return np.zeros(image.shape, bool)
-    distance = cv2.distanceTransform(mask, cv2.DIST_L2, 3)
+    distance = cv2.distanceTransform(mask, cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
     from skimage.morphology import skeletonize
 
     skeleton = skeletonize(mask.astype(bool))
     length = np.bincount(labels[skeleton], minlength=count)
     widest = np.zeros(count, np.float32)
     np.maximum.at(widest, labels.ravel(), distance.ravel())
-    keep = (length >= config.min_length) & (2 * widest <= config.max_width + 1.5)
+    # a line w pixels wide has its centre pixels about (w + 1) / 2 from the background
+    keep = (length >= config.min_length) & (2 * widest - 1 <= config.max_width + 0.5)
     keep[0] = False
     return keep[labels]
 
