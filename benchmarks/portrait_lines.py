@@ -25,6 +25,7 @@ from _report import git_revision, machine, write_section  # noqa: E402
 from robocodraw.contours import CentreLineConfig, EdgeMethod, FDoGConfig, line_image  # noqa: E402
 from robocodraw.images import load_rgb  # noqa: E402
 from robocodraw.pipeline import portrait as pq  # noqa: E402
+from robocodraw.pipeline.sketch import avatar_fdog_config  # noqa: E402
 from robocodraw.strokes import StrokeConfig, clean_lines, strokes_from_clean  # noqa: E402
 from robocodraw.style import align_face  # noqa: E402
 from robocodraw.style import evaluate as ev  # noqa: E402
@@ -34,25 +35,24 @@ FACES = Path(__file__).resolve().parent.parent.parent / "shared/data/faces"
 
 
 def variants() -> dict[str, tuple[FDoGConfig, CentreLineConfig, StrokeConfig]]:
-    """The settings compared, by name; the first is the line stage as it was."""
-    fdog, centre, strokes = FDoGConfig(), CentreLineConfig(), StrokeConfig()
+    """The settings compared, by name; the first is the line stage before the portrait work."""
+    kang, fdog, centre, strokes = FDoGConfig(), avatar_fdog_config(), CentreLineConfig(), StrokeConfig()
     off = CentreLineConfig(max_width=0)
-    old = dataclasses.replace(strokes, smoothing=0.0, min_length=3.0, join_distance=1.5, fragment_length=0.0, bridge_distance=0.0)
+    old = dataclasses.replace(strokes, smoothing=0.0, join_distance=1.5, fragment_length=0.0, bridge_distance=0.0)
+    smooth = dataclasses.replace(old, smoothing=strokes.smoothing, join_distance=strokes.join_distance)
     return {
-        "before (no centre lines, no smoothing)": (fdog, off, old),
-        "centre lines": (fdog, centre, old),
-        "centre lines + smoothing 1.5": (fdog, centre, dataclasses.replace(old, smoothing=1.5)),
-        "centre lines + smoothing 1.5 + join 3": (fdog, centre, dataclasses.replace(old, smoothing=1.5, join_distance=3.0)),
-        "+ fragments merged": (fdog, centre, dataclasses.replace(strokes, bridge_distance=0.0)),
-        "default now (+ gaps bridged)": (fdog, centre, strokes),
-        "default, centre width 3": (fdog, dataclasses.replace(centre, max_width=3), strokes),
-        "default, centre width 5": (fdog, dataclasses.replace(centre, max_width=5), strokes),
-        "default, no centre lines": (fdog, CentreLineConfig(max_width=0), strokes),
-        "default, min length 10": (fdog, centre, dataclasses.replace(strokes, min_length=10.0)),
+        "before (FDoG rho 0.99, no centre lines, no smoothing)": (kang, off, old),
+        "+ centre lines (<= 4 px)": (kang, centre, old),
+        "+ smoothing sigma 1.5, join 3 px": (kang, centre, smooth),
+        "+ fragments merged, gaps bridged": (kang, centre, strokes),
+        "+ FDoG rho 0.995 (default now)": (fdog, centre, strokes),
+        "default, centre lines <= 3 px": (fdog, dataclasses.replace(centre, max_width=3), strokes),
+        "default, no centre lines": (fdog, off, strokes),
+        "default, FDoG sigma_c 1.2": (dataclasses.replace(fdog, sigma_c=1.2), centre, strokes),
         "default, FDoG tau 0.8": (dataclasses.replace(fdog, tau=0.8), centre, strokes),
-        "default, FDoG sigma_c 1.4": (dataclasses.replace(fdog, sigma_c=1.4), centre, strokes),
         "default, FDoG 1 iteration": (dataclasses.replace(fdog, iterations=1), centre, strokes),
         "default, no smoothing": (fdog, centre, dataclasses.replace(strokes, smoothing=0.0)),
+        "default, min length 10 px": (fdog, centre, dataclasses.replace(strokes, min_length=10.0)),
     }
 
 

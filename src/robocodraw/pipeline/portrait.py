@@ -474,9 +474,9 @@ def figure(scores: list[PortraitScore], cell: int = 256) -> np.ndarray:
 
 def default_sketch(avatar: np.ndarray) -> Drawing:
     """The line stage exactly as ``draw`` runs it on an avatar."""
-    from robocodraw.pipeline.sketch import sketch_image
+    from robocodraw.pipeline.sketch import avatar_fdog_config, sketch_image
 
-    return sketch_image(avatar, source="the avatar")[1]
+    return sketch_image(avatar, fdog_config=avatar_fdog_config(), source="the avatar")[1]
 
 
 def evaluate_portraits(

@@ -13,6 +13,15 @@ from pathlib import Path
 from robocodraw.errors import RobocodrawError
 
 
+def avatar_fdog_config():
+    """FDoG settings for avatars, chosen by the portrait evaluation (benchmarks/portrait_lines.py):
+    ρ = 0.995 instead of Kang's 0.99 keeps the faint outlines of a cartoon face (its jaw and
+    nose are a few grey levels off the skin)."""
+    from robocodraw.contours import FDoGConfig
+
+    return FDoGConfig(rho=0.995)
+
+
 def sketch_image(gray, *, edges="fdog", shading: bool = False, fdog_config=None, xdog_config=None,
                  hatch_config=None, stroke_config=None, centre_config=None, source: str = "image",
                  timings: dict | None = None):
