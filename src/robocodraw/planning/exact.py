@@ -40,9 +40,14 @@ def stroke_partner(problem: Problem) -> np.ndarray:
     return partner
 
 
-def tour_from_points(problem: Problem, points: np.ndarray) -> np.ndarray:
-    """A valid tour from a cyclic sequence of points: each item enters at its first point met."""
+def tour_from_points(problem: Problem, points: np.ndarray) -> np.ndarray | None:
+    """A valid tour from a cyclic sequence of points (each item enters at its first point met), or
+    ``None`` when the sequence misses an item or holds a point out of range (e.g. an empty tour
+    from a solver stopped before it found one)."""
     seq = [int(v) for v in points]
+    n_pts = problem.pitem.size
+    if not seq or min(seq) < 0 or max(seq) >= n_pts or np.unique(problem.pitem[seq]).size != problem.n_items:
+        return None
     start = problem.fixed_first if problem.fixed_first >= 0 else int(problem.pitem[seq[0]])
     k0 = next(k for k, v in enumerate(seq) if problem.pitem[v] == start)
     seq = seq[k0:] + seq[:k0]
@@ -162,7 +167,7 @@ def solve_exact(problem: Problem, start_tour: np.ndarray, time_limit: float = 60
         comps = components(x)
         if len(comps) == 1:
             tour = _tour_from_edges(problem, iu[x > 0.5], ju[x > 0.5], partner)
-            if problem.tour_cost(tour) <= best_cost + 1e-6:
+            if tour is not None and problem.tour_cost(tour) <= best_cost + 1e-6:
                 best_tour, best_cost = tour, problem.tour_cost(tour)
             optimal = True
             lower = best_cost

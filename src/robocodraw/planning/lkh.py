@@ -1,4 +1,8 @@
-"""LKH-3 (through the ``elkai`` package) on the symmetric-TSP form of a drawing problem.
+"""LKH-3 (through the optional ``elkai`` package) on the symmetric-TSP form of a drawing problem.
+
+LKH's code is released for academic and non-commercial use only (its author's terms, which the
+``elkai`` package carries); robocodraw itself is MIT. So ``lkh`` is an opt-in extra:
+``pip install 'robocodraw[lkh]'``, imported only when chosen.
 
 Each stroke's two ends are two nodes joined by a zero-cost edge; every other edge costs its real
 cost plus a constant ``M`` larger than a known tour (greedy's), so an optimal TSP tour keeps every
@@ -12,6 +16,7 @@ import time
 
 import numpy as np
 
+from robocodraw.errors import RobocodrawError
 from robocodraw.planning.exact import stroke_partner, tour_from_points
 from robocodraw.planning.problem import Problem
 from robocodraw.planning.search import greedy, improve
@@ -37,11 +42,31 @@ def lkh_matrix(problem: Problem, upper: float) -> tuple[np.ndarray, float]:
     return mat, scale
 
 
+LKH_MISSING = ("solver lkh needs the optional elkai package (LKH-3, free for non-commercial use only): "
+               "pip install 'robocodraw[lkh]', or use the default solver")
+
+
+def load_elkai():
+    """The ``elkai`` extension module.
+
+    Raises
+    ------
+    RobocodrawError
+        With a one-line install hint when ``elkai`` is not installed.
+    """
+    try:
+        from elkai import _elkai
+    except ImportError:
+        raise RobocodrawError(LKH_MISSING) from None
+    return _elkai
+
+
 def solve_lkh(problem: Problem, upper: float, seed: int = 0, time_limit: float | None = None,
-              runs: int = 1) -> np.ndarray:
+              runs: int = 1) -> np.ndarray | None:
     """Tour found by LKH-3 (``runs`` runs, LKH's own ``TIME_LIMIT`` and ``TOTAL_TIME_LIMIT`` when given;
-    writing and parsing the matrix as text comes on top, about 1 s at 1000 nodes)."""
-    from elkai import _elkai
+    writing and parsing the matrix as text comes on top, about 1 s at 1000 nodes), or ``None`` when
+    LKH stops before it has a complete tour (a time limit shorter than its own set-up)."""
+    _elkai = load_elkai()
 
     n = problem.cost.shape[0]
     if problem.n_items <= 3 or n < 5:
@@ -56,5 +81,5 @@ def solve_lkh(problem: Problem, upper: float, seed: int = 0, time_limit: float |
         # LKH parses the text about as long as it took to write: leave that out of its own limit
         limit = max(float(time_limit) - 2.0 * (time.perf_counter() - t0), 0.01)
         params += f"TIME_LIMIT = {limit:.3f}\nTOTAL_TIME_LIMIT = {limit:.3f}\n"
-    order = np.asarray(_elkai.solve_problem(params, text), np.int64) - 1
+    order = np.asarray(_elkai.solve_problem(params, text), np.int64).reshape(-1) - 1
     return tour_from_points(problem, order)
