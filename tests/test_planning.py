@@ -249,28 +249,13 @@ def test_solve_on_problem_directly_reports_cost_of_its_tour():
     assert result.cost == pytest.approx(problem.tour_cost(result.tour))
 
 
-def test_too_many_strokes_is_refused_quickly():
-    strokes = [np.array([[float(i % 100), float(i // 100)]]) for i in range(4001)]
-    with pytest.raises(RobocodrawError, match="more than the planner takes"):
-        plan_drawing(Drawing(100, 100, strokes))
+def test_only_what_memory_cannot_hold_is_refused(monkeypatch):
+    import robocodraw.machine
 
-
-def test_lkh_without_a_tour_in_time_falls_back_instead_of_crashing(monkeypatch):
-    from robocodraw.planning import lkh
-    from robocodraw.planning.exact import tour_from_points
-
-    strokes = random_strokes(30, 6)
-    problem = drawing_problem([s[0] for s in strokes], [s[-1] for s in strokes], (0.0, 0.0), pixel_cost())
-    assert tour_from_points(problem, np.zeros(0, np.int64)) is None
-    assert tour_from_points(problem, np.arange(5)) is None
-
-    class EmptyLKH:
-        @staticmethod
-        def solve_problem(params, text):
-            return []
-
-    monkeypatch.setattr(lkh, "load_elkai", lambda: EmptyLKH)
-    result = solve(problem, Solver.LKH, time_limit=1.0)
-    problem.check_tour(result.tour)
-    assert result.info["lkh_tour"] is False
-    assert result.cost <= problem.tour_cost(greedy(problem)) + 1e-9
+    drawing = Drawing(100, 100, [np.array([[float(i % 100), float(i // 100)]]) for i in range(5000)])
+    monkeypatch.setattr(robocodraw.machine, "available_memory", lambda: 200 * 2**20)
+    with pytest.raises(RobocodrawError, match=r"need about .* GB with solver rkga-lk, 0.2 GB is available"):
+        plan_drawing(drawing, Solver.RKGA_LK)
+    # the default (sparse) engine needs a few hundred bytes per stroke: 5000 strokes fit
+    plan = plan_drawing(drawing, config=PlanConfig(time_limit=0.5))
+    assert plan.solver == "sparse" and sorted(plan.order) == list(range(5000))

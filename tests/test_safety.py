@@ -211,7 +211,7 @@ def test_lkh_gets_a_default_time_limit(monkeypatch) -> None:
     import robocodraw.planning.lkh as lkh
     from robocodraw.planning import Solver, plan_drawing
     from robocodraw.drawing import Drawing
-    from robocodraw.planning.solvers import LKH_DEFAULT_LIMIT
+    from robocodraw.planning.solvers import default_time_limit
 
     seen = []
     real = lkh.solve_lkh
@@ -222,7 +222,7 @@ def test_lkh_gets_a_default_time_limit(monkeypatch) -> None:
 
     monkeypatch.setattr(lkh, "solve_lkh", spy)
     plan_drawing(Drawing(256, 256, [np.array(s) for s in random_strokes(20, seed=4)]), Solver.LKH)
-    assert len(seen) == 1 and 0 < seen[0] <= LKH_DEFAULT_LIMIT
+    assert len(seen) == 1 and 0 < seen[0] <= default_time_limit(21)
 
 
 def test_disk_full_is_one_line(tmp_path, plan_dir, monkeypatch) -> None:

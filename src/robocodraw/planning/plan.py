@@ -8,6 +8,7 @@ reads plans without depending on the optimiser; they are re-exported here.
 from __future__ import annotations
 
 import os
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -18,7 +19,8 @@ from robocodraw.errors import RobocodrawError
 from robocodraw.files import read_json, write_atomic, write_json
 from robocodraw.planning.problem import TransitionCost, drawing_problem, pixel_cost
 from robocodraw.planning.rkga import RKGAConfig
-from robocodraw.planning.solvers import DEFAULT_SOLVER, Solver, solve
+from robocodraw.planning.solvers import DEFAULT_SOLVER, Solver, default_time_limit, solve
+from robocodraw.planning.sparse import Progress, SparseConfig, memory_needed, radial_cost, solve_sparse
 from robocodraw.validation import MAX_COORDINATE_PX, MAX_SEED, finite_float, finite_vector, whole_number
 
 #: Longest solver time limit, seconds (a day).
@@ -40,9 +42,12 @@ class PlanConfig:
     seed : int
         Seed of the randomised solvers.
     time_limit : float or None
-        Seconds for the solver (``None``: its own stopping rule; ``exact`` then stops at 60 s).
+        Seconds for the solver (``None``: :func:`~robocodraw.planning.solvers.default_time_limit`
+        of the number of strokes; ``exact`` 60 s).
     rkga : RKGAConfig
         Parameters of the genetic algorithm.
+    sparse : SparseConfig
+        Parameters of the sparse engine.
     objective : str
         Name stored in ``plan.json`` for the cost's unit: ``"pixels"`` or, with a time objective,
         ``"time"``.
@@ -55,6 +60,7 @@ class PlanConfig:
     time_limit: float | None = None
     rkga: RKGAConfig = field(default_factory=RKGAConfig)
     objective: str = "pixels"
+    sparse: SparseConfig = field(default_factory=SparseConfig)
 
     def __post_init__(self) -> None:
         for name in ("lift_cost", "lift_threshold"):
@@ -66,15 +72,15 @@ class PlanConfig:
             self.home = finite_vector(self.home, "home", 2, MAX_COORDINATE_PX)  # type: ignore[assignment]
 
 
-MAX_STROKES = 4000  # the cost matrix has (2K + 1)^2 entries: 0.5 GB at 4000 strokes
+#: Bytes per cost-matrix entry of the dense solvers (the matrix and its temporaries).
+DENSE_BYTES_PER_ENTRY = 24
+#: Bytes per matrix entry of ``lkh`` (an integer matrix written and parsed as text).
+LKH_BYTES_PER_ENTRY = 260
 
 
 def _check_drawing(drawing: Drawing) -> None:
     if not isinstance(drawing, Drawing):
         raise RobocodrawError("plan_drawing needs a Drawing")
-    if len(drawing.strokes) > MAX_STROKES:
-        raise RobocodrawError(f"{len(drawing.strokes)} strokes is more than the planner takes ({MAX_STROKES}); "
-                              "simplify the drawing (fewer, longer strokes)")
     for i, s in enumerate(drawing.strokes):
         if s.size == 0:
             raise RobocodrawError(f"stroke {i} is empty")
@@ -82,11 +88,37 @@ def _check_drawing(drawing: Drawing) -> None:
             raise RobocodrawError(f"stroke {i} has a NaN or infinite coordinate")
 
 
+def check_memory(n_strokes: int, solver: Solver) -> None:
+    """Refuse a solve whose memory (an upper estimate) exceeds what this machine has available.
+
+    Raises
+    ------
+    RobocodrawError
+        Naming the bytes needed, the bytes available and the largest drawing that fits.
+    """
+    from robocodraw.machine import available_memory
+
+    n = 2 * n_strokes + 1
+    if solver is Solver.SPARSE:
+        need, per = memory_needed(n), lambda k: memory_needed(2 * k + 1)
+    else:
+        b = LKH_BYTES_PER_ENTRY if solver is Solver.LKH else DENSE_BYTES_PER_ENTRY
+        need, per = b * n * n, lambda k: b * (2 * k + 1) ** 2
+    have = available_memory()
+    if need > have:
+        fits = int(np.searchsorted([per(k) for k in np.logspace(0, 9, 400)], have))
+        largest = int(np.logspace(0, 9, 400)[max(fits - 1, 0)])
+        raise RobocodrawError(f"{n_strokes} strokes need about {need / 2**30:.1f} GB with solver {solver.value}, "
+                              f"{have / 2**30:.1f} GB is available (about {largest} strokes fit); "
+                              "use the default solver or fewer strokes")
+
+
 def plan_drawing(
     drawing: Drawing,
     solver: Solver = DEFAULT_SOLVER,
     config: PlanConfig | None = None,
     transition_cost: TransitionCost | None = None,
+    progress: Progress | None = None,
 ) -> Plan:
     """Plan the order and directions of a drawing's strokes.
 
@@ -95,12 +127,15 @@ def plan_drawing(
     drawing : Drawing
         Strokes to draw (any number, single points allowed).
     solver : Solver
-        Algorithm (default: the paper's RKGA with 2-opt and Lin–Kernighan).
+        Algorithm. ``auto`` (the default): the sparse engine when the cost depends on the pen-up
+        distance only (the pixel and time objectives), else ``rkga-lk``.
     config : PlanConfig, optional
         Lift cost and threshold, home, seed, time limit.
     transition_cost : callable, optional
         Replaces the pixel cost: ``f(from_xy (M, 2), to_xy (M, 2)) -> (M,)`` costs of moving from
         one stroke's end to the next one's start (e.g. robot seconds); must be symmetric.
+    progress : callable, optional
+        ``progress(fraction of the time limit used, current cost)`` during long solves.
 
     Returns
     -------
@@ -116,14 +151,30 @@ def plan_drawing(
     cost_fn = transition_cost or pixel_cost(config.lift_cost, config.lift_threshold)
     starts = np.array([s[0] for s in drawing.strokes]).reshape(-1, 2)
     ends = np.array([s[-1] for s in drawing.strokes]).reshape(-1, 2)
-    problem = drawing_problem(starts, ends, home, cost_fn)
-    result = solve(problem, solver, seed=config.seed, time_limit=config.time_limit, rkga_config=config.rkga)
-    tour = result.tour[1:] if k else result.tour[:0]
-    order = (problem.citem[tour] - 1).tolist()
-    rev = ((tour - problem.item_start[problem.citem[tour]]) == 0).tolist()
-    plan = Plan(drawing, order, rev, result.cost, 0, 0.0, result.seconds, solver.value, config.seed, home,
-                config.objective)
+    points = np.vstack([np.asarray(home, np.float64).reshape(1, 2), np.column_stack([starts, ends]).reshape(-1, 2)])
+    radial = radial_cost(cost_fn, points, config.seed) if solver in (Solver.AUTO, Solver.SPARSE) and k else None
+    if solver is Solver.SPARSE and k and radial is None:
+        raise RobocodrawError("solver sparse needs a transition cost of the pen-up distance only; use rkga-lk")
+    engine = Solver.SPARSE if radial is not None else Solver.RKGA_LK if solver is Solver.AUTO else solver
+    check_memory(k, engine)
+    t0 = time.perf_counter()
+    if engine is Solver.SPARSE:
+        limit = config.time_limit if config.time_limit is not None else default_time_limit(k + 1)
+        points_tour, _ = solve_sparse(points, radial, config.seed, limit, progress, config.sparse)
+        entry = points_tour[1::2]
+        order = ((entry - 1) // 2).tolist()
+        rev = (entry % 2 == 0).tolist()
+    else:
+        problem = drawing_problem(starts, ends, home, cost_fn)
+        result = solve(problem, engine, seed=config.seed, time_limit=config.time_limit, rkga_config=config.rkga,
+                       progress=progress)
+        tour = result.tour[1:] if k else result.tour[:0]
+        order = (problem.citem[tour] - 1).tolist()
+        rev = ((tour - problem.item_start[problem.citem[tour]]) == 0).tolist()
+    seconds = time.perf_counter() - t0
+    plan = Plan(drawing, order, rev, 0.0, 0, 0.0, seconds, engine.value, config.seed, home, config.objective)
     a, b = plan.transitions()
+    plan.cost = float(np.asarray(cost_fn(a, b), np.float64).sum()) if len(a) else 0.0
     d = np.hypot(*(b - a).T)
     plan.lifts = int((d > config.lift_threshold).sum())
     plan.travel_px = float(d.sum())

@@ -80,14 +80,22 @@ class Problem:
             raise ValueError("tour visits an item twice")
 
 
-def pixel_cost(lift_cost: float = 30.0, lift_threshold: float = 3.0) -> TransitionCost:
-    """The paper's cost: Euclidean pen-up travel plus ``lift_cost`` when it is longer than ``lift_threshold``."""
+@dataclass(frozen=True)
+class PixelCost:
+    """The paper's cost: Euclidean pen-up travel plus ``lift_cost`` when it is longer than
+    ``lift_threshold`` (a :data:`TransitionCost`)."""
 
-    def cost(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    lift_cost: float = 30.0
+    lift_threshold: float = 3.0
+
+    def __call__(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         d = np.hypot(a[:, 0] - b[:, 0], a[:, 1] - b[:, 1])
-        return d + lift_cost * (d > lift_threshold)
+        return d + self.lift_cost * (d > self.lift_threshold)
 
-    return cost
+
+def pixel_cost(lift_cost: float = 30.0, lift_threshold: float = 3.0) -> PixelCost:
+    """The paper's cost (see :class:`PixelCost`)."""
+    return PixelCost(float(lift_cost), float(lift_threshold))
 
 
 def cost_matrix(points: np.ndarray, transition_cost: TransitionCost, rows_per_call: int = 256) -> np.ndarray:

@@ -240,6 +240,7 @@ def rkga(
     seed: int = 0,
     time_limit: float | None = None,
     start_tour: np.ndarray | None = None,
+    progress=None,
 ) -> tuple[np.ndarray, dict]:
     """Run the RKGA; returns the best tour (choice indices) and statistics.
 
@@ -255,6 +256,8 @@ def rkga(
         Seconds; checked after the initial population and after every generation.
     start_tour : ndarray, optional
         A tour placed in the initial population (after level-one search), e.g. greedy's.
+    progress : callable, optional
+        ``progress(fraction of the time limit used, best cost)`` after every generation.
     """
     t0 = time.perf_counter()
     p = problem
@@ -299,6 +302,8 @@ def rkga(
         finished = evaluate(todo, thr if config.level2 else -np.inf)
         generations += 1
         new = float(fit.min())
+        if progress is not None and time_limit:
+            progress(min(1.0, (time.perf_counter() - t0) / time_limit), new)
         if new < best - 1e-9:
             best = new
             stall = 0

@@ -1,9 +1,12 @@
-"""The solvers behind ``--solver``, all on one :class:`~robocodraw.planning.problem.Problem`."""
+"""The solvers behind ``--solver``: the dense ones on one :class:`~robocodraw.planning.problem.Problem`
+(a cost matrix); ``sparse`` (:mod:`robocodraw.planning.sparse`) works on coordinates and is run by
+:func:`robocodraw.planning.plan.plan_drawing`; ``auto`` picks one of them."""
 
 from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from enum import Enum
 
@@ -15,13 +18,23 @@ from robocodraw.planning.rkga import RKGAConfig, rkga
 from robocodraw.planning.search import greedy, improve
 
 EXACT_DEFAULT_LIMIT = 60.0
-#: Seconds LKH gets when no time limit is given (74 strokes take 0.06 s, 2000 strokes 1 % of the bound in 30 s).
-LKH_DEFAULT_LIMIT = 60.0
+#: Default time limits (seconds) by number of items, linear in between: the issue's targets
+#: (74 strokes in 0.3 s, 500 in 3 s, 2000 in 15 s, 10^4 in 10 s, 10^5 in 60 s with the set-up).
+DEFAULT_LIMITS = ((0, 0.05), (100, 0.25), (500, 2.8), (2000, 14.0), (10_000, 8.0), (100_000, 40.0))
+
+
+def default_time_limit(n_items: int) -> float:
+    """Seconds a solver gets when no time limit is given (see :data:`DEFAULT_LIMITS`)."""
+    sizes, limits = zip(*DEFAULT_LIMITS)
+    return float(np.interp(n_items, sizes, limits))
 
 
 class Solver(str, Enum):
-    """Drawing-path solvers: greedy, greedy + local search, the paper's RKGA, LKH-3, and exact."""
+    """Drawing-path solvers: ``auto`` (the default), the sparse engine, greedy, greedy + local search,
+    the paper's RKGA, LKH-3 (optional, non-commercial licence) and exact."""
 
+    AUTO = "auto"
+    SPARSE = "sparse"
     GREEDY = "greedy"
     GREEDY_2OPT = "greedy-2opt"
     GREEDY_LK = "greedy-lk"
@@ -31,9 +44,12 @@ class Solver(str, Enum):
     EXACT = "exact"
 
 
-#: LKH-3 reaches the proven optimum at 74 strokes in under 0.1 s and is the best at 500 and 2000
-#: strokes (docs/benchmarks.md); the paper's RKGA + LK matches its quality at 74 strokes, 5-7x slower.
-DEFAULT_SOLVER = Solver.LKH
+#: ``auto``: the sparse engine for drawings (all MIT code; the optimum at 74 strokes, 10^5 strokes
+#: in about a minute, docs/benchmarks.md); ``rkga-lk`` for GTSP files and costs of more than the
+#: distance.
+DEFAULT_SOLVER = Solver.AUTO
+#: Solvers that need a cost matrix.
+DENSE_SOLVERS = frozenset(Solver) - {Solver.AUTO, Solver.SPARSE}
 
 
 @dataclass
@@ -52,8 +68,9 @@ def solve(
     seed: int = 0,
     time_limit: float | None = None,
     rkga_config: RKGAConfig | None = None,
+    progress: Callable[[float, float], None] | None = None,
 ) -> SolveResult:
-    """Solve ``problem`` with ``solver``.
+    """Solve ``problem`` (a cost matrix) with ``solver`` (``auto`` is ``rkga-lk`` here).
 
     Parameters
     ----------
@@ -64,18 +81,26 @@ def solve(
     seed : int
         Seed of the randomised solvers (RKGA, LKH).
     time_limit : float, optional
-        Seconds for the whole solve. Greedy and the first local search always run to the end
+        Seconds for the whole solve (default :func:`default_time_limit`; ``exact`` 60 s, then its
+        best tour, unproved). Greedy and the first local search always run to the end
         (milliseconds at 74 strokes, 0.6 s at 2000); the RKGA checks the limit between batches of
-        individuals; LKH gets what is left as its ``TIME_LIMIT`` (by default
-        :data:`LKH_DEFAULT_LIMIT`); ``exact`` defaults to 60 s and then returns its best tour, unproved.
+        individuals; LKH gets what is left as its ``TIME_LIMIT``.
     rkga_config : RKGAConfig, optional
         RKGA parameters (the paper's by default).
+    progress : callable, optional
+        ``progress(fraction of the time limit used, best cost)`` between RKGA generations.
     """
     solver = Solver(solver)
+    if solver is Solver.AUTO:
+        solver = Solver.RKGA_LK
+    if solver is Solver.SPARSE:
+        raise RobocodrawError("solver sparse needs a drawing's coordinates (plan_drawing), not a cost matrix")
     if time_limit is not None and not (math.isfinite(time_limit) and time_limit > 0):
         raise RobocodrawError("time limit must be a positive number of seconds")
     t0 = time.perf_counter()
     info: dict = {}
+    if time_limit is None and solver is not Solver.EXACT:
+        time_limit = default_time_limit(problem.n_items)
     if problem.n_items == 0:
         return SolveResult(np.zeros(0, np.int64), 0.0, 0.0, info)
     tour = greedy(problem)
@@ -89,13 +114,13 @@ def solve(
         if solver == Solver.EXACT:
             left = 0.25 * (time_limit or EXACT_DEFAULT_LIMIT)
         start = tour if config.seed_with_greedy else None
-        found, info = rkga(problem, config, seed=seed, time_limit=left, start_tour=start)
+        found, info = rkga(problem, config, seed=seed, time_limit=left, start_tour=start, progress=progress)
         if problem.tour_cost(found) <= problem.tour_cost(tour):
             tour = found
     if solver == Solver.LKH:
         from robocodraw.planning.lkh import solve_lkh
 
-        left = max(0.01, (time_limit or LKH_DEFAULT_LIMIT) - (time.perf_counter() - t0))
+        left = max(0.01, time_limit - (time.perf_counter() - t0))
         found = solve_lkh(problem, problem.tour_cost(tour), seed=seed, time_limit=left)
         info["lkh_tour"] = found is not None  # False: LKH ran out of time first; greedy + local search kept
         if found is not None and problem.tour_cost(found) <= problem.tour_cost(tour):
