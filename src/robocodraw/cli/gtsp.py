@@ -9,15 +9,15 @@ import click
 
 from robocodraw.cli.options import SECONDS, SEED
 
-GTSP_SOLVER_NAMES = ("greedy", "greedy-2opt", "greedy-lk", "rkga-2opt", "rkga-lk")
+GTSP_SOLVER_NAMES = ("auto", "greedy", "greedy-2opt", "greedy-lk", "rkga-2opt", "rkga-lk")
 
 
 @click.command("gtsp")
 @click.argument("gtsp_file", type=click.Path(path_type=Path))
-@click.option("--solver", type=click.Choice(GTSP_SOLVER_NAMES), default="rkga-lk", show_default=True,
-              help="Solver (clusters of any size).")
+@click.option("--solver", type=click.Choice(GTSP_SOLVER_NAMES), default="auto", show_default=True,
+              help="Solver (clusters of any size; auto: rkga-lk).")
 @click.option("--seed", type=SEED, default=0, show_default=True, help="Seed of the randomised solvers.")
-@click.option("--time-limit", type=SECONDS, default=None, help="Seconds for the solver.")
+@click.option("--time-limit", type=SECONDS, default=None, help="Seconds for the solver [default: by size].")
 def gtsp(gtsp_file: Path, solver: str, seed: int, time_limit: float | None) -> None:
     """Solve the Generalized TSP in GTSP_FILE (GTSPLIB format) and print
     {"instance", "cost", "seconds", "tour"} as one JSON line (tour: 1-based node numbers)."""

@@ -8,12 +8,17 @@ from pathlib import Path
 import click
 
 from robocodraw.cli.options import SECONDS, SEED, FiniteFloat
-from robocodraw.cli.output import debug, info
+from robocodraw.cli.output import debug, info, progress_bar
 from robocodraw.errors import RobocodrawError
 
 SOLVER_NAMES = (  # the values of robocodraw.planning.Solver (kept here so --help needs no numba)
-    "greedy", "greedy-2opt", "greedy-lk", "rkga-2opt", "rkga-lk", "lkh", "exact")
-DEFAULT_SOLVER_NAME = "lkh"
+    "auto", "sparse", "greedy", "greedy-2opt", "greedy-lk", "rkga-2opt", "rkga-lk", "lkh", "exact")
+DEFAULT_SOLVER_NAME = "auto"
+SOLVER_HELP = ("auto: sparse for the pixel and time objectives; sparse: k-d tree candidates, greedy matching, "
+               "2-opt/or-opt iterated local search (any size, MIT); greedy: nearest endpoint; -2opt/-lk: with "
+               "local search; rkga-*: the paper's genetic algorithm; exact: MILP optimum (small drawings); "
+               "lkh: LKH-3, optional (pip install 'robocodraw[lkh]'), its licence allows academic and "
+               "non-commercial use only.")
 
 
 def parse_home(text: str | None) -> tuple[float, float] | None:
@@ -33,11 +38,11 @@ def parse_home(text: str | None) -> tuple[float, float] | None:
 @click.command("plan")
 @click.argument("strokes_file", type=click.Path(path_type=Path))
 @click.option("--solver", type=click.Choice(SOLVER_NAMES), default=DEFAULT_SOLVER_NAME, show_default=True,
-              help="greedy: nearest endpoint; -2opt/-lk: with local search; rkga-*: the paper's genetic "
-                   "algorithm; lkh: LKH-3; exact: MILP optimum (small drawings).")
+              help=SOLVER_HELP)
 @click.option("--seed", type=SEED, default=0, show_default=True, help="Seed of the randomised solvers.")
 @click.option("--time-limit", type=SECONDS, default=None,
-              help="Seconds for the search (greedy and its first local search always finish: ms at 74 strokes).")
+              help="Seconds for the search [default: by size, 0.25 s at 74 strokes to 40 s at 10^5]; the "
+                   "construction and first local optimum always finish.")
 @click.option("--lift-cost", type=FiniteFloat(0.0, 1e6), default=30.0, show_default=True, help="Cost of a pen lift (pixels).")
 @click.option("--lift-threshold", type=FiniteFloat(0.0, 1e6), default=3.0, show_default=True,
               help="Gaps up to this many pixels are drawn without a lift.")
@@ -60,7 +65,9 @@ def plan(strokes_file: Path, solver: str, seed: int, time_limit: float | None, l
                         time_limit=time_limit, objective=objective)
     cost_fn = time_transition_cost(drawing.width, drawing.height) if objective == "time" else None
     debug(f"planning {len(drawing)} strokes with {solver}")
-    result = plan_drawing(drawing, Solver(solver), config, transition_cost=cost_fn)
+    with progress_bar("planning (% of the time limit)", 100) as update:
+        result = plan_drawing(drawing, Solver(solver), config, transition_cost=cost_fn,
+                              progress=lambda used, cost: update(int(100 * used), 100))
     path = save_plan(result, out_dir)
     unit = "s" if objective == "time" else "px"
     info(f"{solver}: {len(drawing)} strokes, cost {result.cost:.2f} {unit}, {result.lifts} lifts, "

@@ -12,7 +12,7 @@ from robocodraw.planning.problem import gtsp_problem
 from robocodraw.planning.rkga import RKGAConfig
 from robocodraw.planning.solvers import Solver, solve
 
-GTSP_SOLVERS = (Solver.GREEDY, Solver.GREEDY_2OPT, Solver.GREEDY_LK, Solver.RKGA_2OPT, Solver.RKGA_LK)
+GTSP_SOLVERS = (Solver.AUTO, Solver.GREEDY, Solver.GREEDY_2OPT, Solver.GREEDY_LK, Solver.RKGA_2OPT, Solver.RKGA_LK)
 
 
 @dataclass
@@ -30,9 +30,10 @@ class GTSPResult:
         return {"instance": self.instance, "cost": cost, "seconds": round(self.seconds, 4), "tour": self.tour}
 
 
-def solve_gtsp(instance: GTSPInstance, solver: Solver = Solver.RKGA_LK, seed: int = 0,
+def solve_gtsp(instance: GTSPInstance, solver: Solver = Solver.AUTO, seed: int = 0,
                time_limit: float | None = None, rkga_config: RKGAConfig | None = None) -> GTSPResult:
-    """Solve a GTSP instance; ``lkh`` and ``exact`` are refused (they need two-ended strokes)."""
+    """Solve a GTSP instance (``auto``: ``rkga-lk`` on the cost matrix); ``sparse``, ``lkh`` and ``exact``
+    are refused (they need two-ended strokes)."""
     solver = Solver(solver)
     if solver not in GTSP_SOLVERS:
         names = ", ".join(s.value for s in GTSP_SOLVERS)

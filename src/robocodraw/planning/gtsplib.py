@@ -17,7 +17,8 @@ import numpy as np
 from robocodraw.errors import RobocodrawError
 
 SECTIONS = ("NODE_COORD_SECTION", "EDGE_WEIGHT_SECTION", "GTSP_SET_SECTION", "DISPLAY_DATA_SECTION")
-MAX_DIMENSION = 8_000  # dense matrices: 0.5 GB at 8000 nodes
+#: Bytes per node pair: the dense matrix and its copies (parsing, the cluster sub-matrix).
+BYTES_PER_PAIR = 32
 
 
 @dataclass
@@ -92,8 +93,15 @@ def parse_gtsp(text: str, source: str = "gtsp file") -> GTSPInstance:
         raise RobocodrawError(f"{source}: missing DIMENSION header") from None
     except ValueError:
         raise RobocodrawError(f"{source}: DIMENSION must be an integer") from None
-    if not 1 <= n <= MAX_DIMENSION:
-        raise RobocodrawError(f"{source}: DIMENSION {n} out of range 1..{MAX_DIMENSION}")
+    if n < 1:
+        raise RobocodrawError(f"{source}: DIMENSION must be at least 1")
+    from robocodraw.machine import available_memory
+
+    have = available_memory()
+    if BYTES_PER_PAIR * n * n > have:
+        raise RobocodrawError(f"{source}: DIMENSION {n} needs about {BYTES_PER_PAIR * n * n / 2**30:.1f} GB "
+                              f"(dense matrices), {have / 2**30:.1f} GB is available "
+                              f"(at most {int(np.sqrt(have / BYTES_PER_PAIR))} nodes)")
     try:
         n_sets = int(header.get("GTSP_SETS", "0"))
     except ValueError:

@@ -94,16 +94,23 @@ class SparseConfig:
         Most strokes an or-opt move carries.
     window : int
         Longest segment (tour positions) a kick swaps.
-    stall_kicks_per_point : float
-        Stop after this many kicks per point in a row without a gain (with no time limit).
+    stall_kicks_per_point, min_stall_kicks : float, int
+        Stop after this many kicks per point (at least ``min_stall_kicks``) in a row without a new
+        best tour.
+    slack : float
+        A kick is kept when the tour costs less than ``slack`` mean edges more than before
+        (a random walk near the best tour, which is kept aside); 0: only when it gets cheaper.
+    slack_points : int
+        Above this many points, ``slack`` is 0 (keeping the best tour aside costs O(points)).
     """
 
     neighbours: int = 8
     or_length: int = 3
-    window: int = 30
+    window: int = 50
     stall_kicks_per_point: float = 40.0
-    slack: float = 0.0
-    slack_points: int = 20000
+    min_stall_kicks: int = 20000
+    slack: float = 0.2
+    slack_points: int = 10**7
 
 
 def memory_needed(n_points: int) -> int:
@@ -211,7 +218,7 @@ def solve_sparse(
     kern.seed_rng(int(seed) % (2**32))
     log = np.zeros((1 << 16, 2), np.int64)
     kicks, stall, batch = 0, 0, 64
-    stall_limit = config.stall_kicks_per_point * n
+    stall_limit = max(config.stall_kicks_per_point * n, config.min_stall_kicks)
     current = float(kern.tour_cost(P, partner, *args, tour))
     best, best_tour = current, tour.copy()
     slack = config.slack * current / n if n <= config.slack_points else 0.0
