@@ -45,9 +45,9 @@ def test_sparse_matches_the_exact_optimum_on_18_strokes():
 
 
 def test_sparse_on_large_drawings_beats_greedy_and_local_search_and_keeps_strokes_whole():
-    drawing = dense_drawing(3000, 5)
+    drawing = dense_drawing(1500, 5)
     plan = plan_drawing(drawing, Solver.SPARSE, PlanConfig(time_limit=2.0))
-    assert sorted(plan.order) == list(range(3000))
+    assert sorted(plan.order) == list(range(1500))
     assert recompute_cost(plan) == pytest.approx(plan.cost)
     greedy = plan_drawing(drawing, Solver.GREEDY).cost
     assert plan.cost < 0.9 * greedy

@@ -14,7 +14,7 @@ from robocodraw.pipeline.reproduction import PaperConfig, choose_groups, table1,
 from robocodraw.pipeline.reproduction.experiments import _torch_threads
 from robocodraw.style.inference import default_model_dir
 
-MUST_NOT_LOSE = ("greedy-2opt", "greedy-lk", "rkga-2opt", "rkga-lk")
+MUST_NOT_LOSE = ("greedy-2opt", "greedy-lk", "rkga-2opt", "rkga-lk", "auto")
 
 
 @pytest.fixture(scope="module")
@@ -93,7 +93,7 @@ def test_quick_report_tables(tmp_path, shared_dir, model_dir):
         assert g["strokes"] > 0 and g["people"]
         assert g["lower_bound"] <= g["best_cost"] + 1e-6 <= g["greedy_cost"] + 2e-6
     rows = {r["solver"]: r for r in t2["rows"]}
-    assert set(rows) == {"greedy-2opt", "greedy-lk", "rkga-2opt", "rkga-lk", "lkh"}
+    assert set(rows) >= {"greedy-2opt", "greedy-lk", "rkga-2opt", "rkga-lk", "auto"}
     for name, row in rows.items():
         assert len(row["improvement"]) == 2 and all(d > 0 for d in row["drawing_s"])
         assert all(g >= -1e-6 for g in row["gap"]), name

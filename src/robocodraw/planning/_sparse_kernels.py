@@ -58,6 +58,27 @@ def _find(parent, a):
 
 
 @njit(cache=True)
+def _walk(v, partner, link, visited, tour, count, record):
+    """Follow a fragment (stroke and matching edges) from its free end ``v`` to the other end;
+    with ``record`` the points are appended to ``tour`` and marked visited. Returns (end, count)."""
+    prev = -1
+    while True:
+        if record:
+            visited[v] = True
+            tour[count] = v
+            count += 1
+        nxt = -1
+        for w in (partner[v], link[v, 0], link[v, 1]):
+            if w >= 0 and w != prev and not visited[w]:
+                nxt = w
+                break
+        if nxt < 0:
+            return v, count
+        prev = v
+        v = nxt
+
+
+@njit(cache=True)
 def greedy_matching(P, partner, nbr, order, eu, ev, lift, thr, table, inv_step):
     """Greedy edge construction, then a nearest-free-end walk joining the fragments.
 
@@ -97,39 +118,11 @@ def greedy_matching(P, partner, nbr, order, eu, ev, lift, thr, table, inv_step):
     # home's fragment first, walked from one of its free ends
     cur = 0
     if deg[0] == 2:
-        # home inside a path: find a free end by walking one way
-        prev = -1
-        v = 0
-        while True:
-            nxt = -1
-            for w in (partner[v], link[v, 0], link[v, 1]):
-                if w >= 0 and w != prev:
-                    nxt = w
-                    break
-            if nxt < 0:
-                break
-            prev = v
-            v = nxt
-        cur = v
+        # home inside a path: one of its fragment's free ends
+        cur, _ = _walk(0, partner, link, visited, tour, 0, False)
     start = cur
     while True:
-        # walk the fragment from its free end `start`
-        prev = -1
-        v = start
-        while True:
-            visited[v] = True
-            tour[count] = v
-            count += 1
-            nxt = -1
-            for w in (partner[v], link[v, 0], link[v, 1]):
-                if w >= 0 and w != prev and not visited[w]:
-                    nxt = w
-                    break
-            if nxt < 0:
-                break
-            prev = v
-            v = nxt
-        cur = v
+        cur, count = _walk(start, partner, link, visited, tour, count, True)
         if count >= n:
             break
         best = -1

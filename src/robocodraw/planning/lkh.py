@@ -46,6 +46,13 @@ LKH_MISSING = ("solver lkh needs the optional elkai package (LKH-3, free for non
                "pip install 'robocodraw[lkh]', or use the default solver")
 
 
+def lkh_available() -> bool:
+    """Whether the optional ``elkai`` package is installed (without importing it)."""
+    import importlib.util
+
+    return importlib.util.find_spec("elkai") is not None
+
+
 def load_elkai():
     """The ``elkai`` extension module.
 

@@ -102,6 +102,8 @@ class SparseConfig:
         (a random walk near the best tour, which is kept aside); 0: only when it gets cheaper.
     slack_points : int
         Above this many points, ``slack`` is 0 (keeping the best tour aside costs O(points)).
+    small_slack, small_points : float, int
+        The slack up to ``small_points`` points (a wider walk finds the optimum of small drawings).
     """
 
     neighbours: int = 8
@@ -111,6 +113,8 @@ class SparseConfig:
     min_stall_kicks: int = 20000
     slack: float = 0.2
     slack_points: int = 10**7
+    small_slack: float = 1.0
+    small_points: int = 500
 
 
 def memory_needed(n_points: int) -> int:
@@ -221,7 +225,8 @@ def solve_sparse(
     stall_limit = max(config.stall_kicks_per_point * n, config.min_stall_kicks)
     current = float(kern.tour_cost(P, partner, *args, tour))
     best, best_tour = current, tour.copy()
-    slack = config.slack * current / n if n <= config.slack_points else 0.0
+    slack = config.small_slack if n <= config.small_points else config.slack if n <= config.slack_points else 0.0
+    slack *= current / n
     while (deadline is None or time.perf_counter() < deadline) and stall < stall_limit:
         t1 = time.perf_counter()
         before = best

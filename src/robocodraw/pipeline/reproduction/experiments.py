@@ -35,15 +35,16 @@ PAPER_STROKES = 74
 PAPER_COMPUTE_S = 9.9
 PAPER_DRAWING_S = 43.2
 #: Solvers compared with greedy in Table 2; the randomised ones run once per trial seed.
-TABLE2_SOLVERS = (Solver.GREEDY_2OPT, Solver.GREEDY_LK, Solver.RKGA_2OPT, Solver.RKGA_LK, Solver.LKH)
-RANDOMISED = frozenset({Solver.RKGA_2OPT, Solver.RKGA_LK, Solver.LKH})
+TABLE2_SOLVERS = (Solver.GREEDY_2OPT, Solver.GREEDY_LK, Solver.RKGA_2OPT, Solver.RKGA_LK, Solver.AUTO, Solver.LKH)
+RANDOMISED = frozenset({Solver.RKGA_2OPT, Solver.RKGA_LK, Solver.AUTO, Solver.LKH})
 LABELS = {
     Solver.GREEDY: "Greedy",
     Solver.GREEDY_2OPT: "Greedy w/ 2-opt",
     Solver.GREEDY_LK: "Greedy w/ 2-opt, LK",
     Solver.RKGA_2OPT: "RKGA w/ 2-opt",
     Solver.RKGA_LK: "RKGA w/ 2-opt, LK",
-    Solver.LKH: "LKH-3 (elkai)",
+    Solver.AUTO: "auto (sparse engine, default)",
+    Solver.LKH: "LKH-3 (elkai, optional)",
 }
 DOMAINS = ("face", "avatar", "real_facial_area", "avatar_facial_area")
 COMPUTE_STAGES = ("align", "avatar", "contours", "strokes", "plan", "program")
@@ -381,12 +382,15 @@ def table2(groups: Sequence[tuple[str, list[str], Drawing]], trials: int, exact_
     from robocodraw.planning import PlanConfig, plan_drawing
     from robocodraw.robot import default_board
 
+    from robocodraw.planning.lkh import lkh_available
+
     board = board or default_board()
-    results, per_solver = [], {s: [] for s in TABLE2_SOLVERS}
+    solvers = [s for s in TABLE2_SOLVERS if s is not Solver.LKH or lkh_available()]
+    results, per_solver = [], {s: [] for s in solvers}
     for name, people, drawing in groups:
         greedy = plan_drawing(drawing, Solver.GREEDY, PlanConfig())
         runs: dict[Solver, list] = {}
-        for solver in TABLE2_SOLVERS:
+        for solver in solvers:
             seeds = range(trials) if solver in RANDOMISED else range(1)
             runs[solver] = [plan_drawing(drawing, solver, PlanConfig(seed=seed)) for seed in seeds]
         found = min(p.cost for plans in runs.values() for p in plans)
