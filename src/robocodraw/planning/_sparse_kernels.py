@@ -6,8 +6,8 @@ The drawing is a symmetric TSP on points: home (point 0) and each stroke's two e
 ``g(d)`` of the distance ``d``, either the paper's ``d + lift * (d > threshold)`` (empty
 ``table``) or a table of ``g`` sampled every ``1 / inv_step`` (linear in between).
 
-Moves: 2-opt and or-opt (1..``or_length`` strokes moved to a candidate edge, either way round;
-a stroke flipped in place), both as reversals of the shorter side, over candidate lists (the
+Moves: 2-opt, or-opt (1..``or_length`` strokes moved to a candidate edge, either way round;
+a stroke flipped in place) and Lin–Kernighan chains, all as reversals of the shorter side, over candidate lists (the
 ``m`` nearest points of every point) with a work queue of points to look at (don't-look bits).
 Iterated local search: a random segment swap (double bridge) inside a short window, local search
 from its six ends, kept if the tour got cheaper, else undone from the log of reversals.
@@ -229,8 +229,7 @@ def _two_opt(P, partner, nbr, t, pos, a, lift, thr, table, inv_step, log, nlog, 
     touched[1] = bb
     touched[2] = bc
     touched[3] = bd
-    touched[4] = -1
-    touched[5] = -1
+    touched[4:] = -1
     return best, nlog
 
 
@@ -329,13 +328,123 @@ def _or_opt(P, partner, nbr, t, pos, s, or_length, lift, thr, table, inv_step, l
 
 
 @njit(cache=True)
-def local_search(P, partner, nbr, t, pos, queue, inq, head, count, budget, or_length, lift, thr, table,
+def _lk(P, partner, nbr, t, pos, t1, depth_max, breadth, lift, thr, table, inv_step, log, nlog, touched):
+    """Lin–Kernighan chain of up to ``depth_max`` sequential 2-opt moves from the edges at ``t1``
+    (``breadth`` first steps tried, then the best next step; an added edge is never removed), cut
+    back to its best closing point; applied when that gains. Returns (gain, nlog)."""
+    m = nbr.shape[1]
+    chain = np.empty((depth_max, 2), np.int64)
+    added = np.empty((depth_max, 2), np.int64)
+    firsts = np.empty(breadth, np.int64)
+    first_v = np.empty(breadth)
+    for side in range(2):
+        t2 = _step(t, pos, t1, side == 0)
+        if partner[t1] == t2:
+            continue
+        g_open = edge_cost(P, t1, t2, lift, thr, table, inv_step)
+        # the best `breadth` first steps
+        nf = 0
+        fwd = t[(pos[t1] + 1) % t.size] == t2
+        for k in range(m):
+            t3 = nbr[t2, k]
+            if t3 < 0:
+                break
+            g1 = g_open - edge_cost(P, t2, t3, lift, thr, table, inv_step)
+            if g1 <= EPS:
+                break
+            t4 = _step(t, pos, t3, not fwd)
+            if t3 == t1 or t4 == t2 or partner[t3] == t4:
+                continue
+            v = g1 + edge_cost(P, t3, t4, lift, thr, table, inv_step)
+            q = nf if nf < breadth else breadth - 1
+            if nf == breadth and v <= first_v[q]:
+                continue
+            while q > 0 and first_v[q - 1] < v:
+                firsts[q] = firsts[q - 1]
+                first_v[q] = first_v[q - 1]
+                q -= 1
+            firsts[q] = t3
+            first_v[q] = v
+            if nf < breadth:
+                nf += 1
+        for b in range(nf):
+            cur = t2
+            g = g_open
+            depth = 0
+            best = EPS
+            best_depth = 0
+            nchain = 0
+            t3 = firsts[b]
+            while True:
+                fwd = t[(pos[t1] + 1) % t.size] == cur
+                t4 = _step(t, pos, t3, not fwd)
+                g = g - edge_cost(P, cur, t3, lift, thr, table, inv_step) + edge_cost(P, t3, t4, lift, thr, table, inv_step)
+                nchain = _move(t, pos, t1, cur, t4, t3, chain, nchain)
+                added[depth, 0] = cur
+                added[depth, 1] = t3
+                depth += 1
+                closed = g - edge_cost(P, t4, t1, lift, thr, table, inv_step)
+                if closed > best:
+                    best = closed
+                    best_depth = depth
+                cur = t4
+                if depth >= depth_max:
+                    break
+                fwd = t[(pos[t1] + 1) % t.size] == cur
+                bv = -np.inf
+                t3 = -1
+                for k in range(m):
+                    u3 = nbr[cur, k]
+                    if u3 < 0:
+                        break
+                    g1 = g - edge_cost(P, cur, u3, lift, thr, table, inv_step)
+                    if g1 <= EPS:
+                        break
+                    u4 = _step(t, pos, u3, not fwd)
+                    if u3 == t1 or u4 == cur or partner[u3] == u4:
+                        continue
+                    tabu = False
+                    for q in range(depth):
+                        if (added[q, 0] == u3 and added[q, 1] == u4) or (added[q, 0] == u4 and added[q, 1] == u3):
+                            tabu = True
+                            break
+                    if tabu:
+                        continue
+                    v = g1 + edge_cost(P, u3, u4, lift, thr, table, inv_step)
+                    if v > bv:
+                        bv = v
+                        t3 = u3
+                if t3 < 0:
+                    break
+            for q in range(nchain - 1, best_depth - 1, -1):
+                _reverse(t, pos, chain[q, 0], chain[q, 1], chain, -2)
+            if best_depth > 0:
+                touched[:] = -1
+                touched[0] = t1
+                touched[1] = t2
+                for q in range(best_depth):
+                    if 3 + 2 * q < touched.size:
+                        touched[2 + 2 * q] = added[q, 0]
+                        touched[3 + 2 * q] = added[q, 1]
+                    if nlog >= 0:
+                        if nlog < log.shape[0]:
+                            log[nlog, 0] = chain[q, 0]
+                            log[nlog, 1] = chain[q, 1]
+                            nlog += 1
+                        else:
+                            nlog = -1
+                return best, nlog
+    return 0.0, nlog
+
+
+@njit(cache=True)
+def local_search(P, partner, nbr, t, pos, queue, inq, head, count, budget, or_length, lk_depth, lift, thr, table,
                  inv_step, log, nlog):
-    """Improve ``t`` with 2-opt and or-opt from the points in the work queue until it is empty or
-    ``budget`` points were looked at. Returns (gain, head, count, nlog)."""
+    """Improve ``t`` with 2-opt, or-opt and (``lk_depth`` > 1) Lin–Kernighan chains from the points in
+    the work queue until it is empty or ``budget`` points were looked at. Returns (gain, head, count, nlog)."""
     n = t.size
     total = 0.0
-    touched = np.empty(6, np.int64)
+    touched = np.empty(max(6, 2 + 2 * lk_depth), np.int64)
     done = 0
     while count > 0 and done < budget:
         a = queue[head]
@@ -346,12 +455,15 @@ def local_search(P, partner, nbr, t, pos, queue, inq, head, count, budget, or_le
         while True:
             g, nlog = _two_opt(P, partner, nbr, t, pos, a, lift, thr, table, inv_step, log, nlog, touched)
             if g <= EPS:
+                touched[:] = -1
                 g, nlog = _or_opt(P, partner, nbr, t, pos, a, or_length, lift, thr, table, inv_step, log, nlog,
                                   touched)
+            if g <= EPS and lk_depth > 1:
+                g, nlog = _lk(P, partner, nbr, t, pos, a, lk_depth, 3, lift, thr, table, inv_step, log, nlog, touched)
             if g <= EPS:
                 break
             total += g
-            for k in range(6):
+            for k in range(touched.size):
                 v = touched[k]
                 if v >= 0:
                     count = _push(queue, inq, head, count, v)
@@ -376,8 +488,8 @@ def _free_cut(t, partner, p):
 
 
 @njit(cache=True)
-def iterate(P, partner, nbr, t, pos, kicks, window, or_length, lift, thr, table, inv_step, log, current, slack,
-            best_t, best):
+def iterate(P, partner, nbr, t, pos, kicks, window, or_length, lk_depth, lift, thr, table, inv_step, log, current,
+            slack, best_t, best):
     """``kicks`` rounds of iterated local search: a segment swap in a random window (2 to
     ``window`` positions per side), local search from its ends, kept when it costs less than
     ``current + slack``, else undone. With ``slack > 0`` the cheapest tour met is copied to
@@ -414,7 +526,7 @@ def iterate(P, partner, nbr, t, pos, kicks, window, or_length, lift, thr, table,
         for v in (a, b1, b2, c1, c2, d):
             count = _push(queue, inq, head, count, v)
         gain, head, count, nlog = local_search(P, partner, nbr, t, pos, queue, inq, head, count, 1 << 40,
-                                               or_length, lift, thr, table, inv_step, log, nlog)
+                                               or_length, lk_depth, lift, thr, table, inv_step, log, nlog)
         new = current + delta - gain
         if new < current - EPS or (slack > 0 and new < current + slack) or nlog < 0:
             current = new

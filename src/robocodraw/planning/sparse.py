@@ -4,8 +4,8 @@
    :data:`BRUTE_FORCE_POINTS` points, else one numpy distance block).
 2. Construction: greedy matching over the candidate edges (cheapest first, no cycle, each stroke
    end takes one edge, home two), fragments chained by nearest free end.
-3. Local search: 2-opt and or-opt (1-3 strokes moved, either way round, a stroke flipped in place)
-   on the candidate lists with a work queue (don't-look bits).
+3. Local search: 2-opt, or-opt (1-3 strokes moved, either way round, a stroke flipped in place)
+   and Lin–Kernighan chains of 2-opt moves, on the candidate lists with a work queue (don't-look bits).
 4. Iterated local search until the time limit or a stall: a random segment swap in a short window,
    local search from its ends, kept only if the tour got cheaper.
 
@@ -92,6 +92,8 @@ class SparseConfig:
         Candidate endpoints per endpoint.
     or_length : int
         Most strokes an or-opt move carries.
+    lk_depth : int
+        Longest Lin–Kernighan chain of 2-opt moves (1: none).
     window : int
         Longest segment (tour positions) a kick swaps.
     stall_kicks_per_point, min_stall_kicks : float, int
@@ -108,6 +110,7 @@ class SparseConfig:
 
     neighbours: int = 8
     or_length: int = 3
+    lk_depth: int = 10
     window: int = 50
     stall_kicks_per_point: float = 40.0
     min_stall_kicks: int = 20000
@@ -215,7 +218,7 @@ def solve_sparse(
 
     while count > 0:
         gain, head, count, _ = kern.local_search(P, partner, nbr, tour, pos, queue, inq, head, count, 50_000,
-                                                 config.or_length, *args, log, -2)
+                                                 config.or_length, config.lk_depth, *args, log, -2)
         current -= gain
         report()
     info["seconds_to_local_optimum"] = time.perf_counter() - t0
@@ -230,7 +233,7 @@ def solve_sparse(
     while (deadline is None or time.perf_counter() < deadline) and stall < stall_limit:
         t1 = time.perf_counter()
         before = best
-        current, best = kern.iterate(P, partner, nbr, tour, pos, batch, config.window, config.or_length, *args, log,
+        current, best = kern.iterate(P, partner, nbr, tour, pos, batch, config.window, config.or_length, config.lk_depth, *args, log,
                                      current, slack, best_tour, best)
         kicks += batch
         stall = 0 if best < before - 1e-9 * max(best, 1.0) else stall + batch
