@@ -6,11 +6,12 @@ The drawing is a symmetric TSP on points: home (point 0) and each stroke's two e
 ``g(d)`` of the distance ``d``, either the paper's ``d + lift * (d > threshold)`` (empty
 ``table``) or a table of ``g`` sampled every ``1 / inv_step`` (linear in between).
 
-Moves: 2-opt, or-opt (1..``or_length`` strokes moved to a candidate edge, either way round;
-a stroke flipped in place) and Lin–Kernighan chains, all as reversals of the shorter side, over candidate lists (the
-``m`` nearest points of every point) with a work queue of points to look at (don't-look bits).
-Iterated local search: a random segment swap (double bridge) inside a short window, local search
-from its six ends, kept if the tour got cheaper, else undone from the log of reversals.
+Moves: 2-opt, or-opt (1..``or_length`` strokes moved to a candidate edge, either way round; a
+stroke flipped in place) and Lin–Kernighan chains of 2-opt moves, all as reversals of the shorter
+side, over candidate lists (the ``m`` nearest points of every point) with a work queue of points to
+look at (don't-look bits). Iterated local search: a random segment swap (double bridge) inside a
+short window, local search from its six ends, kept when the tour costs less than before plus a
+slack, else undone from the log of reversals.
 """
 
 from __future__ import annotations
