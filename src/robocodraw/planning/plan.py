@@ -99,17 +99,15 @@ def check_memory(n_strokes: int, solver: Solver) -> None:
     from robocodraw.machine import available_memory
 
     n = 2 * n_strokes + 1
-    if solver is Solver.SPARSE:
-        need, per = memory_needed(n), lambda k: memory_needed(2 * k + 1)
-    else:
-        b = LKH_BYTES_PER_ENTRY if solver is Solver.LKH else DENSE_BYTES_PER_ENTRY
-        need, per = b * n * n, lambda k: b * (2 * k + 1) ** 2
     have = available_memory()
+    if solver is Solver.SPARSE:
+        need, largest = memory_needed(n), (have // memory_needed(1) - 1) // 2
+    else:
+        per_entry = LKH_BYTES_PER_ENTRY if solver is Solver.LKH else DENSE_BYTES_PER_ENTRY
+        need, largest = per_entry * n * n, int((np.sqrt(have / per_entry) - 1) / 2)
     if need > have:
-        fits = int(np.searchsorted([per(k) for k in np.logspace(0, 9, 400)], have))
-        largest = int(np.logspace(0, 9, 400)[max(fits - 1, 0)])
         raise RobocodrawError(f"{n_strokes} strokes need about {need / 2**30:.1f} GB with solver {solver.value}, "
-                              f"{have / 2**30:.1f} GB is available (about {largest} strokes fit); "
+                              f"{have / 2**30:.1f} GB is available (at most about {largest} strokes); "
                               "use the default solver or fewer strokes")
 
 

@@ -29,8 +29,9 @@ from robocodraw.planning.problem import PixelCost, TransitionCost
 BRUTE_FORCE_POINTS = 3000
 #: Samples of a tabulated distance cost.
 TABLE_SIZE = 1 << 16
-#: Bytes the engine needs per point (candidate lists, their costs, tour, queues, the k-d tree).
-BYTES_PER_POINT = 400
+#: Bytes the engine needs per point, an upper estimate (candidate lists and their costs, the k-d
+#: tree and its query, tour, queues; measured: 720-1100 including the interpreter's own growth).
+BYTES_PER_POINT = 1200
 
 Progress = Callable[[float, float], None]
 """``progress(fraction_of_time_limit_used, current_cost)``, called between rounds."""
