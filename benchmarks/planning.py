@@ -229,9 +229,8 @@ def bench_size(k: int, goal_s: float, goal_gap: float | None) -> tuple[str, list
     plan = plan_drawing(d, Solver.AUTO, PlanConfig(home=home))
     wall = time.perf_counter() - t0
     results.append(("auto (sparse engine, default limit)", plan.cost, wall))
-    if k <= 20_000:
-        results.append(("greedy", *timed_plan(d, Solver.GREEDY, home)))
     if k <= 2000:
+        results.append(("greedy", *timed_plan(d, Solver.GREEDY, home)))
         results.append((f"rkga-lk (time limit {goal_s:g} s)", *timed_plan(d, Solver.RKGA_LK, home, time_limit=goal_s)))
         if has_elkai():
             results.append((f"lkh (time limit {goal_s:g} s)", *timed_plan(d, Solver.LKH, home, time_limit=goal_s)))
@@ -286,7 +285,8 @@ def bench_gtsplib(names=None) -> tuple[str, list[str]]:
         rows.append(f"| {name} | {inst.cost.shape[0]} | {best[name]:.0f} | {res.cost:.0f} | {gaps[-1]:.2f} | "
                     f"{res.seconds:.2f} |")
     head = [f"{len(gaps)} instances, auto (rkga-lk, default time limit): mean gap {np.mean(gaps):.3f} %, max "
-            f"{np.max(gaps):.3f} %, {sum(g <= 1e-9 for g in gaps)} at the best-known value, slowest {max(secs):.1f} s.\n",
+            f"{np.max(gaps):.3f} %, {sum(g <= 1e-9 for g in gaps)} at the best-known value, slowest {max(secs):.1f} s "
+            "(the RKGA's own stopping rule ends it).\n",
             "| instance | nodes | best known | auto | gap (%) | seconds |", "|---|---:|---:|---:|---:|---:|"]
     target = (f"GTSPLIB ({len(gaps)} instances): mean gap <= 0.1 %, none above 1 %: mean {np.mean(gaps):.3f} %, "
               f"max {np.max(gaps):.3f} % -> {_met(np.mean(gaps) <= 0.1 and np.max(gaps) <= 1.0)}")

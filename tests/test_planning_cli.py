@@ -96,3 +96,15 @@ def test_command_choices_match_the_solver_enum():
     assert SOLVER_NAMES == tuple(s.value for s in Solver)
     assert DEFAULT_SOLVER_NAME == DEFAULT_SOLVER.value
     assert GTSP_SOLVER_NAMES == tuple(s.value for s in GTSP_SOLVERS)
+
+
+def test_default_solver_reports_progress_and_help_states_the_lkh_licence(tmp_path):
+    rng = np.random.default_rng(0)
+    strokes = [[[float(x), float(y)], [float(x) + 3, float(y) + 2]] for x, y in rng.uniform(0, 500, (3000, 2))]
+    src = write_strokes(tmp_path / "strokes.json", strokes, 510, 510)
+    proc = run_cli("-v", "plan", src, "--time-limit", "1.5", "--out", tmp_path / "o")
+    assert proc.returncode == 0, proc.stderr
+    assert "planning (% of the time limit): " in proc.stderr
+    assert json.loads((tmp_path / "o" / "plan.json").read_text())["solver"] == "sparse"
+    help_text = " ".join(run_cli("plan", "--help").stdout.split())
+    assert "non-commercial" in help_text and "robocodraw[lkh]" in help_text and "[default: auto]" in help_text

@@ -222,7 +222,7 @@ def test_lkh_gets_a_default_time_limit(monkeypatch) -> None:
 
     monkeypatch.setattr(lkh, "solve_lkh", spy)
     plan_drawing(Drawing(256, 256, [np.array(s) for s in random_strokes(20, seed=4)]), Solver.LKH)
-    assert len(seen) == 1 and 0 < seen[0] <= default_time_limit(21)
+    assert len(seen) == 1 and 0 < seen[0] <= default_time_limit(21, dense=True)
 
 
 def test_disk_full_is_one_line(tmp_path, plan_dir, monkeypatch) -> None:

@@ -12,6 +12,9 @@ from robocodraw.planning.problem import gtsp_problem
 from robocodraw.planning.rkga import RKGAConfig
 from robocodraw.planning.solvers import Solver, solve
 
+#: Seconds a GTSP solve gets by default: the RKGA's own stopping rule ends it first on GTSPLIB
+#: (at most a few seconds up to 1000 nodes).
+GTSP_DEFAULT_LIMIT = 120.0
 GTSP_SOLVERS = (Solver.AUTO, Solver.GREEDY, Solver.GREEDY_2OPT, Solver.GREEDY_LK, Solver.RKGA_2OPT, Solver.RKGA_LK)
 
 
@@ -42,6 +45,7 @@ def solve_gtsp(instance: GTSPInstance, solver: Solver = Solver.AUTO, seed: int =
     if problem.n_items == 1:
         c = int(np.argmin(np.diag(problem.cost)))
         return GTSPResult(instance.name, 0.0, 0.0, [int(problem.node_ids[c]) + 1])
-    result = solve(problem, solver, seed=seed, time_limit=time_limit, rkga_config=rkga_config)
+    limit = GTSP_DEFAULT_LIMIT if time_limit is None else time_limit
+    result = solve(problem, solver, seed=seed, time_limit=limit, rkga_config=rkga_config)
     nodes = [int(problem.node_ids[problem.cin[c]]) + 1 for c in result.tour]
     return GTSPResult(instance.name, result.cost, result.seconds, nodes)

@@ -19,14 +19,21 @@ from robocodraw.planning.search import greedy, improve
 
 EXACT_DEFAULT_LIMIT = 60.0
 #: Default time limits (seconds) by number of items, linear in between: the issue's targets
-#: (74 strokes in 0.3 s, 500 in 3 s, 2000 in 15 s, 10^4 in 10 s, 10^5 in 60 s with the set-up).
-DEFAULT_LIMITS = ((0, 0.05), (100, 0.25), (500, 2.8), (2000, 14.0), (10_000, 8.0), (100_000, 40.0))
+#: (74 strokes in 0.3 s, 500 in 3 s, 2000 in 15 s, 10^4 in 10 s, 10^5 in 60 s with the set-up; the
+#: sparse engine reaches the optimum of the 74-stroke benchmark instances in 0.05 s).
+DEFAULT_LIMITS = ((0, 0.03), (100, 0.1), (500, 2.8), (2000, 14.0), (10_000, 8.0), (100_000, 40.0))
 
 
-def default_time_limit(n_items: int) -> float:
-    """Seconds a solver gets when no time limit is given (see :data:`DEFAULT_LIMITS`)."""
+#: Shortest default limit of the matrix solvers (the RKGA needs about 0.4 s for the optimum at 74 strokes).
+DENSE_MIN_LIMIT = 1.0
+
+
+def default_time_limit(n_items: int, dense: bool = False) -> float:
+    """Seconds a solver gets when no time limit is given (see :data:`DEFAULT_LIMITS`; at least
+    :data:`DENSE_MIN_LIMIT` for the matrix solvers)."""
     sizes, limits = zip(*DEFAULT_LIMITS)
-    return float(np.interp(n_items, sizes, limits))
+    limit = float(np.interp(n_items, sizes, limits))
+    return max(limit, DENSE_MIN_LIMIT) if dense else limit
 
 
 class Solver(str, Enum):
@@ -100,7 +107,7 @@ def solve(
     t0 = time.perf_counter()
     info: dict = {}
     if time_limit is None and solver is not Solver.EXACT:
-        time_limit = default_time_limit(problem.n_items)
+        time_limit = default_time_limit(problem.n_items, dense=True)
     if problem.n_items == 0:
         return SolveResult(np.zeros(0, np.int64), 0.0, 0.0, info)
     tour = greedy(problem)

@@ -238,9 +238,10 @@ def solve_sparse(
                                      current, slack, best_tour, best)
         kicks += batch
         stall = 0 if best < before - 1e-9 * max(best, 1.0) else stall + batch
-        took = time.perf_counter() - t1
-        # about 0.05 s per call: time checks and progress stay fine-grained
-        batch = int(min(max(batch * (0.05 / max(took, 1e-4)), 16), 1 << 20))
+        now = time.perf_counter()
+        # about 0.05 s per call (less near the deadline), growing at most 4x: time checks stay fine-grained
+        span = 0.05 if deadline is None else min(0.05, max(deadline - now, 0.0))
+        batch = int(min(max(batch / max(now - t1, 1e-6) * span, 16), 4 * batch, 1 << 20))
         report()
     if slack > 0:
         tour = best_tour
