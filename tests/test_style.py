@@ -265,3 +265,46 @@ def test_several_faces_align_the_largest(shared_dir):
     aligned = align_face(canvas, AlignConfig(remove_background=False))
     x, _, w, _ = aligned.source_box
     assert x + w <= 450 and w > 150, "the larger (left) face must be the one aligned"
+
+
+def test_sharp_upscaling_keeps_a_flat_cartoon_crisp():
+    import cv2
+
+    from robocodraw.style.inference import upscale_sharp
+
+    image = np.full((128, 128), 230, np.uint8)
+    cv2.circle(image, (64, 64), 30, 40, -1)
+    cubic = cv2.resize(image, (256, 256), interpolation=cv2.INTER_CUBIC).astype(np.float32)
+    sharp = upscale_sharp(image, 256).astype(np.float32)
+
+    def p99(x):
+        return np.percentile(np.hypot(cv2.Sobel(x, cv2.CV_32F, 1, 0), cv2.Sobel(x, cv2.CV_32F, 0, 1)), 99)
+
+    assert p99(sharp) > 1.1 * p99(cubic)
+    assert np.abs(sharp - cubic).mean() < 3.0  # flat areas stay as they were
+
+
+def test_facial_detail_changes_only_the_facial_area(shared_dir):
+    from robocodraw.style.align import FACE_AREA
+
+    frame = align_face(load_rgb(shared_dir / "data/faces/london/neutral/001_03.jpg")).image
+    model = load_default_model()
+    plain = photo_to_avatar(frame, model, facial_detail=False, auto_levels=False)
+    detailed = photo_to_avatar(frame, model, auto_levels=False)
+    x0, y0, x1, y1 = (round(v * frame.shape[0]) for v in FACE_AREA)
+    outside = np.ones(frame.shape, bool)
+    outside[y0:y1, x0:x1] = False
+    assert np.array_equal(plain[outside], detailed[outside])
+    inner = (slice(y0 + 20, y1 - 20), slice(x0 + 20, x1 - 20))
+    assert np.abs(plain[inner].astype(int) - detailed[inner]).mean() > 2
+
+
+def test_levels_keep_white_and_darken_the_darkest_tones():
+    from robocodraw.style.inference import stretch_levels
+
+    image = np.linspace(100, 255, 256 * 64).reshape(64, 256).round().astype(np.uint8)
+    out = stretch_levels(image)
+    assert out.max() == 255 and abs(float(np.percentile(out, 1)) - 30) < 2
+    assert np.all(np.diff(out.astype(int), axis=1) >= 0)  # the order of tones is kept
+    dark = np.full((8, 8), 10, np.uint8)
+    assert stretch_levels(dark) is dark

@@ -36,7 +36,7 @@ EDGE_CHOICES = ("fdog", "xdog")
 @click.option("--min-length", type=FiniteFloat(0.0, 1e6), default=3.0, show_default=True, help="Drop strokes shorter than this (px).")
 @click.option("--spur-length", type=WholeNumber(0, 10000), default=2, show_default=True, help="Prune side branches shorter than this (px).")
 @click.option("--join-distance", type=FiniteFloat(0.0, 1e4), default=3.0, show_default=True, help="Join stroke ends this close (px).")
-@click.option("--centre-width", type=WholeNumber(0, 1000), default=5, show_default=True,
+@click.option("--centre-width", type=WholeNumber(0, 1000), default=4, show_default=True,
               help="Dark lines at most this wide (px) are drawn once along their centre, not round both sides (0: off).")
 @click.option("--smooth", "smoothing", type=FiniteFloat(0.0, 100.0), default=1.5, show_default=True,
               help="Smooth the pixel staircase of each stroke (Gaussian σ in points; 0 = follow every pixel).")
@@ -79,9 +79,10 @@ def sketch(image: Path, out_dir: Path, edges: str, shading: bool, sigma_c: float
     for path in paths.values():
         debug(f"wrote {path}")
     if plan_solver is not None:
-        from robocodraw.planning import Solver, plan_drawing, save_plan
+        from robocodraw.layers import plan_layers
+        from robocodraw.planning import Solver, save_plan
 
-        plan = plan_drawing(drawing, Solver(plan_solver))
+        plan = plan_layers(drawing, Solver(plan_solver))
         paths["plan"] = save_plan(plan, out_dir)
         info(f"plan ({plan.solver}): cost {plan.cost:.0f} px, {plan.lifts} lifts, {plan.travel_px:.0f} px pen-up travel "
              f"in {plan.seconds:.2f} s")

@@ -3,13 +3,16 @@
 Every backend has ``connect()``, ``execute(program, stroke_done)`` (blocks; calls
 ``stroke_done(k)`` as stroke ``k`` is finished; raises :class:`RobotFault` or
 ``KeyboardInterrupt``), ``stop()`` (stop the arm and lift the pen where possible; never
-raises) and ``close()``.
+raises) and ``close()``. The simulator and the UR backend also take a ``halt`` event: setting it
+from another thread makes ``execute`` raise :class:`RobotFault` within one waypoint (simulator)
+or one polling period (UR), as a stop button does.
 """
 
 from __future__ import annotations
 
 import contextlib
 import os
+import threading
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
@@ -25,6 +28,7 @@ from robocodraw.robot.urscript import rtde_path, write_urscript
 
 StrokeDone = Callable[[int], None]
 START_TIMEOUT_S = 5.0  # how long a sent path may take to start on the controller
+HALTED = "stopped by the operator"
 #: The controller stops the arm when this client has not kicked its watchdog for 1 / WATCHDOG_HZ s
 #: (the client died, hung or lost the link); the client kicks it at every progress poll.
 WATCHDOG_HZ = 2.0
@@ -53,10 +57,12 @@ class SimFault:
 
 @dataclass
 class SimTrace:
-    """What the simulated tool did: positions (board ``(u, v, z)``) at times (seconds)."""
+    """What the simulated tool did: positions (board ``(u, v, z)``) at times (seconds), and the
+    drawn-order stroke of the move to each position (-1 for the start and the way home)."""
 
     times: list[float] = field(default_factory=list)
     points: list[np.ndarray] = field(default_factory=list)
+    strokes: list[int] = field(default_factory=list)
 
 
 class SimBackend:
@@ -72,14 +78,18 @@ class SimBackend:
         A fault to inject (tests and demonstrations).
     lift_m : float
         How far :meth:`stop` lifts the pen.
+    halt : threading.Event, optional
+        Set from another thread to stop the run (:class:`RobotFault`).
     """
 
     name = "sim"
 
-    def __init__(self, motion: MotionModel, speed: float = 1.0, fault: SimFault | None = None, lift_m: float = 0.015) -> None:
+    def __init__(self, motion: MotionModel, speed: float = 1.0, fault: SimFault | None = None, lift_m: float = 0.015,
+                 halt: threading.Event | None = None) -> None:
         if speed < 0:
             raise RobocodrawError("--speed must be 0 (as fast as possible) or positive")
         self.motion, self.speed, self.fault, self.lift_m = motion, speed, fault, lift_m
+        self.halt = halt or threading.Event()
         self.trace = SimTrace()
         self.completed: list[int] = []
         self.pen_down = False
@@ -96,18 +106,22 @@ class SimBackend:
         clock = self.trace.times[-1] if self.trace.times else 0.0
         self.trace.times.append(clock)
         self.trace.points.append(points[0])
+        self.trace.strokes.append(-1)
         wall_start, sim_start = time.monotonic(), clock
         for j in range(len(index)):
             if j == fault_at:
                 self._raise_fault()
+            if self.halt.is_set():
+                raise RobotFault(HALTED)
             clock += float(seconds[j])
             self.trace.times.append(clock)
             self.trace.points.append(points[j + 1])
+            self.trace.strokes.append(program.moves[index[j]].stroke)
             self.pen_down = points[j + 1][2] <= 0
             if self.speed > 0:
                 lag = (clock - sim_start) / self.speed - (time.monotonic() - wall_start)
-                if lag > 0.02:
-                    time.sleep(lag)
+                if lag > 0.02 and self.halt.wait(lag):
+                    raise RobotFault(HALTED)
             if j in done_after:
                 self.completed.append(done_after[j])
                 stroke_done(done_after[j])
@@ -131,6 +145,7 @@ class SimBackend:
             here = np.array(self.trace.points[-1], dtype=float)
             self.trace.times.append(self.trace.times[-1] + 0.3)
             self.trace.points.append(np.array([here[0], here[1], self.lift_m]))
+            self.trace.strokes.append(-1)
             self.pen_down = False
 
     def close(self) -> None:
@@ -238,12 +253,15 @@ class URBackend:
         How far to lift the pen after a stop.
     poll_s : float
         Progress polling period.
+    halt : threading.Event, optional
+        Set from another thread to stop the run (:class:`RobotFault`; the caller then calls :meth:`stop`).
     """
 
     name = "ur"
 
-    def __init__(self, host: str, lift_m: float = 0.015, poll_s: float = 0.05) -> None:
+    def __init__(self, host: str, lift_m: float = 0.015, poll_s: float = 0.05, halt: threading.Event | None = None) -> None:
         self.host, self.lift_m, self.poll_s = host, lift_m, poll_s
+        self.halt = halt or threading.Event()
         self.ctrl = self.recv = None
         self.board = None
 
@@ -282,6 +300,8 @@ class URBackend:
             raise RobotFault(f"the robot program ended before stroke {pending[0]} was finished (stopped on the pendant?)")
 
     def _check_motion(self) -> None:
+        if self.halt.is_set():
+            raise RobotFault(HALTED)
         if not (self.ctrl.isConnected() and self.recv.isConnected()):
             raise RobotFault("lost connection to the robot")
         if self.recv.isEmergencyStopped():
@@ -312,8 +332,27 @@ class URBackend:
         self.ctrl = self.recv = None
 
 
-def parse_robot(spec: str, motion: MotionModel, speed: float = 1.0, lift_m: float = 0.015):
-    """The backend named by ``--robot``: ``sim``, ``urscript:FILE`` or ``ur:IP``.
+class RobotKind(str, Enum):
+    """The ``--robot`` backends: ``sim``, ``urscript:FILE``, ``ur:IP``, ``grbl:PORT``."""
+
+    SIM = "sim"
+    URSCRIPT = "urscript"
+    UR = "ur"
+    GRBL = "grbl"
+
+    @property
+    def is_plotter(self) -> bool:
+        """Whether the backend draws a plotter job (page, G-code) rather than a UR board job."""
+        return self is RobotKind.GRBL
+
+    @property
+    def moves(self) -> bool:
+        """Whether a real machine moves (the operator confirms first)."""
+        return self in (RobotKind.UR, RobotKind.GRBL)
+
+
+def robot_kind(spec: str) -> tuple[RobotKind, str]:
+    """``--robot`` as ``(kind, argument)``: ``sim``, ``urscript:FILE``, ``ur:IP`` or ``grbl:PORT``.
 
     Raises
     ------
@@ -321,10 +360,29 @@ def parse_robot(spec: str, motion: MotionModel, speed: float = 1.0, lift_m: floa
         For any other spelling.
     """
     kind, _, arg = spec.partition(":")
-    if kind == "sim" and not arg:
-        return SimBackend(motion, speed, lift_m=lift_m)
-    if kind == "urscript" and arg:
+    if kind in RobotKind._value2member_map_ and (bool(arg) != (kind == RobotKind.SIM.value)):
+        return RobotKind(kind), arg
+    raise RobocodrawError(f"unknown robot '{spec}': use sim, urscript:FILE, ur:IP or grbl:PORT (e.g. grbl:/dev/ttyUSB0)")
+
+
+def parse_robot(spec: str, motion: MotionModel, speed: float = 1.0, lift_m: float = 0.015, halt: threading.Event | None = None,
+                baud: int = 115200, home: bool = False, unlock: bool = False):
+    """The backend named by ``--robot`` (see :func:`robot_kind`); ``baud``, ``home`` and ``unlock`` are GRBL's.
+
+    ``halt``, set from another thread, stops a run on the simulator, the UR robot or the plotter.
+
+    Raises
+    ------
+    RobocodrawError
+        For an unknown spelling.
+    """
+    kind, arg = robot_kind(spec)
+    if kind is RobotKind.SIM:
+        return SimBackend(motion, speed, lift_m=lift_m, halt=halt)
+    if kind is RobotKind.URSCRIPT:
         return URScriptBackend(arg)
-    if kind == "ur" and arg:
-        return URBackend(arg, lift_m)
-    raise RobocodrawError(f"unknown robot '{spec}': use sim, urscript:FILE or ur:IP")
+    if kind is RobotKind.UR:
+        return URBackend(arg, lift_m, halt=halt)
+    from robocodraw.robot.grbl import GrblBackend
+
+    return GrblBackend(arg, baud, home, unlock, halt=halt)

@@ -16,6 +16,7 @@ import torch
 from robocodraw.errors import RobocodrawError
 from robocodraw.files import read_json, write_json
 from robocodraw.style import checkpoints as ckpt
+from robocodraw.style.align import FACE_AREA
 from robocodraw.style.networks import GeneratorConfig, ResnetGenerator, Upsample
 from robocodraw.validation import whole_number
 
@@ -130,7 +131,13 @@ def load_default_model() -> AvatarModel:
     return load_generator(default_model_dir())
 
 
-def photo_to_avatar(gray_aligned: np.ndarray, model: AvatarModel | None = None, threads: int | None = 1) -> np.ndarray:
+def photo_to_avatar(
+    gray_aligned: np.ndarray,
+    model: AvatarModel | None = None,
+    threads: int | None = 1,
+    facial_detail: bool = True,
+    auto_levels: bool = True,
+) -> np.ndarray:
     """Translate an aligned grayscale face frame into an avatar.
 
     Parameters
@@ -141,8 +148,17 @@ def photo_to_avatar(gray_aligned: np.ndarray, model: AvatarModel | None = None, 
         A generator from :func:`load_generator` (default: the shipped model).
     threads : int or None
         torch CPU threads for this call (restored afterwards); ``None`` keeps torch's setting.
-        One thread (about 40 ms at 128²) is the default because two threads, though faster on
-        an idle machine, slow down many times when another process holds a core.
+        One thread (about 40 ms per network pass at 128²) is the default because two threads,
+        though faster on an idle machine, slow down many times when another process holds a core.
+    facial_detail : bool
+        Two-stream inference: also translate the fixed facial area on its own, at the network's
+        full resolution (as the facial stream was trained), and blend it into the whole-frame
+        avatar with a feathered edge. The face then gets about twice the detail. Off: one pass
+        over the whole frame (the paper's inference).
+    auto_levels : bool
+        Stretch the tones so that the darkest 1 % of the avatar becomes near-black (30) while
+        white stays white (:func:`stretch_levels`): the bold contrast of the Avataaars art, which
+        the generator's output lacks.
 
     Returns
     -------
@@ -155,21 +171,94 @@ def photo_to_avatar(gray_aligned: np.ndarray, model: AvatarModel | None = None, 
     if model is None:
         model = load_default_model()
     side = image.shape[0]
-    small = image if side == model.size else cv2.resize(image, (model.size, model.size), interpolation=cv2.INTER_AREA)
-    x = torch.from_numpy(small).float().div_(127.5).sub_(1.0)[None, None]
     before = torch.get_num_threads()
     if threads is not None and threads != before:
         torch.set_num_threads(threads)
     try:
-        with torch.inference_mode():
-            y = model.generator(x)[0, 0]
+        avatar = _translate(image, model, side)
+        if facial_detail:
+            x0, y0, x1, y1 = (round(v * side) for v in FACE_AREA)
+            face = _translate(image[y0:y1, x0:x1], model, x1 - x0)
+            avatar = _blend_face(avatar, face, (x0, y0, x1, y1))
     finally:
         if torch.get_num_threads() != before:
             torch.set_num_threads(before)
+    return stretch_levels(avatar) if auto_levels else avatar
+
+
+def stretch_levels(image: np.ndarray, percentile: float = 1.0, black: float = 30.0) -> np.ndarray:
+    """Linear tone stretch that keeps white and maps the ``percentile``-th darkest level to ``black``.
+
+    Parameters
+    ----------
+    image : ndarray of uint8
+    percentile : float
+        Which dark level becomes ``black`` (darker pixels clip to 0 where they fall below).
+    black : float
+        Its new grey level.
+
+    Returns
+    -------
+    ndarray of uint8
+        ``image`` unchanged when it is already that dark, or nearly white everywhere.
+    """
+    level = float(np.percentile(image, percentile))
+    if level <= black or level >= 250.0:
+        return image
+    out = 255.0 - (255.0 - image.astype(np.float32)) * (255.0 - black) / (255.0 - level)
+    return np.clip(np.rint(out), 0, 255).astype(np.uint8)
+
+
+def _translate(image: np.ndarray, model: AvatarModel, out_side: int) -> np.ndarray:
+    """One generator pass: a square gray image at any size -> the avatar at ``out_side``."""
+    n = model.size
+    small = image if image.shape[0] == n else cv2.resize(
+        image, (n, n), interpolation=cv2.INTER_AREA if image.shape[0] > n else cv2.INTER_CUBIC
+    )
+    x = torch.from_numpy(np.ascontiguousarray(small)).float().div_(127.5).sub_(1.0)[None, None]
+    with torch.inference_mode():
+        y = model.generator(x)[0, 0]
     avatar = ((y.clamp(-1, 1) + 1.0) * 127.5).round().byte().numpy()
-    if side != model.size:
-        avatar = cv2.resize(avatar, (side, side), interpolation=cv2.INTER_CUBIC)
-    return avatar
+    if out_side == n:
+        return avatar
+    return upscale_sharp(avatar, out_side) if out_side > n else cv2.resize(avatar, (out_side, out_side), interpolation=cv2.INTER_AREA)
+
+
+def _blend_face(avatar: np.ndarray, face: np.ndarray, area: tuple[int, int, int, int], feather: int = 14) -> np.ndarray:
+    """Paste the facial-area avatar into the whole one, fading over ``feather`` pixels at its edge."""
+    x0, y0, x1, y1 = area
+    side = avatar.shape[0]
+    mask = np.zeros((side, side), np.float32)
+    mask[y0 + feather : y1 - feather, x0 + feather : x1 - feather] = 1.0
+    mask = cv2.GaussianBlur(mask, (0, 0), feather / 2.5)
+    pasted = avatar.astype(np.float32)
+    pasted[y0:y1, x0:x1] = face
+    out = mask * pasted + (1.0 - mask) * avatar.astype(np.float32)
+    return np.clip(np.rint(out), 0, 255).astype(np.uint8)
+
+
+def upscale_sharp(image: np.ndarray, side: int, amount: float = 0.5, sigma: float = 1.0) -> np.ndarray:
+    """Lanczos upscaling followed by a mild unsharp mask, for flat cartoon images.
+
+    A network run at 128² loses edge sharpness that plain interpolation cannot bring back: real
+    Avataaars renders taken down to 128² and back up with bicubic interpolation keep 0.78× of
+    their 99th-percentile gradient, with this 0.88× (mean absolute change 1.5 -> 1.6 grey levels).
+
+    Parameters
+    ----------
+    image : ndarray of uint8, shape (s, s)
+    side : int
+        Output side (larger than ``s``).
+    amount, sigma : float
+        Unsharp-mask strength and Gaussian σ in output pixels.
+
+    Returns
+    -------
+    ndarray of uint8, shape (side, side)
+    """
+    up = cv2.resize(image, (side, side), interpolation=cv2.INTER_LANCZOS4).astype(np.float32)
+    sharp = up + amount * (up - cv2.GaussianBlur(up, (0, 0), sigma))
+    return np.clip(np.rint(sharp), 0, 255).astype(np.uint8)
 
 
 def export_model(run: str | os.PathLike, out: str | os.PathLike, with_inverse: bool = True, extra: dict[str, Any] | None = None) -> Path:
@@ -226,4 +315,6 @@ __all__ = [
     "load_generator",
     "model_summary",
     "photo_to_avatar",
+    "stretch_levels",
+    "upscale_sharp",
 ]
