@@ -129,8 +129,10 @@ def solve(
 
         left = max(0.01, time_limit - (time.perf_counter() - t0))
         found = solve_lkh(problem, problem.tour_cost(tour), seed=seed, time_limit=left)
-        info["lkh_tour"] = found is not None  # False: LKH ran out of time first; greedy + local search kept
-        if found is not None and problem.tour_cost(found) <= problem.tour_cost(tour):
+        info["lkh_tour"] = found is not None  # False: LKH ran out of time first; greedy + LK kept
+        if found is None:
+            tour = improve(problem, tour, lin_kernighan=True)
+        elif problem.tour_cost(found) <= problem.tour_cost(tour):
             tour = found
     if solver == Solver.EXACT:
         from robocodraw.planning.exact import solve_exact
