@@ -259,3 +259,24 @@ def test_only_what_memory_cannot_hold_is_refused(monkeypatch):
     # the default (sparse) engine needs a few hundred bytes per stroke: 5000 strokes fit
     plan = plan_drawing(drawing, config=PlanConfig(time_limit=0.5))
     assert plan.solver == "sparse" and sorted(plan.order) == list(range(5000))
+
+
+def test_lkh_without_a_tour_in_time_falls_back_instead_of_crashing(monkeypatch):
+    from robocodraw.planning import lkh
+    from robocodraw.planning.exact import tour_from_points
+
+    strokes = random_strokes(30, 6)
+    problem = drawing_problem([s[0] for s in strokes], [s[-1] for s in strokes], (0.0, 0.0), pixel_cost())
+    assert tour_from_points(problem, np.zeros(0, np.int64)) is None
+    assert tour_from_points(problem, np.arange(5)) is None
+
+    class EmptyLKH:
+        @staticmethod
+        def solve_problem(params, text):
+            return []
+
+    monkeypatch.setattr(lkh, "load_elkai", lambda: EmptyLKH)
+    result = solve(problem, Solver.LKH, time_limit=1.0)
+    problem.check_tour(result.tour)
+    assert result.info["lkh_tour"] is False
+    assert result.cost <= problem.tour_cost(improve(problem, greedy(problem), True)) + 1e-9
