@@ -26,7 +26,8 @@ def parse_layer_order(text: str | None) -> list[int] | None:
         raise RobocodrawError(f"--layer-order must be layer numbers separated by commas, e.g. 1,2; got {text!r}") from None
 
 
-def plan_layers(drawing: Drawing, solver=None, config=None, transition_cost=None, layer_order: Sequence[int] | None = None) -> Plan:
+def plan_layers(drawing: Drawing, solver=None, config=None, transition_cost=None, layer_order: Sequence[int] | None = None,
+                progress=None) -> Plan:
     """Plan every layer of a drawing on its own and draw the layers one after another.
 
     Parameters
@@ -41,6 +42,8 @@ def plan_layers(drawing: Drawing, solver=None, config=None, transition_cost=None
         As for :func:`robocodraw.planning.plan_drawing`.
     layer_order : sequence of int, optional
         The drawing's layers in drawing order (default: ascending).
+    progress : callable, optional
+        As for :func:`robocodraw.planning.plan_drawing` (each layer reports from 0 to 1).
 
     Returns
     -------
@@ -63,7 +66,7 @@ def plan_layers(drawing: Drawing, solver=None, config=None, transition_cost=None
         raise RobocodrawError(f"--layer-order {','.join(map(str, order_of_layers))} must list each of the drawing's layers "
                               f"{','.join(map(str, present))} once")
     if len(present) <= 1:
-        plan = plan_drawing(drawing, solver, config, transition_cost)
+        plan = plan_drawing(drawing, solver, config, transition_cost, progress)
         plan.layer_order = order_of_layers
         return plan
     order: list[int] = []
@@ -72,7 +75,7 @@ def plan_layers(drawing: Drawing, solver=None, config=None, transition_cost=None
     parts = []
     for layer in order_of_layers:
         sub, index = drawing.layer(layer)
-        part = plan_drawing(sub, solver, config, transition_cost)
+        part = plan_drawing(sub, solver, config, transition_cost, progress)
         order += [index[i] for i in part.order]
         rev += part.reversed
         cost += part.cost
