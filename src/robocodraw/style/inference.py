@@ -225,9 +225,15 @@ def _translate(image: np.ndarray, model: AvatarModel, out_side: int) -> np.ndarr
 
 
 def _blend_face(avatar: np.ndarray, face: np.ndarray, area: tuple[int, int, int, int], feather: int = 14) -> np.ndarray:
-    """Paste the facial-area avatar into the whole one, fading over ``feather`` pixels at its edge."""
+    """Paste the facial-area avatar into the whole one: its detail, the whole one's broad tones
+    (Gaussian σ 12 px), fading over ``feather`` pixels at its edge."""
     x0, y0, x1, y1 = area
     side = avatar.shape[0]
+    # keep the face's detail but take the broad tones from the whole avatar, so that no edge
+    # appears where the two meet
+    under = avatar[y0:y1, x0:x1].astype(np.float32)
+    face = face.astype(np.float32)
+    face = face + cv2.GaussianBlur(under, (0, 0), 12.0) - cv2.GaussianBlur(face, (0, 0), 12.0)
     mask = np.zeros((side, side), np.float32)
     mask[y0 + feather : y1 - feather, x0 + feather : x1 - feather] = 1.0
     mask = cv2.GaussianBlur(mask, (0, 0), feather / 2.5)
