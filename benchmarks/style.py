@@ -70,6 +70,8 @@ def main() -> None:
         infer_ms = _median_ms(lambda: photo_to_avatar(frame, model, threads), args.repeats)
         default = " (default)" if threads == 1 else ""
         rows.append((f"photo_to_avatar, 256² frame, threads={threads}{default}, median of {args.repeats}", f"{infer_ms:.1f} ms"))
+        one_pass_ms = _median_ms(lambda: photo_to_avatar(frame, model, threads, facial_detail=False), args.repeats)
+        rows.append((f"  the same, one pass (facial_detail=False), threads={threads}", f"{one_pass_ms:.1f} ms"))
     if photo is not None:
         rows.append(("align_face with GrabCut (675² photo)", f"{_median_ms(lambda: align_face(photo), 5):.0f} ms"))
         no_bg = AlignConfig(remove_background=False)
@@ -85,7 +87,7 @@ def main() -> None:
         f"`benchmarks/style.py` at {git_revision()}; {header}.\n"
         f"Shipped model: {model_summary(model)}.\n"
         "Timings on a machine shared with other jobs are pessimistic.\n\n"
-        "| measurement | time |\n|---|---|\n" + table + "\n\nTarget: photo_to_avatar ≤ 100 ms per photo on 2 cores.\n"
+        "| measurement | time |\n|---|---|\n" + table + "\n\nTarget: photo_to_avatar ≤ 100 ms per photo on one thread.\n"
     )
     print(body)
     write_section("style", body)
