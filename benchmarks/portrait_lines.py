@@ -69,7 +69,7 @@ def main() -> None:
     parser.add_argument("--no-write", action="store_true", help="print only")
     args = parser.parse_args()
     model = load_generator(args.model)
-    by_person = ev._photos_by_person(FACES, list(model.info.get("test_people", [])))
+    by_person = ev.photos_by_person(FACES, list(model.info.get("test_people", [])))
     paths = sorted(p for v in by_person.values() for p in v)[: args.faces]
     cases = []
     for path in paths:

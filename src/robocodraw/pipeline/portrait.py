@@ -530,7 +530,7 @@ def evaluate_portraits(
     g_xy = load_generator(model_dir, "xy")
     root = Path(faces)
     test_people = [] if all_people else list(g_xy.info.get("test_people", []))
-    by_person = ev._photos_by_person(root, test_people) if test_people else {}
+    by_person = ev.photos_by_person(root, test_people) if test_people else {}
     paths = sorted(p for v in by_person.values() for p in v) if by_person else list_images(root, "face photo")
     scores: list[PortraitScore] = []
     skipped: list[str] = []

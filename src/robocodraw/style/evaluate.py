@@ -119,7 +119,7 @@ def likeness(photos: np.ndarray, avatars: np.ndarray, facial_area: bool = False)
     return Likeness(top1=top1, n=n, chance=1.0 / n, mean_rank=float(np.mean(ranks)))
 
 
-def _photos_by_person(faces: str | os.PathLike, test_people: list[str]) -> dict[str, list[Path]]:
+def photos_by_person(faces: str | os.PathLike, test_people: list[str]) -> dict[str, list[Path]]:
     """Sorted photos of each held-out person in ``faces`` (every person when none is held out there)."""
     root = Path(faces)
     paths = list_images(root, "face photo")
@@ -137,7 +137,7 @@ def held_out_photos(faces: str | os.PathLike, test_people: list[str], config: Al
     When none of ``test_people`` occurs in ``faces`` (a separate test folder), every person
     of ``faces`` is used.
     """
-    by_person = _photos_by_person(faces, test_people)
+    by_person = photos_by_person(faces, test_people)
     people = sorted(by_person)
     frames, kept = align_photos([by_person[p][0] for p in people], config)
     kept_set = set(kept)
@@ -150,7 +150,7 @@ def second_photos(faces: str | os.PathLike, people: list[str], config: AlignConf
     Matching avatars made from the first photos against these tests identity across photos
     (another expression, another day), not just the layout of one picture.
     """
-    by_person = _photos_by_person(faces, people)
+    by_person = photos_by_person(faces, people)
     chosen = [(i, by_person[p][1]) for i, p in enumerate(people) if len(by_person.get(p, [])) > 1]
     if len(chosen) < 2:
         return np.zeros((0, config.size, config.size), np.uint8), []
