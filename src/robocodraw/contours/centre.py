@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from robocodraw.contours.etf import _as_unit_float
 from robocodraw.errors import RobocodrawError
 
 
@@ -49,19 +50,16 @@ def thin_dark_features(gray: np.ndarray, config: CentreLineConfig = CentreLineCo
     Parameters
     ----------
     gray : ndarray, shape (H, W)
-        uint8 (0–255) or float (0–1) image.
+        uint8, uint16 or float (0–1) image.
     config : CentreLineConfig
 
     Returns
     -------
     ndarray of bool, shape (H, W)
     """
-    image = np.asarray(gray)
-    if image.ndim != 2 or image.size == 0:
-        raise RobocodrawError(f"expected a non-empty 2-D gray image, got shape {image.shape}")
+    image = _as_unit_float(gray) * 255.0
     if config.max_width <= 0:
         return np.zeros(image.shape, bool)
-    image = image.astype(np.float32) * (255.0 if image.dtype != np.uint8 and image.max() <= 1.0 else 1.0)
     side = config.max_width + 2 + (config.max_width % 2 == 0)
     kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (side, side))
     blackhat = cv2.morphologyEx(image, cv2.MORPH_CLOSE, kernel) - image

@@ -9,17 +9,6 @@ from __future__ import annotations
 import numpy as np
 
 
-def _end_tangent(points: np.ndarray, at_start: bool, span: int = 6) -> np.ndarray:
-    """Unit direction pointing out of the stroke at one end (zero for a single point)."""
-    n = len(points)
-    k = min(span, n - 1)
-    if k <= 0:
-        return np.zeros(2)
-    vector = points[0] - points[k] if at_start else points[-1] - points[-1 - k]
-    norm = float(np.hypot(*vector))
-    return vector / norm if norm > 1e-9 else np.zeros(2)
-
-
 def bridge_gaps(strokes: list[np.ndarray], distance: float, max_angle: float = 35.0) -> list[np.ndarray]:
     """Join open strokes whose free ends face each other across a small gap.
 
@@ -39,13 +28,15 @@ def bridge_gaps(strokes: list[np.ndarray], distance: float, max_angle: float = 3
     """
     if distance <= 0 or len(strokes) == 0:
         return strokes
+    from robocodraw.strokes.extract import _end_direction, polyline_length  # extract calls this module
+
     strokes = [np.asarray(s, np.float64) for s in strokes]
     closed = [len(s) > 3 and bool(np.allclose(s[0], s[-1])) for s in strokes]
     ends = [(i, start) for i, s in enumerate(strokes) if not closed[i] and len(s) >= 2 for start in (True, False)]
     if len(ends) < 2:
         return strokes
     points = np.array([strokes[i][0] if start else strokes[i][-1] for i, start in ends])
-    tangents = np.array([_end_tangent(strokes[i], start) for i, start in ends])
+    tangents = np.array([_end_direction(strokes[i], start, 6) for i, start in ends])
     from scipy.spatial import cKDTree
 
     cos_max = np.cos(np.radians(max_angle))
@@ -60,7 +51,7 @@ def bridge_gaps(strokes: list[np.ndarray], distance: float, max_angle: float = 3
         if cos_a < cos_max or cos_b < cos_max:
             continue
         same = ends[a][0] == ends[b][0]
-        if same and length * 4 > _length(strokes[ends[a][0]]):
+        if same and length * 4 > polyline_length(strokes[ends[a][0]]):
             continue  # a short hook, not a nearly closed loop
         candidates.append((length * (2.0 - cos_a - cos_b + 0.1), a, b))
     candidates.sort()
@@ -86,10 +77,6 @@ def bridge_gaps(strokes: list[np.ndarray], distance: float, max_angle: float = 3
         if ra != rb:
             parent[rb] = ra
     return _walk_chains(strokes, ends, links, closed)
-
-
-def _length(points: np.ndarray) -> float:
-    return float(np.hypot(*np.diff(points, axis=0).T).sum()) if len(points) > 1 else 0.0
 
 
 def _walk_chains(strokes: list[np.ndarray], ends: list[tuple[int, bool]], links: dict[int, int], closed: list[bool]) -> list[np.ndarray]:
