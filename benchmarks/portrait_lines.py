@@ -22,11 +22,11 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _report import git_revision, machine, write_section  # noqa: E402
 
-from robocodraw.contours import CentreLineConfig, EdgeMethod, FDoGConfig, line_image  # noqa: E402
+from robocodraw.contours import CentreLineConfig, FDoGConfig  # noqa: E402
 from robocodraw.images import load_rgb  # noqa: E402
 from robocodraw.pipeline import portrait as pq  # noqa: E402
-from robocodraw.pipeline.sketch import avatar_fdog_config  # noqa: E402
-from robocodraw.strokes import StrokeConfig, clean_lines, strokes_from_clean  # noqa: E402
+from robocodraw.pipeline.sketch import avatar_fdog_config, sketch_image  # noqa: E402
+from robocodraw.strokes import StrokeConfig  # noqa: E402
 from robocodraw.style import align_face  # noqa: E402
 from robocodraw.style import evaluate as ev  # noqa: E402
 from robocodraw.style.inference import default_model_dir, load_generator, photo_to_avatar  # noqa: E402
@@ -57,9 +57,7 @@ def variants() -> dict[str, tuple[FDoGConfig, CentreLineConfig, StrokeConfig]]:
 
 
 def draw(avatar: np.ndarray, fdog: FDoGConfig, centre: CentreLineConfig, strokes: StrokeConfig):
-    raw = line_image(avatar, EdgeMethod.FDOG, False, fdog, centre_config=centre)
-    ink = clean_lines(raw, strokes.speck_area, strokes.hole_area, strokes.blob_width)
-    return strokes_from_clean(ink, strokes)
+    return sketch_image(avatar, fdog_config=fdog, centre_config=centre, stroke_config=strokes, source="the avatar")[1]
 
 
 def main() -> None:

@@ -338,12 +338,11 @@ def _draw_locked(photo, out: Path, config: DrawConfig, resume: bool, say, execut
     if "strokes" in finished and (out / "strokes.json").exists():
         drawing = Drawing.load(out / "strokes.json")
     else:
-        from robocodraw.pipeline.sketch import avatar_fdog_config, sketch_image, write_sketch_outputs
+        from robocodraw.pipeline.sketch import sketch_avatar, write_sketch_outputs
 
         start = time.perf_counter()
         timings: dict[str, float] = {}
-        lines, drawing = sketch_image(avatar, edges="fdog", shading=config.shading, fdog_config=avatar_fdog_config(),
-                                      source="the avatar", timings=timings)
+        lines, drawing = sketch_avatar(avatar, shading=config.shading, timings=timings)
         write_sketch_outputs(out, avatar, lines, drawing)
         summary["strokes"] = len(drawing)
         done("contours", timings["contours"], f"{int(lines.sum())} line pixels -> contours.png")
@@ -400,7 +399,7 @@ def _draw_locked(photo, out: Path, config: DrawConfig, resume: bool, say, execut
 
 def _draw_in_memory(photo: np.ndarray, config: DrawConfig, say: Callable[[str], None], board) -> DrawResult:
     """:func:`draw_photo` without a run folder: align, avatar, contours, strokes, plan, program."""
-    from robocodraw.pipeline.sketch import avatar_fdog_config, sketch_image
+    from robocodraw.pipeline.sketch import sketch_avatar
     from robocodraw.robot import PlanStrokes
 
     summary = _new_summary(photo_digest(photo))
@@ -420,8 +419,7 @@ def _draw_in_memory(photo: np.ndarray, config: DrawConfig, say: Callable[[str], 
     avatar = _avatar(face, config)
     done("avatar", "avatar")
     timings: dict[str, float] = {}
-    lines, drawing = sketch_image(avatar, edges="fdog", shading=config.shading, fdog_config=avatar_fdog_config(),
-                                  source="the avatar", timings=timings)
+    lines, drawing = sketch_avatar(avatar, shading=config.shading, timings=timings)
     summary["strokes"] = len(drawing)
     done("contours", f"{int(lines.sum())} line pixels", timings["contours"])
     done("strokes", f"{len(drawing)} strokes", timings["strokes"])

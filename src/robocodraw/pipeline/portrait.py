@@ -14,6 +14,7 @@ from __future__ import annotations
 import os
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
+from functools import lru_cache
 from pathlib import Path
 
 import cv2
@@ -209,6 +210,16 @@ def ibug68_feature_curves(points: np.ndarray) -> dict[str, np.ndarray]:
     }
 
 
+@lru_cache(maxsize=1)
+def _ibug68_predictor():
+    """dlib's 68-point model (a 100 MB file), loaded once per process."""
+    import dlib
+
+    from robocodraw.style.align import model_file
+
+    return dlib.shape_predictor(str(model_file("shape_predictor_68_face_landmarks.dat")))
+
+
 def detect_feature_curves(gray: np.ndarray) -> dict[str, np.ndarray]:
     """Feature curves of the largest face in a photo, by dlib's 68-point model (evaluation only).
 
@@ -219,10 +230,10 @@ def detect_feature_curves(gray: np.ndarray) -> dict[str, np.ndarray]:
     """
     import dlib
 
-    from robocodraw.style.align import detect_landmarks, model_file
+    from robocodraw.style.align import detect_landmarks
 
     box = detect_landmarks(gray).box
-    predictor = dlib.shape_predictor(str(model_file("shape_predictor_68_face_landmarks.dat")))
+    predictor = _ibug68_predictor()
     rect = dlib.rectangle(box[0], box[1], box[0] + box[2], box[1] + box[3])
     shape = predictor(np.ascontiguousarray(gray), rect)
     return ibug68_feature_curves(np.array([[q.x, q.y] for q in shape.parts()], np.float64))
@@ -474,9 +485,9 @@ def figure(scores: list[PortraitScore], cell: int = 256) -> np.ndarray:
 
 def default_sketch(avatar: np.ndarray) -> Drawing:
     """The line stage exactly as ``draw`` runs it on an avatar."""
-    from robocodraw.pipeline.sketch import avatar_fdog_config, sketch_image
+    from robocodraw.pipeline.sketch import sketch_avatar
 
-    return sketch_image(avatar, fdog_config=avatar_fdog_config(), source="the avatar")[1]
+    return sketch_avatar(avatar)[1]
 
 
 def evaluate_portraits(
@@ -553,14 +564,15 @@ def evaluate_portraits(
             photos = np.stack([s.images["photo"] for s in scores])
             cycles = ev.cycle_losses(g_xy, load_generator(model_dir, "yx"), photos, avatar_frames)
             gan["cycle_losses"] = asdict(cycles)
-    # likeness against each held-out person's other photo (a different expression)
-    firsts: dict[str, int] = {}
-    for k, s in enumerate(scores):
-        firsts.setdefault(person_id(root / s.photo, root), k)
-    people = sorted(firsts)
-    others, with_other = ev.second_photos(root, people)
-    if len(with_other) >= 2:
-        generated = np.stack([scores[firsts[people[i]]].images["avatar"] for i in with_other])
+    # likeness of the avatar of each person's first photo against their second photo (another
+    # expression); both photos are among those just scored, already aligned
+    scored_by_person: dict[str, list[PortraitScore]] = {}
+    for s in scores:
+        scored_by_person.setdefault(person_id(root / s.photo, root), []).append(s)
+    pairs = [v[:2] for _, v in sorted(scored_by_person.items()) if len(v) > 1]
+    if len(pairs) >= 2:
+        others = np.stack([second.images["photo"] for _, second in pairs])
+        generated = np.stack([first.images["avatar"] for first, _ in pairs])
         gan["likeness_other_photo"] = asdict(ev.likeness(others, generated))
     summary = aggregate(scores, reference)
     report = {

@@ -83,6 +83,17 @@ def sketch_image(gray, *, edges="fdog", shading: bool = False, fdog_config=None,
     return lines, drawing
 
 
+
+def sketch_avatar(avatar, *, shading: bool = False, source: str = "the avatar", timings: dict | None = None):
+    """:func:`sketch_image` of an avatar with the avatar FDoG settings (:func:`avatar_fdog_config`),
+    as ``draw``, ``eval-portrait`` and ``bench paper`` trace it.
+
+    Returns
+    -------
+    (lines, drawing)
+    """
+    return sketch_image(avatar, shading=shading, fdog_config=avatar_fdog_config(), source=source, timings=timings)
+
 def write_sketch_outputs(out_dir, gray, lines, drawing) -> dict[str, Path]:
     """Write ``contours.png``, ``strokes.json``, ``sketch.svg`` and ``preview.png`` into ``out_dir``.
 

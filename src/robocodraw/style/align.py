@@ -114,8 +114,13 @@ class AlignedFace:
 
     def to_frame(self, points: np.ndarray) -> np.ndarray:
         """Map source-pixel points (N, 2) into the aligned frame."""
-        points = np.asarray(points, np.float64).reshape(-1, 2)
-        return points @ self.matrix[:, :2].T + self.matrix[:, 2]
+        return _apply(self.matrix, points)
+
+
+def _apply(matrix: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """Points (N, 2) through a 2x3 affine matrix."""
+    points = np.asarray(points, np.float64).reshape(-1, 2)
+    return points @ matrix[:, :2].T + matrix[:, 2]
 
 
 def model_file(name: str) -> Path:
@@ -249,7 +254,7 @@ def align_face(image: np.ndarray, config: AlignConfig = AlignConfig()) -> Aligne
     white = (255, 255, 255)
     frame = cv2.warpAffine(rgb, matrix, (size, size), flags=interp, borderMode=cv2.BORDER_CONSTANT, borderValue=white)
     inside = cv2.warpAffine(np.ones(gray.shape, np.uint8), matrix, (size, size), flags=cv2.INTER_NEAREST) > 0
-    eyes = source[:2] @ matrix[:, :2].T + matrix[:, 2]
+    eyes = _apply(matrix, marks.eyes)
     distance = float(np.linalg.norm(eyes[1] - eyes[0]))
     # a box like a face detector's: 2.7 eye distances wide, the eyes 0.39 of it below its top
     width = round(2.7 * distance)

@@ -231,15 +231,15 @@ def _blend_face(avatar: np.ndarray, face: np.ndarray, area: tuple[int, int, int,
     side = avatar.shape[0]
     # keep the face's detail but take the broad tones from the whole avatar, so that no edge
     # appears where the two meet
-    under = avatar[y0:y1, x0:x1].astype(np.float32)
+    whole = avatar.astype(np.float32)
     face = face.astype(np.float32)
-    face = face + cv2.GaussianBlur(under, (0, 0), 12.0) - cv2.GaussianBlur(face, (0, 0), 12.0)
+    face = face + cv2.GaussianBlur(whole[y0:y1, x0:x1], (0, 0), 12.0) - cv2.GaussianBlur(face, (0, 0), 12.0)
     mask = np.zeros((side, side), np.float32)
     mask[y0 + feather : y1 - feather, x0 + feather : x1 - feather] = 1.0
     mask = cv2.GaussianBlur(mask, (0, 0), feather / 2.5)
-    pasted = avatar.astype(np.float32)
+    pasted = whole.copy()
     pasted[y0:y1, x0:x1] = face
-    out = mask * pasted + (1.0 - mask) * avatar.astype(np.float32)
+    out = mask * pasted + (1.0 - mask) * whole
     return np.clip(np.rint(out), 0, 255).astype(np.uint8)
 
 

@@ -459,14 +459,17 @@ class Trainer:
         for name, pool in self.pools.items():
             if pool.images:
                 tensors[f"pool.{name}"] = torch.cat(pool.images)
-        info = {
+        return tensors, {**self.checkpoint_info(step), "optimizers": opt_info}
+
+    def checkpoint_info(self, step: int) -> dict[str, Any]:
+        """The JSON part of a checkpoint after ``step`` steps, without optimizer state."""
+        return {
             "format": CHECKPOINT_FORMAT,
             "step": step,
             "config": dataclasses.asdict(self.config),
-            "optimizers": opt_info,
+            "optimizers": {},
             "test_people": self.domains.test_people,
         }
-        return tensors, info
 
     def restore(self, tensors: dict[str, torch.Tensor], info: dict[str, Any], source: Path) -> int:
         """Load a checkpoint made by :meth:`checkpoint_tensors_and_info`; returns its step."""
@@ -644,10 +647,9 @@ def train(
 def save_snapshot(out: Path, trainer: Trainer, step: int) -> Path:
     """Keep both generators after ``step`` steps as ``snapshots/step_NNNNNN/``, an exportable run folder."""
     folder = out / "snapshots" / f"step_{step:06d}"
-    tensors, info = trainer.checkpoint_tensors_and_info(step)
-    generators = {k: v for k, v in tensors.items() if k.startswith(("G_XY.", "G_YX."))}
-    info = {**info, "optimizers": {}}
-    ckpt.save_checkpoint(folder, generators, info)
+    m = trainer.models
+    generators = {**ckpt.module_tensors("G_XY", m.g_xy), **ckpt.module_tensors("G_YX", m.g_yx)}
+    ckpt.save_checkpoint(folder, generators, trainer.checkpoint_info(step))
     return folder
 
 

@@ -237,14 +237,14 @@ class Sketched:
 
 def sketch_avatars(people: Sequence[str], frames: np.ndarray, model) -> tuple[list[Sketched], list[str]]:
     """AvatarGAN -> FDoG -> strokes for each frame; returns the sketches and the people that gave no stroke."""
-    from robocodraw.pipeline.sketch import avatar_fdog_config, sketch_image
+    from robocodraw.pipeline.sketch import sketch_avatar
     from robocodraw.style import photo_to_avatar
 
     done, failed = [], []
     for person, frame in zip(people, frames):
         avatar = photo_to_avatar(frame, model)
         try:
-            done.append(Sketched(person, avatar, sketch_image(avatar, edges="fdog", fdog_config=avatar_fdog_config(), source=f"the avatar of {person}")[1]))
+            done.append(Sketched(person, avatar, sketch_avatar(avatar, source=f"the avatar of {person}")[1]))
         except RobocodrawError:
             failed.append(person)
     return done, failed
