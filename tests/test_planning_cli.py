@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import json
+import subprocess
+import sys
 
 import numpy as np
 
@@ -96,6 +98,26 @@ def test_command_choices_match_the_solver_enum():
     assert SOLVER_NAMES == tuple(s.value for s in Solver)
     assert DEFAULT_SOLVER_NAME == DEFAULT_SOLVER.value
     assert GTSP_SOLVER_NAMES == tuple(s.value for s in GTSP_SOLVERS)
+
+
+def test_lazy_command_table_names_every_command_by_its_own_name():
+    from robocodraw.cli.main import LAZY_COMMANDS
+
+    for name, load in LAZY_COMMANDS.items():
+        assert name in [command.name for command in load()], name
+    assert {command.name for load in set(LAZY_COMMANDS.values()) for command in load()} == set(LAZY_COMMANDS)
+
+
+def test_plan_command_loads_neither_other_commands_nor_the_matrix_solvers(tmp_path):
+    src = write_strokes(tmp_path / "strokes.json", STROKES)
+    code = ("import sys, robocodraw.planning; print('numba' in sys.modules); from robocodraw.cli.main import cli; "
+            f"cli.main(['-q', 'plan', {str(src)!r}, '--out', {str(tmp_path / 'o')!r}], standalone_mode=False); "
+            "print(' '.join(m for m in ('robocodraw.cli.sketch', 'robocodraw.cli.style', 'robocodraw.cli.robot', "
+            "'robocodraw.cli.serve', 'robocodraw.planning._kernels', 'robocodraw.planning._rkga_kernels') "
+            "if m in sys.modules))")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert done.stdout.split("\n")[:2] == ["False", ""]
+    assert load_plan(tmp_path / "o").solver == "sparse"
 
 
 def test_default_solver_reports_progress_and_help_states_the_lkh_licence(tmp_path):

@@ -15,23 +15,18 @@ The pipeline in a few names, each over the small data types of the stages::
 ``load_photo`` is :func:`robocodraw.images.load_rgb`, ``align_face`` and ``photo_to_avatar``
 come from :mod:`robocodraw.style`, ``sketch`` is :func:`robocodraw.pipeline.sketch.sketch_image`,
 ``plan`` is :func:`robocodraw.layers.plan_layers` (:func:`robocodraw.planning.plan_drawing` per layer) and ``draw`` is
-:func:`robocodraw.pipeline.draw.draw_photo`. Heavy modules (torch, numba, OpenCV) load on first
-use of a name that needs them. The command line (:mod:`robocodraw.cli`) calls these too.
+:func:`robocodraw.pipeline.draw.draw_photo`. Heavy modules (torch, numba, OpenCV) and the package
+metadata behind ``__version__`` load on first use of a name that needs them. The command line
+(:mod:`robocodraw.cli`) calls these too.
 """
 
 from __future__ import annotations
 
 import importlib
-from importlib.metadata import PackageNotFoundError, version
 from typing import TYPE_CHECKING, Any
 
 from robocodraw.drawing import Drawing, Plan, plan_to_svg
 from robocodraw.errors import RobocodrawError
-
-try:
-    __version__ = version("robocodraw")
-except PackageNotFoundError:  # a source tree that is not installed
-    __version__ = "0+unknown"
 
 #: Public name -> (module, name there), imported on first use.
 _LAZY = {
@@ -48,6 +43,7 @@ _LAZY = {
 }
 
 if TYPE_CHECKING:
+    __version__: str
     from robocodraw.images import load_rgb as load_photo
     from robocodraw.pipeline.draw import DrawConfig, DrawResult
     from robocodraw.pipeline.draw import draw_photo as draw
@@ -59,7 +55,20 @@ if TYPE_CHECKING:
 __all__ = ["Drawing", "Plan", "RobocodrawError", "__version__", "plan_to_svg", *_LAZY]
 
 
+def _version() -> str:
+    """The installed distribution's version (``importlib.metadata`` takes about 0.1 s to import)."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("robocodraw")
+    except PackageNotFoundError:  # a source tree that is not installed
+        return "0+unknown"
+
+
 def __getattr__(name: str) -> Any:
+    if name == "__version__":
+        globals()[name] = _version()
+        return globals()[name]
     if name in _LAZY:
         module, attr = _LAZY[name]
         value = getattr(importlib.import_module(module), attr)
@@ -69,4 +78,4 @@ def __getattr__(name: str) -> Any:
 
 
 def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(_LAZY))
+    return sorted(set(globals()) | set(_LAZY) | {"__version__"})

@@ -13,9 +13,9 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass, field
 from enum import IntEnum
+from html import escape
 from pathlib import Path
 from typing import Any
-from xml.sax.saxutils import escape
 
 import numpy as np
 
@@ -293,7 +293,7 @@ def plan_to_svg(plan: Plan) -> str:
     sw = max(w, h) / 400.0
     parts = [
         f'<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" viewBox="0 0 {w} {h}">',
-        f"<title>{escape(plan.solver)} plan: cost {plan.cost:.1f}, {plan.lifts} lifts, "
+        f"<title>{escape(plan.solver, quote=False)} plan: cost {plan.cost:.1f}, {plan.lifts} lifts, "
         f"{plan.travel_px:.1f} px pen-up travel</title>",
         '<rect width="100%" height="100%" fill="white"/>',
         f'<g fill="none" stroke-width="{2 * sw:.3g}" stroke-linecap="round" stroke-linejoin="round">',

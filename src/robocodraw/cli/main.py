@@ -1,4 +1,8 @@
-"""Entry point of the ``robocodraw`` command: global options and error handling."""
+"""Entry point of the ``robocodraw`` command: global options, error handling and the commands.
+
+A command's module (and whatever it imports at the top) loads only when that command runs or
+``--help`` lists it: :data:`LAZY_COMMANDS`.
+"""
 
 from __future__ import annotations
 
@@ -6,7 +10,6 @@ import sys
 
 import click
 
-from robocodraw import __version__
 from robocodraw.cli.output import VERBOSITY, error
 from robocodraw.errors import RobocodrawError
 from robocodraw.files import os_reason
@@ -17,7 +20,17 @@ class _Group(click.Group):
 
     An ``OSError`` that no stage turned into a message (a full disk, a vanished folder) and
     running out of memory end the same way: one line naming the file, never a traceback.
+    Its commands are those of :data:`LAZY_COMMANDS`, added when first asked for.
     """
+
+    def list_commands(self, ctx: click.Context) -> list[str]:
+        return sorted(LAZY_COMMANDS)
+
+    def get_command(self, ctx: click.Context, cmd_name: str) -> click.Command | None:
+        if cmd_name in LAZY_COMMANDS and cmd_name not in self.commands:
+            for command in LAZY_COMMANDS[cmd_name]():
+                self.add_command(command)
+        return self.commands.get(cmd_name)
 
     def invoke(self, ctx: click.Context):
         try:
@@ -37,8 +50,18 @@ class _Group(click.Group):
             sys.exit(130)
 
 
+def _show_version(ctx: click.Context, param: click.Parameter, value: bool) -> None:
+    """``--version``: print the version and exit (the package metadata is read only then)."""
+    if value and not ctx.resilient_parsing:
+        from robocodraw import __version__
+
+        click.echo(f"robocodraw, version {__version__}")
+        ctx.exit()
+
+
 @click.group(cls=_Group, context_settings={"help_option_names": ["-h", "--help"]})
-@click.version_option(__version__, prog_name="robocodraw")
+@click.option("--version", is_flag=True, expose_value=False, is_eager=True, callback=_show_version,
+              help="Show the version and exit.")
 @click.option("-v", "--verbose", is_flag=True, help="Print details of each stage.")
 @click.option("-q", "--quiet", is_flag=True, help="Print nothing but errors.")
 def cli(verbose: bool, quiet: bool) -> None:
@@ -46,38 +69,79 @@ def cli(verbose: bool, quiet: bool) -> None:
     VERBOSITY.level = 0 if quiet else 2 if verbose else 1
 
 
-def _register() -> None:
+def _sketch_commands() -> list[click.Command]:
     from robocodraw.cli.sketch import sketch
 
-    cli.add_command(sketch)
+    return [sketch]
+
+
+def _style_commands() -> list[click.Command]:
     from robocodraw.cli.style import avatar_command, eval_gan_command, make_avatars_command, train_command
 
-    for command in (make_avatars_command, train_command, eval_gan_command, avatar_command):
-        cli.add_command(command)
-    from robocodraw.cli.robot import COMMANDS as robot_commands
+    return [make_avatars_command, train_command, eval_gan_command, avatar_command]
 
-    for command in robot_commands:
-        cli.add_command(command)
+
+def _robot_commands() -> list[click.Command]:
+    from robocodraw.cli.robot import COMMANDS
+
+    return list(COMMANDS)
+
+
+def _portrait_commands() -> list[click.Command]:
     from robocodraw.cli.portrait import eval_portrait_command
 
-    cli.add_command(eval_portrait_command)
-    from robocodraw.cli.gtsp import gtsp
+    return [eval_portrait_command]
+
+
+def _plan_commands() -> list[click.Command]:
     from robocodraw.cli.plan import plan
 
-    cli.add_command(plan)
-    cli.add_command(gtsp)
+    return [plan]
+
+
+def _gtsp_commands() -> list[click.Command]:
+    from robocodraw.cli.gtsp import gtsp
+
+    return [gtsp]
+
+
+def _draw_commands() -> list[click.Command]:
     from robocodraw.cli.draw import draw
 
-    cli.add_command(draw)
+    return [draw]
+
+
+def _bench_commands() -> list[click.Command]:
     from robocodraw.cli.bench import bench
 
-    cli.add_command(bench)
+    return [bench]
+
+
+def _serve_commands() -> list[click.Command]:
     from robocodraw.cli.serve import serve
 
-    cli.add_command(serve)
+    return [serve]
 
 
-_register()
+#: Command name -> a function that imports the module defining it and returns that module's commands.
+LAZY_COMMANDS = {
+    "sketch": _sketch_commands,
+    "make-avatars": _style_commands,
+    "train": _style_commands,
+    "eval-gan": _style_commands,
+    "avatar": _style_commands,
+    "run": _robot_commands,
+    "resume": _robot_commands,
+    "estimate": _robot_commands,
+    "calibrate": _robot_commands,
+    "export": _robot_commands,
+    "eval-portrait": _portrait_commands,
+    "plan": _plan_commands,
+    "gtsp": _gtsp_commands,
+    "draw": _draw_commands,
+    "bench": _bench_commands,
+    "serve": _serve_commands,
+}
 
 
 def main() -> None:

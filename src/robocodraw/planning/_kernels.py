@@ -10,7 +10,7 @@ in it by its reverse, which keeps the segment's inner costs (``C`` is symmetric)
 Lin–Kernighan moves have O(1) gains.
 
 Numba caches compiled code per module (``cache=True``) and does not notice when a kernel here
-changes under a cached caller in another module (``rkga.py``): after editing this file, delete
+changes under a cached caller in another module (``_rkga_kernels.py``): after editing this file, delete
 ``__pycache__/*.nbi`` / ``*.nbc`` of the package.
 """
 
