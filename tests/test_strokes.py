@@ -218,3 +218,43 @@ def test_a_dashed_line_is_bridged_into_one_stroke_but_a_corner_gap_is_not():
     # two lines ending 5 px apart at a right angle are not one line
     corner = draw([np.array([[20.0, 20.0], [100.0, 20.0]])], 2) | draw([np.array([[104.0, 24.0], [104.0, 120.0]])], 2)
     assert len(extract_strokes(corner)) == 2
+
+
+def test_short_strokes_are_kept_only_as_clear_details_inside_the_detail_area():
+    from robocodraw.strokes import ShortStrokeConfig, prune_short_strokes
+
+    gray = np.full((100, 100), 200, np.uint8)
+    gray[48:52, 45:52] = 20  # a dark nostril-like mark inside the detail area
+    config = ShortStrokeConfig(min_length=10, detail_area=(0.3, 0.3, 0.7, 0.7), min_contrast=20)
+    long_outside = np.array([[2.0, 5.0], [30.0, 5.0]])
+    short_outside = np.array([[5.0, 90.0], [11.0, 90.0]])  # texture stub outside
+    short_detail = np.array([[45.0, 50.0], [51.0, 50.0]])  # on the dark mark, clear contrast
+    short_faint = np.array([[55.0, 35.0], [61.0, 35.0]])  # inside, but on flat skin
+    keep = prune_short_strokes([long_outside, short_outside, short_detail, short_faint], gray, config)
+    assert keep == [True, False, True, False]
+    assert prune_short_strokes([short_outside], gray, ShortStrokeConfig(min_length=0)) == [True]
+    with pytest.raises(RobocodrawError):
+        ShortStrokeConfig(min_contrast=float("nan"))
+
+
+def test_avatar_sketch_has_no_short_stroke_outside_the_facial_area():
+    from robocodraw.pipeline.sketch import sketch_avatar, sketch_image
+    from robocodraw.strokes import polyline_length
+    from robocodraw.style.align import FACE_AREA
+
+    rng = np.random.default_rng(3)
+    gray = np.full((256, 256), 235, np.uint8)
+    yy, xx = np.mgrid[:256, :256]
+    gray[((xx - 128) / 50.0) ** 2 + ((yy - 115) / 62.0) ** 2 <= 1] = 170  # a face
+    gray[200:, :] = np.clip(150 + rng.normal(0, 25, (56, 256)), 0, 255).astype(np.uint8)  # textured clothes
+    x0, y0, x1, y1 = (v * 256 for v in FACE_AREA)
+    _, plain = sketch_image(gray)
+    _, avatar = sketch_avatar(gray)
+
+    def short_outside(drawing):
+        return [s for s in drawing.strokes if polyline_length(s) < 10
+                and not ((s[:, 0] >= x0) & (s[:, 0] <= x1) & (s[:, 1] >= y0) & (s[:, 1] <= y1)).any()]
+
+    assert len(short_outside(plain)) > 0, "the texture must give stubs without pruning"
+    assert short_outside(avatar) == []
+    assert len(avatar) < len(plain)

@@ -289,8 +289,8 @@ def test_facial_detail_changes_only_the_facial_area(shared_dir):
 
     frame = align_face(load_rgb(shared_dir / "data/faces/london/neutral/001_03.jpg")).image
     model = load_default_model()
-    plain = photo_to_avatar(frame, model, facial_detail=False, auto_levels=False)
-    detailed = photo_to_avatar(frame, model, auto_levels=False)
+    plain = photo_to_avatar(frame, model, facial_detail=False, auto_levels=False, flatten=False)
+    detailed = photo_to_avatar(frame, model, auto_levels=False, flatten=False)
     x0, y0, x1, y1 = (round(v * frame.shape[0]) for v in FACE_AREA)
     outside = np.ones(frame.shape, bool)
     outside[y0:y1, x0:x1] = False
@@ -308,3 +308,21 @@ def test_levels_keep_white_and_darken_the_darkest_tones():
     assert np.all(np.diff(out.astype(int), axis=1) >= 0)  # the order of tones is kept
     dark = np.full((8, 8), 10, np.uint8)
     assert stretch_levels(dark) is dark
+
+
+def test_flattening_smooths_texture_outside_the_face_and_keeps_the_face_and_edges():
+    import cv2
+
+    from robocodraw.style.align import FACE_AREA
+    from robocodraw.style.inference import flatten_surroundings
+
+    rng = np.random.default_rng(0)
+    image = np.clip(200 + rng.normal(0, 8, (256, 256)), 0, 255).astype(np.uint8)  # textured
+    image[:, 20:40] = 40  # a hair edge far outside the face
+    out = flatten_surroundings(image)
+    x0, y0, x1, y1 = (round(v * 256) for v in FACE_AREA)
+    assert np.array_equal(out[y0 + 10 : y1 - 10, x0 + 10 : x1 - 10], image[y0 + 10 : y1 - 10, x0 + 10 : x1 - 10])
+    texture = (slice(0, 30), slice(200, 256))
+    assert out[texture].std() < 0.5 * image[texture].std()
+    gradient = np.abs(cv2.Sobel(out.astype(np.float32), cv2.CV_32F, 1, 0))[100:150, 15:45].max()
+    assert gradient > 0.8 * np.abs(cv2.Sobel(image.astype(np.float32), cv2.CV_32F, 1, 0))[100:150, 15:45].max()

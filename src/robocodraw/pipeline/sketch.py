@@ -15,16 +15,26 @@ from robocodraw.errors import RobocodrawError
 
 def avatar_fdog_config():
     """FDoG settings for avatars, chosen by the portrait evaluation (benchmarks/portrait_lines.py):
-    ρ = 0.995 instead of Kang's 0.99 keeps the faint outlines of a cartoon face (its jaw and
+    ρ = 0.997 instead of Kang's 0.99 keeps the faint outlines of a cartoon face (its jaw and
     nose are a few grey levels off the skin)."""
     from robocodraw.contours import FDoGConfig
 
-    return FDoGConfig(rho=0.995)
+    return FDoGConfig(rho=0.997)
+
+
+def avatar_short_stroke_config():
+    """Short-stroke pruning for avatars (benchmarks/portrait_lines.py): strokes under 12 px are
+    drawn only inside the facial area and on a clear contrast (a nostril, a pupil), not the stubs
+    of hair and clothes texture."""
+    from robocodraw.strokes.prune import ShortStrokeConfig
+    from robocodraw.style.align import FACE_AREA
+
+    return ShortStrokeConfig(min_length=12.0, detail_area=FACE_AREA, min_contrast=20.0)
 
 
 def sketch_image(gray, *, edges="fdog", shading: bool = False, fdog_config=None, xdog_config=None,
-                 hatch_config=None, stroke_config=None, centre_config=None, source: str = "image",
-                 timings: dict | None = None):
+                 hatch_config=None, stroke_config=None, centre_config=None, short_config=None,
+                 source: str = "image", timings: dict | None = None):
     """Contours and strokes of a grayscale image.
 
     Parameters
@@ -39,6 +49,9 @@ def sketch_image(gray, *, edges="fdog", shading: bool = False, fdog_config=None,
     fdog_config, xdog_config, hatch_config, stroke_config, centre_config
         Parameters (defaults when None); ``centre_config`` says which thin dark features are
         drawn once along their centre (:class:`~robocodraw.contours.CentreLineConfig`).
+    short_config : ShortStrokeConfig, optional
+        Which strokes shorter than its ``min_length`` are kept
+        (:func:`~robocodraw.strokes.prune.prune_short_strokes`; None: all of them).
     source : str
         Name of the image, for the error message.
     timings : dict, optional
@@ -59,6 +72,7 @@ def sketch_image(gray, *, edges="fdog", shading: bool = False, fdog_config=None,
     from robocodraw.contours import CentreLineConfig, EdgeMethod, FDoGConfig, HatchConfig, XDoGConfig, hatch_shading, line_image
     from robocodraw.drawing import Drawing, Layer
     from robocodraw.strokes import StrokeConfig, clean_lines, strokes_from_clean
+    from robocodraw.strokes.prune import prune_short_strokes
 
     stroke_config = stroke_config or StrokeConfig()
     start = time.perf_counter()
@@ -71,9 +85,11 @@ def sketch_image(gray, *, edges="fdog", shading: bool = False, fdog_config=None,
     middle = time.perf_counter()
     strokes, stroke_layers = [], []
     for layer, ink in cleaned:  # each layer traced on its own: hatching never joins a contour
-        part = strokes_from_clean(ink, stroke_config)
-        strokes += part.strokes
-        stroke_layers += [int(layer)] * len(part.strokes)
+        part = strokes_from_clean(ink, stroke_config).strokes
+        if short_config is not None:
+            part = [s for s, keep in zip(part, prune_short_strokes(part, gray, short_config)) if keep]
+        strokes += part
+        stroke_layers += [int(layer)] * len(part)
     drawing = Drawing(lines.shape[1], lines.shape[0], strokes, stroke_layers)
     end = time.perf_counter()
     if timings is not None:
@@ -85,14 +101,15 @@ def sketch_image(gray, *, edges="fdog", shading: bool = False, fdog_config=None,
 
 
 def sketch_avatar(avatar, *, shading: bool = False, source: str = "the avatar", timings: dict | None = None):
-    """:func:`sketch_image` of an avatar with the avatar FDoG settings (:func:`avatar_fdog_config`),
-    as ``draw``, ``eval-portrait`` and ``bench paper`` trace it.
+    """:func:`sketch_image` of an avatar with the avatar settings (:func:`avatar_fdog_config`,
+    :func:`avatar_short_stroke_config`), as ``draw``, ``eval-portrait`` and ``bench paper`` trace it.
 
     Returns
     -------
     (lines, drawing)
     """
-    return sketch_image(avatar, shading=shading, fdog_config=avatar_fdog_config(), source=source, timings=timings)
+    return sketch_image(avatar, shading=shading, fdog_config=avatar_fdog_config(),
+                        short_config=avatar_short_stroke_config(), source=source, timings=timings)
 
 def write_sketch_outputs(out_dir, gray, lines, drawing) -> dict[str, Path]:
     """Write ``contours.png``, ``strokes.json``, ``sketch.svg`` and ``preview.png`` into ``out_dir``.

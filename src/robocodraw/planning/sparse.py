@@ -148,6 +148,20 @@ def candidate_lists(points: np.ndarray, partner: np.ndarray, m: int, cost: Radia
     return out
 
 
+_kernels_loaded = False
+
+
+def _load_kernels(cost: RadialCost, config: SparseConfig) -> None:
+    """Run every kernel once on a three-stroke drawing, the first time in a process: loading
+    numba's cached kernels (about 0.4 s in a fresh process) is start-up, not search time, and
+    must not eat a short time limit."""
+    global _kernels_loaded
+    if not _kernels_loaded:
+        _kernels_loaded = True
+        points = np.array([[0.0, 0.0], [10.0, 0.0], [20.0, 5.0], [40.0, 40.0], [30.0, 60.0], [5.0, 50.0], [0.0, 30.0]])
+        solve_sparse(points, cost, 0, None, None, config)
+
+
 def solve_sparse(
     points: np.ndarray,
     cost: RadialCost,
@@ -184,6 +198,7 @@ def solve_sparse(
     from robocodraw.planning import _sparse_kernels as kern
 
     config = config or SparseConfig()
+    _load_kernels(cost, config)
     t0 = time.perf_counter()
     deadline = None if time_limit is None else t0 + time_limit
     P = np.ascontiguousarray(points, np.float64)

@@ -12,11 +12,13 @@ from robocodraw.strokes.extract import (
 )
 from robocodraw.strokes.graph import Branch, SkeletonGraph, merge_close_junctions, skeleton_graph
 from robocodraw.strokes.metrics import Coverage, coverage, sample_polyline
+from robocodraw.strokes.prune import ShortStrokeConfig, local_contrast, prune_short_strokes
 from robocodraw.strokes.render import draw_strokes, drawing_to_svg, render_preview, stroke_colours
 
 __all__ = [
     "Branch",
     "Coverage",
+    "ShortStrokeConfig",
     "SkeletonGraph",
     "StrokeConfig",
     "clean_lines",
@@ -24,8 +26,10 @@ __all__ = [
     "draw_strokes",
     "drawing_to_svg",
     "extract_strokes",
+    "local_contrast",
     "merge_close_junctions",
     "polyline_length",
+    "prune_short_strokes",
     "render_preview",
     "sample_polyline",
     "simplify",

@@ -137,6 +137,7 @@ def photo_to_avatar(
     threads: int | None = 1,
     facial_detail: bool = True,
     auto_levels: bool = True,
+    flatten: bool = True,
 ) -> np.ndarray:
     """Translate an aligned grayscale face frame into an avatar.
 
@@ -159,6 +160,11 @@ def photo_to_avatar(
         Stretch the tones so that the darkest 1 % of the avatar becomes near-black (30) while
         white stays white (:func:`stretch_levels`): the bold contrast of the Avataaars art, which
         the generator's output lacks.
+    flatten : bool
+        Smooth the hair, clothes and background outside the facial area with an edge-preserving
+        filter (:func:`flatten_surroundings`): flat regions with crisp edges, as in the Avataaars
+        art, instead of the generator's photographic texture (which the line stage would trace
+        as many short strokes).
 
     Returns
     -------
@@ -183,7 +189,42 @@ def photo_to_avatar(
     finally:
         if torch.get_num_threads() != before:
             torch.set_num_threads(before)
-    return stretch_levels(avatar) if auto_levels else avatar
+    avatar = stretch_levels(avatar) if auto_levels else avatar
+    return flatten_surroundings(avatar) if flatten else avatar
+
+
+def flatten_surroundings(image: np.ndarray, passes: int = 2, sigma_color: float = 25.0) -> np.ndarray:
+    """Edge-preserving smoothing of everything outside the facial area of an aligned frame.
+
+    Two bilateral passes (9 px, colour σ ``sigma_color``, space σ 5 px at 256²) flatten texture
+    while keeping the edges between regions; the facial area (:data:`FACE_AREA`, grown by 8 px
+    and by 20 px below the chin, faded over σ 8 px) is left as it is, since its faint outlines
+    (jaw, nose) would be smoothed away. Chosen by the portrait evaluation
+    (benchmarks/portrait_lines.py).
+
+    Parameters
+    ----------
+    image : ndarray of uint8, shape (S, S)
+    passes : int
+    sigma_color : float
+        Grey-level differences well below this are smoothed, larger ones kept as edges.
+
+    Returns
+    -------
+    ndarray of uint8, shape (S, S)
+    """
+    side = image.shape[0]
+    scale = side / 256.0
+    x0, y0, x1, y1 = (v * side for v in FACE_AREA)
+    grow, below = 8 * scale, 20 * scale
+    mask = np.zeros(image.shape, np.float32)
+    mask[max(0, round(y0 - grow)) : round(y1 + below), max(0, round(x0 - grow)) : round(x1 + grow)] = 1.0
+    mask = cv2.GaussianBlur(mask, (0, 0), 8 * scale)
+    smooth = image
+    for _ in range(passes):
+        smooth = cv2.bilateralFilter(smooth, max(3, round(9 * scale)) | 1, sigma_color, 5 * scale)
+    out = mask * image.astype(np.float32) + (1.0 - mask) * smooth.astype(np.float32)
+    return np.clip(np.rint(out), 0, 255).astype(np.uint8)
 
 
 def stretch_levels(image: np.ndarray, percentile: float = 1.0, black: float = 30.0) -> np.ndarray:
@@ -243,12 +284,13 @@ def _blend_face(avatar: np.ndarray, face: np.ndarray, area: tuple[int, int, int,
     return np.clip(np.rint(out), 0, 255).astype(np.uint8)
 
 
-def upscale_sharp(image: np.ndarray, side: int, amount: float = 0.5, sigma: float = 1.0) -> np.ndarray:
+def upscale_sharp(image: np.ndarray, side: int, amount: float = 0.8, sigma: float = 1.0) -> np.ndarray:
     """Lanczos upscaling followed by a mild unsharp mask, for flat cartoon images.
 
     A network run at 128² loses edge sharpness that plain interpolation cannot bring back: real
-    Avataaars renders taken down to 128² and back up with bicubic interpolation keep 0.78× of
-    their 99th-percentile gradient, with this 0.88× (mean absolute change 1.5 -> 1.6 grey levels).
+    Avataaars renders taken down to 128² and back up with Lanczos interpolation alone keep 0.79×
+    of their 99th-percentile gradient, with this (amount 0.8) 0.92× (mean absolute change 1.49 ->
+    1.54 grey levels; amount 0.8 was chosen by the portrait evaluation over 0.5 and 1.0).
 
     Parameters
     ----------
@@ -317,6 +359,7 @@ __all__ = [
     "AvatarModel",
     "default_model_dir",
     "export_model",
+    "flatten_surroundings",
     "load_default_model",
     "load_generator",
     "model_summary",
