@@ -25,8 +25,8 @@ from _report import git_revision, machine, write_section  # noqa: E402
 from robocodraw.contours import CentreLineConfig, FDoGConfig  # noqa: E402
 from robocodraw.images import load_rgb  # noqa: E402
 from robocodraw.pipeline import portrait as pq  # noqa: E402
-from robocodraw.pipeline.sketch import avatar_fdog_config, sketch_image  # noqa: E402
-from robocodraw.strokes import StrokeConfig  # noqa: E402
+from robocodraw.pipeline.sketch import avatar_fdog_config, avatar_short_stroke_config, sketch_image  # noqa: E402
+from robocodraw.strokes import ShortStrokeConfig, StrokeConfig  # noqa: E402
 from robocodraw.style import align_face  # noqa: E402
 from robocodraw.style import evaluate as ev  # noqa: E402
 from robocodraw.style.inference import default_model_dir, load_generator, photo_to_avatar  # noqa: E402
@@ -34,30 +34,67 @@ from robocodraw.style.inference import default_model_dir, load_generator, photo_
 FACES = Path(__file__).resolve().parent.parent.parent / "shared/data/faces"
 
 
-def variants() -> dict[str, tuple[FDoGConfig, CentreLineConfig, StrokeConfig]]:
+def variants() -> dict[str, tuple[FDoGConfig, CentreLineConfig, StrokeConfig, ShortStrokeConfig | None]]:
     """The settings compared, by name; the first is the line stage before the portrait work."""
-    kang, fdog, centre, strokes = FDoGConfig(), avatar_fdog_config(), CentreLineConfig(), StrokeConfig()
+    kang, fdog, centre, strokes, short = FDoGConfig(), avatar_fdog_config(), CentreLineConfig(), StrokeConfig(), avatar_short_stroke_config()
     off = CentreLineConfig(max_width=0)
     old = dataclasses.replace(strokes, smoothing=0.0, join_distance=1.5, fragment_length=0.0, bridge_distance=0.0)
     smooth = dataclasses.replace(old, smoothing=strokes.smoothing, join_distance=strokes.join_distance)
+    rho995 = dataclasses.replace(fdog, rho=0.995)
     return {
-        "before (FDoG rho 0.99, no centre lines, no smoothing)": (kang, off, old),
-        "+ centre lines (<= 4 px)": (kang, centre, old),
-        "+ smoothing sigma 1.5, join 3 px": (kang, centre, smooth),
-        "+ fragments merged, gaps bridged": (kang, centre, strokes),
-        "+ FDoG rho 0.995 (default now)": (fdog, centre, strokes),
-        "default, centre lines <= 3 px": (fdog, dataclasses.replace(centre, max_width=3), strokes),
-        "default, no centre lines": (fdog, off, strokes),
-        "default, FDoG sigma_c 1.2": (dataclasses.replace(fdog, sigma_c=1.2), centre, strokes),
-        "default, FDoG tau 0.8": (dataclasses.replace(fdog, tau=0.8), centre, strokes),
-        "default, FDoG 1 iteration": (dataclasses.replace(fdog, iterations=1), centre, strokes),
-        "default, no smoothing": (fdog, centre, dataclasses.replace(strokes, smoothing=0.0)),
-        "default, min length 10 px": (fdog, centre, dataclasses.replace(strokes, min_length=10.0)),
+        "before (FDoG rho 0.99, no centre lines, no smoothing)": (kang, off, old, None),
+        "+ centre lines (<= 4 px)": (kang, centre, old, None),
+        "+ smoothing sigma 1.5, join 3 px": (kang, centre, smooth, None),
+        "+ fragments merged, gaps bridged": (kang, centre, strokes, None),
+        "+ FDoG rho 0.995": (rho995, centre, strokes, None),
+        "+ short strokes pruned (< 12 px unless a clear facial detail)": (rho995, centre, strokes, short),
+        "+ FDoG rho 0.997 (default now)": (fdog, centre, strokes, short),
+        "default, FDoG rho 0.996": (dataclasses.replace(fdog, rho=0.996), centre, strokes, short),
+        "default, prune below 10 px": (fdog, centre, strokes, dataclasses.replace(short, min_length=10.0)),
+        "default, prune below 15 px": (fdog, centre, strokes, dataclasses.replace(short, min_length=15.0)),
+        "default, short strokes kept only if 45 grey levels of contrast": (fdog, centre, strokes, dataclasses.replace(short, min_contrast=45.0)),
+        "default, no short-stroke pruning": (fdog, centre, strokes, None),
+        "default, centre lines <= 5 px": (fdog, dataclasses.replace(centre, max_width=5), strokes, short),
+        "default, no centre lines": (fdog, off, strokes, short),
+        "default, FDoG sigma_c 1.2": (dataclasses.replace(fdog, sigma_c=1.2), centre, strokes, short),
+        "default, FDoG tau 0.8": (dataclasses.replace(fdog, tau=0.8), centre, strokes, short),
+        "default, no smoothing": (fdog, centre, dataclasses.replace(strokes, smoothing=0.0), short),
     }
 
 
-def draw(avatar: np.ndarray, fdog: FDoGConfig, centre: CentreLineConfig, strokes: StrokeConfig):
-    return sketch_image(avatar, fdog_config=fdog, centre_config=centre, stroke_config=strokes, source="the avatar")[1]
+def draw(avatar: np.ndarray, fdog: FDoGConfig, centre: CentreLineConfig, strokes: StrokeConfig, short: ShortStrokeConfig | None):
+    return sketch_image(avatar, fdog_config=fdog, centre_config=centre, stroke_config=strokes, short_config=short,
+                        source="the avatar")[1]
+
+
+#: Avatar finishing settings compared (``photo_to_avatar`` keywords), with the default line stage.
+FINISHING = {
+    "before: unsharp 0.5, not flattened": {"sharpen": 0.5, "flatten": False},
+    "unsharp 0.5, surroundings flattened": {"sharpen": 0.5},
+    "unsharp 0.8, not flattened": {"flatten": False},
+    "unsharp 0.8, surroundings flattened (default now)": {},
+    "unsharp 1.0, surroundings flattened": {"sharpen": 1.0},
+}
+
+
+def score_all(cases, avatars, config) -> dict:
+    """Portrait-evaluation aggregate of one line-stage setting over all cases."""
+    scores = []
+    for (curves, _), avatar in zip(cases, avatars):
+        drawing = draw(avatar, *config)
+        scores.append(pq.PortraitScore("", "", pq.feature_scores(curves, drawing), pq.cleanliness(drawing), pq.avatar_style(avatar)))
+    return scores
+
+
+def reference_renders(n: int = 100, seed: int = 7) -> pq.AvatarStyle:
+    """Style of ``n`` real Avataaars renders (``make-avatars --n 100 --seed 7``, used in no training)."""
+    import tempfile
+
+    from robocodraw.images import load_gray
+    from robocodraw.style.avatars import make_avatars
+
+    with tempfile.TemporaryDirectory() as folder:
+        return pq.reference_style(np.stack([load_gray(p) for p in make_avatars(n, folder, seed=seed)]))
 
 
 def main() -> None:
@@ -78,16 +115,12 @@ def main() -> None:
         except Exception as error:  # a face the detector misses is reported, not fatal
             print(f"skipped {path.name}: {error}")
             continue
-        frame_curves = {k: aligned.to_frame(v) for k, v in curves.items()}
-        cases.append((frame_curves, photo_to_avatar(aligned.image, model)))
+        cases.append(({k: aligned.to_frame(v) for k, v in curves.items()}, aligned.image))
+    avatars = [photo_to_avatar(frame, model) for _, frame in cases]
     rows = []
-    for name, (fdog, centre, strokes) in variants().items():
+    for name, config in variants().items():
         start = time.perf_counter()
-        scores = []
-        for curves, avatar in cases:
-            drawing = draw(avatar, fdog, centre, strokes)
-            scores.append(pq.PortraitScore("", "", pq.feature_scores(curves, drawing), pq.cleanliness(drawing), pq.avatar_style(avatar)))
-        a = pq.aggregate(scores, None)
+        a = pq.aggregate(score_all(cases, avatars, config), None)
         c = a["cleanliness"]
         rows.append(
             f"| {name} | {a['coverage_mean']:.3f} | {a['features']['jaw']['coverage']:.3f} | {a['all_features_half_covered']:.0%} "
@@ -95,14 +128,34 @@ def main() -> None:
             f"| {(time.perf_counter() - start) / len(cases) * 1000:.0f} |"
         )
         print(rows[-1], flush=True)
+    reference = reference_renders()
+    default = variants()["+ FDoG rho 0.997 (default now)"]
+    finishing_rows = []
+    for name, options in FINISHING.items():
+        finished = [photo_to_avatar(frame, model, **options) for _, frame in cases]
+        a = pq.aggregate(score_all(cases, finished, default), reference)
+        c, st = a["cleanliness"], a["style"]
+        finishing_rows.append(
+            f"| {name} | {a['coverage_mean']:.3f} | {a['f1_mean']:.3f} | {c['strokes']:.0f} | {c['short_share']:.1%} "
+            f"| {c['pen_down_px']:.0f} | {st['dark_ratio']:.2f}× | {st['gradient_ratio']:.3f}× |"
+        )
+        print(finishing_rows[-1], flush=True)
     lines = [
         f"Line-stage settings on the avatars of {len(cases)} held-out photos, model `{args.model.name}` "
-        f"({model.info.get('steps', '?')} steps); machine: {machine()}; revision {git_revision()}.",
+        f"({model.info.get('steps', '?')} steps; avatars as `photo_to_avatar` makes them by default); "
+        f"machine: {machine()}; revision {git_revision()}.",
         "Rerun: `.venv/bin/python benchmarks/portrait_lines.py --model MODEL`.",
         "",
         "| setting | coverage | jaw | all 8 ≥ 50 % | F1 | strokes | short | wobble rad/px | pen-down px | ms/face |",
         "|---|---|---|---|---|---|---|---|---|---|",
         *rows,
+        "",
+        "Avatar finishing (`photo_to_avatar` options), default line stage; style as ratios to the median of 100 real "
+        "Avataaars renders (`make-avatars --n 100 --seed 7`):",
+        "",
+        "| finishing | coverage | F1 | strokes | short | pen-down px | dark share | p99 gradient |",
+        "|---|---|---|---|---|---|---|---|",
+        *finishing_rows,
     ]
     if not args.no_write:
         write_section("portrait-lines", "\n".join(lines))

@@ -46,10 +46,10 @@ def make_avatars_command(count: int, out: Path, seed: int, size: int) -> None:
 @click.option("--seed", type=SEED, default=0, show_default=True)
 @click.option("--threads", type=WholeNumber(0, 1024), default=0, help="CPU threads (0: all).")
 @click.option("--no-bf16", is_flag=True, help="Train in fp32 instead of bf16 autocast.")
-@click.option("--upsample", type=click.Choice(["nearest", "transpose"]), default="nearest", show_default=True,
-              help="Generator upsampling: nearest-neighbour + conv (no checkerboard) or transposed conv.")
-@click.option("--no-diff-augment", is_flag=True, help="Show the discriminators unaugmented images.")
-@click.option("--edge-fakes", type=click.FloatRange(0, 10), default=1.0, show_default=True,
+@click.option("--upsample", type=click.Choice(["nearest", "transpose"]), default="transpose", show_default=True,
+              help="Generator upsampling: nearest-neighbour + conv (no checkerboard) or transposed conv (the shipped model's).")
+@click.option("--diff-augment", is_flag=True, help="DiffAugment (translation, cutout) on every discriminator input (experimental).")
+@click.option("--edge-fakes", type=click.FloatRange(0, 10), default=0.0, show_default=True,
               help="Weight of blurred / low-contrast avatars shown to the avatar discriminators as fakes (0: off).")
 @click.option("--snapshot-every", type=click.IntRange(0), default=1000, show_default=True,
               help="Steps between generator snapshots in RUN/snapshots/ (0: none).")
@@ -70,7 +70,7 @@ def train_command(
     threads: int,
     no_bf16: bool,
     upsample: str,
-    no_diff_augment: bool,
+    diff_augment: bool,
     edge_fakes: float,
     snapshot_every: int,
     resume: bool,
@@ -93,7 +93,7 @@ def train_command(
         threads=threads,
         bf16=not no_bf16,
         upsample=upsample,
-        diff_augment=not no_diff_augment,
+        diff_augment=diff_augment,
         edge_fakes=edge_fakes,
         snapshot_every=snapshot_every,
     )

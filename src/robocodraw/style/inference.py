@@ -138,6 +138,7 @@ def photo_to_avatar(
     facial_detail: bool = True,
     auto_levels: bool = True,
     flatten: bool = True,
+    sharpen: float = 0.8,
 ) -> np.ndarray:
     """Translate an aligned grayscale face frame into an avatar.
 
@@ -165,6 +166,8 @@ def photo_to_avatar(
         filter (:func:`flatten_surroundings`): flat regions with crisp edges, as in the Avataaars
         art, instead of the generator's photographic texture (which the line stage would trace
         as many short strokes).
+    sharpen : float
+        Unsharp-mask amount of the upscaling from the network's size (:func:`upscale_sharp`).
 
     Returns
     -------
@@ -174,6 +177,8 @@ def photo_to_avatar(
     image = np.asarray(gray_aligned)
     if image.dtype != np.uint8 or image.ndim != 2 or image.shape[0] != image.shape[1]:
         raise RobocodrawError(f"expected a square 8-bit gray frame, got {image.dtype} {image.shape}")
+    if not (np.isfinite(sharpen) and 0 <= sharpen <= 5):
+        raise RobocodrawError(f"sharpen must be between 0 and 5, got {sharpen}")
     if model is None:
         model = load_default_model()
     side = image.shape[0]
@@ -181,10 +186,10 @@ def photo_to_avatar(
     if threads is not None and threads != before:
         torch.set_num_threads(threads)
     try:
-        avatar = _translate(image, model, side)
+        avatar = _translate(image, model, side, sharpen)
         if facial_detail:
             x0, y0, x1, y1 = (round(v * side) for v in FACE_AREA)
-            face = _translate(image[y0:y1, x0:x1], model, x1 - x0)
+            face = _translate(image[y0:y1, x0:x1], model, x1 - x0, sharpen)
             avatar = _blend_face(avatar, face, (x0, y0, x1, y1))
     finally:
         if torch.get_num_threads() != before:
@@ -250,7 +255,7 @@ def stretch_levels(image: np.ndarray, percentile: float = 1.0, black: float = 30
     return np.clip(np.rint(out), 0, 255).astype(np.uint8)
 
 
-def _translate(image: np.ndarray, model: AvatarModel, out_side: int) -> np.ndarray:
+def _translate(image: np.ndarray, model: AvatarModel, out_side: int, sharpen: float) -> np.ndarray:
     """One generator pass: a square gray image at any size -> the avatar at ``out_side``."""
     n = model.size
     small = image if image.shape[0] == n else cv2.resize(
@@ -262,7 +267,7 @@ def _translate(image: np.ndarray, model: AvatarModel, out_side: int) -> np.ndarr
     avatar = ((y.clamp(-1, 1) + 1.0) * 127.5).round().byte().numpy()
     if out_side == n:
         return avatar
-    return upscale_sharp(avatar, out_side) if out_side > n else cv2.resize(avatar, (out_side, out_side), interpolation=cv2.INTER_AREA)
+    return upscale_sharp(avatar, out_side, sharpen) if out_side > n else cv2.resize(avatar, (out_side, out_side), interpolation=cv2.INTER_AREA)
 
 
 def _blend_face(avatar: np.ndarray, face: np.ndarray, area: tuple[int, int, int, int], feather: int = 14) -> np.ndarray:

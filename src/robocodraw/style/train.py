@@ -93,15 +93,17 @@ class TrainConfig:
         Steps between loss rows, sample grids and checkpoints.
     upsample : str
         Generator upsampling, an :class:`Upsample` value: ``"nearest"`` (+ conv, no checkerboard)
-        or ``"transpose"`` (CycleGAN's; models trained before it).
+        or ``"transpose"`` (CycleGAN's; the default: the recipe of the shipped model, which the
+        portrait evaluation chose over a nearest-neighbour run, docs/avatargan.md).
     diff_augment : bool
         Differentiable augmentation (Zhao et al. 2020: random translation by up to 1/8 of the
         side and a cutout of 1/4 of the side) of every image a discriminator sees, real or fake,
-        in both updates: the discriminators cannot memorise a few hundred photos.
+        in both updates: the discriminators cannot memorise a few hundred photos. Off by default:
+        with it (and ``edge_fakes``) a run here turned faces into inverted, dark-skinned avatars.
     edge_fakes : float
         Weight of extra fakes shown to the avatar discriminators: real avatars blurred, and real
         avatars at half contrast (CartoonGAN's edge-promoting loss, against pale, soft avatars);
-        0 turns them off.
+        0 (the default) turns them off.
     snapshot_every : int
         Steps between generator snapshots kept in ``snapshots/`` (for choosing a checkpoint by
         evaluation); 0 keeps none.
@@ -128,9 +130,9 @@ class TrainConfig:
     log_every: int = 25
     sample_every: int = 250
     checkpoint_every: int = 250
-    upsample: str = Upsample.NEAREST.value
-    diff_augment: bool = True
-    edge_fakes: float = 1.0
+    upsample: str = Upsample.TRANSPOSE.value
+    diff_augment: bool = False
+    edge_fakes: float = 0.0
     snapshot_every: int = 1000
 
     def generator_config(self) -> GeneratorConfig:
