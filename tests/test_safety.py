@@ -480,3 +480,23 @@ def test_fuzzed_plan_and_job_files_never_reach_urscript(tmp_path, kind) -> None:
         _check_urscript_inside_limits(text, config)
         counts["written"] += 1
     assert counts["refused"] > 30 and counts["written"] > 5, counts
+
+
+@pytest.mark.parametrize(
+    "args, words",
+    [
+        (["plan", "--bogus", "x"], "No such option '--bogus'"),
+        (["plan"], "Missing argument 'STROKES_FILE'"),
+        (["frob"], "No such command 'frob'"),
+        (["sketch", "x.png", "--out", "o", "--edges", "pencil"], "'pencil' is not one of"),
+    ],
+)
+def test_usage_errors_are_one_line_with_status_2(args, words):
+    from conftest import run_cli
+
+    proc = run_cli(*args)
+    assert proc.returncode == 2
+    assert proc.stdout == ""
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: ") and words in lines[0], proc.stderr
+    assert "--help" in lines[0] and "Traceback" not in proc.stderr

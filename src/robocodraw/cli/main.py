@@ -145,5 +145,24 @@ LAZY_COMMANDS = {
 
 
 def main() -> None:
-    """Run the command line (console script ``robocodraw``)."""
-    cli(prog_name="robocodraw")
+    """Run the command line (console script ``robocodraw``).
+
+    A usage error (an unknown option, a missing argument, a value out of range) is one line,
+    ``error: ... (see 'robocodraw CMD --help')``, and exit status 2, like every other bad input.
+    """
+    try:
+        code = cli.main(prog_name="robocodraw", standalone_mode=False)
+    except click.exceptions.NoArgsIsHelpError as exc:  # bare ``robocodraw``: the help, as before
+        click.echo(exc.ctx.get_help() if exc.ctx else "", err=True)
+        sys.exit(2)
+    except click.UsageError as exc:
+        where = exc.ctx.command_path if exc.ctx else "robocodraw"
+        error(f"{' '.join(exc.format_message().split())} (see '{where} --help')")
+        sys.exit(2)
+    except click.ClickException as exc:
+        error(" ".join(exc.format_message().split()))
+        sys.exit(2)
+    except click.Abort:
+        error("interrupted")
+        sys.exit(130)
+    sys.exit(code if isinstance(code, int) else 0)
