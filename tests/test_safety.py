@@ -500,3 +500,155 @@ def test_usage_errors_are_one_line_with_status_2(args, words):
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("error: ") and words in lines[0], proc.stderr
     assert "--help" in lines[0] and "Traceback" not in proc.stderr
+
+
+# --raise-limit: the explicit, loud way past the UR5 limits (a UR10 reaches 1.3 m)
+
+FAR_ORIGIN = "origin = [-0.15, -1.15, 0.0]"  # a 0.30 m board whose centre is 1.0 m from the base
+RAISED_REACH = ("--raise-limit", "max_reach_m=1.3")
+REACH_WARNING = "WARNING: safety limit max_reach_m raised from 0.85 to 1.3 m"
+
+
+def _warnings(err: str) -> list[str]:
+    return [line for line in err.splitlines() if line.startswith("WARNING:")]
+
+
+def error_after_warnings(*args) -> str:
+    """The one ``error:`` line of a command given ``--raise-limit``, after its ``WARNING:`` lines."""
+    code, _, err = invoke(*args)
+    lines = [line for line in err.splitlines() if line.strip() and not line.startswith("WARNING: safety limit")]
+    assert code == 2 and len(lines) == 1 and lines[0].startswith("error: ") and _warnings(err), (code, err)
+    return lines[0]
+
+
+def test_far_board_needs_a_raised_reach_and_every_pose_stays_inside_it(tmp_path, plan_dir) -> None:
+    from conftest import run_cli
+
+    far = _board_toml(tmp_path, "board", FAR_ORIGIN)
+    refused = run_cli("run", plan_dir, "--board", far, "--dry-run", "--out", tmp_path / "j")
+    assert refused.returncode == 2 and "outside the UR5 workspace" in refused.stderr and not _warnings(refused.stderr)
+    script = tmp_path / "far.script"
+    done = run_cli("run", plan_dir, "--board", far, "--robot", f"urscript:{script}", "--out", tmp_path / "job", *RAISED_REACH)
+    assert done.returncode == 0, done.stderr
+    assert [w.startswith(REACH_WARNING) for w in _warnings(done.stderr)] == [True]
+    assert json.loads((tmp_path / "job" / "job.json").read_text())["raised_limits"] == {"max_reach_m": 1.3}
+    pose = np.array([m["pose"] for m in parse_urscript(script.read_text())])
+    reach = np.linalg.norm(pose[:, :3] - limits.SHOULDER, axis=1)
+    assert reach.max() <= 1.3 and reach.max() > limits.MAX_REACH_M  # beyond the UR5, inside the raised limit
+    assert np.hypot(pose[:, 0], pose[:, 1]).min() >= limits.MIN_RADIUS_M
+
+
+def test_raised_limits_still_bound_urscript_and_stop_at_the_ceiling() -> None:
+    from robocodraw.robot.board import load_board
+    from robocodraw.robot.limits import CEILINGS, SafetyLimits, raise_limits
+
+    raised = raise_limits({"max_tcp_speed": 1.5, "max_reach_m": 1.3})
+    config = BoardConfig.from_dict({"board": {"origin": [-0.15, -1.15, 0.0], "max_speed": 1.5},
+                                    "motion": {"travel_speed": 1.5}}, limits=raised)
+    plan = PlanStrokes(256, 256, [np.array(s) for s in random_strokes(8, seed=4)])
+    moves = parse_urscript(program_to_urscript(build_program(plan, config, limits=raised)))
+    pose = np.array([m["pose"] for m in moves])
+    assert np.linalg.norm(pose[:, :3] - limits.SHOULDER, axis=1).max() <= 1.3
+    assert max(m["v"] for m in moves if m["cmd"] == "movel") == 1.5
+    with pytest.raises(RobocodrawError, match="UR5 workspace"):  # the same board under the UR5 limits
+        check_program(build_program(plan, config))
+    with pytest.raises(RobocodrawError, match="travel_speed"):  # a board file cannot raise a limit by itself
+        BoardConfig.from_dict({"motion": {"travel_speed": 1.5}})
+    with pytest.raises(RobocodrawError, match="max_reach_m"):
+        raise_limits({"max_reach_m": CEILINGS["max_reach_m"] * 1.01})
+    with pytest.raises(RobocodrawError, match="max_reach_m"):  # nothing exceeds a ceiling, not even the dataclass
+        SafetyLimits(max_reach_m=2.0)
+    with pytest.raises(RobocodrawError, match="min_radius_m"):  # a lower limit can only be made stricter
+        SafetyLimits(min_radius_m=0.1)
+    assert raised.raised() == {"max_tcp_speed": 1.5, "max_reach_m": 1.3} and SafetyLimits().raised() == {}
+    assert load_board(None, raised) == load_board(None)
+
+
+@pytest.mark.parametrize("value, words", [
+    ("max_reach_m=1.8", "at most 1.75"),
+    ("max_reach_m=nan", "finite"),
+    ("max_reach_m=inf", "finite"),
+    ("max_reach_m=0.8", "above 0.85"),
+    ("max_reach_m=0.85", "above 0.85"),
+    ("max_reach_m=far", "must be a number"),
+    ("max_reech_m=1.3", "unknown safety limit 'max_reech_m'"),
+    ("min_radius_m=0.1", "unknown safety limit 'min_radius_m'"),
+    ("max_reach_m", "NAME=VALUE"),
+], ids=["ceiling", "nan", "inf", "below", "default", "text", "typo", "lower-limit", "no-value"])
+def test_bad_raise_limit_is_one_line(tmp_path, plan_dir, value, words) -> None:
+    message = one_error("run", plan_dir, "--raise-limit", value, "--dry-run", "--out", tmp_path / "j")
+    assert words in message and "--raise-limit" in message
+    assert not (tmp_path / "j").exists()
+
+
+@pytest.mark.parametrize("command", ["resume", "estimate", "calibrate", "draw", "serve"])
+def test_every_ur_command_takes_raise_limit(tmp_path, plan_dir, command) -> None:
+    args = {
+        "resume": ["resume", tmp_path / "job"],
+        "estimate": ["estimate", plan_dir],
+        "calibrate": ["calibrate", "--from-poses", *GOOD_POINTS, "--out", tmp_path / "b.toml"],
+        "draw": ["draw", "--camera", "0", "--out", tmp_path / "run"],
+        "serve": ["serve"],
+    }[command]
+    assert "unknown safety limit 'max_speed'" in one_error(*args, "--raise-limit", "max_speed=2")
+    assert "given twice" in one_error(*args, *RAISED_REACH, *RAISED_REACH)
+    assert not any(p.exists() for p in (tmp_path / "b.toml", tmp_path / "run"))
+
+
+def test_raise_limit_is_refused_for_a_plotter(tmp_path, plan_dir) -> None:
+    assert "plotter" in one_error("estimate", plan_dir, "--plotter", "grbl", *RAISED_REACH)  # before any warning
+    assert "plotter" in one_error("run", plan_dir, "--robot", "grbl:/dev/null", "--out", tmp_path / "j", *RAISED_REACH)
+
+
+def test_resume_needs_the_same_raised_limits(tmp_path, plan_dir) -> None:
+    from conftest import run_cli
+
+    far = _board_toml(tmp_path, "board", FAR_ORIGIN)
+    job = tmp_path / "job"
+    assert run_cli("run", plan_dir, "--board", far, "--speed", "0", "--no-preview", "--out", job, *RAISED_REACH).returncode == 0
+    data = json.loads((job / "job.json").read_text())
+    data["strokes_done"], data["status"] = 3, "interrupted"
+    (job / "job.json").write_text(json.dumps(data))
+    refused = run_cli("resume", job, "--speed", "0", "--no-preview")
+    assert refused.returncode == 2 and refused.stderr.splitlines() == [
+        f"error: {job / 'job.json'} was made with raised safety limits: give --raise-limit max_reach_m=1.3 again "
+        "(given: no --raise-limit)"]
+    other = error_after_warnings("resume", job, "--raise-limit", "max_reach_m=1.2")
+    assert "give --raise-limit max_reach_m=1.3 again" in other
+    assert json.loads((job / "job.json").read_text())["strokes_done"] == 3  # nothing ran
+    done = run_cli("resume", job, "--speed", "0", "--no-preview", *RAISED_REACH)
+    assert done.returncode == 0, done.stderr
+    assert [w.startswith(REACH_WARNING) for w in _warnings(done.stderr)] == [True]
+    assert json.loads((job / "job.json").read_text())["strokes_done"] == 12
+
+
+@pytest.mark.parametrize("record, words", [
+    ({"max_reach_m": 1.3}, "give --raise-limit max_reach_m=1.3 again"),
+    ({"max_reach_m": 5.0}, "at most 1.75"),
+    ({"max_reach_m": "1.3"}, "max_reach_m"),
+    ({"shoulder": 1.0}, "unknown safety limit"),
+    ([1.3], "raised_limits"),
+], ids=["raised", "over-ceiling", "text", "unknown", "list"])
+def test_a_job_file_cannot_raise_a_limit(tmp_path, plan_dir, record, words) -> None:
+    path = _job(tmp_path, plan_dir)
+    data = json.loads(path.read_text())
+    assert data["raised_limits"] == {}
+    data["strokes_done"], data["status"], data["raised_limits"] = 0, "interrupted", record
+    path.write_text(json.dumps(data))
+    assert words in one_error("resume", path.parent, "--speed", "0", "--no-preview")
+    assert "made with the UR5 safety limits" in error_after_warnings("resume", _job(tmp_path / "b", plan_dir).parent, *RAISED_REACH)
+
+
+def test_draw_and_booth_carry_the_raised_limits(tmp_path) -> None:
+    from robocodraw.booth import BoothConfig
+    from robocodraw.pipeline.draw import DrawConfig, _check_same_options, checked_options
+    from robocodraw.robot.limits import raise_limits
+
+    raised = raise_limits({"max_reach_m": 1.3})
+    _, before = checked_options(DrawConfig(limits=raised))
+    assert before["raised_limits"] == {"max_reach_m": 1.3}
+    with pytest.raises(RobocodrawError, match="another --raise-limit"):
+        _check_same_options(tmp_path, before, checked_options(DrawConfig())[1])
+    assert BoothConfig(limits=raised).draw_config().limits == raised
+    with pytest.raises(RobocodrawError, match="pen plotter has none"):
+        checked_options(DrawConfig(robot="grbl:/dev/ttyUSB0", limits=raised))

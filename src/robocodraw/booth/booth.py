@@ -33,6 +33,7 @@ from robocodraw.errors import NoFaceError, RobocodrawError
 from robocodraw.files import read_json
 from robocodraw.images import MAX_PIXELS
 from robocodraw.pipeline.draw import SUMMARY, DrawConfig, draw_photo
+from robocodraw.robot.limits import UR5_LIMITS, SafetyLimits
 
 log = logging.getLogger("robocodraw.booth")
 
@@ -110,6 +111,8 @@ class BoothConfig:
         Visitors who may wait (computing or waiting for the robot) before uploads are refused.
     warm_up : bool
         Load the models and compile the planner at start, so the first visitor does not wait for it.
+    limits : SafetyLimits
+        The UR's absolute limits of every visit's board and program (default the UR5's).
     """
 
     runs: Path = Path("booth-runs")
@@ -122,6 +125,7 @@ class BoothConfig:
     photo_side: int = 1600
     max_waiting: int = 10
     warm_up: bool = True
+    limits: SafetyLimits = UR5_LIMITS
 
     @property
     def needs_start(self) -> bool:
@@ -137,7 +141,7 @@ class BoothConfig:
 
     def draw_config(self) -> DrawConfig:
         """The pipeline options of every visit (the operator's start is the robot's confirmation)."""
-        return DrawConfig(robot=self.robot, board=self.board, speed=self.speed, yes=True)
+        return DrawConfig(robot=self.robot, board=self.board, speed=self.speed, yes=True, limits=self.limits)
 
 
 @dataclass
@@ -206,9 +210,9 @@ def _stroke_ends_s(run: Path, config: BoothConfig) -> list[float]:
     from robocodraw.robot.plan import load_plan_strokes
     from robocodraw.robot.program import stroke_end_seconds
 
-    board = load_board(config.board)
+    board = load_board(config.board, config.limits)
     plan = load_plan_strokes(run / "plan.json")
-    ends = stroke_end_seconds(build_program(plan, board), board.motion)
+    ends = stroke_end_seconds(build_program(plan, board, limits=config.limits), board.motion)
     scale, last, out = config.seconds_per_model_second, 0.0, []
     for k in range(len(plan.strokes)):
         last = ends.get(k, last)
@@ -236,7 +240,7 @@ class Booth:
         if config.speed < 0:
             raise RobocodrawError("--speed must be 0 (as fast as possible) or positive")
         parse_robot(config.robot, MotionModel())
-        load_board(config.board)
+        load_board(config.board, config.limits)
         if config.runs.exists() and not config.runs.is_dir():
             raise RobocodrawError(f"--runs {config.runs} is a file, expected a folder")
         config.runs.mkdir(parents=True, exist_ok=True)
@@ -414,7 +418,7 @@ class Booth:
         start = time.perf_counter()
         try:
             with as_file(files("robocodraw").joinpath("data/examples/photo.jpg")) as sample:
-                draw_photo(load_rgb(sample), config=DrawConfig(board=self.config.board))
+                draw_photo(load_rgb(sample), config=DrawConfig(board=self.config.board, limits=self.config.limits))
             log.info("warmed up in %.1f s", time.perf_counter() - start)
         except Exception:  # noqa: BLE001 - the first visitor then pays for it; the booth still works
             log.exception("warm-up failed")

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import click
 
+from robocodraw.cli.limits import raise_limit_option, safety_limits
 from robocodraw.cli.options import SECONDS, SEED, SIM_SPEED, WholeNumber
 from robocodraw.cli.output import info
 from robocodraw.cli.plan import SOLVER_NAMES
@@ -33,9 +34,10 @@ ROBOT_HELP = ("sim (simulated, default), urscript:FILE (write a URScript program
 @click.option("--yes", is_flag=True, help="Do not ask before a real robot moves.")
 @click.option("--plotter", type=click.Choice(("grbl", "axidraw")), default=None,
               help="Also estimate the time on this pen plotter (A4) in summary.json; grbl by default with --robot grbl:PORT.")
+@raise_limit_option
 def draw(photo: Path | None, out_dir: Path, robot: str, solver: str | None, shading: bool, no_align: bool, camera: int | None,
          seed: int, time_limit: float | None, board_file: Path | None, speed: float, model: Path | None, resume: bool,
-         yes: bool, plotter: str | None) -> None:
+         yes: bool, plotter: str | None, raise_limit: tuple[tuple[str, float], ...]) -> None:
     """Photo -> aligned face -> avatar -> contours -> strokes -> plan -> drawing.
 
     Writes into DIR: photo.png, face.png, avatar.png, contours.png, strokes.json, sketch.svg,
@@ -53,7 +55,7 @@ def draw(photo: Path | None, out_dir: Path, robot: str, solver: str | None, shad
         raise RobocodrawError(f"unknown solver '{solver}': use one of {', '.join(SOLVER_NAMES)}")
     from robocodraw.robot.backends import robot_kind
 
-    robot_kind(robot)  # refuse a bad --robot before any work
+    limits = safety_limits(raise_limit, robot_kind(robot)[0].is_plotter)  # refuse a bad --robot before any work
     if camera is not None:
         from robocodraw.pipeline.camera import capture_photo
 
@@ -63,7 +65,7 @@ def draw(photo: Path | None, out_dir: Path, robot: str, solver: str | None, shad
 
         image = load_rgb(photo)
     config = DrawConfig(robot=robot, solver=solver, shading=shading, align=not no_align, seed=seed, time_limit=time_limit,
-                        board=board_file, speed=speed, yes=yes, model=model, plotter=plotter)
+                        board=board_file, speed=speed, yes=yes, model=model, plotter=plotter, limits=limits)
     result = draw_photo(image, out_dir, config=config, resume=resume, say=info, execute=execute_job)
     summary = result.summary
     info(f"done in {time.perf_counter() - start:.1f} s ({summary['compute_s']:.2f} s of computation): "

@@ -32,6 +32,11 @@ def debug(message: str) -> None:
         print(message, file=sys.stderr, flush=True)
 
 
+def warn(message: str) -> None:
+    """Print a ``WARNING:`` line to stderr (always, also with ``--quiet``)."""
+    print(f"WARNING: {message}", file=sys.stderr, flush=True)
+
+
 def error(message: str) -> None:
     """Print a one-line error to stderr (always)."""
     print(f"error: {message}", file=sys.stderr, flush=True)

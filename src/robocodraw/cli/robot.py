@@ -7,6 +7,7 @@ from pathlib import Path
 
 import click
 
+from robocodraw.cli.limits import raise_limit_option, safety_limits
 from robocodraw.cli.options import SIM_SPEED, FiniteFloat, WholeNumber
 from robocodraw.cli.output import debug, info, progress_bar
 from robocodraw.errors import RobocodrawError
@@ -73,9 +74,11 @@ def _plotter_config(plotter: str | None, page: str, landscape: bool, size_mm: fl
 @click.option("--baud", type=WholeNumber(300, 4_000_000), default=115200, show_default=True, help="GRBL: serial baud rate.")
 @click.option("--home", "home", is_flag=True, help="GRBL: home the machine ($H) before drawing.")
 @click.option("--unlock", is_flag=True, help="GRBL: clear an alarm ($X) before drawing; check the head is at the page origin first.")
+@raise_limit_option
 def run(plan_dir: Path, spec: str, board_file: Path | None, out_dir: Path, dry_run: bool, yes: bool, speed: float, no_preview: bool,
         check_reach: bool, tool_length: float, plotter: str | None, bed: str | None, pen_up: str, pen_down: str, page: str,
-        landscape: bool, size_mm: float | None, margin_mm: float, baud: int, home: bool, unlock: bool) -> None:
+        landscape: bool, size_mm: float | None, margin_mm: float, baud: int, home: bool, unlock: bool,
+        raise_limit: tuple[tuple[str, float], ...]) -> None:
     """Draw a plan (plan.json or strokes.json, or a folder holding one) on a backend.
 
     With --robot grbl:PORT the plan is streamed live to a GRBL pen plotter, placed on --page
@@ -88,12 +91,13 @@ def run(plan_dir: Path, spec: str, board_file: Path | None, out_dir: Path, dry_r
     from robocodraw.robot.plan import load_plan_strokes
 
     kind, _ = robot_kind(spec)  # refuse a bad --robot before anything else
+    limits = safety_limits(raise_limit, kind.is_plotter)
     plan = load_plan_strokes(plan_dir)
     if kind.is_plotter:
         config = _plotter_config(plotter, page, landscape, size_mm, margin_mm, bed, pen_up, pen_down)
     else:
-        config = load_board(board_file)
-    program = checked_program(plan, config)
+        config = load_board(board_file, limits)
+    program = checked_program(plan, config, limits=limits)
     if check_reach and not kind.is_plotter:
         _check_reach(program, tool_length)
     if dry_run:
@@ -105,10 +109,10 @@ def run(plan_dir: Path, spec: str, board_file: Path | None, out_dir: Path, dry_r
         else:
             b = config.board
             info(f"board: {b.width_m:.3f} × {b.height_m:.3f} m at {tuple(round(v, 4) for v in b.origin)} m, {program.px_to_m * 1000:.3f} mm per px; "
-                 "all poses inside the board and z limits")
+                 "all poses inside the board and z limits" + (" (raised safety limits)" if limits.raised() else ""))
         info(f"would run on {spec}; estimated {estimate.summary()}")
         return
-    job = new_job(out_dir, plan, config, spec)
+    job = new_job(out_dir, plan, config, spec, limits)
     execute_job(job, spec, speed, yes, not no_preview, GrblOptions(baud, home, unlock))
 
 
@@ -128,11 +132,16 @@ def _check_reach(program, tool_length: float) -> None:
 @click.option("--baud", type=WholeNumber(300, 4_000_000), default=115200, show_default=True, help="GRBL: serial baud rate.")
 @click.option("--home", "home", is_flag=True, help="GRBL: home the machine ($H) first (after a pulled cable or a reset the position is lost).")
 @click.option("--unlock", is_flag=True, help="GRBL: clear an alarm ($X); check the head is where GRBL thinks it is first.")
-def resume(job_dir: Path, spec: str | None, yes: bool, speed: float, no_preview: bool, baud: int, home: bool, unlock: bool) -> None:
-    """Continue an interrupted run from its first unfinished stroke."""
+@raise_limit_option
+def resume(job_dir: Path, spec: str | None, yes: bool, speed: float, no_preview: bool, baud: int, home: bool, unlock: bool,
+           raise_limit: tuple[tuple[str, float], ...]) -> None:
+    """Continue an interrupted run from its first unfinished stroke.
+
+    A job made with --raise-limit needs the same --raise-limit options again.
+    """
     from robocodraw.robot.job import GrblOptions, load_job, resume_spec
 
-    job = load_job(job_dir)
+    job = load_job(job_dir, safety_limits(raise_limit))
     if job.strokes_done >= len(job.plan.strokes):
         info(f"{job_dir}: all {len(job.plan.strokes)} strokes are already drawn")
         return
@@ -147,19 +156,22 @@ def resume(job_dir: Path, spec: str | None, yes: bool, speed: float, no_preview:
 @click.option("--check-reach", is_flag=True, help="Also solve every pose on a UR5 model (reach, joint limits, singularities).")
 @click.option("--tool-length", default=0.12, show_default=True, type=TOOL_LENGTH, help="With --check-reach: pen tip distance from the flange, m.")
 @plotter_options
+@raise_limit_option
 def estimate(plan_dir: Path, board_file: Path | None, check_reach: bool, tool_length: float, plotter: str | None, bed: str | None,
-             pen_up: str, pen_down: str, page: str, landscape: bool, size_mm: float | None, margin_mm: float) -> None:
+             pen_up: str, pen_down: str, page: str, landscape: bool, size_mm: float | None, margin_mm: float,
+             raise_limit: tuple[tuple[str, float], ...]) -> None:
     """Print the estimated drawing time of a plan and its breakdown (a UR arm, or --plotter grbl|axidraw on --page)."""
     from robocodraw.robot.board import load_board
     from robocodraw.robot.job import checked_program, program_estimate
     from robocodraw.robot.plan import load_plan_strokes
 
+    limits = safety_limits(raise_limit, plotter is not None)
     plan = load_plan_strokes(plan_dir)
     if plotter is not None:
         config = _plotter_config(plotter, page, landscape, size_mm, margin_mm, bed, pen_up, pen_down)
     else:
-        config = load_board(board_file)
-    program = checked_program(plan, config)
+        config = load_board(board_file, limits)
+    program = checked_program(plan, config, limits=limits)
     if check_reach and plotter is None:
         _check_reach(program, tool_length)
     info(f"estimated{' on a ' + plotter + ' plotter' if plotter else ''} {program_estimate(program, config).summary()}")
@@ -171,14 +183,21 @@ def estimate(plan_dir: Path, board_file: Path | None, check_reach: bool, tool_le
 @click.option("--board", "base_file", type=click.Path(path_type=Path), help="Board file whose layout, pen and motion settings to keep.")
 @click.option("--out", "out_file", default="board.toml", show_default=True, type=click.Path(path_type=Path), help="Board TOML file to write.")
 @click.option("--yes", is_flag=True, help="Do not ask before putting the arm in teach mode or saving.")
-def calibrate(spec: str | None, poses: tuple[str, str, str] | None, base_file: Path | None, out_file: Path, yes: bool) -> None:
-    """Make a board file from three points: the origin corner, a point along +x, a point on the +y side."""
+@raise_limit_option
+def calibrate(spec: str | None, poses: tuple[str, str, str] | None, base_file: Path | None, out_file: Path, yes: bool,
+              raise_limit: tuple[tuple[str, float], ...]) -> None:
+    """Make a board file from three points: the origin corner, a point along +x, a point on the +y side.
+
+    A board made with --raise-limit is read back only with the same --raise-limit options.
+    """
     from robocodraw.robot.board import load_board, save_board
     from robocodraw.robot.calibrate import calibrated_config, parse_point, teach_points
+    from robocodraw.robot.limits import raise_limit_options
 
     if (spec is None) == (poses is None):
         raise RobocodrawError("give either --robot ur:IP (teach the points) or --from-poses P0 P1 P2")
-    base = load_board(base_file)
+    limits = safety_limits(raise_limit)
+    base = load_board(base_file, limits)
     if poses is not None:
         points = [parse_point(p) for p in poses]
         source = "points given with --from-poses"
@@ -197,11 +216,13 @@ def calibrate(spec: str | None, poses: tuple[str, str, str] | None, base_file: P
             ctrl.disconnect()
             recv.disconnect()
         source = f"points taught on {host}"
-    config = calibrated_config(points, base)
+    config = calibrated_config(points, base, limits)
     b = config.board
     info(f"board {b.width_m * 1000:.1f} × {b.height_m * 1000:.1f} mm, origin {tuple(round(v, 4) for v in b.origin)} m, normal {tuple(round(v, 3) for v in b.rotation[:, 2])}")
     if spec is not None and not yes and not click.confirm(f"Save {out_file}?", default=True):
         raise RobocodrawError("not saved")
+    if limits.raised():
+        source += f"; made with raised safety limits: use it with {raise_limit_options(limits)}"
     save_board(config, out_file, comment=source)
     info(f"wrote {out_file}")
 

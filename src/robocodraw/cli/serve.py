@@ -7,6 +7,7 @@ from pathlib import Path
 
 import click
 
+from robocodraw.cli.limits import raise_limit_option, safety_limits
 from robocodraw.cli.options import SIM_SPEED, FiniteFloat, WholeNumber
 from robocodraw.cli.output import info
 from robocodraw.errors import RobocodrawError
@@ -25,21 +26,24 @@ LOCAL_HOSTS = ("127.0.0.1", "localhost")
 @click.option("--speed", default=1.0, show_default=True, type=SIM_SPEED, help="Simulator speed: 1 real time, 5 five times faster.")
 @click.option("--hold", is_flag=True, help="Each drawing waits for the operator's Start (to change the paper); always so with ur:IP.")
 @click.option("--max-upload-mb", default=12.0, show_default=True, type=FiniteFloat(0.0, 100.0, low_open=True), help="Largest photo upload accepted.")
+@raise_limit_option
 def serve(robot: str, board_file: Path | None, host: str, port: int, runs_dir: Path, token: str | None, speed: float,
-          hold: bool, max_upload_mb: float) -> None:
+          hold: bool, max_upload_mb: float, raise_limit: tuple[tuple[str, float], ...]) -> None:
     """Serve the booth: visitors take their photo in the browser and watch the robot draw it."""
     import uvicorn
 
     from robocodraw.booth import Booth, BoothConfig
     from robocodraw.booth.app import create_app
+    from robocodraw.robot.backends import robot_kind
 
     local = host in LOCAL_HOSTS
     if not local and not token:
         raise RobocodrawError(f"listening on {host} lets other machines in: give an operator --token (12 characters or more)")
     if token is not None and len(token) < 12:
         raise RobocodrawError("--token must have 12 characters or more")
+    limits = safety_limits(raise_limit, robot_kind(robot)[0].is_plotter)
     config = BoothConfig(runs=runs_dir, robot=robot, board=board_file, speed=speed, hold=hold,
-                         max_upload_bytes=int(max_upload_mb * 2**20))
+                         max_upload_bytes=int(max_upload_mb * 2**20), limits=limits)
     booth = Booth(config)
     given = token is not None
     token = token or secrets.token_urlsafe(18)

@@ -21,6 +21,7 @@ import numpy as np
 from robocodraw.drawing import Drawing, Plan
 from robocodraw.errors import RobocodrawError
 from robocodraw.files import folder_lock, read_json, write_json
+from robocodraw.robot.limits import UR5_LIMITS, SafetyLimits
 
 SUMMARY = "summary.json"
 #: Stages in order; each name is also the key of its seconds in ``summary.json``.
@@ -56,6 +57,9 @@ class DrawConfig:
     plotter : str or None
         A :class:`~robocodraw.robot.plotter.PlotterPreset` (``grbl``, ``axidraw``): ``summary.json``
         also holds the plotter's time estimate; ``grbl`` by default with ``robot="grbl:PORT"``.
+    limits : SafetyLimits
+        The UR's absolute limits (default the UR5's); raised ones are recorded in ``summary.json``
+        and ``job.json``, and a resumed run must be given the same.
     """
 
     robot: str = "sim"
@@ -69,6 +73,7 @@ class DrawConfig:
     yes: bool = False
     model: Path | None = None
     plotter: str | None = None
+    limits: SafetyLimits = UR5_LIMITS
 
     def plotter_preset(self) -> str | None:
         """The plotter whose estimate goes into ``summary.json`` (None: no plotter)."""
@@ -156,16 +161,16 @@ def _plans(drawing: Drawing, config: DrawConfig, summary: dict[str, Any]) -> tup
     return plan, greedy
 
 
-def _estimates(plan, greedy, board, summary: dict[str, Any], plotter=None):
-    """The checked robot program of ``plan`` (PlanStrokes), its time estimate and greedy's (also in ``summary``);
-    with a plotter (a PlotterConfig) its estimates too, as ``summary["estimated_plotter_s"]``."""
+def _estimates(plan, greedy, board, summary: dict[str, Any], plotter=None, limits: SafetyLimits = UR5_LIMITS):
+    """The robot program of ``plan`` (PlanStrokes), checked with ``limits``, its time estimate and greedy's (also in
+    ``summary``); with a plotter (a PlotterConfig) its estimates too, as ``summary["estimated_plotter_s"]``."""
     from robocodraw.robot import build_program, check_program, estimate_time
     from robocodraw.robot.plotter import estimate_plotter, plotter_strokes_mm
 
-    program = build_program(plan, board)
+    program = build_program(plan, board, limits=limits)
     check_program(program)
     estimate = estimate_time(program, board.motion)
-    greedy_estimate = estimate_time(build_program(greedy, board), board.motion)
+    greedy_estimate = estimate_time(build_program(greedy, board, limits=limits), board.motion)
     summary["estimated_drawing_s"] = {"chosen": round(estimate.total_s, 2), "greedy": round(greedy_estimate.total_s, 2)}
     if plotter is not None:
         chosen, other = (estimate_plotter(plotter_strokes_mm(p, plotter), plotter.machine).total_s for p in (plan, greedy))
@@ -181,6 +186,13 @@ def _plotter(config: DrawConfig):
 
     preset = config.plotter_preset()
     return None if preset is None else plotter_config(preset, gcode=GcodeSettings("M5", "M3 S1000"))
+
+
+def _config_record(config: DrawConfig) -> dict[str, Any]:
+    """The run's options as ``summary.json`` records them (paths as text, the raised safety limits by name)."""
+    record: dict[str, Any] = {k: (str(v) if isinstance(v, Path) else v) for k, v in config.__dict__.items() if k != "limits"}
+    record["raised_limits"] = config.limits.raised()
+    return record
 
 
 def _compute_s(seconds: dict[str, float]) -> float:
@@ -260,13 +272,17 @@ def checked_options(config: DrawConfig):
     Raises
     ------
     RobocodrawError
-        A bad board file, seed or time limit (``ValueError`` for an unknown solver).
+        A bad board file, seed or time limit, raised safety limits for a plotter (``ValueError`` for an unknown solver).
     """
     from robocodraw.planning import DEFAULT_SOLVER, PlanConfig, Solver
     from robocodraw.robot import load_board
 
-    board = load_board(config.board)
+    from robocodraw.robot.backends import robot_kind
+    from robocodraw.robot.limits import check_not_plotter
+
+    board = load_board(config.board, config.limits)
     config.plotter_preset()  # refuses a bad --robot
+    check_not_plotter(config.limits, robot_kind(config.robot)[0].is_plotter)
     solver = Solver(config.solver) if config.solver else DEFAULT_SOLVER
     PlanConfig(seed=config.seed, time_limit=config.time_limit)
     board_text = json.dumps(board.to_dict(), sort_keys=True)
@@ -279,7 +295,12 @@ def checked_options(config: DrawConfig):
         "time_limit": config.time_limit,
         "board_sha256": hashlib.sha256(board_text.encode()).hexdigest()[:16],
         "plotter": config.plotter_preset(),
+        "raised_limits": config.limits.raised(),
     }
+
+
+#: How a resume refusal names an option recorded under another key.
+OPTION_NAMES = {"board_sha256": "board file", "raised_limits": "--raise-limit (safety limits)"}
 
 
 def _check_same_options(out: Path, before: Any, now: dict[str, Any]) -> None:
@@ -288,7 +309,7 @@ def _check_same_options(out: Path, before: Any, now: dict[str, Any]) -> None:
         return  # a run folder from before the options were recorded
     changed = [key for key in now if key in before and before[key] != now[key]]
     if changed:
-        names = ", ".join("board file" if key == "board_sha256" else key.replace("_", "-") for key in changed)
+        names = ", ".join(OPTION_NAMES.get(key, key.replace("_", "-")) for key in changed)
         raise RobocodrawError(f"{out} was run with another {names}; resume with the same options, or drop --resume to start again")
 
 
@@ -298,7 +319,7 @@ def _draw_locked(photo, out: Path, config: DrawConfig, resume: bool, say, execut
     if resume:
         _check_same_options(out, summary.get("options"), options)
     summary["options"] = options
-    summary["config"] = {k: (str(v) if isinstance(v, Path) else v) for k, v in config.__dict__.items()}
+    summary["config"] = _config_record(config)
     seconds: dict[str, float] = summary["seconds"]
     finished: list[str] = summary["finished"]
 
@@ -368,7 +389,8 @@ def _draw_locked(photo, out: Path, config: DrawConfig, resume: bool, say, execut
     if "program" not in finished:
         start = time.perf_counter()
         program, estimate, greedy_estimate = _estimates(load_plan_strokes(out / "plan.json"),
-                                                        load_plan_strokes(out / "greedy" / "plan.json"), board, summary, _plotter(config))
+                                                        load_plan_strokes(out / "greedy" / "plan.json"), board, summary, _plotter(config),
+                                                        config.limits)
         write_urscript(program, out / "program.urscript", estimate.total_s)
         done("program", time.perf_counter() - start, f"program.urscript; estimated drawing {estimate.total_s:.1f} s (greedy {greedy_estimate.total_s:.1f} s)")
     if stop_before_robot:
@@ -384,7 +406,10 @@ def _draw_locked(photo, out: Path, config: DrawConfig, resume: bool, say, execut
         start = time.perf_counter()
         job_file = out / "job.json"
         target = _plotter(config) if robot_kind(config.robot)[0].is_plotter else board
-        job = load_job(out) if resume and job_file.exists() else new_job(out, load_plan_strokes(out / "plan.json"), target, config.robot)
+        if resume and job_file.exists():
+            job = load_job(out, config.limits)
+        else:
+            job = new_job(out, load_plan_strokes(out / "plan.json"), target, config.robot, config.limits)
         execute(job, config.robot, config.speed, config.yes, True)
         done("robot", time.perf_counter() - start, f"{config.robot}: job.json" + (", drawing.gif, drawing.png" if config.robot == "sim" else ""))
 
@@ -403,7 +428,7 @@ def _draw_in_memory(photo: np.ndarray, config: DrawConfig, say: Callable[[str], 
     from robocodraw.robot import PlanStrokes
 
     summary = _new_summary(photo_digest(photo))
-    summary["config"] = {k: (str(v) if isinstance(v, Path) else v) for k, v in config.__dict__.items()}
+    summary["config"] = _config_record(config)
     seconds: dict[str, float] = summary["seconds"]
     clock = [time.perf_counter()]
 
@@ -425,7 +450,8 @@ def _draw_in_memory(photo: np.ndarray, config: DrawConfig, say: Callable[[str], 
     done("strokes", f"{len(drawing)} strokes", timings["strokes"])
     plan, greedy = _plans(drawing, config, summary)
     done("plan", f"{plan.solver}: cost {plan.cost:.0f} px, {plan.lifts} lifts (greedy {greedy.cost:.0f})")
-    _, estimate, greedy_estimate = _estimates(PlanStrokes.from_plan(plan), PlanStrokes.from_plan(greedy), board, summary, _plotter(config))
+    _, estimate, greedy_estimate = _estimates(PlanStrokes.from_plan(plan), PlanStrokes.from_plan(greedy), board, summary, _plotter(config),
+                                              config.limits)
     done("program", f"estimated drawing {estimate.total_s:.1f} s (greedy {greedy_estimate.total_s:.1f} s)")
     summary["compute_s"] = _compute_s(seconds)
     return DrawResult(None, summary, face, avatar, drawing, plan)

@@ -16,6 +16,7 @@ messages, question and progress bar as callables.
 """
 
 from robocodraw.robot.board import Board, BoardConfig, Layout, PenSettings, default_board, frame_from_points, load_board, save_board
+from robocodraw.robot.limits import UR5_LIMITS, SafetyLimits, raise_limits
 from robocodraw.robot.motion import MotionModel, transition_seconds, trapezoid_seconds
 from robocodraw.robot.plan import PlanStrokes, load_plan_strokes
 from robocodraw.robot.program import Program, TimeEstimate, build_program, check_program, estimate_time
@@ -28,7 +29,9 @@ __all__ = [
     "PenSettings",
     "PlanStrokes",
     "Program",
+    "SafetyLimits",
     "TimeEstimate",
+    "UR5_LIMITS",
     "build_program",
     "check_program",
     "default_board",
@@ -36,6 +39,7 @@ __all__ = [
     "frame_from_points",
     "load_board",
     "load_plan_strokes",
+    "raise_limits",
     "save_board",
     "transition_seconds",
     "trapezoid_seconds",

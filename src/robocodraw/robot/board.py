@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 import os
 import tomllib
-from dataclasses import asdict, dataclass, field, fields
+from dataclasses import InitVar, asdict, dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
@@ -19,7 +19,7 @@ import numpy as np
 
 from robocodraw.errors import RobocodrawError
 from robocodraw.files import write_atomic
-from robocodraw.robot import limits
+from robocodraw.robot.limits import MIN_NORMAL_UP, UR5_LIMITS, SafetyLimits
 from robocodraw.robot.motion import MotionModel
 from robocodraw.validation import finite_float, finite_vector
 
@@ -41,8 +41,9 @@ class Board:
     max_speed, max_accel : float
         Caps on every move's tool speed (m/s) and acceleration (m/s²).
 
-    Every value must lie within the absolute limits of :mod:`robocodraw.robot.limits`, and the
-    normal ``x × y`` must not point down (the tool comes from above: a mirrored point order
+    Every value must lie within the absolute limits ``limits`` (init only, default
+    :data:`~robocodraw.robot.limits.UR5_LIMITS`), and the normal ``x × y`` must not point down
+    (the tool comes from above: a mirrored point order
     would send every lift into the table).
     """
 
@@ -55,26 +56,27 @@ class Board:
     z_max_m: float = 0.08
     max_speed: float = 0.5
     max_accel: float = 2.0
+    limits: InitVar[SafetyLimits] = UR5_LIMITS
 
-    def __post_init__(self) -> None:
-        self.origin = finite_vector(self.origin, "[board] origin", 3, 2 * limits.MAX_REACH_M)  # type: ignore[assignment]
+    def __post_init__(self, limits: SafetyLimits) -> None:
+        self.origin = finite_vector(self.origin, "[board] origin", 3, 2 * limits.max_reach_m)  # type: ignore[assignment]
         self.x_axis = finite_vector(self.x_axis, "[board] x_axis", 3, 1.0 + 1e-6)  # type: ignore[assignment]
         self.y_axis = finite_vector(self.y_axis, "[board] y_axis", 3, 1.0 + 1e-6)  # type: ignore[assignment]
         x, y = np.array(self.x_axis), np.array(self.y_axis)
         if abs(np.linalg.norm(x) - 1) > 1e-6 or abs(np.linalg.norm(y) - 1) > 1e-6 or abs(x @ y) > 1e-6:
             raise RobocodrawError("board x_axis and y_axis must be orthogonal unit vectors")
-        if np.cross(x, y)[2] < limits.MIN_NORMAL_UP:
+        if np.cross(x, y)[2] < MIN_NORMAL_UP:
             raise RobocodrawError(
                 "board normal (x_axis × y_axis) points down, into the table: the y axis is mirrored "
                 "(teach the origin, then the +x point, then the +y point counter-clockwise seen from above)"
             )
-        side = (limits.MIN_BOARD_SIDE_M, limits.MAX_BOARD_SIDE_M)
+        side = (limits.min_board_side_m, limits.max_board_side_m)
         self.width_m = finite_float(self.width_m, "[board] width_m", *side)
         self.height_m = finite_float(self.height_m, "[board] height_m", *side)
-        self.z_min_m = finite_float(self.z_min_m, "[board] z_min_m", -limits.MAX_PEN_DEPTH_M, 0.0)
-        self.z_max_m = finite_float(self.z_max_m, "[board] z_max_m", 0.0, limits.MAX_LIFT_M, low_open=True)
-        self.max_speed = finite_float(self.max_speed, "[board] max_speed", 0.0, limits.MAX_TCP_SPEED, low_open=True)
-        self.max_accel = finite_float(self.max_accel, "[board] max_accel", 0.0, limits.MAX_TCP_ACCEL, low_open=True)
+        self.z_min_m = finite_float(self.z_min_m, "[board] z_min_m", -limits.max_pen_depth_m, 0.0)
+        self.z_max_m = finite_float(self.z_max_m, "[board] z_max_m", 0.0, limits.max_lift_m, low_open=True)
+        self.max_speed = finite_float(self.max_speed, "[board] max_speed", 0.0, limits.max_tcp_speed, low_open=True)
+        self.max_accel = finite_float(self.max_accel, "[board] max_accel", 0.0, limits.max_tcp_accel, low_open=True)
 
     @property
     def rotation(self) -> np.ndarray:
@@ -123,13 +125,14 @@ class Layout:
     margin_m: float = 0.02
     rotation_deg: float = 0.0
     center_m: tuple[float, float] | None = None
+    limits: InitVar[SafetyLimits] = UR5_LIMITS
 
-    def __post_init__(self) -> None:
-        self.size_m = finite_float(self.size_m, "[layout] size_m", 0.0, limits.MAX_BOARD_SIDE_M, low_open=True)
-        self.margin_m = finite_float(self.margin_m, "[layout] margin_m", 0.0, limits.MAX_BOARD_SIDE_M)
+    def __post_init__(self, limits: SafetyLimits) -> None:
+        self.size_m = finite_float(self.size_m, "[layout] size_m", 0.0, limits.max_board_side_m, low_open=True)
+        self.margin_m = finite_float(self.margin_m, "[layout] margin_m", 0.0, limits.max_board_side_m)
         self.rotation_deg = finite_float(self.rotation_deg, "[layout] rotation_deg", -360.0, 360.0)
         if self.center_m is not None:
-            self.center_m = finite_vector(self.center_m, "[layout] center_m", 2, limits.MAX_BOARD_SIDE_M)  # type: ignore[assignment]
+            self.center_m = finite_vector(self.center_m, "[layout] center_m", 2, limits.max_board_side_m)  # type: ignore[assignment]
 
 
 @dataclass
@@ -149,6 +152,8 @@ class PenSettings:
     safe_height_m : float
         Height of the program's start and end pose above home (the joint move to the start
         pose happens there, well clear of the paper).
+
+    Depth and heights are bounded by ``limits`` (init only, default the UR5's).
     """
 
     depth_m: float = 0.002
@@ -156,13 +161,14 @@ class PenSettings:
     lift_threshold_m: float = 0.003
     min_spacing_m: float = 0.002
     safe_height_m: float = 0.05
+    limits: InitVar[SafetyLimits] = UR5_LIMITS
 
-    def __post_init__(self) -> None:
-        self.depth_m = finite_float(self.depth_m, "[pen] depth_m", 0.0, limits.MAX_PEN_DEPTH_M)
-        self.lift_m = finite_float(self.lift_m, "[pen] lift_m", 0.0, limits.MAX_LIFT_M, low_open=True)
-        self.lift_threshold_m = finite_float(self.lift_threshold_m, "[pen] lift_threshold_m", 0.0, limits.MAX_BOARD_SIDE_M)
-        self.min_spacing_m = finite_float(self.min_spacing_m, "[pen] min_spacing_m", 0.0, limits.MAX_BOARD_SIDE_M)
-        self.safe_height_m = finite_float(self.safe_height_m, "[pen] safe_height_m", 0.0, limits.MAX_LIFT_M)
+    def __post_init__(self, limits: SafetyLimits) -> None:
+        self.depth_m = finite_float(self.depth_m, "[pen] depth_m", 0.0, limits.max_pen_depth_m)
+        self.lift_m = finite_float(self.lift_m, "[pen] lift_m", 0.0, limits.max_lift_m, low_open=True)
+        self.lift_threshold_m = finite_float(self.lift_threshold_m, "[pen] lift_threshold_m", 0.0, limits.max_board_side_m)
+        self.min_spacing_m = finite_float(self.min_spacing_m, "[pen] min_spacing_m", 0.0, limits.max_board_side_m)
+        self.safe_height_m = finite_float(self.safe_height_m, "[pen] safe_height_m", 0.0, limits.max_lift_m)
         if self.safe_height_m < self.lift_m:
             raise RobocodrawError("pen settings: safe_height_m must be at least lift_m")
 
@@ -188,8 +194,8 @@ class BoardConfig:
         return out
 
     @classmethod
-    def from_dict(cls, data: Any, source: str = "board file") -> "BoardConfig":
-        """Build from the nested dict form; unknown sections or keys are refused."""
+    def from_dict(cls, data: Any, source: str = "board file", limits: SafetyLimits = UR5_LIMITS) -> "BoardConfig":
+        """Build from the nested dict form, every value within ``limits``; unknown sections or keys are refused."""
         if not isinstance(data, dict):
             raise RobocodrawError(f"{source}: expected tables [board], [layout], [pen], [motion]")
         kinds = {"board": Board, "layout": Layout, "pen": PenSettings, "motion": MotionModel}
@@ -206,7 +212,7 @@ class BoardConfig:
             if bad:
                 raise RobocodrawError(f"{source}: unknown key '{sorted(bad)[0]}' in [{name}] (known: {', '.join(sorted(allowed))})")
             try:
-                parts[name] = kind(**section)
+                parts[name] = kind(**section, limits=limits)
             except (TypeError, ValueError) as exc:
                 raise RobocodrawError(f"{source}: bad value in [{name}]: {exc}") from None
             except RobocodrawError as exc:
@@ -223,7 +229,8 @@ def default_board() -> BoardConfig:
     return BoardConfig()
 
 
-def frame_from_points(origin: Any, x_point: Any, y_point: Any, min_distance_m: float = 0.05) -> Board:
+def frame_from_points(origin: Any, x_point: Any, y_point: Any, min_distance_m: float = 0.05,
+                      limits: SafetyLimits = UR5_LIMITS) -> Board:
     """A board from three taught points: its origin corner, a point along +x, a point on the +y side.
 
     The board rectangle spans from the origin to the x point's distance along x and to the
@@ -234,14 +241,15 @@ def frame_from_points(origin: Any, x_point: Any, y_point: Any, min_distance_m: f
     RobocodrawError
         If a point is not in metres (farther from the base than the arm reaches), the points are
         too close together or (nearly) collinear, the board is larger than the limits allow, or
-        the point order is mirrored (the board normal would point down).
+        the point order is mirrored (the board normal would point down); ``limits`` (default the
+        UR5's) gives the reach and the largest board.
     """
     p0, p1, p2 = (np.array(finite_vector(p, name, 3)) for p, name in ((origin, "origin"), (x_point, "x point"), (y_point, "y point")))
     for p, name in ((p0, "origin"), (p1, "x point"), (p2, "y point")):
-        if np.linalg.norm(p) > 2 * limits.MAX_REACH_M:
+        if np.linalg.norm(p) > 2 * limits.max_reach_m:
             raise RobocodrawError(
                 f"the {name} {np.round(p, 4).tolist()} is {np.linalg.norm(p):.1f} m from the robot base, beyond the "
-                f"UR5's {limits.MAX_REACH_M:g} m reach: give points in metres, not millimetres"
+                f"arm's {limits.max_reach_m:g} m reach: give points in metres, not millimetres"
             )
     ex = p1 - p0
     width = float(np.linalg.norm(ex))
@@ -253,11 +261,11 @@ def frame_from_points(origin: Any, x_point: Any, y_point: Any, min_distance_m: f
     if height < min_distance_m:
         raise RobocodrawError(f"the y point is only {height * 1000:.1f} mm from the board's x edge; the three points must not be collinear")
     ey /= height
-    return Board(origin=tuple(p0), x_axis=tuple(ex), y_axis=tuple(ey), width_m=width, height_m=height)
+    return Board(origin=tuple(p0), x_axis=tuple(ex), y_axis=tuple(ey), width_m=width, height_m=height, limits=limits)
 
 
-def load_board(path: str | os.PathLike | None) -> BoardConfig:
-    """Read a board TOML file (``None``: the default board).
+def load_board(path: str | os.PathLike | None, limits: SafetyLimits = UR5_LIMITS) -> BoardConfig:
+    """Read a board TOML file (``None``: the default board), every value within ``limits`` (default the UR5's).
 
     Raises
     ------
@@ -273,7 +281,7 @@ def load_board(path: str | os.PathLike | None) -> BoardConfig:
         data = tomllib.loads(path.read_text(encoding="utf-8"))
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
         raise RobocodrawError(f"{path} is not a valid TOML board file: {str(exc).splitlines()[0]}") from None
-    return BoardConfig.from_dict(data, source=str(path))
+    return BoardConfig.from_dict(data, source=str(path), limits=limits)
 
 
 def save_board(config: BoardConfig, path: str | os.PathLike, comment: str = "") -> Path:

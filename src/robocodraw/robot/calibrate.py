@@ -9,7 +9,7 @@ import numpy as np
 
 from robocodraw.errors import RobocodrawError
 from robocodraw.robot.board import BoardConfig, frame_from_points
-from robocodraw.robot.limits import check_reach
+from robocodraw.robot.limits import UR5_LIMITS, SafetyLimits, check_reach
 
 TAUGHT_POINTS = (
     "the board ORIGIN: the paper corner where the drawing's x and y start (bottom-left as the drawing is seen)",
@@ -57,10 +57,11 @@ def teach_points(ctrl, recv, ask: Callable[[str], None]) -> list[np.ndarray]:
     return points
 
 
-def calibrated_config(points: list[np.ndarray], base: BoardConfig) -> BoardConfig:
+def calibrated_config(points: list[np.ndarray], base: BoardConfig, limits: SafetyLimits = UR5_LIMITS) -> BoardConfig:
     """``base`` with its board frame and rectangle replaced by the taught or given points.
 
-    The z limits, speed and acceleration caps, layout, pen and motion settings are kept.
+    The z limits, speed and acceleration caps, layout, pen and motion settings are kept. The
+    board must lie within ``limits`` (default the UR5's; ``base`` must have been read with them).
 
     Raises
     ------
@@ -68,9 +69,10 @@ def calibrated_config(points: list[np.ndarray], base: BoardConfig) -> BoardConfi
         If the points are not a valid board (see :func:`frame_from_points`) or the board, up to
         its highest pen position, is outside the arm's workspace.
     """
-    frame = frame_from_points(*points)
-    board = replace(base.board, origin=frame.origin, x_axis=frame.x_axis, y_axis=frame.y_axis, width_m=frame.width_m, height_m=frame.height_m)
+    frame = frame_from_points(*points, limits=limits)
+    board = replace(base.board, origin=frame.origin, x_axis=frame.x_axis, y_axis=frame.y_axis, width_m=frame.width_m,
+                    height_m=frame.height_m, limits=limits)
     w, h, top = board.width_m, board.height_m, board.z_max_m
     corners = np.array([[u, v, z] for u in (0.0, w) for v in (0.0, h) for z in (board.z_min_m, top)])
-    check_reach(board.to_base(corners), "a board corner")
+    check_reach(board.to_base(corners), "a board corner", limits)
     return replace(base, board=board)

@@ -15,6 +15,7 @@ from robocodraw.errors import RobocodrawError
 from robocodraw.files import folder_lock, read_json, write_json
 from robocodraw.robot.backends import RobotFault, RobotKind, SimBackend, URScriptBackend, robot_kind
 from robocodraw.robot.board import BoardConfig
+from robocodraw.robot.limits import UR5_LIMITS, SafetyLimits, check_not_plotter, raise_limit_options, raised_from_record
 from robocodraw.robot.plan import PlanStrokes
 from robocodraw.robot.plotter import PlotterConfig, PlotterProgram, build_plotter_program, estimate_plotter
 from robocodraw.robot.program import Program, TimeEstimate, build_program, check_program, estimate_time
@@ -56,6 +57,9 @@ class Job:
         Why the last run stopped early.
     runs : list of dict
         One record per run: start, end, first stroke, strokes done, status.
+    limits : SafetyLimits
+        The absolute limits of a UR job (raised ones are recorded in ``job.json`` as
+        ``raised_limits``, and :func:`load_job` refuses the job without the same limits).
     """
 
     dir: Path
@@ -66,6 +70,7 @@ class Job:
     status: str = "new"
     reason: str = ""
     runs: list[dict[str, Any]] = field(default_factory=list)
+    limits: SafetyLimits = UR5_LIMITS
 
     @property
     def path(self) -> Path:
@@ -74,9 +79,11 @@ class Job:
 
     def save(self) -> Path:
         """Write ``job.json`` atomically (a crash at any moment leaves a readable file)."""
+        limits = {} if isinstance(self.config, PlotterConfig) else {"raised_limits": self.limits.raised()}
         return write_json(
             self.path,
             {
+                **limits,
                 "version": JOB_VERSION,
                 "status": self.status,
                 "reason": self.reason,
@@ -91,8 +98,9 @@ class Job:
         )
 
 
-def new_job(job_dir: str | os.PathLike, plan: PlanStrokes, config: BoardConfig | PlotterConfig, robot: str) -> Job:
-    """Create a job folder for a plan (an existing unfinished job there is refused)."""
+def new_job(job_dir: str | os.PathLike, plan: PlanStrokes, config: BoardConfig | PlotterConfig, robot: str,
+            limits: SafetyLimits = UR5_LIMITS) -> Job:
+    """Create a job folder for a plan (an existing unfinished job there is refused); ``limits``: a UR job's absolute limits."""
     job_dir = Path(job_dir)
     if job_dir.exists() and not job_dir.is_dir():
         raise RobocodrawError(f"--out {job_dir} is a file, expected a folder")
@@ -101,18 +109,19 @@ def new_job(job_dir: str | os.PathLike, plan: PlanStrokes, config: BoardConfig |
             old = read_json(job_dir / JOB_FILE, "job file")
             if isinstance(old, dict) and old.get("status") in ("running", "interrupted"):
                 raise RobocodrawError(f"{job_dir} holds an unfinished job: continue it with 'robocodraw resume {job_dir}' or choose another --out")
-        job = Job(job_dir, plan, config, robot)
+        job = Job(job_dir, plan, config, robot, limits=limits)
         job.save()
     return job
 
 
-def load_job(job_dir: str | os.PathLike) -> Job:
-    """Read ``DIR/job.json``.
+def load_job(job_dir: str | os.PathLike, limits: SafetyLimits = UR5_LIMITS) -> Job:
+    """Read ``DIR/job.json``; a UR job is read and checked with ``limits`` (default the UR5's).
 
     Raises
     ------
     RobocodrawError
-        If the folder holds no job file or it is malformed.
+        If the folder holds no job file or it is malformed, or a UR job was made with other
+        raised limits than ``limits`` (a job's raised limits must be given again, never dropped).
     """
     job_dir = Path(job_dir)
     data = read_json(job_dir / JOB_FILE, "job file")
@@ -124,16 +133,23 @@ def load_job(job_dir: str | os.PathLike) -> Job:
             raise RobocodrawError(f"{source}: missing field '{key}'")
     plan = PlanStrokes.from_dict(data["plan"], source=f"{source} plan")
     if "plotter" in data:
+        check_not_plotter(limits, True)
         config: BoardConfig | PlotterConfig = PlotterConfig.from_dict(data["plotter"], source=f"{source} plotter")
     else:
-        config = BoardConfig.from_dict(data["board"], source=f"{source} board")
+        made_with = raised_from_record(data.get("raised_limits", {}), source)
+        if made_with.raised() != limits.raised():
+            given = f"(given: {raise_limit_options(limits)})"
+            if made_with.raised():
+                raise RobocodrawError(f"{source} was made with raised safety limits: give {raise_limit_options(made_with)} again {given}")
+            raise RobocodrawError(f"{source} was made with the UR5 safety limits: give no --raise-limit {given}")
+        config = BoardConfig.from_dict(data["board"], source=f"{source} board", limits=limits)
     done = whole_number(data["strokes_done"], f"{source}: strokes_done", 0, len(plan.strokes))
     if not isinstance(data["robot"], str):
         raise RobocodrawError(f"{source}: robot must be a text like sim, urscript:FILE or ur:IP")
     runs = data.get("runs", [])
     if not isinstance(runs, list):
         raise RobocodrawError(f"{source}: runs must be a list")
-    return Job(job_dir, plan, config, data["robot"], done, str(data.get("status", "")), str(data.get("reason", "")), runs)
+    return Job(job_dir, plan, config, data["robot"], done, str(data.get("status", "")), str(data.get("reason", "")), runs, limits)
 
 
 def resume_spec(job: Job, spec: str | None) -> str:
@@ -157,10 +173,11 @@ def resume_spec(job: Job, spec: str | None) -> str:
     return job.robot
 
 
-def checked_program(plan: PlanStrokes, config: BoardConfig | PlotterConfig, first_stroke: int = 0) -> Program | PlotterProgram:
+def checked_program(plan: PlanStrokes, config: BoardConfig | PlotterConfig, first_stroke: int = 0,
+                    limits: SafetyLimits = UR5_LIMITS) -> Program | PlotterProgram:
     """The program that draws ``plan.strokes[first_stroke:]``, checked before anything moves.
 
-    A UR program has every pose checked against the board and the absolute limits
+    A UR program has every pose checked against the board and the absolute limits ``limits``
     (:func:`~robocodraw.robot.program.check_program`); a plotter program every point against the
     page and the machine's travel (:func:`~robocodraw.robot.plotter.build_plotter_program`).
 
@@ -171,7 +188,7 @@ def checked_program(plan: PlanStrokes, config: BoardConfig | PlotterConfig, firs
     """
     if isinstance(config, PlotterConfig):
         return build_plotter_program(plan, config, first_stroke)
-    program = build_program(plan, config, first_stroke=first_stroke)
+    program = build_program(plan, config, first_stroke=first_stroke, limits=limits)
     check_program(program)
     return program
 
@@ -195,7 +212,7 @@ def check_target(config: BoardConfig | PlotterConfig, spec: str) -> RobotKind:
 
 def job_program(job: Job) -> Program | PlotterProgram:
     """The checked program for the job's unfinished strokes (raises on a refused plan)."""
-    return checked_program(job.plan, job.config, job.strokes_done)
+    return checked_program(job.plan, job.config, job.strokes_done, job.limits)
 
 
 def run_job(job: Job, backend, robot: str | None = None, on_progress: Callable[[int, int], None] | None = None) -> Job:

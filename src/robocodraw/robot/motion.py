@@ -10,11 +10,11 @@ One calibration factor scales every time (fit it to a measured run).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import InitVar, dataclass
 
 import numpy as np
 
-from robocodraw.robot import limits
+from robocodraw.robot.limits import UR5_LIMITS, SafetyLimits
 from robocodraw.validation import finite_float
 
 
@@ -35,6 +35,8 @@ class MotionModel:
         half of both neighbouring segments).
     calibration : float
         Factor applied to every estimated time.
+    limits : SafetyLimits, init only
+        The absolute limits the speeds, accelerations and blend radius must lie within (default: the UR5's).
     """
 
     draw_speed: float = 0.25
@@ -45,13 +47,14 @@ class MotionModel:
     z_accel: float = 1.2
     blend_radius_m: float = 0.001
     calibration: float = 1.0
+    limits: InitVar[SafetyLimits] = UR5_LIMITS
 
-    def __post_init__(self) -> None:
+    def __post_init__(self, limits: SafetyLimits) -> None:
         for name in ("draw_speed", "travel_speed", "z_speed"):
-            setattr(self, name, finite_float(getattr(self, name), f"[motion] {name}", 0.0, limits.MAX_TCP_SPEED, low_open=True))
+            setattr(self, name, finite_float(getattr(self, name), f"[motion] {name}", 0.0, limits.max_tcp_speed, low_open=True))
         for name in ("draw_accel", "travel_accel", "z_accel"):
-            setattr(self, name, finite_float(getattr(self, name), f"[motion] {name}", 0.0, limits.MAX_TCP_ACCEL, low_open=True))
-        self.blend_radius_m = finite_float(self.blend_radius_m, "[motion] blend_radius_m", 0.0, limits.MAX_BLEND_RADIUS_M)
+            setattr(self, name, finite_float(getattr(self, name), f"[motion] {name}", 0.0, limits.max_tcp_accel, low_open=True))
+        self.blend_radius_m = finite_float(self.blend_radius_m, "[motion] blend_radius_m", 0.0, limits.max_blend_radius_m)
         self.calibration = finite_float(self.calibration, "[motion] calibration", 0.0, 100.0, low_open=True)
 
 

@@ -8,7 +8,7 @@ from enum import Enum
 import numpy as np
 
 from robocodraw.errors import RobocodrawError
-from robocodraw.robot import limits
+from robocodraw.robot.limits import UR5_LIMITS, SafetyLimits, check_reach
 from robocodraw.robot.board import Board, BoardConfig, image_to_board, layout_transform
 from robocodraw.robot.motion import MotionModel, run_segment_seconds
 from robocodraw.robot.plan import PlanStrokes
@@ -64,6 +64,8 @@ class Program:
         Input-stroke index of each of the plan's drawn strokes (for messages).
     px_to_m : float
         Metres per image pixel.
+    limits : SafetyLimits
+        The absolute limits the program was built under; :func:`check_program` checks against them.
     """
 
     board: Board
@@ -73,6 +75,7 @@ class Program:
     n_strokes: int
     source_index: list[int]
     px_to_m: float
+    limits: SafetyLimits = UR5_LIMITS
 
     def waypoints(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """All targets in order: ``points (N + 1, 3)`` (with the start first), ``blend``,
@@ -158,12 +161,13 @@ def thin_polyline(points: np.ndarray, spacing: float) -> np.ndarray:
     return out[np.concatenate([[True], step > 1e-12])]
 
 
-def build_program(plan: PlanStrokes, config: BoardConfig, first_stroke: int = 0) -> Program:
+def build_program(plan: PlanStrokes, config: BoardConfig, first_stroke: int = 0, limits: SafetyLimits = UR5_LIMITS) -> Program:
     """Build the robot program that draws ``plan.strokes[first_stroke:]`` on the board.
 
     Per stroke: pen-up approach above its first point, lower, blended moves through its
     (thinned) waypoints, lift; a stroke that starts within ``pen.lift_threshold_m`` of the
     previous one's end is joined pen-down instead. The program starts and ends above home.
+    ``limits`` (default the UR5's) is recorded in the program for :func:`check_program`.
 
     Raises
     ------
@@ -194,7 +198,7 @@ def build_program(plan: PlanStrokes, config: BoardConfig, first_stroke: int = 0)
     if current is not None:
         moves.append(_move(MoveKind.LIFT, len(plan.strokes) - 1, current, up, motion.z_speed, motion.z_accel))
     moves.append(_move(MoveKind.END, -1, home, pen.safe_height_m, motion.travel_speed, motion.travel_accel))
-    program = Program(board, start, moves, first_stroke, len(plan.strokes), list(plan.source_index), px_to_m)
+    program = Program(board, start, moves, first_stroke, len(plan.strokes), list(plan.source_index), px_to_m, limits)
     _set_blends(program, motion)
     return program
 
@@ -235,13 +239,14 @@ def _check_layout(plan: PlanStrokes, board: Board, config: BoardConfig) -> None:
         )
 
 
-def check_program(program: Program, board: Board | None = None) -> None:
+def check_program(program: Program, board: Board | None = None, limits: SafetyLimits | None = None) -> None:
     """Refuse a program with any pose off the board rectangle or z limits, or an unsafe move.
 
     Every target (the start pose included) must be finite, inside the board rectangle and its
-    z limits, inside the absolute limits of :mod:`robocodraw.robot.limits` (pen depth, lift
-    height, the arm's reach from its base) and every move within the board's and the absolute
-    speed and acceleration caps. Backends and the URScript writer call this before anything moves.
+    z limits, inside the absolute limits ``limits`` (default: the program's own, the UR5's unless
+    it was built with raised ones; pen depth, lift height, the arm's reach from its base) and every
+    move within the board's and the absolute speed and acceleration caps. Backends and the
+    URScript writer call this before anything moves.
 
     Raises
     ------
@@ -249,9 +254,10 @@ def check_program(program: Program, board: Board | None = None) -> None:
         Naming the offending stroke (drawn position and input index) and the point.
     """
     board = board or program.board
+    limits = limits or program.limits
     tol = 1e-9
-    z_low, z_high = max(board.z_min_m, -limits.MAX_PEN_DEPTH_M), min(board.z_max_m, limits.MAX_LIFT_M)
-    speed_cap, accel_cap = min(board.max_speed, limits.MAX_TCP_SPEED), min(board.max_accel, limits.MAX_TCP_ACCEL)
+    z_low, z_high = max(board.z_min_m, -limits.max_pen_depth_m), min(board.z_max_m, limits.max_lift_m)
+    speed_cap, accel_cap = min(board.max_speed, limits.max_tcp_speed), min(board.max_accel, limits.max_tcp_accel)
     for target, move in [(np.asarray(program.start, dtype=float).reshape(1, 3), None)] + [(m.targets, m) for m in program.moves]:
         if not len(target):
             continue
@@ -273,7 +279,7 @@ def check_program(program: Program, board: Board | None = None) -> None:
                 f"refused: {what} goes to z = {z[i] * 1000:.1f} mm, outside the board's z limits "
                 f"[{z_low * 1000:.1f}, {z_high * 1000:.1f}] mm; check pen depth_m and lift_m"
             )
-        limits.check_reach(board.to_base(target), what)
+        check_reach(board.to_base(target), what, limits)
         if move is None:
             continue
         if not (np.isfinite([move.speed, move.accel]).all() and move.speed > 0 and move.accel > 0):
@@ -284,8 +290,8 @@ def check_program(program: Program, board: Board | None = None) -> None:
                 f"caps {speed_cap:g} m/s, {accel_cap:g} m/s²; lower the [motion] settings"
             )
     points, blend, _, _, index = program.waypoints()
-    if not np.isfinite(blend).all() or (blend > limits.MAX_BLEND_RADIUS_M).any():
-        raise RobocodrawError(f"refused: a blend radius is not a finite number up to {limits.MAX_BLEND_RADIUS_M:g} m")
+    if not np.isfinite(blend).all() or (blend > limits.max_blend_radius_m).any():
+        raise RobocodrawError(f"refused: a blend radius is not a finite number up to {limits.max_blend_radius_m:g} m")
     length = np.linalg.norm(np.diff(points, axis=0), axis=1)
     if len(blend) > 1:
         limit = np.minimum(length[:-1], length[1:]) / 2
