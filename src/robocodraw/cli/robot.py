@@ -218,7 +218,7 @@ def calibrate(spec: str | None, poses: tuple[str, str, str] | None, base_file: P
         source = f"points taught on {host}"
     config = calibrated_config(points, base, limits)
     b = config.board
-    info(f"board {b.width_m * 1000:.1f} × {b.height_m * 1000:.1f} mm, origin {tuple(round(v, 4) for v in b.origin)} m, normal {tuple(round(v, 3) for v in b.rotation[:, 2])}")
+    info(f"board {b.width_m * 1000:.1f} × {b.height_m * 1000:.1f} mm, origin {tuple(round(float(v), 4) for v in b.origin)} m, normal {tuple(round(float(v), 3) for v in b.rotation[:, 2])}")
     if spec is not None and not yes and not click.confirm(f"Save {out_file}?", default=True):
         raise RobocodrawError("not saved")
     if limits.raised():
