@@ -50,11 +50,9 @@ def _fake_camera(path: Path) -> Path:
     return path
 
 
-@pytest.fixture(scope="module")
-def server(tmp_path_factory):
-    """The booth on a free local port: (base URL, runs folder)."""
-    runs = tmp_path_factory.mktemp("booth-browser") / "runs"
-    booth = Booth(BoothConfig(runs=runs, speed=8, max_upload_bytes=2 * 2**20))
+def _serve(runs: Path, speed: float):
+    """Run the booth on a free local port in a thread; yields (base URL, runs folder)."""
+    booth = Booth(BoothConfig(runs=runs, speed=speed, max_upload_bytes=2 * 2**20))
     app = create_app(booth, TOKEN, allowed_hosts=["127.0.0.1"])
     server = uvicorn.Server(uvicorn.Config(app, host="127.0.0.1", port=0, log_level="warning", timeout_graceful_shutdown=1))
     thread = threading.Thread(target=server.run, daemon=True)
@@ -67,6 +65,19 @@ def server(tmp_path_factory):
     yield f"http://127.0.0.1:{port}/", runs
     server.should_exit = True
     thread.join(15)
+
+
+@pytest.fixture(scope="module")
+def server(tmp_path_factory):
+    """The booth, its simulator at 8x the robot's speed: (base URL, runs folder)."""
+    yield from _serve(tmp_path_factory.mktemp("booth-browser") / "runs", speed=8)
+
+
+@pytest.fixture(scope="module")
+def slow_server(tmp_path_factory):
+    """The booth at the robot's own speed (a drawing takes about a minute), for the operator's
+    stop: on a loaded machine a faster drawing can end before the click lands."""
+    yield from _serve(tmp_path_factory.mktemp("booth-browser-slow") / "runs", speed=1)
 
 
 @pytest.fixture(scope="module")
@@ -83,15 +94,16 @@ def browser(tmp_path_factory):
 
 @pytest.fixture
 def new_page(browser, server):
-    """``new_page(hash="")``: a page in a fresh browser context (its own storage), open at the booth."""
+    """``new_page(hash="", base=None)``: a page in a fresh browser context (its own storage), open at
+    the booth (``base``: another booth's URL)."""
     contexts = []
 
-    def make(hash_: str = ""):
+    def make(hash_: str = "", base: str | None = None):
         context = browser.new_context(viewport=VIEWPORT, permissions=["camera"])
         context.set_default_timeout(90_000)
         contexts.append(context)
         page = context.new_page()
-        page.goto(server[0] + hash_)
+        page.goto((base or server[0]) + hash_)
         return page
 
     yield make
@@ -204,11 +216,11 @@ def test_photo_taken_stages_drawing_reload_pause_resume_gallery(new_page, server
     assert read_json(_visit_dir(page, runs) / "job.json")["status"] == "done"
 
 
-def test_two_visitors_queue_and_stop(new_page, server):
+def test_two_visitors_queue_and_stop(new_page, slow_server):
     from robocodraw.robot.job import execute_job, load_job
 
-    url, runs = server
-    first, second = new_page(), new_page()
+    url, runs = slow_server
+    first, second = new_page(base=url), new_page(base=url)
     _upload(first, SAMPLE)
     expect(first.locator("#screen-progress")).to_be_visible()
     _upload(second, SAMPLE)
@@ -216,7 +228,7 @@ def test_two_visitors_queue_and_stop(new_page, server):
     expect(second.locator("#status-sub")).to_have_text("1 visitor is before you at the robot")
     shot(second, "queue")
 
-    operator = new_page(f"#operator={TOKEN}")
+    operator = new_page(f"#operator={TOKEN}", base=url)
     expect(operator.locator("#op-queue tr")).to_have_count(2)
     operator.click("#op-stop")
     expect(first.locator("#status-title")).to_have_text("The drawing was stopped")
