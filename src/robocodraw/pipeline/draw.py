@@ -462,13 +462,18 @@ def write_report(out: Path, summary: dict[str, Any]) -> Path:
     from robocodraw.images import load_gray, load_rgb
     from robocodraw.pipeline.report import compose_report
 
+    def strokes_panel(path: Path):
+        """The left half of ``preview.png``: the strokes in their colours over the faded avatar."""
+        preview = load_rgb(path)
+        return preview[:, : (preview.shape[1] - 4) // 2]
+
     panels = []
     for label, name, loader in (
         ("photo", "photo.png", load_rgb),
         ("aligned face", "face.png", load_gray),
         ("avatar (AvatarGAN)", "avatar.png", load_gray),
         ("contours (FDoG)", "contours.png", load_gray),
-        ("strokes", "preview.png", load_rgb),
+        ("strokes", "preview.png", strokes_panel),
         ("drawing", "drawing.png", load_rgb),
     ):
         if (out / name).exists():
