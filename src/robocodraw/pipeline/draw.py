@@ -461,11 +461,12 @@ def write_report(out: Path, summary: dict[str, Any]) -> Path:
     """Compose ``report.png`` from the images that the stages wrote into ``out``."""
     from robocodraw.images import load_gray, load_rgb
     from robocodraw.pipeline.report import compose_report
+    from robocodraw.strokes.render import PREVIEW_GAP_PX
 
     def strokes_panel(path: Path):
-        """The left half of ``preview.png``: the strokes in their colours over the faded avatar."""
+        """The left panel of ``preview.png``: the strokes in their colours over the faded avatar."""
         preview = load_rgb(path)
-        return preview[:, : (preview.shape[1] - 4) // 2]
+        return preview[:, : (preview.shape[1] - PREVIEW_GAP_PX) // 2]
 
     panels = []
     for label, name, loader in (

@@ -85,11 +85,13 @@ def sketch_image(gray, *, edges="fdog", shading: bool = False, fdog_config=None,
     middle = time.perf_counter()
     strokes, stroke_layers = [], []
     for layer, ink in cleaned:  # each layer traced on its own: hatching never joins a contour
-        part = strokes_from_clean(ink, stroke_config).strokes
-        if short_config is not None:
-            part = [s for s, keep in zip(part, prune_short_strokes(part, gray, short_config)) if keep]
-        strokes += part
-        stroke_layers += [int(layer)] * len(part)
+        part = strokes_from_clean(ink, stroke_config)
+        strokes += part.strokes
+        stroke_layers += [int(layer)] * len(part.strokes)
+    if short_config is not None:
+        keep = prune_short_strokes(strokes, gray, short_config)
+        strokes = [s for s, k in zip(strokes, keep) if k]
+        stroke_layers = [layer for layer, k in zip(stroke_layers, keep) if k]
     drawing = Drawing(lines.shape[1], lines.shape[0], strokes, stroke_layers)
     end = time.perf_counter()
     if timings is not None:

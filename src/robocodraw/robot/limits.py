@@ -107,13 +107,12 @@ class SafetyLimits:
 
     def raised(self) -> dict[str, float]:
         """The limits above their UR5 values, name -> value (empty for the UR5 limits)."""
-        default = asdict(SafetyLimits())
+        default = asdict(UR5_LIMITS)
         return {name: value for name, value in asdict(self).items() if name in CEILINGS and value > default[name]}
 
     def warnings(self) -> list[str]:
         """One line per raised limit naming it, its UR5 value and its value here."""
-        default = SafetyLimits()
-        return [f"safety limit {name} raised from {getattr(default, name):g} to {value!r} {UNITS.get(name, 'm')} "
+        return [f"safety limit {name} raised from {getattr(UR5_LIMITS, name):g} to {value!r} {UNITS.get(name, 'm')} "
                 f"(--raise-limit {name}={value!r}); every board, program and pose is checked against the raised value"
                 for name, value in self.raised().items()]
 
@@ -137,12 +136,11 @@ def raise_limits(values: Mapping[str, float], base: SafetyLimits = UR5_LIMITS) -
     RobocodrawError
         An unknown name, or a value that is not a finite number above the UR5 value and up to the ceiling.
     """
-    default = SafetyLimits()
     checked = {}
     for name, value in values.items():
         if name not in CEILINGS:
             raise RobocodrawError(f"unknown safety limit '{name}': the limits that can be raised are {', '.join(CEILINGS)}")
-        checked[name] = finite_float(value, f"safety limit {name}", getattr(default, name), CEILINGS[name], low_open=True)
+        checked[name] = finite_float(value, f"safety limit {name}", getattr(UR5_LIMITS, name), CEILINGS[name], low_open=True)
     return replace(base, **checked)
 
 

@@ -73,6 +73,10 @@ def draw_strokes(canvas: np.ndarray, drawing: Drawing, scale: float = 1.0, thick
     return canvas
 
 
+#: Width of the divider between the two panels of :func:`render_preview`, pixels.
+PREVIEW_GAP_PX = 4
+
+
 def render_preview(gray: np.ndarray, lines: np.ndarray, drawing: Drawing, scale: int = 2) -> np.ndarray:
     """Side-by-side preview: each stroke in its own colour over the faded input, and the strokes over the contours.
 
@@ -103,6 +107,6 @@ def render_preview(gray: np.ndarray, lines: np.ndarray, drawing: Drawing, scale:
     colours = stroke_colours(len(drawing.strokes))
     draw_strokes(left, drawing, scale, thickness=max(1, scale), colours=colours, mark_ends=True)
     draw_strokes(right, drawing, scale, thickness=1, colours=colours)
-    gap = np.full((h * scale, 4, 3), 255, np.uint8)
+    gap = np.full((h * scale, PREVIEW_GAP_PX, 3), 255, np.uint8)
     gap[:, 1:3] = 200
     return np.hstack([left, gap, right])

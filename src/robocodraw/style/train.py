@@ -99,7 +99,8 @@ class TrainConfig:
         Differentiable augmentation (Zhao et al. 2020: random translation by up to 1/8 of the
         side and a cutout of 1/4 of the side) of every image a discriminator sees, real or fake,
         in both updates: the discriminators cannot memorise a few hundred photos. Off by default:
-        with it (and ``edge_fakes``) a run here turned faces into inverted, dark-skinned avatars.
+        with it (and ``edge_fakes``) a run here gave inverted faces (light skin on
+        grey, tones reversed) and was stopped.
     edge_fakes : float
         Weight of extra fakes shown to the avatar discriminators: real avatars blurred, and real
         avatars at half contrast (CartoonGAN's edge-promoting loss, against pale, soft avatars);
