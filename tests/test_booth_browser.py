@@ -124,6 +124,9 @@ def _until(page, script: str, timeout: float = 30.0) -> None:
         time.sleep(0.1)
 
 
+STARTED = re.compile(r"^[1-9]\d* of \d+ strokes")
+
+
 def _visit_dir(page, runs: Path) -> Path:
     return runs / page.evaluate("localStorage.getItem('booth.visit')")
 
@@ -181,13 +184,13 @@ def test_photo_taken_stages_drawing_reload_pause_resume_gallery(new_page, server
     expect(page.locator("#screen-progress")).to_be_visible()
     expect(page.locator("#stages li.done")).to_have_count(5)
     expect(page.locator("#status-title")).to_have_text("The robot is drawing you")
-    expect(page.locator("#progress-text")).to_have_text(re.compile(r"^[1-9]\d* of \d+ strokes"))
+    expect(page.locator("#progress-text")).to_have_text(STARTED)
     shot(page, "drawing")
 
     page.reload()  # mid-drawing: the page comes back where it was
     expect(page.locator("#screen-progress")).to_be_visible()
     expect(page.locator("#stages li.done")).to_have_count(5)
-    expect(page.locator("#progress-text")).to_have_text(re.compile(r"^[1-9]\d* of \d+ strokes"))
+    expect(page.locator("#progress-text")).to_have_text(STARTED)
 
     operator = new_page(f"#operator={TOKEN}")
     expect(operator.locator("#op-panel")).to_be_visible()
@@ -230,6 +233,8 @@ def test_two_visitors_queue_and_stop(new_page, slow_server):
 
     operator = new_page(f"#operator={TOKEN}", base=url)
     expect(operator.locator("#op-queue tr")).to_have_count(2)
+    # stop only once a stroke is finished, so that the stopped drawing has something to resume
+    expect(first.locator("#progress-text")).to_have_text(STARTED, timeout=60_000)
     operator.click("#op-stop")
     expect(first.locator("#status-title")).to_have_text("The drawing was stopped")
     expect(operator.locator("#op-state")).to_have_text("stopped")
