@@ -2,9 +2,17 @@
 
 from __future__ import annotations
 
+import http.client
 import io
+import shutil
+import socket
+import ssl
 import struct
+import subprocess
+import sys
 import time
+import urllib.error
+import urllib.request
 import zlib
 from pathlib import Path
 
@@ -193,3 +201,45 @@ def test_serve_refuses_other_hosts_without_a_token_and_bad_options(tmp_path):
     assert done.returncode == 2 and "12 characters" in done.stderr
     done = run_cli("serve", "--robot", "lego", "--runs", tmp_path)
     assert done.returncode == 2 and "unknown robot 'lego'" in done.stderr and "Traceback" not in done.stderr
+
+
+def _self_signed(folder: Path) -> tuple[Path, Path]:
+    cert, key = folder / "cert.pem", folder / "key.pem"
+    done = subprocess.run(["openssl", "req", "-x509", "-newkey", "rsa:2048", "-nodes", "-days", "1", "-subj", "/CN=localhost",
+                           "-keyout", str(key), "-out", str(cert)], capture_output=True)
+    assert done.returncode == 0, done.stderr
+    return cert, key
+
+
+@pytest.mark.skipif(shutil.which("openssl") is None, reason="needs the openssl command to make a certificate")
+def test_serve_over_https_with_a_certificate_and_refuses_a_bad_pair(tmp_path):
+    cert, key = _self_signed(tmp_path)
+    done = run_cli("serve", "--tls-cert", cert, "--runs", tmp_path / "runs")
+    assert done.returncode == 2 and done.stderr.strip() == "error: HTTPS needs both --tls-cert and --tls-key"
+    done = run_cli("serve", "--tls-cert", cert, "--tls-key", cert, "--runs", tmp_path / "runs")
+    assert done.returncode == 2 and "not a matching PEM certificate and key" in done.stderr and "Traceback" not in done.stderr
+
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        port = probe.getsockname()[1]
+    server = subprocess.Popen([sys.executable, "-m", "robocodraw", "serve", "--port", str(port), "--tls-cert", str(cert),
+                               "--tls-key", str(key), "--runs", str(tmp_path / "runs"), "--token", TOKEN],
+                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        context = ssl.create_default_context(cafile=str(cert))
+        context.check_hostname = False
+        end = time.monotonic() + 120
+        while True:
+            try:
+                with urllib.request.urlopen(f"https://127.0.0.1:{port}/", context=context, timeout=5) as page:
+                    assert page.status == 200 and b"<html" in page.read().lower()
+                break
+            except (ConnectionError, urllib.error.URLError):
+                assert time.monotonic() < end and server.poll() is None, "the HTTPS booth did not start"
+                time.sleep(0.3)
+        with pytest.raises((OSError, http.client.HTTPException)):  # plain HTTP is not served on that port
+            urllib.request.urlopen(f"http://127.0.0.1:{port}/", timeout=5).read()
+    finally:
+        server.terminate()
+        out, _ = server.communicate(timeout=30)
+    assert f"booth: https://127.0.0.1:{port}/" in out
