@@ -243,3 +243,42 @@ def test_serve_over_https_with_a_certificate_and_refuses_a_bad_pair(tmp_path):
         server.terminate()
         out, _ = server.communicate(timeout=30)
     assert f"booth: https://127.0.0.1:{port}/" in out
+
+
+def test_a_restarted_booth_takes_its_queue_back(tmp_path):
+    photo = load_rgb(SAMPLE)
+    booth = Booth(BoothConfig(runs=tmp_path, speed=6, hold=True, warm_up=False))
+    booth.start()
+    try:
+        first, second = booth.add_photo(photo), booth.add_photo(photo)
+        _wait(lambda: first.state is VisitState.WAITING and second.state is VisitState.WAITING, what="both computed")
+        booth.act(OperatorAction.START)
+        _wait(lambda: first.state is VisitState.DRAWING and first.strokes_done > 0, what="the first drawing")
+    finally:
+        booth.close()  # as a restart does: the drawing stops where it is
+    third = Booth(BoothConfig(runs=tmp_path, warm_up=False)).add_photo(photo)  # a photo not yet computed
+
+    again = Booth(BoothConfig(runs=tmp_path, speed=0, hold=True, warm_up=False))
+    back = {v.number: again.visit(v.id) for v in (first, second, third)}
+    assert [back[n].id for n in (1, 2, 3)] == [first.id, second.id, third.id]
+    assert back[1].state is VisitState.STOPPED and 0 < back[1].strokes_done < back[1].strokes_total
+    assert back[2].state is VisitState.WAITING and back[3].state is VisitState.COMPUTING
+    assert again.robot_state() is RobotState.STOPPED  # the stopped drawing is still at the robot
+    again.start()
+    try:
+        again.act(OperatorAction.RESUME)
+        _wait(lambda: back[1].state is VisitState.DONE, what="the resumed drawing")
+        job = read_json(first.dir / "job.json")
+        assert job["status"] == "done" and job["runs"][-1]["first_stroke"] > 0  # resumed, not drawn again
+        for number in (2, 3):
+            _wait(lambda: again.robot_state() is RobotState.READY, what="the next drawing ready")
+            again.act(OperatorAction.START)
+            _wait(lambda: back[number].state is VisitState.DONE, what=f"visitor {number} drawn")
+    finally:
+        again.close()
+    assert [v["number"] for v in Booth(BoothConfig(runs=tmp_path, warm_up=False)).snapshot(operator=True)["gallery"]] == [3, 2, 1]
+
+
+def test_a_broken_queue_file_is_ignored(tmp_path):
+    (tmp_path / "queue.json").write_text("{not json")
+    assert Booth(BoothConfig(runs=tmp_path, warm_up=False)).snapshot(operator=True)["queue"] == []

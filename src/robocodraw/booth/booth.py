@@ -10,6 +10,11 @@ then draws the visits in the same order, one at a time, by calling ``draw_photo`
 Pause ends the drawing after the current stroke, stop ends it at once (the arm stops and the pen
 lifts, as Ctrl-C does in ``robocodraw run``); resume continues either from its first unfinished
 stroke. State changes bump :attr:`Booth.changes`, which the event streams of the web page wait on.
+
+The queue is kept in ``RUNS/queue.json`` at every change, so a restarted booth (a crash, a power
+cut, a new version) takes its visitors back: photos being computed are computed again, computed
+ones wait for the robot as before, and the drawing that was at the robot comes back stopped,
+resumable from its first unfinished stroke; finished drawings come back to the gallery.
 """
 
 from __future__ import annotations
@@ -27,10 +32,11 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from PIL import Image
 
 from robocodraw.booth.changes import Changes
 from robocodraw.errors import NoFaceError, RobocodrawError
-from robocodraw.files import read_json
+from robocodraw.files import read_json, write_json
 from robocodraw.images import MAX_PIXELS
 from robocodraw.pipeline.draw import SUMMARY, DrawConfig, draw_photo
 from robocodraw.robot.limits import UR5_LIMITS, SafetyLimits
@@ -43,6 +49,9 @@ RUN_ID = re.compile(r"^\d{8}-\d{6}-[0-9a-f]{12}$")
 SHOWN_STAGES = ("align", "avatar", "contours", "strokes", "plan")
 NO_FACE = "We could not find a face in this photo. Look straight at the camera, come a little closer, and try again."
 PAUSED = "paused by the operator"
+#: The queue, kept in the runs folder for a restart.
+QUEUE_FILE = "queue.json"
+RESTARTED = "the booth was restarted during this drawing"
 
 
 class BoothRefusal(RobocodrawError):
@@ -255,6 +264,7 @@ class Booth:
         self._halt = threading.Event()
         self._threads: list[threading.Thread] = []
         self._load_finished_runs()
+        self._load_queue()
 
     # ------------------------------------------------------------------ lifecycle
 
@@ -293,8 +303,10 @@ class Booth:
             number = max((v.number for v in self._visits.values()), default=0) + 1
             visit = Visit(visit_id, number, self.config.runs / visit_id, photo=photo)
             visit.dir.mkdir()
+            Image.fromarray(photo).save(visit.dir / "photo.png")  # kept for a restart (draw_photo writes the same)
             self._visits[visit_id] = visit
             self._to_compute.append(visit)
+            self._save_queue()
             self._lock.notify_all()
         self.changes.bump()
         return visit
@@ -345,6 +357,7 @@ class Booth:
                     current.state, current.message = VisitState.STOPPED, "stopped by the operator"
                 else:
                     raise BoothRefusal("nothing to stop: the robot is not drawing")
+            self._save_queue()
             self._lock.notify_all()
         self.changes.bump()
 
@@ -394,6 +407,7 @@ class Booth:
                 visit.photo = None
                 if visit is self._current:
                     self._current = None
+            self._save_queue()
             self._lock.notify_all()
         self.changes.bump()
 
@@ -474,6 +488,7 @@ class Booth:
         self._start = self._resume = self._pause = self._pausing = False
         self._halt.clear()
         visit.state, visit.message, visit.updated = VisitState.DRAWING, "", time.time()
+        self._save_queue()
         self.changes.bump()
         return visit
 
@@ -537,3 +552,60 @@ class Booth:
                 visit = Visit(run.name, len(self._visits) + 1, run, VisitState.DONE, stages=list(SHOWN_STAGES))
                 visit.updated = run.stat().st_mtime
                 self._visits[run.name] = visit
+
+    def _save_queue(self) -> None:
+        """Write the visits not yet drawn to the end to ``RUNS/queue.json`` (lock held)."""
+        visits = [{"id": v.id, "number": v.number, "state": v.state.value, "message": v.message}
+                  for v in self._visits.values() if v.state is not VisitState.DONE]
+        record = {"visits": visits, "at_robot": self._current.id if self._current else None}
+        try:
+            write_json(self.config.runs / QUEUE_FILE, record)
+        except (OSError, RobocodrawError) as exc:  # the booth goes on; only a restart would lose the queue
+            log.error("cannot keep the queue in %s: %s", self.config.runs / QUEUE_FILE, exc)
+
+    def _load_queue(self) -> None:
+        """Take back the queue of an earlier run of the booth on this runs folder (see the module's docstring)."""
+        from robocodraw.images import load_rgb
+        from robocodraw.robot.job import load_job
+
+        path = self.config.runs / QUEUE_FILE
+        if not path.exists():
+            return
+        try:
+            record = read_json(path, "booth queue")
+            entries, at_robot = record["visits"], record["at_robot"]
+        except (RobocodrawError, KeyError, TypeError):
+            entries, at_robot = None, None
+        if not isinstance(entries, list):
+            log.error("ignoring %s: not a booth queue", path)
+            return
+        for entry in entries:
+            try:
+                visit_id, number, state = str(entry["id"]), int(entry["number"]), VisitState(entry["state"])
+                message = str(entry.get("message", ""))
+            except (KeyError, TypeError, ValueError):
+                continue
+            run = self.config.runs / visit_id
+            if not RUN_ID.match(visit_id) or not run.is_dir() or visit_id in self._visits or state is VisitState.DONE:
+                continue
+            visit = Visit(visit_id, number, run, state, message)
+            try:
+                if state is not VisitState.FAILED:
+                    visit.photo = load_rgb(run / "photo.png")  # draw_photo checks it against the run's record
+                if state is VisitState.COMPUTING:
+                    self._to_compute.append(visit)
+                elif state is not VisitState.FAILED:
+                    visit.stages = list(SHOWN_STAGES)
+                    visit.stroke_ends_s = _stroke_ends_s(run, self.config)
+                    visit.strokes_total = len(visit.stroke_ends_s)
+                    if (run / "job.json").exists():
+                        visit.strokes_done = load_job(run).strokes_done
+                    if state is not VisitState.WAITING:  # it was at the robot: stopped, resumable
+                        visit.state = VisitState.STOPPED
+                        visit.message = RESTARTED if state in (VisitState.DRAWING, VisitState.PAUSED) else message
+                        if visit_id == at_robot and self._current is None:
+                            self._current = visit
+            except (OSError, RobocodrawError) as exc:
+                visit.state, visit.message, visit.photo = VisitState.FAILED, f"This photo cannot be drawn after the restart: {exc}", None
+            self._visits[visit_id] = visit
+        log.info("took back %d visits from %s", len(entries), path)
