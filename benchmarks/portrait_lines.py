@@ -69,11 +69,11 @@ def draw(avatar: np.ndarray, fdog: FDoGConfig, centre: CentreLineConfig, strokes
 
 #: Avatar finishing settings compared (``photo_to_avatar`` keywords), with the default line stage.
 FINISHING = {
-    "before: unsharp 0.5, not flattened": {"sharpen": 0.5, "flatten": False},
-    "unsharp 0.5, surroundings flattened": {"sharpen": 0.5},
-    "unsharp 0.8, not flattened": {"flatten": False},
-    "unsharp 0.8, surroundings flattened (default now)": {},
-    "unsharp 1.0, surroundings flattened": {"sharpen": 1.0},
+    "before: unsharp 0.5, not flattened": {"sharpen": 0.5, "flatten": False, "flatten_face_skin": False},
+    "unsharp 0.8, not flattened": {"flatten": False, "flatten_face_skin": False},
+    "unsharp 0.8, surroundings flattened (2026-12-16 default)": {"flatten_face_skin": False},
+    "unsharp 0.8, surroundings and skin flattened (default now)": {},
+    "unsharp 1.0, surroundings and skin flattened": {"sharpen": 1.0},
 }
 
 

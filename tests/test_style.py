@@ -289,8 +289,8 @@ def test_facial_detail_changes_only_the_facial_area(shared_dir):
 
     frame = align_face(load_rgb(shared_dir / "data/faces/london/neutral/001_03.jpg")).image
     model = load_default_model()
-    plain = photo_to_avatar(frame, model, facial_detail=False, auto_levels=False, flatten=False)
-    detailed = photo_to_avatar(frame, model, auto_levels=False, flatten=False)
+    plain = photo_to_avatar(frame, model, facial_detail=False, auto_levels=False, flatten=False, flatten_face_skin=False)
+    detailed = photo_to_avatar(frame, model, auto_levels=False, flatten=False, flatten_face_skin=False)
     x0, y0, x1, y1 = (round(v * frame.shape[0]) for v in FACE_AREA)
     outside = np.ones(frame.shape, bool)
     outside[y0:y1, x0:x1] = False
@@ -326,3 +326,21 @@ def test_flattening_smooths_texture_outside_the_face_and_keeps_the_face_and_edge
     assert out[texture].std() < 0.5 * image[texture].std()
     gradient = np.abs(cv2.Sobel(out.astype(np.float32), cv2.CV_32F, 1, 0))[100:150, 15:45].max()
     assert gradient > 0.8 * np.abs(cv2.Sobel(image.astype(np.float32), cv2.CV_32F, 1, 0))[100:150, 15:45].max()
+
+
+def test_skin_flattening_smooths_forehead_texture_and_keeps_the_features_and_strong_edges():
+    import cv2
+
+    from robocodraw.style.inference import AVATAR_SKIN_AREAS, flatten_skin
+
+    rng = np.random.default_rng(1)
+    image = np.clip(190 + rng.normal(0, 5, (256, 256)), 0, 255).astype(np.uint8)  # faint skin texture
+    image[66:70, 90:166] = 60  # a strong line across the forehead (a fringe's edge) stays
+    out = flatten_skin(image)
+    x0, y0, x1, y1 = (round(v * 256) for v in AVATAR_SKIN_AREAS[0])
+    skin = (slice(y0 + 4, 64), slice(x0 + 6, x1 - 6))
+    assert out[skin].std() < 0.6 * image[skin].std()
+    eyes = (slice(94, 102), slice(95, 160))  # between the skin areas: as it was, to a grey level
+    assert np.abs(out[eyes].astype(int) - image[eyes]).max() <= 1
+    edge = np.abs(cv2.Sobel(out.astype(np.float32), cv2.CV_32F, 0, 1))[60:76, 100:150].max()
+    assert edge > 0.8 * np.abs(cv2.Sobel(image.astype(np.float32), cv2.CV_32F, 0, 1))[60:76, 100:150].max()

@@ -21,12 +21,12 @@ def load_generator(path, direction: str = "xy"):
 
 
 def photo_to_avatar(gray_aligned, model=None, threads: int | None = 1, facial_detail: bool = True, auto_levels: bool = True,
-                    flatten: bool = True, sharpen: float = 0.8):
+                    flatten: bool = True, sharpen: float = 0.8, flatten_face_skin: bool = True):
     """Aligned gray frame -> uint8 gray avatar, by ``model`` or the shipped one (see
     :func:`robocodraw.style.inference.photo_to_avatar`)."""
     from robocodraw.style.inference import photo_to_avatar as run
 
-    return run(gray_aligned, model, threads, facial_detail, auto_levels, flatten, sharpen)
+    return run(gray_aligned, model, threads, facial_detail, auto_levels, flatten, sharpen, flatten_face_skin)
 
 
 __all__ = [

@@ -139,6 +139,7 @@ def photo_to_avatar(
     auto_levels: bool = True,
     flatten: bool = True,
     sharpen: float = 0.8,
+    flatten_face_skin: bool = True,
 ) -> np.ndarray:
     """Translate an aligned grayscale face frame into an avatar.
 
@@ -168,6 +169,9 @@ def photo_to_avatar(
         as many short strokes).
     sharpen : float
         Unsharp-mask amount of the upscaling from the network's size (:func:`upscale_sharp`).
+    flatten_face_skin : bool
+        Also smooth the forehead, cheeks and chin gently (:func:`flatten_skin`): the flat skin of
+        the Avataaars art, without the stray lines the generator's skin texture gives.
 
     Returns
     -------
@@ -195,7 +199,31 @@ def photo_to_avatar(
         if torch.get_num_threads() != before:
             torch.set_num_threads(before)
     avatar = stretch_levels(avatar) if auto_levels else avatar
-    return flatten_surroundings(avatar) if flatten else avatar
+    avatar = flatten_surroundings(avatar) if flatten else avatar
+    return flatten_skin(avatar) if flatten_face_skin else avatar
+
+
+#: Skin areas of the Avataaars face, as fractions (x0, y0, x1, y1) of the aligned frame: the forehead
+#: under the fringe, both cheeks (clear of the face outline) and the chin above the jaw line. They
+#: are flat in every render (the share of strong gradients there, over 100 renders of
+#: ``make-avatars --seed 7``, is near zero) and hold the generator's photographic texture.
+AVATAR_SKIN_AREAS = (
+    (84 / 256, 50 / 256, 172 / 256, 84 / 256),
+    (84 / 256, 110 / 256, 110 / 256, 150 / 256),
+    (146 / 256, 110 / 256, 172 / 256, 150 / 256),
+    (100 / 256, 150 / 256, 156 / 256, 168 / 256),
+)
+
+
+def _smooth_where(image: np.ndarray, weight: np.ndarray, passes: int, sigma_color: float) -> np.ndarray:
+    """``image`` blended with its ``passes``-times bilateral-filtered self (9 px and space σ 5 px at
+    256²), by ``weight`` (1: smoothed)."""
+    scale = image.shape[0] / 256.0
+    smooth = image
+    for _ in range(passes):
+        smooth = cv2.bilateralFilter(smooth, max(3, round(9 * scale)) | 1, sigma_color, 5 * scale)
+    out = (1.0 - weight) * image.astype(np.float32) + weight * smooth.astype(np.float32)
+    return np.clip(np.rint(out), 0, 255).astype(np.uint8)
 
 
 def flatten_surroundings(image: np.ndarray, passes: int = 2, sigma_color: float = 25.0) -> np.ndarray:
@@ -222,14 +250,35 @@ def flatten_surroundings(image: np.ndarray, passes: int = 2, sigma_color: float 
     scale = side / 256.0
     x0, y0, x1, y1 = (v * side for v in FACE_AREA)
     grow, below = 8 * scale, 20 * scale
-    mask = np.zeros(image.shape, np.float32)
-    mask[max(0, round(y0 - grow)) : round(y1 + below), max(0, round(x0 - grow)) : round(x1 + grow)] = 1.0
-    mask = cv2.GaussianBlur(mask, (0, 0), 8 * scale)
-    smooth = image
-    for _ in range(passes):
-        smooth = cv2.bilateralFilter(smooth, max(3, round(9 * scale)) | 1, sigma_color, 5 * scale)
-    out = mask * image.astype(np.float32) + (1.0 - mask) * smooth.astype(np.float32)
-    return np.clip(np.rint(out), 0, 255).astype(np.uint8)
+    face = np.zeros(image.shape, np.float32)
+    face[max(0, round(y0 - grow)) : round(y1 + below), max(0, round(x0 - grow)) : round(x1 + grow)] = 1.0
+    return _smooth_where(image, 1.0 - cv2.GaussianBlur(face, (0, 0), 8 * scale), passes, sigma_color)
+
+
+def flatten_skin(image: np.ndarray, passes: int = 3, sigma_color: float = 10.0) -> np.ndarray:
+    """Gentle edge-preserving smoothing of the skin areas (:data:`AVATAR_SKIN_AREAS`) of an aligned frame.
+
+    The faint texture that the generator leaves on the forehead, cheeks and chin, which the line
+    stage would draw as stray lines near the brows and the jaw, is smoothed (three bilateral
+    passes, colour σ ``sigma_color``); the eyes, brows, nose, mouth and the face outline lie
+    outside these areas, and stronger edges inside them are kept. Chosen by the portrait
+    evaluation (benchmarks/portrait_lines.py, the avatar-finishing table).
+
+    Parameters
+    ----------
+    image : ndarray of uint8, shape (S, S)
+    passes : int
+    sigma_color : float
+
+    Returns
+    -------
+    ndarray of uint8, shape (S, S)
+    """
+    side = image.shape[0]
+    skin = np.zeros(image.shape, np.float32)
+    for x0, y0, x1, y1 in AVATAR_SKIN_AREAS:
+        skin[round(y0 * side) : round(y1 * side), round(x0 * side) : round(x1 * side)] = 1.0
+    return _smooth_where(image, cv2.GaussianBlur(skin, (0, 0), 4 * side / 256.0), passes, sigma_color)
 
 
 def stretch_levels(image: np.ndarray, percentile: float = 1.0, black: float = 30.0) -> np.ndarray:
@@ -364,6 +413,7 @@ __all__ = [
     "AvatarModel",
     "default_model_dir",
     "export_model",
+    "flatten_skin",
     "flatten_surroundings",
     "load_default_model",
     "load_generator",
