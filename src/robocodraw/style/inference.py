@@ -215,10 +215,9 @@ AVATAR_SKIN_AREAS = (
 )
 
 
-def _smooth_where(image: np.ndarray, weight: np.ndarray, passes: int, sigma_color: float) -> np.ndarray:
-    """``image`` blended with its ``passes``-times bilateral-filtered self (9 px and space σ 5 px at
-    256²), by ``weight`` (1: smoothed)."""
-    scale = image.shape[0] / 256.0
+def _smooth_where(image: np.ndarray, weight: np.ndarray, passes: int, sigma_color: float, scale: float) -> np.ndarray:
+    """``image`` blended with its ``passes``-times bilateral-filtered self (9 px and space σ 5 px,
+    times ``scale``: the frame's side / 256), by ``weight`` (1: smoothed)."""
     smooth = image
     for _ in range(passes):
         smooth = cv2.bilateralFilter(smooth, max(3, round(9 * scale)) | 1, sigma_color, 5 * scale)
@@ -252,7 +251,7 @@ def flatten_surroundings(image: np.ndarray, passes: int = 2, sigma_color: float 
     grow, below = 8 * scale, 20 * scale
     face = np.zeros(image.shape, np.float32)
     face[max(0, round(y0 - grow)) : round(y1 + below), max(0, round(x0 - grow)) : round(x1 + grow)] = 1.0
-    return _smooth_where(image, 1.0 - cv2.GaussianBlur(face, (0, 0), 8 * scale), passes, sigma_color)
+    return _smooth_where(image, 1.0 - cv2.GaussianBlur(face, (0, 0), 8 * scale), passes, sigma_color, scale)
 
 
 def flatten_skin(image: np.ndarray, passes: int = 3, sigma_color: float = 10.0) -> np.ndarray:
@@ -275,10 +274,18 @@ def flatten_skin(image: np.ndarray, passes: int = 3, sigma_color: float = 10.0) 
     ndarray of uint8, shape (S, S)
     """
     side = image.shape[0]
-    skin = np.zeros(image.shape, np.float32)
-    for x0, y0, x1, y1 in AVATAR_SKIN_AREAS:
-        skin[round(y0 * side) : round(y1 * side), round(x0 * side) : round(x1 * side)] = 1.0
-    return _smooth_where(image, cv2.GaussianBlur(skin, (0, 0), 4 * side / 256.0), passes, sigma_color)
+    scale = side / 256.0
+    boxes = np.rint(np.asarray(AVATAR_SKIN_AREAS) * side).astype(int)
+    margin = round(16 * scale)  # beyond 4 sigma of the fade: the weight is nil outside the crop
+    x0, y0 = np.maximum(boxes[:, :2].min(axis=0) - margin, 0)
+    x1, y1 = np.minimum(boxes[:, 2:].max(axis=0) + margin, side)
+    skin = np.zeros((y1 - y0, x1 - x0), np.float32)
+    for bx0, by0, bx1, by1 in boxes:
+        skin[by0 - y0 : by1 - y0, bx0 - x0 : bx1 - x0] = 1.0
+    out = image.copy()
+    fade = cv2.GaussianBlur(skin, (0, 0), 4 * scale)
+    out[y0:y1, x0:x1] = _smooth_where(image[y0:y1, x0:x1], fade, passes, sigma_color, scale)
+    return out
 
 
 def stretch_levels(image: np.ndarray, percentile: float = 1.0, black: float = 30.0) -> np.ndarray:
