@@ -206,11 +206,12 @@ def photo_to_avatar(
 #: Skin areas of the Avataaars face, as fractions (x0, y0, x1, y1) of the aligned frame: the forehead
 #: under the fringe, both cheeks (clear of the face outline) and the chin above the jaw line. They
 #: are flat in every render (the share of strong gradients there, over 100 renders of
-#: ``make-avatars --seed 7``, is near zero) and hold the generator's photographic texture.
+#: ``make-avatars --seed 7``, is near zero) and hold the generator's photographic texture. The
+#: cheeks stop 6 px short of the nose (wider ones lost nose lines on other photos).
 AVATAR_SKIN_AREAS = (
     (84 / 256, 50 / 256, 172 / 256, 84 / 256),
-    (84 / 256, 110 / 256, 110 / 256, 150 / 256),
-    (146 / 256, 110 / 256, 172 / 256, 150 / 256),
+    (84 / 256, 112 / 256, 106 / 256, 150 / 256),
+    (150 / 256, 112 / 256, 172 / 256, 150 / 256),
     (100 / 256, 150 / 256, 156 / 256, 168 / 256),
 )
 
