@@ -565,9 +565,6 @@ class Booth:
 
     def _load_queue(self) -> None:
         """Take back the queue of an earlier run of the booth on this runs folder (see the module's docstring)."""
-        from robocodraw.images import load_rgb
-        from robocodraw.robot.job import load_job
-
         path = self.config.runs / QUEUE_FILE
         if not path.exists():
             return
@@ -579,6 +576,7 @@ class Booth:
         if not isinstance(entries, list):
             log.error("ignoring %s: not a booth queue", path)
             return
+        taken = 0
         for entry in entries:
             try:
                 visit_id, number, state = str(entry["id"]), int(entry["number"]), VisitState(entry["state"])
@@ -589,23 +587,34 @@ class Booth:
             if not RUN_ID.match(visit_id) or not run.is_dir() or visit_id in self._visits or state is VisitState.DONE:
                 continue
             visit = Visit(visit_id, number, run, state, message)
-            try:
-                if state is not VisitState.FAILED:
-                    visit.photo = load_rgb(run / "photo.png")  # draw_photo checks it against the run's record
-                if state is VisitState.COMPUTING:
-                    self._to_compute.append(visit)
-                elif state is not VisitState.FAILED:
-                    visit.stages = list(SHOWN_STAGES)
-                    visit.stroke_ends_s = _stroke_ends_s(run, self.config)
-                    visit.strokes_total = len(visit.stroke_ends_s)
-                    if (run / "job.json").exists():
-                        visit.strokes_done = load_job(run).strokes_done
-                    if state is not VisitState.WAITING:  # it was at the robot: stopped, resumable
-                        visit.state = VisitState.STOPPED
-                        visit.message = RESTARTED if state in (VisitState.DRAWING, VisitState.PAUSED) else message
-                        if visit_id == at_robot and self._current is None:
-                            self._current = visit
-            except (OSError, RobocodrawError) as exc:
-                visit.state, visit.message, visit.photo = VisitState.FAILED, f"This photo cannot be drawn after the restart: {exc}", None
+            if state is not VisitState.FAILED:
+                try:
+                    self._restore(visit, visit_id == at_robot)
+                except (OSError, RobocodrawError) as exc:
+                    visit.state, visit.message, visit.photo = VisitState.FAILED, f"This photo cannot be drawn after the restart: {exc}", None
             self._visits[visit_id] = visit
-        log.info("took back %d visits from %s", len(entries), path)
+            taken += 1
+        log.info("took back %d visits from %s", taken, path)
+
+    def _restore(self, visit: Visit, was_at_robot: bool) -> None:
+        """Bring back a visit that had not failed: its photo; for a computed one, its drawing's
+        progress, and a drawing that was at the robot as stopped (at the robot again if it was there)."""
+        from robocodraw.images import load_rgb
+        from robocodraw.robot.job import load_job
+
+        visit.photo = load_rgb(visit.dir / "photo.png")  # draw_photo checks it against the run's record
+        if visit.state is VisitState.COMPUTING:
+            self._to_compute.append(visit)
+            return
+        visit.stages = list(SHOWN_STAGES)
+        visit.stroke_ends_s = _stroke_ends_s(visit.dir, self.config)
+        visit.strokes_total = len(visit.stroke_ends_s)
+        if (visit.dir / "job.json").exists():
+            visit.strokes_done = load_job(visit.dir).strokes_done
+        if visit.state is VisitState.WAITING:
+            return
+        if visit.state in (VisitState.DRAWING, VisitState.PAUSED):
+            visit.message = RESTARTED
+        visit.state = VisitState.STOPPED
+        if was_at_robot and self._current is None:
+            self._current = visit
