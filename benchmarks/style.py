@@ -20,7 +20,7 @@ from _report import git_revision, machine, write_section  # noqa: E402
 
 from robocodraw.images import load_rgb  # noqa: E402
 from robocodraw.style import AlignConfig, align_face, load_default_model, photo_to_avatar  # noqa: E402
-from robocodraw.style.inference import model_summary  # noqa: E402
+from robocodraw.style.inference import default_model_dir, load_generator, model_summary, native_bfloat16  # noqa: E402
 from robocodraw.style.train import Domains, Preset, Trainer, build_models, preset_config  # noqa: E402
 
 PHOTO = Path(__file__).resolve().parent.parent.parent / "shared/data/faces/london/neutral/001_03.jpg"
@@ -72,6 +72,11 @@ def main() -> None:
         rows.append((f"photo_to_avatar, 256² frame, threads={threads}{default}, median of {args.repeats}", f"{infer_ms:.1f} ms"))
         one_pass_ms = _median_ms(lambda: photo_to_avatar(frame, model, threads, facial_detail=False), args.repeats)
         rows.append((f"  the same, one pass (facial_detail=False), threads={threads}", f"{one_pass_ms:.1f} ms"))
+    fast = load_generator(default_model_dir(), bfloat16=True)
+    photo_to_avatar(frame, fast)
+    bf16_ms = _median_ms(lambda: photo_to_avatar(frame, fast), args.repeats)
+    native = "native on this CPU" if native_bfloat16() else "emulated: this CPU lacks bfloat16 instructions"
+    rows.append((f"photo_to_avatar in bfloat16 (load_generator(bfloat16=True), {native}), threads=1", f"{bf16_ms:.1f} ms"))
     if photo is not None:
         rows.append(("align_face with GrabCut (675² photo)", f"{_median_ms(lambda: align_face(photo), 5):.0f} ms"))
         no_bg = AlignConfig(remove_background=False)

@@ -126,14 +126,14 @@ def test_training_losses_finite_checkpoint_roundtrip_and_resume(tiny_data, tmp_p
         train(config, faces, avatars, tmp_path / "b", progress=interrupt, log=lambda _: None)
     assert json.loads((tmp_path / "b/checkpoint.json").read_text())["step"] == 2
     train(config, faces, avatars, tmp_path / "b", resume=True, log=lambda _: None)
-    a = load_generator(tmp_path / "a").generator.state_dict()
-    b = load_generator(tmp_path / "b").generator.state_dict()
+    a = load_generator(tmp_path / "a", bfloat16=False).generator.state_dict()
+    b = load_generator(tmp_path / "b", bfloat16=False).generator.state_dict()
     assert all(torch.equal(a[k], b[k]) for k in a), "resuming must continue exactly where the run stopped"
     # the exported fp16 model gives nearly the same avatar as the fp32 checkpoint
     model = export_model(tmp_path / "a", tmp_path / "model")
     frame = np.random.default_rng(0).integers(0, 255, (64, 64), dtype=np.uint8)
-    out16 = photo_to_avatar(frame, load_generator(model)).astype(int)
-    out32 = photo_to_avatar(frame, load_generator(tmp_path / "a")).astype(int)
+    out16 = photo_to_avatar(frame, load_generator(model, bfloat16=False)).astype(int)
+    out32 = photo_to_avatar(frame, load_generator(tmp_path / "a", bfloat16=False)).astype(int)
     assert out16.shape == (64, 64) and np.abs(out16 - out32).mean() < 2.0
 
 
@@ -297,6 +297,20 @@ def test_facial_detail_changes_only_the_facial_area(shared_dir):
     assert np.array_equal(plain[outside], detailed[outside])
     inner = (slice(y0 + 20, y1 - 20), slice(x0 + 20, x1 - 20))
     assert np.abs(plain[inner].astype(int) - detailed[inner]).mean() > 2
+
+
+def test_bfloat16_inference_gives_nearly_the_float32_avatar(shared_dir):
+    from robocodraw.style.inference import default_model_dir
+
+    frame = align_face(load_rgb(shared_dir / "data/faces/london/neutral/001_03.jpg")).image
+    fast = load_generator(default_model_dir(), bfloat16=True)
+    exact = load_generator(default_model_dir())
+    assert next(fast.generator.parameters()).dtype == torch.bfloat16 and fast.bfloat16
+    assert next(exact.generator.parameters()).dtype == torch.float32 and not exact.bfloat16
+    a = photo_to_avatar(frame, fast, auto_levels=False, flatten=False, flatten_face_skin=False).astype(int)
+    b = photo_to_avatar(frame, exact, auto_levels=False, flatten=False, flatten_face_skin=False).astype(int)
+    assert a.dtype == b.dtype and a.shape == b.shape == (256, 256)
+    assert 0 < np.abs(a - b).mean() < 1.0 and np.percentile(np.abs(a - b), 99) <= 4
 
 
 def test_levels_keep_white_and_darken_the_darkest_tones():

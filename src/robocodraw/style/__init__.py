@@ -13,11 +13,11 @@ def load_default_model():
     return load()
 
 
-def load_generator(path, direction: str = "xy"):
+def load_generator(path, direction: str = "xy", bfloat16: bool = False):
     """Load a generator from a model or run folder (see :func:`robocodraw.style.inference.load_generator`)."""
     from robocodraw.style.inference import load_generator as load
 
-    return load(path, direction)
+    return load(path, direction, bfloat16)
 
 
 def photo_to_avatar(gray_aligned, model=None, threads: int | None = 1, facial_detail: bool = True, auto_levels: bool = True,

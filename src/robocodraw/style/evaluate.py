@@ -54,7 +54,9 @@ def _cycle_l1(first: torch.nn.Module, second: torch.nn.Module, images: torch.Ten
     total = 0.0
     for start in range(0, len(images), batch):
         x = images[start : start + batch]
-        total += float((second(first(x)) - x).abs().mean(dim=(1, 2, 3)).sum()) / 2.0  # [-1, 1] -> [0, 1]
+        dtype = next(first.parameters()).dtype  # bfloat16 where loaded so (load_generator)
+        back = second(first(x.to(dtype)).to(next(second.parameters()).dtype)).float()
+        total += float((back - x).abs().mean(dim=(1, 2, 3)).sum()) / 2.0  # [-1, 1] -> [0, 1]
     return total / len(images)
 
 

@@ -43,12 +43,25 @@ class AvatarModel:
         The model's description (training configuration, steps, test people).
     source : Path
         Where it was loaded from.
+    bfloat16 : bool
+        The generator's weights were cast to bfloat16 for inference (see :func:`load_generator`).
     """
 
     generator: ResnetGenerator
     size: int
     info: dict[str, Any]
     source: Path
+    bfloat16: bool = False
+
+
+def native_bfloat16() -> bool:
+    """Whether this CPU computes bfloat16 natively (AVX512-BF16 or AMX).
+
+    There a generator pass in bfloat16 takes about 0.4x the time of float32 (19 vs 44 ms at 128²
+    on one thread); elsewhere bfloat16 is emulated and slower. See ``load_generator(bfloat16=...)``.
+    """
+    check = getattr(torch.cpu, "_is_avx512_bf16_supported", None)  # absent from older torch
+    return bool(check is not None and check())
 
 
 def _model_info(folder: Path) -> tuple[dict[str, Any], str]:
@@ -70,7 +83,7 @@ def _model_info(folder: Path) -> tuple[dict[str, Any], str]:
     raise RobocodrawError(f"{folder} holds neither model.json nor checkpoint.json")
 
 
-def load_generator(path: str | os.PathLike, direction: str = "xy") -> AvatarModel:
+def load_generator(path: str | os.PathLike, direction: str = "xy", bfloat16: bool = False) -> AvatarModel:
     """Load G_XY (photo -> avatar, ``direction="xy"``) or G_YX from a model or run folder.
 
     Parameters
@@ -79,6 +92,11 @@ def load_generator(path: str | os.PathLike, direction: str = "xy") -> AvatarMode
         An exported model folder (``model.json`` + ``g_xy.safetensors``) or a training run
         folder (``checkpoint.json`` + ``checkpoint.safetensors``).
     direction : {"xy", "yx"}
+    bfloat16 : bool
+        Run the generator in bfloat16: 2.4x faster where the CPU has bfloat16 instructions
+        (:func:`native_bfloat16`; elsewhere slower), with avatars within about 2 grey levels (0.2
+        on average) of float32. Off by default: the portrait evaluation's feature coverage was
+        0.005-0.007 lower with it on both photo sets (docs/avatargan.md).
 
     Returns
     -------
@@ -117,7 +135,10 @@ def load_generator(path: str | os.PathLike, direction: str = "xy") -> AvatarMode
     generator.eval()
     for p in generator.parameters():
         p.requires_grad_(False)
-    return AvatarModel(generator, size, info, weights)
+    bfloat16 = bool(bfloat16)
+    if bfloat16:
+        generator.to(torch.bfloat16)
+    return AvatarModel(generator, size, info, weights, bfloat16)
 
 
 def default_model_dir() -> Path:
@@ -151,7 +172,8 @@ def photo_to_avatar(
         A generator from :func:`load_generator` (default: the shipped model).
     threads : int or None
         torch CPU threads for this call (restored afterwards); ``None`` keeps torch's setting.
-        One thread (about 40 ms per network pass at 128²) is the default because two threads,
+        One thread (about 44 ms per network pass at 128² in float32, 19 ms in bfloat16) is the
+        default because two threads,
         though faster on an idle machine, slow down many times when another process holds a core.
     facial_detail : bool
         Two-stream inference: also translate the fixed facial area on its own, at the network's
@@ -320,7 +342,7 @@ def _translate(image: np.ndarray, model: AvatarModel, out_side: int, sharpen: fl
     )
     x = torch.from_numpy(np.ascontiguousarray(small)).float().div_(127.5).sub_(1.0)[None, None]
     with torch.inference_mode():
-        y = model.generator(x)[0, 0]
+        y = model.generator(x.to(torch.bfloat16) if model.bfloat16 else x)[0, 0].float()
     avatar = ((y.clamp(-1, 1) + 1.0) * 127.5).round().byte().numpy()
     if out_side == n:
         return avatar
@@ -426,6 +448,7 @@ __all__ = [
     "load_default_model",
     "load_generator",
     "model_summary",
+    "native_bfloat16",
     "photo_to_avatar",
     "stretch_levels",
     "upscale_sharp",

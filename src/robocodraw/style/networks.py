@@ -39,6 +39,20 @@ class GeneratorConfig:
     upsample: Upsample = Upsample.NEAREST
 
 
+class InstanceNorm(nn.Module):
+    """Instance normalisation without affine parameters (CycleGAN's), as group normalisation with
+    one channel per group: the same numbers as ``nn.InstanceNorm2d`` (within 2e-6), and about 8 %
+    faster through a generator on one CPU thread, where ``InstanceNorm2d`` goes through batch norm."""
+
+    def __init__(self, channels: int, eps: float = 1e-5):
+        super().__init__()
+        self.channels = channels
+        self.eps = eps
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return nn.functional.group_norm(x, self.channels, eps=self.eps)
+
+
 class ResidualBlock(nn.Module):
     """Two reflect-padded 3x3 convolutions with instance norm and a skip connection."""
 
@@ -47,11 +61,11 @@ class ResidualBlock(nn.Module):
         self.body = nn.Sequential(
             nn.ReflectionPad2d(1),
             nn.Conv2d(dim, dim, 3),
-            nn.InstanceNorm2d(dim),
+            InstanceNorm(dim),
             nn.ReLU(True),
             nn.ReflectionPad2d(1),
             nn.Conv2d(dim, dim, 3),
-            nn.InstanceNorm2d(dim),
+            InstanceNorm(dim),
         )
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
@@ -67,11 +81,11 @@ class ResnetGenerator(nn.Module):
     def __init__(self, config: GeneratorConfig = GeneratorConfig()):
         super().__init__()
         ngf, ch = config.ngf, config.channels
-        layers: list[nn.Module] = [nn.ReflectionPad2d(3), nn.Conv2d(ch, ngf, 7), nn.InstanceNorm2d(ngf), nn.ReLU(True)]
+        layers: list[nn.Module] = [nn.ReflectionPad2d(3), nn.Conv2d(ch, ngf, 7), InstanceNorm(ngf), nn.ReLU(True)]
         for mult in (1, 2):
             layers += [
                 nn.Conv2d(ngf * mult, ngf * mult * 2, 3, stride=2, padding=1),
-                nn.InstanceNorm2d(ngf * mult * 2),
+                InstanceNorm(ngf * mult * 2),
                 nn.ReLU(True),
             ]
         layers += [ResidualBlock(ngf * 4) for _ in range(config.n_blocks)]
@@ -80,7 +94,7 @@ class ResnetGenerator(nn.Module):
                 layers += [nn.Upsample(scale_factor=2, mode="nearest"), nn.ReflectionPad2d(1), nn.Conv2d(ngf * mult, ngf * mult // 2, 3)]
             else:
                 layers += [nn.ConvTranspose2d(ngf * mult, ngf * mult // 2, 3, stride=2, padding=1, output_padding=1)]
-            layers += [nn.InstanceNorm2d(ngf * mult // 2), nn.ReLU(True)]
+            layers += [InstanceNorm(ngf * mult // 2), nn.ReLU(True)]
         layers += [nn.ReflectionPad2d(3), nn.Conv2d(ngf, ch, 7), nn.Tanh()]
         self.model = nn.Sequential(*layers)
 
@@ -97,7 +111,7 @@ class PatchDiscriminator(nn.Module):
         for i, stride in ((1, 2), (2, 2), (3, 1)):
             layers += [
                 nn.Conv2d(ndf * 2 ** (i - 1), ndf * 2**i, 4, stride=stride, padding=1),
-                nn.InstanceNorm2d(ndf * 2**i),
+                InstanceNorm(ndf * 2**i),
                 nn.LeakyReLU(0.2, True),
             ]
         layers += [nn.Conv2d(ndf * 8, 1, 4, stride=1, padding=1)]
