@@ -12,7 +12,7 @@ $(BIN)/python:
 
 # torch first, pinned, so that no dependency pulls a multi-GB CUDA build.
 # Chromium from Debian for the booth's browser tests (Playwright cannot download its own browser here).
-$(STAMP): $(BIN)/python pyproject.toml
+$(STAMP): $(BIN)/python pyproject.toml src/robocodraw/planning/_sparse_engine.c
 	$(BIN)/pip install -q torch==2.13.0
 	$(BIN)/pip install -q -e '.[dev]'
 	test -x /usr/bin/chromium || (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium) \

@@ -6,8 +6,12 @@
    end takes one edge, home two), fragments chained by nearest free end.
 3. Local search: 2-opt, or-opt (1-3 strokes moved, either way round, a stroke flipped in place)
    and Lin–Kernighan chains of 2-opt moves, on the candidate lists with a work queue (don't-look bits).
-4. Iterated local search until the time limit or a stall: a random segment swap in a short window,
-   local search from its ends, kept only if the tour got cheaper.
+4. Iterated local search until the time limit or a stall: a random segment swap in a window of
+   the tour, local search from its ends, kept when the tour got cheaper (or, with a slack, not much
+   dearer: a walk near the best tour, which is kept aside).
+
+Steps 2-4 run in C (``_sparse_engine.c``, compiled at install, loaded with ctypes in about a
+millisecond), so a cold process plans a small drawing in a few tenths of a second.
 
 The cost must depend on the pen-up distance only (:class:`RadialCost`): the paper's pixel cost
 exactly, any other such cost (the robot's seconds) through a table sampled every
@@ -112,7 +116,7 @@ class SparseConfig:
     neighbours: int = 8
     or_length: int = 3
     lk_depth: int = 10
-    window: int = 50
+    window: int = 200
     stall_kicks_per_point: float = 40.0
     min_stall_kicks: int = 20000
     slack: float = 0.2
@@ -148,20 +152,6 @@ def candidate_lists(points: np.ndarray, partner: np.ndarray, m: int, cost: Radia
     return out
 
 
-_kernels_loaded = False
-
-
-def _load_kernels(cost: RadialCost, config: SparseConfig) -> None:
-    """Run every kernel once on a three-stroke drawing, the first time in a process: loading
-    numba's cached kernels (about 0.4 s in a fresh process) is start-up, not search time, and
-    must not eat a short time limit."""
-    global _kernels_loaded
-    if not _kernels_loaded:
-        _kernels_loaded = True
-        points = np.array([[0.0, 0.0], [10.0, 0.0], [20.0, 5.0], [40.0, 40.0], [30.0, 60.0], [5.0, 50.0], [0.0, 30.0]])
-        solve_sparse(points, cost, 0, None, None, config)
-
-
 def solve_sparse(
     points: np.ndarray,
     cost: RadialCost,
@@ -195,10 +185,9 @@ def solve_sparse(
     info : dict
         ``kicks``, ``cost`` (the engine's), ``construction_cost``, ``seconds_to_local_optimum``.
     """
-    from robocodraw.planning import _sparse_kernels as kern
+    from robocodraw.planning._sparse_c import SparseProblem, random_state
 
     config = config or SparseConfig()
-    _load_kernels(cost, config)
     t0 = time.perf_counter()
     deadline = None if time_limit is None else t0 + time_limit
     P = np.ascontiguousarray(points, np.float64)
@@ -208,8 +197,8 @@ def solve_sparse(
     partner = np.full(n, -1, np.int64)
     partner[1::2] = np.arange(2, n, 2)
     partner[2::2] = np.arange(1, n, 2)
-    args = (cost.lift, cost.threshold, np.ascontiguousarray(cost.table, np.float64), float(cost.inv_step))
     nbr = candidate_lists(P, partner, config.neighbours, cost)
+    problem = SparseProblem(P, partner, nbr, cost.lift, cost.threshold, cost.table, cost.inv_step)
     eu = np.repeat(np.arange(n, dtype=np.int64), nbr.shape[1])
     ev = nbr.reshape(-1)
     keep = (ev >= 0) & (eu != ev)
@@ -217,14 +206,13 @@ def solve_sparse(
     key = np.unique(eu * n + ev)
     eu, ev = key // n, key % n
     ec = cost.of_distance(np.hypot(*(P[eu] - P[ev]).T))
-    tour = kern.greedy_matching(P, partner, nbr, np.argsort(ec, kind="stable"), eu, ev, *args)
-    info: dict = {"construction_cost": float(kern.tour_cost(P, partner, *args, tour))}
+    tour = problem.greedy_matching(np.argsort(ec, kind="stable").astype(np.int64), eu, ev)
+    info: dict = {"construction_cost": problem.tour_cost(tour)}
     pos = np.empty(n, np.int64)
     pos[tour] = np.arange(n)
     queue = tour.copy()
     inq = np.ones(n, np.bool_)
     head, count = 0, n
-    log = np.zeros((1, 2), np.int64)
     current = info["construction_cost"]
 
     def report() -> None:
@@ -233,24 +221,24 @@ def solve_sparse(
             progress(min(1.0, used), current)
 
     while count > 0:
-        gain, head, count, _ = kern.local_search(P, partner, nbr, tour, pos, queue, inq, head, count, 50_000,
-                                                 config.or_length, config.lk_depth, *args, log, -2)
+        gain, head, count = problem.local_search(tour, pos, queue, inq, head, count, 50_000, config.or_length,
+                                                 config.lk_depth)
         current -= gain
         report()
     info["seconds_to_local_optimum"] = time.perf_counter() - t0
-    kern.seed_rng(int(seed) % (2**32))
+    rng = random_state(seed)
     log = np.zeros((1 << 16, 2), np.int64)
     kicks, stall, batch = 0, 0, 64
     stall_limit = max(config.stall_kicks_per_point * n, config.min_stall_kicks)
-    current = float(kern.tour_cost(P, partner, *args, tour))
+    current = problem.tour_cost(tour)
     best, best_tour = current, tour.copy()
     slack = config.small_slack if n <= config.small_points else config.slack if n <= config.slack_points else 0.0
     slack *= current / n
     while (deadline is None or time.perf_counter() < deadline) and stall < stall_limit:
         t1 = time.perf_counter()
         before = best
-        current, best = kern.iterate(P, partner, nbr, tour, pos, batch, config.window, config.or_length, config.lk_depth, *args, log,
-                                     current, slack, best_tour, best)
+        current, best = problem.iterate(tour, pos, batch, config.window, config.or_length, config.lk_depth, log,
+                                        current, slack, best_tour, best, rng)
         kicks += batch
         stall = 0 if best < before - 1e-9 * max(best, 1.0) else stall + batch
         now = time.perf_counter()
@@ -261,5 +249,5 @@ def solve_sparse(
     if slack > 0:
         tour = best_tour
     tour = np.roll(tour, -int(np.flatnonzero(tour == 0)[0]))
-    info.update(kicks=kicks, cost=float(kern.tour_cost(P, partner, *args, tour)))
+    info.update(kicks=kicks, cost=problem.tour_cost(tour))
     return tour, info
