@@ -113,6 +113,37 @@ def test_degenerate_inputs_on_the_sparse_engine():
         assert sorted(plan.order) == list(range(len(strokes)))
 
 
+def test_a_plan_process_starts_without_numba(tmp_path):
+    # the default engine is compiled C: a cold `plan` must not wait for numba to load its kernels
+    strokes = tmp_path / "s.json"
+    Drawing(256, 256, random_strokes(74, 0, size=256.0)).save(strokes)
+    code = ("import sys, runpy; sys.argv = ['robocodraw', '-q', 'plan', sys.argv[1], '--out', sys.argv[2]]\n"
+            "try:\n    runpy.run_module('robocodraw', run_name='__main__')\nexcept SystemExit as e:\n    assert not e.code\n"
+            "print('numba' in sys.modules)")
+    proc = subprocess.run([sys.executable, "-c", code, str(strokes), str(tmp_path / "o")], capture_output=True,
+                          text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.strip().splitlines()[-1] == "False"
+    assert (tmp_path / "o" / "plan.json").exists()
+
+
+def test_the_c_kernels_check_their_arrays():
+    from robocodraw.planning._sparse_c import SparseProblem
+
+    points = np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 0.0], [3.0, 1.0], [4.0, 1.0]])
+    partner = np.array([-1, 2, 1, 4, 3])
+    nbr = np.array([[1, 3], [3, 4], [3, 0], [1, 0], [2, 0]])
+    problem = SparseProblem(points, partner, nbr, 30.0, 3.0, np.zeros(0), 1.0)
+    # 0-1 (1 px), stroke 1-2 left out, 2-3 (1.4 px), stroke 3-4 left out, 4-0 (4.1 px: a pen lift)
+    assert problem.tour_cost(np.array([0, 1, 2, 3, 4])) == pytest.approx(1.0 + np.hypot(1, 1) + np.hypot(4, 1) + 30.0)
+    with pytest.raises(TypeError):
+        problem.tour_cost(np.array([0, 1, 2, 3, 4], np.int32))
+    with pytest.raises(ValueError):
+        problem.tour_cost(np.array([0, 1, 2], np.int64))
+    with pytest.raises(ValueError):
+        SparseProblem(points[:4], partner, nbr, 30.0, 3.0, np.zeros(0), 1.0)
+
+
 def test_lkh_without_elkai_is_one_line_error(tmp_path):
     (tmp_path / "elkai").mkdir()
     (tmp_path / "elkai" / "__init__.py").write_text("raise ImportError('hidden for the test')\n")
@@ -127,7 +158,6 @@ def test_lkh_without_elkai_is_one_line_error(tmp_path):
     assert "robocodraw[lkh]" in proc.stderr and "non-commercial" in proc.stderr
 
 
-@pytest.mark.slow
 def test_sparse_at_74_strokes_reaches_the_optimum_of_the_benchmark_instances():
     # optima proved by the MILP (docs/benchmarks.md)
     for seed, optimum in ((0, 3429.5), (2, 3432.3)):
