@@ -203,11 +203,13 @@ def test_cli_eval_gan_writes_metrics_and_grid(tiny_data, tmp_path):
     assert grid.shape[1] == 4 * 128 + 3 * 2 and grid.shape[0] > 3 * 128
 
 
-@pytest.mark.parametrize("facial, weighted", [(True, True), (True, False), (False, True)])
-def test_generator_loss_combines_streams_as_configured(facial, weighted):
+@pytest.mark.parametrize("facial, weighted, likeness", [(True, True, 0.0), (True, False, 0.0), (False, True, 0.0),
+                                                       (True, True, 0.5)])
+def test_generator_loss_combines_streams_as_configured(facial, weighted, likeness):
     from robocodraw.style.train import Domains, Trainer, build_models
 
-    config = preset_config(Preset.TINY, steps=10, facial_stream=facial, stream_weighted_adversarial=weighted, bf16=False)
+    config = preset_config(Preset.TINY, steps=10, facial_stream=facial, stream_weighted_adversarial=weighted, bf16=False,
+                           likeness=likeness)
     images = torch.rand(3, 1, 36, 36) * 2 - 1
     domains = Domains(images, images, images.flip(-1), images.flip(-1), np.zeros((1, 64, 64), np.uint8), [])
     trainer = Trainer(config, build_models(config, torch.device("cpu")), domains, torch.device("cpu"))
@@ -221,7 +223,22 @@ def test_generator_loss_combines_streams_as_configured(facial, weighted):
         expected = a * (losses["adv_0"] + lam * losses["cyc_0"]) + (1 - a) * (losses["adv_1"] + lam * losses["cyc_1"])
     else:
         expected = losses["adv_0"] + losses["adv_1"] + lam * (a * losses["cyc_0"] + (1 - a) * losses["cyc_1"])
+    assert ("like" in losses) == (likeness > 0)
+    expected += likeness * losses.get("like", 0.0)
     assert losses["G"] == pytest.approx(expected, rel=1e-5)
+
+
+def test_dark_layout_finds_features_where_they_are_whatever_their_contrast():
+    from robocodraw.style.train import dark_layout
+
+    def face(brow_y: int, darkness: float) -> torch.Tensor:
+        x = torch.ones(1, 1, 64, 64)
+        x[..., brow_y : brow_y + 3, 16:48] = 1.0 - darkness  # a dark bar (a brow) on white
+        return x
+
+    bold, faint, moved = dark_layout(face(20, 1.8)), dark_layout(face(20, 0.6)), dark_layout(face(30, 1.8))
+    assert (bold - faint).abs().mean() < 0.1 * (bold - moved).abs().mean()
+    assert bold[..., 20:23, 16:48].mean() > 5 * bold[..., 40:, :].mean()
 
 
 @pytest.fixture(autouse=True, scope="module")

@@ -51,6 +51,8 @@ def make_avatars_command(count: int, out: Path, seed: int, size: int) -> None:
 @click.option("--diff-augment", is_flag=True, help="DiffAugment (translation, cutout) on every discriminator input (experimental).")
 @click.option("--edge-fakes", type=click.FloatRange(0, 10), default=0.0, show_default=True,
               help="Weight of blurred / low-contrast avatars shown to the avatar discriminators as fakes (0: off).")
+@click.option("--likeness", type=click.FloatRange(0, 100), default=0.0, show_default=True,
+              help="Weight of the facial-area likeness term: photo and avatar keep their edges in the same places (0: off).")
 @click.option("--snapshot-every", type=click.IntRange(0), default=1000, show_default=True,
               help="Steps between generator snapshots in RUN/snapshots/ (0: none).")
 @click.option("--resume", is_flag=True, help="Continue from the run folder's checkpoint.")
@@ -73,6 +75,7 @@ def train_command(
     diff_augment: bool,
     edge_fakes: float,
     snapshot_every: int,
+    likeness: float,
     resume: bool,
 ) -> None:
     """Train AvatarGAN (or CycleGAN) from photos and avatars; several processes via torchrun."""
@@ -96,6 +99,7 @@ def train_command(
         diff_augment=diff_augment,
         edge_fakes=edge_fakes,
         snapshot_every=snapshot_every,
+        likeness=likeness,
     )
     with progress_bar("training", steps) as update:
         result = train(config, faces, avatars, out, resume=resume, progress=update, log=debug)
