@@ -383,6 +383,27 @@ static double or_opt(const Problem *q, i64 *t, i64 *pos, i64 s, i64 or_length, c
 
 #define LK_BREADTH 3
 
+/* One Lin-Kernighan step from cur (t1's chain end, on t1's `forward` side) to its candidate u3: the
+   gain g - cost(cur, u3) + cost(u3, u4) of adding cur-u3 and removing u3-u4, where u4 is u3's
+   neighbour on the other side. -INFINITY when the step is not allowed; *stop when u3 ends the
+   candidate list or no later candidate can gain (the lists are sorted by cost). */
+static double lk_step(const Problem *q, const i64 *t, const i64 *pos, i64 t1, i64 cur, i64 u3, double g, int forward,
+                      int *stop, i64 *u4_out) {
+    if (u3 < 0) {
+        *stop = 1;
+        return -INFINITY;
+    }
+    double g1 = g - edge_cost(q, cur, u3);
+    if (g1 <= EPS) {
+        *stop = 1;
+        return -INFINITY;
+    }
+    i64 u4 = step(t, pos, q->n, u3, !forward);
+    if (u4_out) *u4_out = u4;
+    if (u3 == t1 || u4 == cur || q->partner[u3] == u4) return -INFINITY;
+    return g1 + edge_cost(q, u3, u4);
+}
+
 /* Lin-Kernighan chain of up to depth_max sequential 2-opt moves from the edges at t1 (LK_BREADTH
    first steps tried, then the best next step; an added edge is never removed), cut back to its best
    closing point; applied when that gains. chain and added hold depth_max pairs. Returns the gain. */
@@ -402,12 +423,10 @@ static double lin_kernighan(const Problem *q, i64 *t, i64 *pos, i64 t1, i64 dept
         int fwd = step(t, pos, n, t1, 1) == t2;
         for (i64 k = 0; k < m; k++) {
             i64 t3 = q->nbr[t2 * m + k];
-            if (t3 < 0) break;
-            double g1 = g_open - edge_cost(q, t2, t3);
-            if (g1 <= EPS) break;
-            i64 t4 = step(t, pos, n, t3, !fwd);
-            if (t3 == t1 || t4 == t2 || partner[t3] == t4) continue;
-            double v = g1 + edge_cost(q, t3, t4);
+            int stop = 0;
+            double v = lk_step(q, t, pos, t1, t2, t3, g_open, fwd, &stop, NULL);
+            if (stop) break;
+            if (v == -INFINITY) continue;
             int slot = nf < LK_BREADTH ? nf : LK_BREADTH - 1;
             if (nf == LK_BREADTH && v <= first_v[slot]) continue;
             while (slot > 0 && first_v[slot - 1] < v) {
@@ -442,12 +461,11 @@ static double lin_kernighan(const Problem *q, i64 *t, i64 *pos, i64 t1, i64 dept
                 double bv = -INFINITY;
                 t3 = -1;
                 for (i64 k = 0; k < m; k++) {
-                    i64 u3 = q->nbr[cur * m + k];
-                    if (u3 < 0) break;
-                    double g1 = g - edge_cost(q, cur, u3);
-                    if (g1 <= EPS) break;
-                    i64 u4 = step(t, pos, n, u3, !forward);
-                    if (u3 == t1 || u4 == cur || partner[u3] == u4) continue;
+                    i64 u3 = q->nbr[cur * m + k], u4;
+                    int stop = 0;
+                    double v = lk_step(q, t, pos, t1, cur, u3, g, forward, &stop, &u4);
+                    if (stop) break;
+                    if (v == -INFINITY) continue;
                     int tabu = 0;
                     for (i64 r = 0; r < depth; r++) {
                         if ((added[2 * r] == u3 && added[2 * r + 1] == u4) || (added[2 * r] == u4 && added[2 * r + 1] == u3)) {
@@ -456,7 +474,6 @@ static double lin_kernighan(const Problem *q, i64 *t, i64 *pos, i64 t1, i64 dept
                         }
                     }
                     if (tabu) continue;
-                    double v = g1 + edge_cost(q, u3, u4);
                     if (v > bv) {
                         bv = v;
                         t3 = u3;
