@@ -682,8 +682,11 @@ def save_snapshot(out: Path, trainer: Trainer, step: int) -> Path:
 
 
 def _append_csv(path: Path, step: int, per_step: float, means: dict[str, float]) -> None:
-    fields = ["step", "seconds_per_step", "G", "adv_0", "cyc_0", "adv_1", "cyc_1", *DISCRIMINATORS, "lr"]
+    fields = ["step", "seconds_per_step", "G", "adv_0", "cyc_0", "adv_1", "cyc_1", *DISCRIMINATORS, "lr", "like"]
     new = not path.exists()
+    if not new:  # a resumed run keeps the columns its file began with
+        with path.open(newline="") as handle:
+            fields = next(csv.reader(handle), fields)
     with path.open("a", newline="") as handle:
         writer = csv.writer(handle)
         if new:
