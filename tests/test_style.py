@@ -316,6 +316,15 @@ def test_facial_detail_changes_only_the_facial_area(shared_dir):
     assert np.abs(plain[inner].astype(int) - detailed[inner]).mean() > 2
 
 
+def test_instance_norm_computes_what_torch_instance_norm_does():
+    from robocodraw.style.networks import InstanceNorm
+
+    x = torch.randn(3, 16, 20, 24) * 4 + 2
+    assert torch.allclose(InstanceNorm(16)(x), torch.nn.InstanceNorm2d(16)(x), atol=1e-5)
+    y = InstanceNorm(16)(x)
+    assert torch.allclose(y.mean(dim=(2, 3)), torch.zeros(3, 16), atol=1e-5)
+
+
 def test_bfloat16_inference_gives_nearly_the_float32_avatar(shared_dir):
     from robocodraw.style.inference import default_model_dir
 
