@@ -228,6 +228,14 @@ def test_generator_loss_combines_streams_as_configured(facial, weighted, likenes
     assert losses["G"] == pytest.approx(expected, rel=1e-5)
 
 
+def test_likeness_without_the_facial_stream_is_refused_in_one_line(tiny_data, tmp_path):
+    faces, avatars = tiny_data
+    result = run_cli("train", "--faces", faces, "--avatars", avatars, "--out", tmp_path / "run", "--preset", "tiny",
+                     "--steps", "2", "--cyclegan", "--likeness", "0.5")
+    assert result.returncode == 2 and "Traceback" not in result.stderr
+    assert result.stderr.strip().splitlines() == ["error: --likeness works on the facial stream: it cannot be used with --cyclegan"]
+
+
 def test_dark_layout_finds_features_where_they_are_whatever_their_contrast():
     from robocodraw.style.train import dark_layout
 

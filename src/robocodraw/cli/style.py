@@ -52,7 +52,7 @@ def make_avatars_command(count: int, out: Path, seed: int, size: int) -> None:
 @click.option("--edge-fakes", type=click.FloatRange(0, 10), default=0.0, show_default=True,
               help="Weight of blurred / low-contrast avatars shown to the avatar discriminators as fakes (0: off).")
 @click.option("--likeness", type=click.FloatRange(0, 100), default=0.0, show_default=True,
-              help="Weight of the facial-area likeness term: photo and avatar keep their edges in the same places (0: off).")
+              help="Weight of the facial-area likeness term: the avatar keeps its dark features (brows, eyes, nose, mouth) where the photo has them (0: off).")
 @click.option("--snapshot-every", type=click.IntRange(0), default=1000, show_default=True,
               help="Steps between generator snapshots in RUN/snapshots/ (0: none).")
 @click.option("--resume", is_flag=True, help="Continue from the run folder's checkpoint.")

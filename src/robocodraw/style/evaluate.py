@@ -52,10 +52,11 @@ class Likeness:
 @torch.inference_mode()
 def _cycle_l1(first: torch.nn.Module, second: torch.nn.Module, images: torch.Tensor, batch: int = 8) -> float:
     total = 0.0
+    # bfloat16 where loaded so (load_generator)
+    first_dtype, second_dtype = next(first.parameters()).dtype, next(second.parameters()).dtype
     for start in range(0, len(images), batch):
         x = images[start : start + batch]
-        dtype = next(first.parameters()).dtype  # bfloat16 where loaded so (load_generator)
-        back = second(first(x.to(dtype)).to(next(second.parameters()).dtype)).float()
+        back = second(first(x.to(first_dtype)).to(second_dtype)).float()
         total += float((back - x).abs().mean(dim=(1, 2, 3)).sum()) / 2.0  # [-1, 1] -> [0, 1]
     return total / len(images)
 

@@ -413,7 +413,8 @@ class Trainer:
                 advs[s], cycles[s] = adv, cyc
                 fakes[s] = (fake_x, fake_y)
                 losses[f"adv_{s}"], losses[f"cyc_{s}"] = adv.item(), cyc.item()
-            if cfg.likeness > 0 and cfg.facial_stream:
+            like = None
+            if cfg.likeness > 0:  # facial stream only (check_config)
                 x1, fake_y1 = batches["1"][0], fakes["1"][1]
                 like = (dark_layout(fake_y1.float()) - dark_layout(x1)).abs().mean()
                 losses["like"] = like.item()
@@ -423,7 +424,7 @@ class Trainer:
                 loss_g = cfg.alpha * (advs["0"] + cfg.lam * cycles["0"]) + (1 - cfg.alpha) * (advs["1"] + cfg.lam * cycles["1"])
             else:
                 loss_g = advs["0"] + advs["1"] + cfg.lam * (cfg.alpha * cycles["0"] + (1 - cfg.alpha) * cycles["1"])
-            if "like" in losses:
+            if like is not None:
                 loss_g = loss_g + cfg.likeness * like
         m.opt_g.zero_grad(set_to_none=True)
         loss_g.backward()
@@ -558,6 +559,10 @@ def check_config(config: TrainConfig) -> None:
         raise RobocodrawError(f"alpha must be in [0, 1], got {config.alpha}")
     if config.jitter < 1.0:
         raise RobocodrawError(f"jitter must be at least 1, got {config.jitter}")
+    if config.likeness < 0:
+        raise RobocodrawError(f"likeness must be at least 0, got {config.likeness}")
+    if config.likeness > 0 and not config.facial_stream:
+        raise RobocodrawError("--likeness works on the facial stream: it cannot be used with --cyclegan")
     GanLoss(config.gan_loss)
 
 
