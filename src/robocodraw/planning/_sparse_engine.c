@@ -381,7 +381,11 @@ static double or_opt(const Problem *q, i64 *t, i64 *pos, i64 s, i64 or_length, c
     return best;
 }
 
-#define LK_BREADTH 3
+/* Candidate steps tried at each chain depth, best first, before the chain gives up there (deeper
+   than listed: 1). */
+static const int LK_BREADTH[] = {3, 1};
+#define LK_BREADTH_LEVELS ((i64)(sizeof LK_BREADTH / sizeof LK_BREADTH[0]))
+#define LK_MAX_BREADTH 3
 
 /* One Lin-Kernighan step from cur (t1's chain end, on t1's `forward` side) to its candidate u3: the
    gain g - cost(cur, u3) + cost(u3, u4) of adding cur-u3 and removing u3-u4, where u4 is u3's
@@ -404,106 +408,109 @@ static double lk_step(const Problem *q, const i64 *t, const i64 *pos, i64 t1, i6
     return g1 + edge_cost(q, u3, u4);
 }
 
-/* Lin-Kernighan chain of up to depth_max sequential 2-opt moves from the edges at t1 (LK_BREADTH
-   first steps tried, then the best next step; an added edge is never removed), cut back to its best
-   closing point; applied when that gains. chain and added hold depth_max pairs. Returns the gain. */
+/* A Lin-Kernighan chain under construction: one 2-opt move per depth, all with t1 fixed. */
+typedef struct {
+    const Problem *q;
+    i64 *t, *pos;
+    i64 t1, depth_max;
+    Log log;     /* the moves applied, one per depth */
+    i64 nchain;
+    i64 *added;  /* the edge added at each depth, as a pair */
+} Chain;
+
+/* Undo the chain's moves beyond depth. */
+static void chain_undo(Chain *c, i64 depth) {
+    for (i64 r = c->nchain - 1; r >= depth; r--)
+        reverse(c->t, c->pos, c->q->n, c->log.pairs[2 * r], c->log.pairs[2 * r + 1], &c->log, -2);
+    c->nchain = depth;
+}
+
+/* The best `breadth` steps from the chain end cur (gain g so far), never removing an edge the chain
+   added; into out, best first. Returns how many. */
+static int chain_candidates(const Chain *c, i64 cur, double g, i64 depth, int breadth, i64 *out) {
+    const Problem *q = c->q;
+    i64 m = q->m;
+    double value[LK_MAX_BREADTH];
+    int forward = step(c->t, c->pos, q->n, c->t1, 1) == cur, nf = 0;
+    for (i64 k = 0; k < m; k++) {
+        i64 u3 = q->nbr[cur * m + k], u4;
+        int stop = 0;
+        double v = lk_step(q, c->t, c->pos, c->t1, cur, u3, g, forward, &stop, &u4);
+        if (stop) break;
+        if (v == -INFINITY) continue;
+        int tabu = 0;
+        for (i64 r = 0; r < depth && !tabu; r++)
+            tabu = (c->added[2 * r] == u3 && c->added[2 * r + 1] == u4) || (c->added[2 * r] == u4 && c->added[2 * r + 1] == u3);
+        if (tabu) continue;
+        int slot = nf < breadth ? nf : breadth - 1;
+        if (nf == breadth && v <= value[slot]) continue;
+        while (slot > 0 && value[slot - 1] < v) {
+            out[slot] = out[slot - 1];
+            value[slot] = value[slot - 1];
+            slot--;
+        }
+        out[slot] = u3;
+        value[slot] = v;
+        if (nf < breadth) nf++;
+    }
+    return nf;
+}
+
+/* Extend the chain (depth moves applied, cur its open end, g its gain with the edge t1-cur open)
+   depth first, LK_BREADTH candidates per depth. Returns the gain of an improving tour, left applied
+   with the chain cut back to its best closing point, or 0 with the chain back at depth moves. */
+static double chain_extend(Chain *c, i64 cur, double g, i64 depth) {
+    if (depth >= c->depth_max) return 0.0;
+    const Problem *q = c->q;
+    i64 n = q->n, cand[LK_MAX_BREADTH];
+    int nc = chain_candidates(c, cur, g, depth, depth < LK_BREADTH_LEVELS ? LK_BREADTH[depth] : 1, cand);
+    for (int b = 0; b < nc; b++) {
+        i64 t3 = cand[b];
+        int forward = step(c->t, c->pos, n, c->t1, 1) == cur;
+        i64 t4 = step(c->t, c->pos, n, t3, !forward);
+        double g2 = g - edge_cost(q, cur, t3) + edge_cost(q, t3, t4);
+        c->nchain = move(c->t, c->pos, n, c->t1, cur, t4, t3, &c->log, c->nchain);
+        c->added[2 * depth] = cur;
+        c->added[2 * depth + 1] = t3;
+        double closed = g2 - edge_cost(q, t4, c->t1);
+        double deeper = chain_extend(c, t4, g2, depth + 1);
+        if (deeper > EPS && deeper > closed) return deeper;
+        if (deeper > EPS) chain_undo(c, depth + 1);
+        if (closed > EPS) return closed;
+        chain_undo(c, depth);
+    }
+    return 0.0;
+}
+
+/* Lin-Kernighan chain of up to depth_max sequential 2-opt moves from the edges at t1
+   (chain_extend), applied when it gains. chain and added hold depth_max pairs. Returns the gain. */
 static double lin_kernighan(const Problem *q, i64 *t, i64 *pos, i64 t1, i64 depth_max, const Log *log, i64 *nlog,
                             i64 *touched, i64 n_touched, i64 *chain, i64 *added) {
-    i64 n = q->n, m = q->m;
-    const i64 *partner = q->partner;
-    Log chain_log = {chain, depth_max};
-    i64 firsts[LK_BREADTH];
-    double first_v[LK_BREADTH];
     for (int side = 0; side < 2; side++) {
-        i64 t2 = step(t, pos, n, t1, side == 0);
-        if (partner[t1] == t2) continue;
-        double g_open = edge_cost(q, t1, t2);
-        /* the best LK_BREADTH first steps */
-        int nf = 0;
-        int fwd = step(t, pos, n, t1, 1) == t2;
-        for (i64 k = 0; k < m; k++) {
-            i64 t3 = q->nbr[t2 * m + k];
-            int stop = 0;
-            double v = lk_step(q, t, pos, t1, t2, t3, g_open, fwd, &stop, NULL);
-            if (stop) break;
-            if (v == -INFINITY) continue;
-            int slot = nf < LK_BREADTH ? nf : LK_BREADTH - 1;
-            if (nf == LK_BREADTH && v <= first_v[slot]) continue;
-            while (slot > 0 && first_v[slot - 1] < v) {
-                firsts[slot] = firsts[slot - 1];
-                first_v[slot] = first_v[slot - 1];
-                slot--;
+        i64 t2 = step(t, pos, q->n, t1, side == 0);
+        if (q->partner[t1] == t2) continue;
+        Chain c = {q, t, pos, t1, depth_max, {chain, depth_max}, 0, added};
+        double gain = chain_extend(&c, t2, edge_cost(q, t1, t2), 0);
+        if (gain <= EPS) continue;
+        for (i64 k = 0; k < n_touched; k++) touched[k] = -1;
+        touched[0] = t1;
+        touched[1] = t2;
+        for (i64 r = 0; r < c.nchain; r++) {
+            if (3 + 2 * r < n_touched) {
+                touched[2 + 2 * r] = added[2 * r];
+                touched[3 + 2 * r] = added[2 * r + 1];
             }
-            firsts[slot] = t3;
-            first_v[slot] = v;
-            if (nf < LK_BREADTH) nf++;
-        }
-        for (int b = 0; b < nf; b++) {
-            i64 cur = t2, depth = 0, best_depth = 0, nchain = 0;
-            double g = g_open, best = EPS;
-            i64 t3 = firsts[b];
-            for (;;) {
-                int forward = step(t, pos, n, t1, 1) == cur;
-                i64 t4 = step(t, pos, n, t3, !forward);
-                g = g - edge_cost(q, cur, t3) + edge_cost(q, t3, t4);
-                nchain = move(t, pos, n, t1, cur, t4, t3, &chain_log, nchain);
-                added[2 * depth] = cur;
-                added[2 * depth + 1] = t3;
-                depth++;
-                double closed = g - edge_cost(q, t4, t1);
-                if (closed > best) {
-                    best = closed;
-                    best_depth = depth;
+            if (*nlog >= 0) {
+                if (*nlog < log->capacity) {
+                    log->pairs[2 * *nlog] = chain[2 * r];
+                    log->pairs[2 * *nlog + 1] = chain[2 * r + 1];
+                    (*nlog)++;
+                } else {
+                    *nlog = -1;
                 }
-                cur = t4;
-                if (depth >= depth_max) break;
-                forward = step(t, pos, n, t1, 1) == cur;
-                double bv = -INFINITY;
-                t3 = -1;
-                for (i64 k = 0; k < m; k++) {
-                    i64 u3 = q->nbr[cur * m + k], u4;
-                    int stop = 0;
-                    double v = lk_step(q, t, pos, t1, cur, u3, g, forward, &stop, &u4);
-                    if (stop) break;
-                    if (v == -INFINITY) continue;
-                    int tabu = 0;
-                    for (i64 r = 0; r < depth; r++) {
-                        if ((added[2 * r] == u3 && added[2 * r + 1] == u4) || (added[2 * r] == u4 && added[2 * r + 1] == u3)) {
-                            tabu = 1;
-                            break;
-                        }
-                    }
-                    if (tabu) continue;
-                    if (v > bv) {
-                        bv = v;
-                        t3 = u3;
-                    }
-                }
-                if (t3 < 0) break;
-            }
-            for (i64 r = nchain - 1; r >= best_depth; r--) reverse(t, pos, n, chain[2 * r], chain[2 * r + 1], &chain_log, -2);
-            if (best_depth > 0) {
-                for (i64 k = 0; k < n_touched; k++) touched[k] = -1;
-                touched[0] = t1;
-                touched[1] = t2;
-                for (i64 r = 0; r < best_depth; r++) {
-                    if (3 + 2 * r < n_touched) {
-                        touched[2 + 2 * r] = added[2 * r];
-                        touched[3 + 2 * r] = added[2 * r + 1];
-                    }
-                    if (*nlog >= 0) {
-                        if (*nlog < log->capacity) {
-                            log->pairs[2 * *nlog] = chain[2 * r];
-                            log->pairs[2 * *nlog + 1] = chain[2 * r + 1];
-                            (*nlog)++;
-                        } else {
-                            *nlog = -1;
-                        }
-                    }
-                }
-                return best;
             }
         }
+        return gain;
     }
     return 0.0;
 }
