@@ -77,6 +77,24 @@ FINISHING = {
 }
 
 
+def held_out_cases(model, n_faces: int) -> list[tuple[dict[str, np.ndarray], np.ndarray]]:
+    """(feature curves in the avatar frame, aligned face) of up to ``n_faces`` photos of the model's
+    held-out people."""
+    by_person = ev.photos_by_person(FACES, list(model.info.get("test_people", [])))
+    paths = sorted(p for v in by_person.values() for p in v)[:n_faces]
+    cases = []
+    for path in paths:
+        photo = load_rgb(path)
+        try:
+            curves, _ = pq.photo_feature_curves(path, cv2.cvtColor(photo, cv2.COLOR_RGB2GRAY))
+            aligned = align_face(photo)
+        except Exception as error:  # a face the detector misses is reported, not fatal
+            print(f"skipped {path.name}: {error}")
+            continue
+        cases.append(({k: aligned.to_frame(v) for k, v in curves.items()}, aligned.image))
+    return cases
+
+
 def score_all(cases, avatars, config) -> dict:
     """Portrait-evaluation aggregate of one line-stage setting over all cases."""
     scores = []
@@ -104,18 +122,7 @@ def main() -> None:
     parser.add_argument("--no-write", action="store_true", help="print only")
     args = parser.parse_args()
     model = load_generator(args.model)
-    by_person = ev.photos_by_person(FACES, list(model.info.get("test_people", [])))
-    paths = sorted(p for v in by_person.values() for p in v)[: args.faces]
-    cases = []
-    for path in paths:
-        photo = load_rgb(path)
-        try:
-            curves, _ = pq.photo_feature_curves(path, cv2.cvtColor(photo, cv2.COLOR_RGB2GRAY))
-            aligned = align_face(photo)
-        except Exception as error:  # a face the detector misses is reported, not fatal
-            print(f"skipped {path.name}: {error}")
-            continue
-        cases.append(({k: aligned.to_frame(v) for k, v in curves.items()}, aligned.image))
+    cases = held_out_cases(model, args.faces)
     avatars = [photo_to_avatar(frame, model) for _, frame in cases]
     rows = []
     for name, config in variants().items():
