@@ -203,13 +203,14 @@ def test_cli_eval_gan_writes_metrics_and_grid(tiny_data, tmp_path):
     assert grid.shape[1] == 4 * 128 + 3 * 2 and grid.shape[0] > 3 * 128
 
 
-@pytest.mark.parametrize("facial, weighted, likeness", [(True, True, 0.0), (True, False, 0.0), (False, True, 0.0),
-                                                       (True, True, 0.5)])
-def test_generator_loss_combines_streams_as_configured(facial, weighted, likeness):
+@pytest.mark.parametrize("facial, weighted, likeness, whole_likeness", [(True, True, 0.0, 0.0), (True, False, 0.0, 0.0),
+                                                                       (False, True, 0.0, 0.0), (True, True, 0.5, 0.0),
+                                                                       (True, True, 0.5, 0.3), (False, True, 0.0, 0.3)])
+def test_generator_loss_combines_streams_as_configured(facial, weighted, likeness, whole_likeness):
     from robocodraw.style.train import Domains, Trainer, build_models
 
     config = preset_config(Preset.TINY, steps=10, facial_stream=facial, stream_weighted_adversarial=weighted, bf16=False,
-                           likeness=likeness)
+                           likeness=likeness, whole_likeness=whole_likeness)
     images = torch.rand(3, 1, 36, 36) * 2 - 1
     domains = Domains(images, images, images.flip(-1), images.flip(-1), np.zeros((1, 64, 64), np.uint8), [])
     trainer = Trainer(config, build_models(config, torch.device("cpu")), domains, torch.device("cpu"))
@@ -224,7 +225,8 @@ def test_generator_loss_combines_streams_as_configured(facial, weighted, likenes
     else:
         expected = losses["adv_0"] + losses["adv_1"] + lam * (a * losses["cyc_0"] + (1 - a) * losses["cyc_1"])
     assert ("like" in losses) == (likeness > 0)
-    expected += likeness * losses.get("like", 0.0)
+    assert ("like_whole" in losses) == (whole_likeness > 0)
+    expected += likeness * losses.get("like", 0.0) + whole_likeness * losses.get("like_whole", 0.0)
     assert losses["G"] == pytest.approx(expected, rel=1e-5)
 
 

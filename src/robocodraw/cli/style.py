@@ -53,6 +53,8 @@ def make_avatars_command(count: int, out: Path, seed: int, size: int) -> None:
               help="Weight of blurred / low-contrast avatars shown to the avatar discriminators as fakes (0: off).")
 @click.option("--likeness", type=click.FloatRange(0, 100), default=0.0, show_default=True,
               help="Weight of the facial-area likeness term: the avatar keeps its dark features (brows, eyes, nose, mouth) where the photo has them (0: off).")
+@click.option("--whole-likeness", type=click.FloatRange(0, 100), default=0.0, show_default=True,
+              help="Weight of the same likeness term on the whole image: the face outline, jaw and hair silhouette stay where the photo has them (0: off).")
 @click.option("--snapshot-every", type=click.IntRange(0), default=1000, show_default=True,
               help="Steps between generator snapshots in RUN/snapshots/ (0: none).")
 @click.option("--resume", is_flag=True, help="Continue from the run folder's checkpoint.")
@@ -76,6 +78,7 @@ def train_command(
     edge_fakes: float,
     snapshot_every: int,
     likeness: float,
+    whole_likeness: float,
     resume: bool,
 ) -> None:
     """Train AvatarGAN (or CycleGAN) from photos and avatars; several processes via torchrun."""
@@ -100,6 +103,7 @@ def train_command(
         edge_fakes=edge_fakes,
         snapshot_every=snapshot_every,
         likeness=likeness,
+        whole_likeness=whole_likeness,
     )
     with progress_bar("training", steps) as update:
         result = train(config, faces, avatars, out, resume=resume, progress=update, log=debug)

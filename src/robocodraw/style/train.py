@@ -112,6 +112,9 @@ class TrainConfig:
         Weight of a likeness term in the facial stream: the L1 distance between where the photo
         and its avatar have dark features (:func:`dark_layout`), so that the avatar's brows, eyes, nose,
         mouth and jaw stay where the person's are. 0 (the default): the paper's losses only.
+    whole_likeness : float
+        Weight of the same term in the whole-image stream, where the face outline, the jaw and the
+        hair silhouette are (they lie outside the facial area). 0 (the default): off.
     """
 
     size: int = 128
@@ -140,6 +143,7 @@ class TrainConfig:
     edge_fakes: float = 0.0
     snapshot_every: int = 1000
     likeness: float = 0.0
+    whole_likeness: float = 0.0
 
     def generator_config(self) -> GeneratorConfig:
         """Shape of G_XY and G_YX."""
@@ -148,7 +152,7 @@ class TrainConfig:
 
 #: Fields that checkpoints written before they existed lack, with the behaviour those runs had.
 LEGACY_DEFAULTS: dict[str, Any] = {"upsample": Upsample.TRANSPOSE.value, "diff_augment": False, "edge_fakes": 0.0, "snapshot_every": 0,
-                                   "likeness": 0.0}
+                                   "likeness": 0.0, "whole_likeness": 0.0}
 
 
 PRESETS: dict[Preset, dict[str, int]] = {
@@ -413,19 +417,21 @@ class Trainer:
                 advs[s], cycles[s] = adv, cyc
                 fakes[s] = (fake_x, fake_y)
                 losses[f"adv_{s}"], losses[f"cyc_{s}"] = adv.item(), cyc.item()
-            like = None
-            if cfg.likeness > 0:  # facial stream only (check_config)
-                x1, fake_y1 = batches["1"][0], fakes["1"][1]
-                like = (dark_layout(fake_y1.float()) - dark_layout(x1)).abs().mean()
-                losses["like"] = like.item()
+            likeness_terms = []
+            for s, weight, name in (("1", cfg.likeness, "like"), ("0", cfg.whole_likeness, "like_whole")):
+                if weight > 0:  # the facial stream exists when its weight is set (check_config)
+                    x, fake_y = batches[s][0], fakes[s][1]
+                    term = (dark_layout(fake_y.float()) - dark_layout(x)).abs().mean()
+                    losses[name] = term.item()
+                    likeness_terms.append(weight * term)
             if not cfg.facial_stream:
                 loss_g = advs["0"] + cfg.lam * cycles["0"]
             elif cfg.stream_weighted_adversarial:
                 loss_g = cfg.alpha * (advs["0"] + cfg.lam * cycles["0"]) + (1 - cfg.alpha) * (advs["1"] + cfg.lam * cycles["1"])
             else:
                 loss_g = advs["0"] + advs["1"] + cfg.lam * (cfg.alpha * cycles["0"] + (1 - cfg.alpha) * cycles["1"])
-            if like is not None:
-                loss_g = loss_g + cfg.likeness * like
+            for term in likeness_terms:
+                loss_g = loss_g + term
         m.opt_g.zero_grad(set_to_none=True)
         loss_g.backward()
         g_params = [p for group in m.opt_g.param_groups for p in group["params"]]
@@ -559,8 +565,8 @@ def check_config(config: TrainConfig) -> None:
         raise RobocodrawError(f"alpha must be in [0, 1], got {config.alpha}")
     if config.jitter < 1.0:
         raise RobocodrawError(f"jitter must be at least 1, got {config.jitter}")
-    if config.likeness < 0:
-        raise RobocodrawError(f"likeness must be at least 0, got {config.likeness}")
+    if config.likeness < 0 or config.whole_likeness < 0:
+        raise RobocodrawError(f"likeness weights must be at least 0, got {config.likeness} and {config.whole_likeness}")
     if config.likeness > 0 and not config.facial_stream:
         raise RobocodrawError("--likeness works on the facial stream: it cannot be used with --cyclegan")
     GanLoss(config.gan_loss)
@@ -687,7 +693,7 @@ def save_snapshot(out: Path, trainer: Trainer, step: int) -> Path:
 
 
 def _append_csv(path: Path, step: int, per_step: float, means: dict[str, float]) -> None:
-    fields = ["step", "seconds_per_step", "G", "adv_0", "cyc_0", "adv_1", "cyc_1", *DISCRIMINATORS, "lr", "like"]
+    fields = ["step", "seconds_per_step", "G", "adv_0", "cyc_0", "adv_1", "cyc_1", *DISCRIMINATORS, "lr", "like", "like_whole"]
     new = not path.exists()
     if not new:  # a resumed run keeps the columns its file began with
         with path.open(newline="") as handle:
