@@ -25,3 +25,16 @@ def write_section(name: str, body: str) -> Path:
     tmp.write_text(text)
     tmp.replace(REPORT)
     return REPORT
+
+
+def publish(name: str, lines: list[str], write: bool) -> None:
+    """Print a report and, when ``write``, put it into section ``name`` of docs/benchmarks.md."""
+    text = "\n".join(lines)
+    if write:
+        write_section(name, text)
+    print(text)
+
+
+def table(columns: list[str], rows: list[str]) -> list[str]:
+    """A markdown table: the header of ``columns``, its rule, then the ``rows`` (already formatted)."""
+    return ["| " + " | ".join(columns) + " |", "|" + "---|" * len(columns), *rows]

@@ -17,21 +17,20 @@ Run: ``.venv/bin/python benchmarks/portrait_f1_references.py [--model DIR]``; wr
 
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _report import git_revision, machine, write_section  # noqa: E402
-from portrait_lines import held_out_cases  # noqa: E402
+from _report import git_revision, machine, publish, table  # noqa: E402
+from portrait_lines import model_and_cases  # noqa: E402
 
 from robocodraw.contours import FDoGConfig  # noqa: E402
 from robocodraw.drawing import Drawing  # noqa: E402
 from robocodraw.pipeline import portrait as pq  # noqa: E402
 from robocodraw.pipeline.sketch import sketch_avatar, sketch_image  # noqa: E402
-from robocodraw.style.inference import default_model_dir, load_generator, photo_to_avatar  # noqa: E402
+from robocodraw.style.inference import photo_to_avatar  # noqa: E402
 
 
 def moved_curves(curves: dict[str, np.ndarray], distance: float, rng: np.random.Generator, doubled: bool = False,
@@ -55,13 +54,7 @@ def summary(cases, drawings: list[Drawing]) -> dict:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--model", type=Path, default=default_model_dir())
-    parser.add_argument("--faces", type=int, default=41, help="held-out photos to use (at most)")
-    parser.add_argument("--no-write", action="store_true", help="print only")
-    args = parser.parse_args()
-    model = load_generator(args.model)
-    cases = held_out_cases(model, args.faces)
+    args, model, cases = model_and_cases(__doc__.splitlines()[0])
     rng = np.random.default_rng(0)
     references = {
         "landmark curves": [moved_curves(c, 0.0, rng) for c, _ in cases],
@@ -85,13 +78,9 @@ def main() -> None:
         f"reference drawings; machine: {machine()}; revision {git_revision()}.",
         "Rerun: `.venv/bin/python benchmarks/portrait_f1_references.py [--model MODEL]`.",
         "",
-        "| drawing | coverage | precision | F1 |",
-        "|---|---|---|---|",
-        *rows,
+        *table(["drawing", "coverage", "precision", "F1"], rows),
     ]
-    if not args.no_write:
-        write_section("portrait-f1-references", "\n".join(lines))
-    print("\n".join(lines))
+    publish("portrait-f1-references", lines, not args.no_write)
 
 
 if __name__ == "__main__":

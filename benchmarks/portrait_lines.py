@@ -20,7 +20,7 @@ import cv2
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _report import git_revision, machine, write_section  # noqa: E402
+from _report import git_revision, machine, publish, table  # noqa: E402
 
 from robocodraw.contours import CentreLineConfig, FDoGConfig  # noqa: E402
 from robocodraw.images import load_rgb  # noqa: E402
@@ -115,14 +115,19 @@ def reference_renders(n: int = 100, seed: int = 7) -> pq.AvatarStyle:
         return pq.reference_style(np.stack([load_gray(p) for p in make_avatars(n, folder, seed=seed)]))
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def model_and_cases(description: str):
+    """The command line (``--model``, ``--faces``, ``--no-write``), the model and its held-out cases."""
+    parser = argparse.ArgumentParser(description=description)
     parser.add_argument("--model", type=Path, default=default_model_dir())
     parser.add_argument("--faces", type=int, default=41, help="held-out photos to use (at most)")
     parser.add_argument("--no-write", action="store_true", help="print only")
     args = parser.parse_args()
     model = load_generator(args.model)
-    cases = held_out_cases(model, args.faces)
+    return args, model, held_out_cases(model, args.faces)
+
+
+def main() -> None:
+    args, model, cases = model_and_cases(__doc__.splitlines()[0])
     avatars = [photo_to_avatar(frame, model) for _, frame in cases]
     rows = []
     for name, config in variants().items():
@@ -153,20 +158,16 @@ def main() -> None:
         f"machine: {machine()}; revision {git_revision()}.",
         "Rerun: `.venv/bin/python benchmarks/portrait_lines.py --model MODEL`.",
         "",
-        "| setting | coverage | jaw | all 8 ≥ 50 % | F1 | strokes | short | wobble rad/px | pen-down px | ms/face |",
-        "|---|---|---|---|---|---|---|---|---|---|",
-        *rows,
+        *table(["setting", "coverage", "jaw", "all 8 ≥ 50 %", "F1", "strokes", "short", "wobble rad/px", "pen-down px",
+                "ms/face"], rows),
         "",
         "Avatar finishing (`photo_to_avatar` options), default line stage; style as ratios to the median of 100 real "
         "Avataaars renders (`make-avatars --n 100 --seed 7`):",
         "",
-        "| finishing | coverage | F1 | strokes | short | pen-down px | dark share | p99 gradient |",
-        "|---|---|---|---|---|---|---|---|",
-        *finishing_rows,
+        *table(["finishing", "coverage", "F1", "strokes", "short", "pen-down px", "dark share", "p99 gradient"],
+               finishing_rows),
     ]
-    if not args.no_write:
-        write_section("portrait-lines", "\n".join(lines))
-    print("\n".join(lines))
+    publish("portrait-lines", lines, not args.no_write)
 
 
 if __name__ == "__main__":
