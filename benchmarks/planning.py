@@ -233,7 +233,9 @@ def bench_size(k: int, goal_s: float, goal_gap: float | None) -> tuple[str, list
         results.append(("greedy", *timed_plan(d, Solver.GREEDY, home)))
         results.append((f"rkga-lk (time limit {goal_s:g} s)", *timed_plan(d, Solver.RKGA_LK, home, time_limit=goal_s)))
         if has_elkai():
-            results.append((f"lkh (time limit {goal_s:g} s)", *timed_plan(d, Solver.LKH, home, time_limit=goal_s)))
+            plan_lkh = plan_drawing(d, Solver.LKH, PlanConfig(home=home, time_limit=goal_s))
+            late = "" if plan_lkh.solver == "lkh" else f": no LKH tour in time, {plan_lkh.solver}'s"
+            results.append((f"lkh (time limit {goal_s:g} s{late})", plan_lkh.cost, plan_lkh.seconds))
     vp = vpype_sort(d, home, True) if k <= 10_000 else None
     if vp is None:
         got = in_child("vpype", k, VPYPE_LIMIT)

@@ -261,7 +261,7 @@ def test_only_what_memory_cannot_hold_is_refused(monkeypatch):
     assert plan.solver == "sparse" and sorted(plan.order) == list(range(5000))
 
 
-def test_lkh_without_a_tour_in_time_falls_back_instead_of_crashing(monkeypatch):
+def test_lkh_without_a_tour_in_time_falls_back_instead_of_crashing(monkeypatch, tmp_path):
     from robocodraw.planning import lkh
     from robocodraw.planning.exact import tour_from_points
 
@@ -280,3 +280,17 @@ def test_lkh_without_a_tour_in_time_falls_back_instead_of_crashing(monkeypatch):
     problem.check_tour(result.tour)
     assert result.info["lkh_tour"] is False
     assert result.cost <= problem.tour_cost(improve(problem, greedy(problem), True)) + 1e-9
+    # the plan names what made it, and the command says so in one line
+    plan = plan_drawing(Drawing(256, 256, strokes), Solver.LKH, PlanConfig(home=(0.0, 0.0), time_limit=1.0))
+    assert plan.solver == "greedy-lk" and sorted(plan.order) == list(range(30))
+    from click.testing import CliRunner
+
+    from robocodraw.cli.main import cli
+
+    source = tmp_path / "strokes.json"
+    Drawing(256, 256, strokes).save(source)
+    run = CliRunner().invoke(cli, ["plan", str(source), "--solver", "lkh", "--time-limit", "1", "--out", str(tmp_path / "out")],
+                             catch_exceptions=False)
+    assert run.exit_code == 0, run.output
+    assert "lkh found no tour within the time limit; the plan is greedy-lk's" in run.output
+    assert "greedy-lk: 30 strokes" in run.output

@@ -8,7 +8,7 @@ from pathlib import Path
 import click
 
 from robocodraw.cli.options import SECONDS, SEED, FiniteFloat
-from robocodraw.cli.output import debug, info, progress_bar
+from robocodraw.cli.output import debug, info, progress_bar, warn
 from robocodraw.errors import RobocodrawError
 
 SOLVER_NAMES = (  # the values of robocodraw.planning.Solver (kept here so --help needs no numba)
@@ -82,6 +82,8 @@ def plan(strokes_file: Path, solver: str, seed: int, time_limit: float | None, l
                              progress=lambda used, cost: update(int(100 * used), 100))
     path = save_plan(result, out_dir)
     unit = "s" if objective == "time" else "px"
-    info(f"{solver}: {len(drawing)} strokes, cost {result.cost:.2f} {unit}, {result.lifts} lifts, "
+    if result.solver != solver and solver != "auto":
+        warn(f"{solver} found no tour within the time limit; the plan is {result.solver}'s (give it a longer --time-limit)")
+    info(f"{result.solver}: {len(drawing)} strokes, cost {result.cost:.2f} {unit}, {result.lifts} lifts, "
          f"{result.travel_px:.0f} px pen-up travel, in {result.seconds:.2f} s")
     info(f"wrote {path} and {path.with_name('plan.svg')}")

@@ -166,6 +166,8 @@ def plan_drawing(
         problem = drawing_problem(starts, ends, home, cost_fn)
         result = solve(problem, engine, seed=config.seed, time_limit=config.time_limit, rkga_config=config.rkga,
                        progress=progress)
+        if result.info.get("lkh_tour") is False:
+            engine = Solver.GREEDY_LK  # LKH had no complete tour within the time limit: greedy + LK's was kept
         tour = result.tour[1:] if k else result.tour[:0]
         order = (problem.citem[tour] - 1).tolist()
         rev = ((tour - problem.item_start[problem.citem[tour]]) == 0).tolist()
