@@ -88,5 +88,8 @@ def solve_lkh(problem: Problem, upper: float, seed: int = 0, time_limit: float |
         # LKH parses the text about as long as it took to write: leave that out of its own limit
         limit = max(float(time_limit) - 2.0 * (time.perf_counter() - t0), 0.01)
         params += f"TIME_LIMIT = {limit:.3f}\nTOTAL_TIME_LIMIT = {limit:.3f}\n"
+        # LKH's candidate sets come from a subgradient ascent of max(n/2, 100) periods, outside its
+        # TIME_LIMIT: at 4001 nodes that took about 10 s and left no time for a tour in a 15 s limit
+        params += "INITIAL_PERIOD = 100\n"
     order = np.asarray(_elkai.solve_problem(params, text), np.int64).reshape(-1) - 1
     return tour_from_points(problem, order)
