@@ -403,7 +403,7 @@ static double lk_step(const Problem *q, const i64 *t, const i64 *pos, i64 t1, i6
         return -INFINITY;
     }
     i64 u4 = step(t, pos, q->n, u3, !forward);
-    if (u4_out) *u4_out = u4;
+    *u4_out = u4;
     if (u3 == t1 || u4 == cur || q->partner[u3] == u4) return -INFINITY;
     return g1 + edge_cost(q, u3, u4);
 }
@@ -425,12 +425,17 @@ static void chain_undo(Chain *c, i64 depth) {
     c->nchain = depth;
 }
 
+/* A chain step: add cur-t3, remove t3-t4; gain is the chain's gain after it, with t4's edge to t1 open. */
+typedef struct {
+    i64 t3, t4;
+    double gain;
+} Step;
+
 /* The best `breadth` steps from the chain end cur (gain g so far), never removing an edge the chain
    added; into out, best first. Returns how many. */
-static int chain_candidates(const Chain *c, i64 cur, double g, i64 depth, int breadth, i64 *out) {
+static int chain_candidates(const Chain *c, i64 cur, double g, i64 depth, int breadth, Step *out) {
     const Problem *q = c->q;
     i64 m = q->m;
-    double value[LK_MAX_BREADTH];
     int forward = step(c->t, c->pos, q->n, c->t1, 1) == cur, nf = 0;
     for (i64 k = 0; k < m; k++) {
         i64 u3 = q->nbr[cur * m + k], u4;
@@ -443,14 +448,12 @@ static int chain_candidates(const Chain *c, i64 cur, double g, i64 depth, int br
             tabu = (c->added[2 * r] == u3 && c->added[2 * r + 1] == u4) || (c->added[2 * r] == u4 && c->added[2 * r + 1] == u3);
         if (tabu) continue;
         int slot = nf < breadth ? nf : breadth - 1;
-        if (nf == breadth && v <= value[slot]) continue;
-        while (slot > 0 && value[slot - 1] < v) {
+        if (nf == breadth && v <= out[slot].gain) continue;
+        while (slot > 0 && out[slot - 1].gain < v) {
             out[slot] = out[slot - 1];
-            value[slot] = value[slot - 1];
             slot--;
         }
-        out[slot] = u3;
-        value[slot] = v;
+        out[slot] = (Step){u3, u4, v};
         if (nf < breadth) nf++;
     }
     return nf;
@@ -462,14 +465,12 @@ static int chain_candidates(const Chain *c, i64 cur, double g, i64 depth, int br
 static double chain_extend(Chain *c, i64 cur, double g, i64 depth) {
     if (depth >= c->depth_max) return 0.0;
     const Problem *q = c->q;
-    i64 n = q->n, cand[LK_MAX_BREADTH];
+    Step cand[LK_MAX_BREADTH];
     int nc = chain_candidates(c, cur, g, depth, depth < LK_BREADTH_LEVELS ? LK_BREADTH[depth] : 1, cand);
     for (int b = 0; b < nc; b++) {
-        i64 t3 = cand[b];
-        int forward = step(c->t, c->pos, n, c->t1, 1) == cur;
-        i64 t4 = step(c->t, c->pos, n, t3, !forward);
-        double g2 = g - edge_cost(q, cur, t3) + edge_cost(q, t3, t4);
-        c->nchain = move(c->t, c->pos, n, c->t1, cur, t4, t3, &c->log, c->nchain);
+        i64 t3 = cand[b].t3, t4 = cand[b].t4;
+        double g2 = cand[b].gain;
+        c->nchain = move(c->t, c->pos, q->n, c->t1, cur, t4, t3, &c->log, c->nchain);
         c->added[2 * depth] = cur;
         c->added[2 * depth + 1] = t3;
         double closed = g2 - edge_cost(q, t4, c->t1);
