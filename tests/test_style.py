@@ -238,6 +238,20 @@ def test_likeness_without_the_facial_stream_is_refused_in_one_line(tiny_data, tm
     assert result.stderr.strip().splitlines() == ["error: --likeness works on the facial stream: it cannot be used with --cyclegan"]
 
 
+@pytest.mark.parametrize("option", ["--likeness", "--whole-likeness", "--edge-fakes"])
+def test_loss_weights_that_are_not_finite_are_refused_in_one_line(tiny_data, tmp_path, option):
+    faces, avatars = tiny_data
+    result = run_cli("train", "--faces", faces, "--avatars", avatars, "--out", tmp_path / "run", "--preset", "tiny",
+                     "--steps", "2", option, "nan")
+    assert result.returncode == 2 and "Traceback" not in result.stderr
+    assert len(result.stderr.strip().splitlines()) == 1 and option in result.stderr
+    assert not (tmp_path / "run" / "checkpoint.json").exists()
+    from robocodraw.style.train import check_config
+
+    with pytest.raises(RobocodrawError, match="must be a finite weight"):
+        check_config(preset_config(Preset.TINY, **{option[2:].replace("-", "_"): float("nan")}))
+
+
 def test_dark_layout_finds_features_where_they_are_whatever_their_contrast():
     from robocodraw.style.train import dark_layout
 

@@ -49,11 +49,11 @@ def make_avatars_command(count: int, out: Path, seed: int, size: int) -> None:
 @click.option("--upsample", type=click.Choice(["nearest", "transpose"]), default="transpose", show_default=True,
               help="Generator upsampling: nearest-neighbour + conv (no checkerboard) or transposed conv (the shipped model's).")
 @click.option("--diff-augment", is_flag=True, help="DiffAugment (translation, cutout) on every discriminator input (experimental).")
-@click.option("--edge-fakes", type=click.FloatRange(0, 10), default=0.0, show_default=True,
+@click.option("--edge-fakes", type=FiniteFloat(0.0, 10.0), default=0.0, show_default=True,
               help="Weight of blurred / low-contrast avatars shown to the avatar discriminators as fakes (0: off).")
-@click.option("--likeness", type=click.FloatRange(0, 100), default=0.0, show_default=True,
+@click.option("--likeness", type=FiniteFloat(0.0, 100.0), default=0.0, show_default=True,
               help="Weight of the facial-area likeness term: the avatar keeps its dark features (brows, eyes, nose, mouth) where the photo has them (0: off).")
-@click.option("--whole-likeness", type=click.FloatRange(0, 100), default=0.0, show_default=True,
+@click.option("--whole-likeness", type=FiniteFloat(0.0, 100.0), default=0.0, show_default=True,
               help="Weight of the same likeness term on the whole image: the face outline, jaw and hair silhouette stay where the photo has them (0: off).")
 @click.option("--snapshot-every", type=click.IntRange(0), default=1000, show_default=True,
               help="Steps between generator snapshots in RUN/snapshots/ (0: none).")

@@ -565,8 +565,10 @@ def check_config(config: TrainConfig) -> None:
         raise RobocodrawError(f"alpha must be in [0, 1], got {config.alpha}")
     if config.jitter < 1.0:
         raise RobocodrawError(f"jitter must be at least 1, got {config.jitter}")
-    if config.likeness < 0 or config.whole_likeness < 0:
-        raise RobocodrawError(f"likeness weights must be at least 0, got {config.likeness} and {config.whole_likeness}")
+    weights = {"likeness": config.likeness, "whole_likeness": config.whole_likeness, "edge_fakes": config.edge_fakes}
+    for name, weight in weights.items():
+        if not (math.isfinite(weight) and weight >= 0):
+            raise RobocodrawError(f"{name} must be a finite weight of at least 0, got {weight}")
     if config.likeness > 0 and not config.facial_stream:
         raise RobocodrawError("--likeness works on the facial stream: it cannot be used with --cyclegan")
     GanLoss(config.gan_loss)
