@@ -9,7 +9,8 @@ every 1 / inv_step (linear in between).
 Moves: 2-opt, or-opt (1..or_length strokes moved to a candidate edge, either way round; a stroke
 flipped in place) and Lin-Kernighan chains of 2-opt moves, all as reversals of the shorter side,
 over candidate lists (the m nearest points of every point) with a work queue of points to look at
-(don't-look bits). Iterated local search: a random segment swap (double bridge) inside a short
+(don't-look bits). An LK chain is searched on a virtual walk (a few segments of the tour it started
+from, no array changed) and reversed into the tour only when it closes with a gain. Iterated local search: a random segment swap (double bridge) inside a short
 window, local search from its six ends, kept when the tour costs less than before plus a slack,
 else undone from the log of reversals.
 
@@ -387,43 +388,31 @@ static const int LK_BREADTH[] = {3, 1};
 #define LK_BREADTH_LEVELS ((i64)(sizeof LK_BREADTH / sizeof LK_BREADTH[0]))
 #define LK_MAX_BREADTH 3
 
-/* One Lin-Kernighan step from cur (t1's chain end, on t1's `forward` side) to its candidate u3: the
-   gain g - cost(cur, u3) + cost(u3, u4) of adding cur-u3 and removing u3-u4, where u4 is u3's
-   neighbour on the other side. -INFINITY when the step is not allowed; *stop when u3 ends the
-   candidate list or no later candidate can gain (the lists are sorted by cost). */
-static double lk_step(const Problem *q, const i64 *t, const i64 *pos, i64 t1, i64 cur, i64 u3, double g, int forward,
-                      int *stop, i64 *u4_out) {
-    if (u3 < 0) {
-        *stop = 1;
-        return -INFINITY;
-    }
-    double g1 = g - edge_cost(q, cur, u3);
-    if (g1 <= EPS) {
-        *stop = 1;
-        return -INFINITY;
-    }
-    i64 u4 = step(t, pos, q->n, u3, !forward);
-    *u4_out = u4;
-    if (u3 == t1 || u4 == cur || q->partner[u3] == u4) return -INFINITY;
-    return g1 + edge_cost(q, u3, u4);
-}
+/* A segment of a chain's walk: the walk indices first..last of the tour the chain started from
+   (its walk from t1 through t2), walked from first to last (descending when first > last). */
+typedef struct {
+    i64 first, last;
+} Segment;
 
-/* A Lin-Kernighan chain under construction: one 2-opt move per depth, all with t1 fixed. */
+/* The tour as a chain's moves so far leave it, without changing the arrays: the walk from t1 through
+   the chain's open end, as nseg segments of the starting walk (segment 0 is t1 alone). */
+typedef struct {
+    Segment *seg;
+    i64 nseg;
+} Walk;
+
+/* A Lin-Kernighan chain under construction: sequential 2-opt moves, all with t1 fixed, kept virtual
+   (one Walk per depth) until the chain closes with a gain; then applied, as reversals. */
 typedef struct {
     const Problem *q;
-    i64 *t, *pos;
+    const i64 *t, *pos;
     i64 t1, depth_max;
-    Log log;     /* the moves applied, one per depth */
-    i64 nchain;
-    i64 *added;  /* the edge added at each depth, as a pair */
+    int forward;      /* the starting walk from t1 through t2 runs forward along the array */
+    Segment *segs;    /* (depth_max + 1) walks of depth_max + 2 segments */
+    i64 nchain;       /* moves of the closed chain */
+    i64 *added;       /* the edge added at each depth, as a pair (cur, t3) */
+    i64 *removed_end; /* t4 at each depth */
 } Chain;
-
-/* Undo the chain's moves beyond depth. */
-static void chain_undo(Chain *c, i64 depth) {
-    for (i64 r = c->nchain - 1; r >= depth; r--)
-        reverse(c->t, c->pos, c->q->n, c->log.pairs[2 * r], c->log.pairs[2 * r + 1], &c->log, -2);
-    c->nchain = depth;
-}
 
 /* A chain step: add cur-t3, remove t3-t4; gain is the chain's gain after it, with t4's edge to t1 open. */
 typedef struct {
@@ -431,18 +420,71 @@ typedef struct {
     double gain;
 } Step;
 
-/* The best `breadth` steps from the chain end cur (gain g so far), never removing an edge the chain
-   added; into out, best first. Returns how many. */
-static int chain_candidates(const Chain *c, i64 cur, double g, i64 depth, int breadth, Step *out) {
+static inline i64 walk_index(const Chain *c, i64 x) {
+    i64 n = c->q->n, d = c->pos[x] - c->pos[c->t1];
+    return c->forward ? md(d, n) : md(-d, n);
+}
+
+static inline i64 walk_point(const Chain *c, i64 r) {
+    i64 n = c->q->n, p1 = c->pos[c->t1];
+    return c->t[c->forward ? md(p1 + r, n) : md(p1 - r, n)];
+}
+
+static inline i64 segment_of(const Walk *w, i64 r) {
+    for (i64 s = 0;; s++) {
+        i64 lo = w->seg[s].first, hi = w->seg[s].last;
+        if (lo > hi) {
+            i64 x = lo;
+            lo = hi;
+            hi = x;
+        }
+        if (lo <= r && r <= hi) return s;
+    }
+}
+
+/* The point before x on the walk w. */
+static i64 walk_before(const Chain *c, const Walk *w, i64 x) {
+    i64 r = walk_index(c, x), s = segment_of(w, r);
+    const Segment *g = &w->seg[s];
+    if (r == g->first) return walk_point(c, w->seg[s == 0 ? w->nseg - 1 : s - 1].last);
+    return walk_point(c, g->first < g->last ? r - 1 : r + 1);
+}
+
+/* into out: the walk after the step that makes t4 the open end (t1, t4, ..., cur, t3, ...: the walk
+   from cur to t4 reversed). */
+static void walk_step(const Chain *c, const Walk *w, i64 t4, Walk *out) {
+    i64 r = walk_index(c, t4), s = segment_of(w, r);
+    memcpy(out->seg, w->seg, sizeof(Segment) * w->nseg);
+    out->nseg = w->nseg;
+    Segment g = w->seg[s];
+    if (r != g.last) { /* split after t4 */
+        memmove(out->seg + s + 2, out->seg + s + 1, sizeof(Segment) * (w->nseg - s - 1));
+        out->seg[s + 1] = (Segment){g.first < g.last ? r + 1 : r - 1, g.last};
+        out->seg[s].last = r;
+        out->nseg++;
+    }
+    for (i64 i = 1, j = s; i <= j; i++, j--) {
+        Segment x = out->seg[i], y = out->seg[j];
+        out->seg[i] = (Segment){y.last, y.first};
+        out->seg[j] = (Segment){x.last, x.first};
+    }
+}
+
+/* The best `breadth` steps from the chain end cur (gain g so far) on the walk w, never removing an
+   edge the chain added; into out, best first. Returns how many. */
+static int chain_candidates(const Chain *c, const Walk *w, i64 cur, double g, i64 depth, int breadth, Step *out) {
     const Problem *q = c->q;
     i64 m = q->m;
-    int forward = step(c->t, c->pos, q->n, c->t1, 1) == cur, nf = 0;
+    int nf = 0;
     for (i64 k = 0; k < m; k++) {
-        i64 u3 = q->nbr[cur * m + k], u4;
-        int stop = 0;
-        double v = lk_step(q, c->t, c->pos, c->t1, cur, u3, g, forward, &stop, &u4);
-        if (stop) break;
-        if (v == -INFINITY) continue;
+        i64 u3 = q->nbr[cur * m + k];
+        if (u3 < 0) break;
+        double g1 = g - edge_cost(q, cur, u3);
+        if (g1 <= EPS) break; /* the lists are sorted by cost: no later candidate gains */
+        if (u3 == c->t1) continue;
+        i64 u4 = walk_before(c, w, u3);
+        if (u4 == cur || q->partner[u3] == u4) continue;
+        double v = g1 + edge_cost(q, u3, u4);
         int tabu = 0;
         for (i64 r = 0; r < depth && !tabu; r++)
             tabu = (c->added[2 * r] == u3 && c->added[2 * r + 1] == u4) || (c->added[2 * r] == u4 && c->added[2 * r + 1] == u3);
@@ -459,39 +501,48 @@ static int chain_candidates(const Chain *c, i64 cur, double g, i64 depth, int br
     return nf;
 }
 
-/* Extend the chain (depth moves applied, cur its open end, g its gain with the edge t1-cur open)
-   depth first, LK_BREADTH candidates per depth. Returns the gain of an improving tour, left applied
-   with the chain cut back to its best closing point, or 0 with the chain back at depth moves. */
-static double chain_extend(Chain *c, i64 cur, double g, i64 depth) {
+/* Extend the chain (depth moves, the walk w, cur its open end, g its gain with the edge t1-cur
+   open) depth first, LK_BREADTH candidates per depth. Returns the gain of an improving tour, with
+   c->nchain its moves (the chain cut back to its best closing point), or 0. */
+static double chain_extend(Chain *c, const Walk *w, i64 cur, double g, i64 depth) {
     if (depth >= c->depth_max) return 0.0;
     const Problem *q = c->q;
     Step cand[LK_MAX_BREADTH];
-    int nc = chain_candidates(c, cur, g, depth, depth < LK_BREADTH_LEVELS ? LK_BREADTH[depth] : 1, cand);
+    int nc = chain_candidates(c, w, cur, g, depth, depth < LK_BREADTH_LEVELS ? LK_BREADTH[depth] : 1, cand);
+    Walk next = {c->segs + (depth + 1) * (c->depth_max + 2), 0};
     for (int b = 0; b < nc; b++) {
         i64 t3 = cand[b].t3, t4 = cand[b].t4;
         double g2 = cand[b].gain;
-        c->nchain = move(c->t, c->pos, q->n, c->t1, cur, t4, t3, &c->log, c->nchain);
         c->added[2 * depth] = cur;
         c->added[2 * depth + 1] = t3;
-        double closed = g2 - edge_cost(q, t4, c->t1);
-        double deeper = chain_extend(c, t4, g2, depth + 1);
+        c->removed_end[depth] = t4;
+        double closed = g2 - edge_cost(q, t4, c->t1), deeper = 0.0;
+        if (depth + 1 < c->depth_max) {
+            walk_step(c, w, t4, &next);
+            deeper = chain_extend(c, &next, t4, g2, depth + 1);
+        }
         if (deeper > EPS && deeper > closed) return deeper;
-        if (deeper > EPS) chain_undo(c, depth + 1);
-        if (closed > EPS) return closed;
-        chain_undo(c, depth);
+        if (closed > EPS) {
+            c->nchain = depth + 1;
+            return closed;
+        }
     }
     return 0.0;
 }
 
 /* Lin-Kernighan chain of up to depth_max sequential 2-opt moves from the edges at t1
-   (chain_extend), applied when it gains. chain and added hold depth_max pairs. Returns the gain. */
+   (chain_extend), applied when it gains. added and removed_end hold depth_max pairs and points,
+   segs (depth_max + 1) * (depth_max + 2) segments. Returns the gain. */
 static double lin_kernighan(const Problem *q, i64 *t, i64 *pos, i64 t1, i64 depth_max, const Log *log, i64 *nlog,
-                            i64 *touched, i64 n_touched, i64 *chain, i64 *added) {
+                            i64 *touched, i64 n_touched, i64 *added, i64 *removed_end, Segment *segs) {
     for (int side = 0; side < 2; side++) {
         i64 t2 = step(t, pos, q->n, t1, side == 0);
         if (q->partner[t1] == t2) continue;
-        Chain c = {q, t, pos, t1, depth_max, {chain, depth_max}, 0, added};
-        double gain = chain_extend(&c, t2, edge_cost(q, t1, t2), 0);
+        Chain c = {q, t, pos, t1, depth_max, side == 0, segs, 0, added, removed_end};
+        segs[0] = (Segment){0, 0};
+        segs[1] = (Segment){1, q->n - 1};
+        Walk start = {segs, 2};
+        double gain = chain_extend(&c, &start, t2, edge_cost(q, t1, t2), 0);
         if (gain <= EPS) continue;
         for (i64 k = 0; k < n_touched; k++) touched[k] = -1;
         touched[0] = t1;
@@ -501,15 +552,7 @@ static double lin_kernighan(const Problem *q, i64 *t, i64 *pos, i64 t1, i64 dept
                 touched[2 + 2 * r] = added[2 * r];
                 touched[3 + 2 * r] = added[2 * r + 1];
             }
-            if (*nlog >= 0) {
-                if (*nlog < log->capacity) {
-                    log->pairs[2 * *nlog] = chain[2 * r];
-                    log->pairs[2 * *nlog + 1] = chain[2 * r + 1];
-                    (*nlog)++;
-                } else {
-                    *nlog = -1;
-                }
-            }
+            *nlog = move(t, pos, q->n, t1, added[2 * r], removed_end[r], added[2 * r + 1], log, *nlog);
         }
         return gain;
     }
@@ -520,23 +563,26 @@ static double lin_kernighan(const Problem *q, i64 *t, i64 *pos, i64 t1, i64 dept
 typedef struct {
     i64 *touched;
     i64 n_touched;
-    i64 *chain;
     i64 *added;
+    i64 *removed_end;
+    Segment *segs;
 } Scratch;
 
 static int scratch_alloc(Scratch *s, i64 lk_depth) {
     i64 depth = lk_depth > 1 ? lk_depth : 1;
     s->n_touched = 2 + 2 * depth > 6 ? 2 + 2 * depth : 6;
     s->touched = malloc(sizeof(i64) * s->n_touched);
-    s->chain = malloc(sizeof(i64) * 2 * depth);
     s->added = malloc(sizeof(i64) * 2 * depth);
-    return s->touched && s->chain && s->added ? 0 : -1;
+    s->removed_end = malloc(sizeof(i64) * depth);
+    s->segs = malloc(sizeof(Segment) * (depth + 1) * (depth + 2));
+    return s->touched && s->added && s->removed_end && s->segs ? 0 : -1;
 }
 
 static void scratch_free(Scratch *s) {
     free(s->touched);
-    free(s->chain);
     free(s->added);
+    free(s->removed_end);
+    free(s->segs);
 }
 
 static double search(const Problem *q, Tour *tour, i64 budget, i64 or_length, i64 lk_depth, const Log *log, i64 *nlog,
@@ -557,7 +603,8 @@ static double search(const Problem *q, Tour *tour, i64 budget, i64 or_length, i6
                 g = or_opt(q, tour->t, tour->pos, a, or_length, log, nlog, s->touched);
             }
             if (g <= EPS && lk_depth > 1)
-                g = lin_kernighan(q, tour->t, tour->pos, a, lk_depth, log, nlog, s->touched, s->n_touched, s->chain, s->added);
+                g = lin_kernighan(q, tour->t, tour->pos, a, lk_depth, log, nlog, s->touched, s->n_touched, s->added, s->removed_end,
+                                   s->segs);
             if (g <= EPS) break;
             total += g;
             for (i64 k = 0; k < s->n_touched; k++) {
