@@ -421,13 +421,13 @@ typedef struct {
 } Step;
 
 static inline i64 walk_index(const Chain *c, i64 x) {
-    i64 n = c->q->n, d = c->pos[x] - c->pos[c->t1];
-    return c->forward ? md(d, n) : md(-d, n);
+    i64 n = c->q->n, d = c->forward ? c->pos[x] - c->pos[c->t1] : c->pos[c->t1] - c->pos[x];
+    return d < 0 ? d + n : d;
 }
 
 static inline i64 walk_point(const Chain *c, i64 r) {
-    i64 n = c->q->n, p1 = c->pos[c->t1];
-    return c->t[c->forward ? md(p1 + r, n) : md(p1 - r, n)];
+    i64 n = c->q->n, p = c->forward ? c->pos[c->t1] + r : c->pos[c->t1] - r;
+    return c->t[p >= n ? p - n : p < 0 ? p + n : p];
 }
 
 static inline i64 segment_of(const Walk *w, i64 r) {
@@ -444,6 +444,7 @@ static inline i64 segment_of(const Walk *w, i64 r) {
 
 /* The point before x on the walk w. */
 static i64 walk_before(const Chain *c, const Walk *w, i64 x) {
+    if (w->seg == c->segs) return step(c->t, c->pos, c->q->n, x, !c->forward); /* the starting walk */
     i64 r = walk_index(c, x), s = segment_of(w, r);
     const Segment *g = &w->seg[s];
     if (r == g->first) return walk_point(c, w->seg[s == 0 ? w->nseg - 1 : s - 1].last);
