@@ -42,7 +42,7 @@ def parse_home(text: str | None) -> tuple[float, float] | None:
 @click.option("--seed", type=SEED, default=0, show_default=True, help="Seed of the randomised solvers.")
 @click.option("--time-limit", type=SECONDS, default=None,
               help="Seconds for the search [default: by size: 0.08 s at 74 strokes, 3 s at 500, 14 s at 2000, "
-                   "8 s at 10^4, 40 s at 10^5]; the construction and first local optimum always finish.")
+                   "9 s at 10^4, 40 s at 10^5]; the construction and first local optimum always finish.")
 @click.option("--lift-cost", type=FiniteFloat(0.0, 1e6), default=30.0, show_default=True, help="Cost of a pen lift (pixels).")
 @click.option("--lift-threshold", type=FiniteFloat(0.0, 1e6), default=3.0, show_default=True,
               help="Gaps up to this many pixels are drawn without a lift.")

@@ -384,9 +384,9 @@ static double or_opt(const Problem *q, i64 *t, i64 *pos, i64 s, i64 or_length, c
 
 /* Candidate steps tried at each chain depth, best first, before the chain gives up there (deeper
    than listed: 1). */
-static const int LK_BREADTH[] = {3, 1};
+static const int LK_BREADTH[] = {5, 3, 2};
 #define LK_BREADTH_LEVELS ((i64)(sizeof LK_BREADTH / sizeof LK_BREADTH[0]))
-#define LK_MAX_BREADTH 3
+#define LK_MAX_BREADTH 5
 
 /* A segment of a chain's walk: the walk indices first..last of the tour the chain started from
    (its walk from t1 through t2), walked from first to last (descending when first > last). */

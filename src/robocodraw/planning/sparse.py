@@ -115,7 +115,7 @@ class SparseConfig:
 
     neighbours: int = 8
     or_length: int = 3
-    lk_depth: int = 10
+    lk_depth: int = 15
     window: int = 200
     stall_kicks_per_point: float = 40.0
     min_stall_kicks: int = 20000
