@@ -170,3 +170,44 @@ def test_sparse_at_74_strokes_reaches_the_optimum_of_the_benchmark_instances():
                                    0, 256))
         plan = plan_drawing(Drawing(256, 256, strokes), config=PlanConfig(home=(0.0, 0.0)))
         assert plan.cost <= optimum * 1.001
+
+
+def test_the_engine_s_own_costs_match_its_tours_after_thousands_of_kicks():
+    # LK chains are searched on a virtual walk and replayed as reversals only when they gain: the
+    # gains the engine books must be the tour's real changes, kick after kick
+    from robocodraw.planning._sparse_c import SparseProblem, random_state
+    from robocodraw.planning.problem import pixel_cost
+    from robocodraw.planning.sparse import SparseConfig
+
+    drawing = dense_drawing(600, 3)
+    points = np.vstack([[0.0, 0.0]] + [np.vstack([s[0], s[-1]]) for s in drawing.strokes])
+    n = len(points)
+    partner = np.full(n, -1, np.int64)
+    partner[1::2], partner[2::2] = np.arange(2, n, 2), np.arange(1, n, 2)
+    cost = radial_cost(pixel_cost(), points)
+    config = SparseConfig()
+    problem = SparseProblem(points, partner, candidate_lists(points, partner, config.neighbours, cost), cost.lift,
+                            cost.threshold, cost.table, cost.inv_step)
+    tour = np.concatenate([[0], np.random.default_rng(4).permutation(600) * 2 + 1])
+    tour = np.column_stack([tour[1:], tour[1:] + 1]).reshape(-1)
+    tour = np.concatenate([[0], tour]).astype(np.int64)
+    pos = np.empty(n, np.int64)
+    pos[tour] = np.arange(n)
+    start = problem.tour_cost(tour)
+    gain, _, count = problem.local_search(tour, pos, tour.copy(), np.ones(n, np.bool_), 0, n, 1 << 40,
+                                          config.or_length, config.lk_depth)
+    assert count == 0 and problem.tour_cost(tour) == pytest.approx(start - gain, rel=1e-9)
+    assert np.array_equal(pos[tour], np.arange(n))
+    current = problem.tour_cost(tour)
+    best_tour = tour.copy()
+    current, best = problem.iterate(tour, pos, 3000, config.window, config.or_length, config.lk_depth,
+                                    np.zeros((1 << 16, 2), np.int64), current, 0.2 * current / n, best_tour, current,
+                                    random_state(0))
+    assert problem.tour_cost(tour) == pytest.approx(current, rel=1e-9)
+    assert problem.tour_cost(best_tour) == pytest.approx(best, rel=1e-9)
+    assert best < 0.99 * (start - gain)
+    for t in (tour, best_tour):
+        assert sorted(t) == list(range(n))
+        at = np.empty(n, np.int64)
+        at[t] = np.arange(n)
+        assert np.all(np.abs(at[1::2] - at[2::2]) % (n - 2) == 1)  # each stroke's ends stay adjacent
