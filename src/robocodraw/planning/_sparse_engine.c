@@ -420,18 +420,21 @@ typedef struct {
     double gain;
 } Step;
 
+/* x's place on the starting walk (t1: 0, t2: 1, ...). */
 static inline i64 walk_index(const Chain *c, i64 x) {
     i64 n = c->q->n, d = c->forward ? c->pos[x] - c->pos[c->t1] : c->pos[c->t1] - c->pos[x];
     return d < 0 ? d + n : d;
 }
 
+/* The point at place r of the starting walk. */
 static inline i64 walk_point(const Chain *c, i64 r) {
     i64 n = c->q->n, p = c->forward ? c->pos[c->t1] + r : c->pos[c->t1] - r;
     return c->t[p >= n ? p - n : p < 0 ? p + n : p];
 }
 
+/* The segment of w that holds place r of the starting walk (the segments cover every place once). */
 static inline i64 segment_of(const Walk *w, i64 r) {
-    for (i64 s = 0;; s++) {
+    for (i64 s = 0; s < w->nseg - 1; s++) {
         i64 lo = w->seg[s].first, hi = w->seg[s].last;
         if (lo > hi) {
             i64 x = lo;
@@ -440,6 +443,7 @@ static inline i64 segment_of(const Walk *w, i64 r) {
         }
         if (lo <= r && r <= hi) return s;
     }
+    return w->nseg - 1;
 }
 
 /* The point before x on the walk w. */
