@@ -3,6 +3,7 @@ the time objective, progress, and the optional LKH extra."""
 
 from __future__ import annotations
 
+import faulthandler
 import os
 import subprocess
 import sys
@@ -194,15 +195,19 @@ def test_the_engine_s_own_costs_match_its_tours_after_thousands_of_kicks():
     pos = np.empty(n, np.int64)
     pos[tour] = np.arange(n)
     start = problem.tour_cost(tour)
-    gain, _, count = problem.local_search(tour, pos, tour.copy(), np.ones(n, np.bool_), 0, n, 1 << 40,
-                                          config.or_length, config.lk_depth)
-    assert count == 0 and problem.tour_cost(tour) == pytest.approx(start - gain, rel=1e-9)
-    assert np.array_equal(pos[tour], np.arange(n))
-    current = problem.tour_cost(tour)
-    best_tour = tour.copy()
-    current, best = problem.iterate(tour, pos, 3000, config.window, config.or_length, config.lk_depth,
-                                    np.zeros((1 << 16, 2), np.int64), current, 0.2 * current / n, best_tour, current,
-                                    random_state(0))
+    faulthandler.dump_traceback_later(120, exit=True)  # wrong bookkeeping loops without end: end the run instead
+    try:
+        gain, _, count = problem.local_search(tour, pos, tour.copy(), np.ones(n, np.bool_), 0, n, 1 << 40,
+                                              config.or_length, config.lk_depth)
+        assert count == 0 and problem.tour_cost(tour) == pytest.approx(start - gain, rel=1e-9)
+        assert np.array_equal(pos[tour], np.arange(n))
+        current = problem.tour_cost(tour)
+        best_tour = tour.copy()
+        current, best = problem.iterate(tour, pos, 3000, config.window, config.or_length, config.lk_depth,
+                                        np.zeros((1 << 16, 2), np.int64), current, 0.2 * current / n, best_tour,
+                                        current, random_state(0))
+    finally:
+        faulthandler.cancel_dump_traceback_later()
     assert problem.tour_cost(tour) == pytest.approx(current, rel=1e-9)
     assert problem.tour_cost(best_tour) == pytest.approx(best, rel=1e-9)
     assert best < 0.99 * (start - gain)
