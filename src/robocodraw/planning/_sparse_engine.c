@@ -10,9 +10,9 @@ Moves: 2-opt, or-opt (1..or_length strokes moved to a candidate edge, either way
 flipped in place) and Lin-Kernighan chains of 2-opt moves, all as reversals of the shorter side,
 over candidate lists (the m nearest points of every point) with a work queue of points to look at
 (don't-look bits). An LK chain is searched on a virtual walk (a few segments of the tour it started
-from, no array changed) and reversed into the tour only when it closes with a gain. Iterated local search: a random segment swap (double bridge) inside a short
-window, local search from its six ends, kept when the tour costs less than before plus a slack,
-else undone from the log of reversals.
+from, no array changed) and reversed into the tour only when it closes with a gain. Iterated local
+search: a random segment swap (double bridge) inside a short window, local search from its six
+ends, kept when the tour costs less than before plus a slack, else undone from the log of reversals.
 
 Loaded with ctypes (robocodraw/planning/_sparse_c.py); plain C, no Python API. Compiled, the
 engine starts in milliseconds, where numba's cached kernels took 0.5 s to load in a fresh process.
@@ -492,7 +492,8 @@ static int chain_candidates(const Chain *c, const Walk *w, i64 cur, double g, i6
         double v = g1 + edge_cost(q, u3, u4);
         int tabu = 0;
         for (i64 r = 0; r < depth && !tabu; r++)
-            tabu = (c->added[2 * r] == u3 && c->added[2 * r + 1] == u4) || (c->added[2 * r] == u4 && c->added[2 * r + 1] == u3);
+            tabu = (c->added[2 * r] == u3 && c->added[2 * r + 1] == u4) ||
+                   (c->added[2 * r] == u4 && c->added[2 * r + 1] == u3);
         if (tabu) continue;
         int slot = nf < breadth ? nf : breadth - 1;
         if (nf == breadth && v <= out[slot].gain) continue;
@@ -608,8 +609,8 @@ static double search(const Problem *q, Tour *tour, i64 budget, i64 or_length, i6
                 g = or_opt(q, tour->t, tour->pos, a, or_length, log, nlog, s->touched);
             }
             if (g <= EPS && lk_depth > 1)
-                g = lin_kernighan(q, tour->t, tour->pos, a, lk_depth, log, nlog, s->touched, s->n_touched, s->added, s->removed_end,
-                                   s->segs);
+                g = lin_kernighan(q, tour->t, tour->pos, a, lk_depth, log, nlog, s->touched, s->n_touched, s->added,
+                                  s->removed_end, s->segs);
             if (g <= EPS) break;
             total += g;
             for (i64 k = 0; k < s->n_touched; k++) {
