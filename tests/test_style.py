@@ -56,7 +56,7 @@ def test_align_puts_eyes_and_nose_on_the_avatar_positions(shared_dir, name):
     assert not tem_path.exists() or np.abs(pupils - target).max() < 6.0
     # the face is found again where it was put: the alignment is consistent
     again = align_face(aligned.image, AlignConfig(remove_background=False))
-    assert np.abs(again.to_frame(again.landmarks.eyes) - target).max() < 3.0
+    assert np.abs(again.to_frame(again.landmarks.eyes) - target).max() < 4.0  # the mesh on the small gray frame: within 4 px
     # background to white: the top corners are white, the face centre is not
     img = aligned.image
     assert img[:10, :10].mean() > 250 and img[:10, -10:].mean() > 250
@@ -162,7 +162,8 @@ def test_default_model_avatar_differs_per_person_and_is_mostly_white(shared_dir)
     ]
     for avatar in avatars:
         assert avatar.shape == (256, 256) and avatar.dtype == np.uint8
-        assert avatar[:16].mean() > 200, "the top of the frame (background) should stay light"
+        corners = np.concatenate([avatar[:16, :48], avatar[:16, -48:]])
+        assert corners.mean() > 200, "the top corners of the frame (background) should stay light"
     assert np.abs(avatars[0].astype(int) - avatars[2]).mean() > 5
 
 
@@ -299,13 +300,13 @@ def test_several_faces_align_the_largest(shared_dir):
     canvas = np.full((460, 760, 3), 255, np.uint8)
     canvas[10:450, 10:450] = cv2.resize(big, (440, 440), interpolation=cv2.INTER_AREA)
     canvas[150:410, 500:695] = cv2.resize(small, (195, 260), interpolation=cv2.INTER_AREA)
-    from robocodraw.style.align import _detector_and_predictor
+    from robocodraw.face import detect_faces
 
-    detector, _ = _detector_and_predictor()
-    assert len(detector(cv2.cvtColor(canvas, cv2.COLOR_RGB2GRAY), 0)) == 2
+    assert len(detect_faces(canvas)) == 2
     aligned = align_face(canvas, AlignConfig(remove_background=False))
     x, _, w, _ = aligned.source_box
     assert x + w <= 450 and w > 150, "the larger (left) face must be the one aligned"
+    assert aligned.landmarks.faces == 2
 
 
 def test_sharp_upscaling_keeps_a_flat_cartoon_crisp():

@@ -210,33 +210,68 @@ def ibug68_feature_curves(points: np.ndarray) -> dict[str, np.ndarray]:
     }
 
 
+def model_file(name: str) -> Path:
+    """Path of a model file shipped in the ``face_recognition_models`` package (evaluation only).
+
+    Its ``__init__`` needs ``pkg_resources`` (absent from recent setuptools), so the package is
+    located without importing it.
+    """
+    import importlib.util
+
+    spec = importlib.util.find_spec("face_recognition_models")
+    if spec is None or spec.origin is None:
+        raise RobocodrawError("the evaluation's face models are missing; pip install face_recognition_models")
+    path = Path(spec.origin).parent / "models" / name
+    if not path.is_file():
+        raise RobocodrawError(f"face landmark model {name} is missing from {path.parent}; reinstall face_recognition_models")
+    return path
+
+
 @lru_cache(maxsize=1)
-def _ibug68_predictor():
-    """dlib's 68-point model (a 100 MB file), loaded once per process."""
+def dlib_models():
+    """dlib's HOG face detector and 68-point model (a 100 MB file), loaded once per process.
+
+    Evaluation only: the drawing pipeline never uses them (so they can judge it), and the
+    68-point model's training data excludes commercial use.
+    """
+    try:
+        import dlib
+    except ImportError:
+        raise RobocodrawError("dlib is missing; pip install dlib-bin") from None
+    return dlib.get_frontal_face_detector(), dlib.shape_predictor(str(model_file("shape_predictor_68_face_landmarks.dat")))
+
+
+def dlib_faces(gray: np.ndarray, upsample: int = 1) -> list[tuple[tuple[int, int, int, int], float]]:
+    """Every face dlib's HOG detector finds, as ((x, y, w, h), score), best first."""
+    detector, _ = dlib_models()
+    rects, scores, _ = detector.run(np.ascontiguousarray(gray), upsample, 0.0)
+    found = [((r.left(), r.top(), r.width(), r.height()), float(s)) for r, s in zip(rects, scores)]
+    return sorted(found, key=lambda f: -f[1])
+
+
+def dlib_68(gray: np.ndarray, box: tuple[int, int, int, int]) -> np.ndarray:
+    """dlib's 68 landmarks ``(68, 2)`` of the face in ``box`` (x, y, w, h)."""
     import dlib
 
-    from robocodraw.style.align import model_file
-
-    return dlib.shape_predictor(str(model_file("shape_predictor_68_face_landmarks.dat")))
+    _, predictor = dlib_models()
+    rect = dlib.rectangle(box[0], box[1], box[0] + box[2], box[1] + box[3])
+    shape = predictor(np.ascontiguousarray(gray), rect)
+    return np.array([[q.x, q.y] for q in shape.parts()], np.float64)
 
 
 def detect_feature_curves(gray: np.ndarray) -> dict[str, np.ndarray]:
-    """Feature curves of the largest face in a photo, by dlib's 68-point model (evaluation only).
+    """Feature curves of the largest face in a photo, by dlib's detector and 68-point model (evaluation only).
 
     Raises
     ------
     RobocodrawError
         No face found.
     """
-    import dlib
-
-    from robocodraw.style.align import detect_landmarks
-
-    box = detect_landmarks(gray).box
-    predictor = _ibug68_predictor()
-    rect = dlib.rectangle(box[0], box[1], box[0] + box[2], box[1] + box[3])
-    shape = predictor(np.ascontiguousarray(gray), rect)
-    return ibug68_feature_curves(np.array([[q.x, q.y] for q in shape.parts()], np.float64))
+    faces = dlib_faces(gray, 1) or dlib_faces(cv2.equalizeHist(gray), 1)
+    if not faces:
+        raise RobocodrawError("dlib finds no face in the photo")
+    box = max(faces, key=lambda f: f[0][2] * f[0][3])[0]
+    return ibug68_feature_curves(dlib_68(gray, box))
 
 
 def _stroke_samples(drawing: Drawing) -> tuple[np.ndarray, np.ndarray]:

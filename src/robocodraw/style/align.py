@@ -1,26 +1,24 @@
 """Face alignment: one preprocessing for AvatarGAN training and inference.
 
-The largest face is found with dlib's HOG detector and its 5-point landmark model (eye corners
-and the base of the nose; both ship in ``dlib-bin`` + ``face_recognition_models`` and may be used
-commercially). A similarity transform (rotation, uniform scale, shift) maps the eye centres and
-the nose base onto where the Avataaars eyes and nose sit in the 256² avatar frame (measured on
-renders), so that a photo and an avatar share one geometry. The background is optionally replaced
-by white with GrabCut seeded by the face, and the result is converted to grayscale with CLAHE
-contrast normalisation. The facial area is a fixed-position crop of that frame
-(:func:`facial_crop`).
+The largest face and its 468 landmarks are found by the face-structure models
+(:mod:`robocodraw.face`: MediaPipe's detector and face mesh, Apache-2.0). A similarity transform
+(rotation, uniform scale, shift) maps the eye centres, the base of the nose and the mouth onto
+where the Avataaars eyes, nose and mouth sit in the 256² avatar frame (measured on renders), so
+that a photo and an avatar share one geometry. The background is optionally replaced by white
+where the person segmentation (MediaPipe's selfie segmentation) sees no person, and the result
+is converted to grayscale with CLAHE contrast normalisation. The facial area is a fixed-position
+crop of that frame (:func:`facial_crop`).
 """
 
 from __future__ import annotations
 
-import importlib.util
 from dataclasses import dataclass
-from functools import lru_cache
-from pathlib import Path
 
 import cv2
 import numpy as np
 
-from robocodraw.errors import NoFaceError, RobocodrawError
+from robocodraw.errors import RobocodrawError
+from robocodraw.face.mesh import FaceMesh
 
 #: Facial area as fractions (x0, y0, x1, y1) of the aligned frame: forehead to chin, cheek to
 #: cheek, for photos and for the rendered avatars alike.
@@ -32,6 +30,7 @@ FACE_AREA = (0.28125, 0.21875, 0.71875, 0.65625)
 AVATAR_EYE_LEFT = (104.0 / 256, 102.0 / 256)
 AVATAR_EYE_RIGHT = (153.0 / 256, 102.0 / 256)
 AVATAR_NOSE = (128.4 / 256, 125.0 / 256)
+AVATAR_MOUTH = (128.4 / 256, 140.0 / 256)
 
 
 @dataclass(frozen=True)
@@ -42,14 +41,14 @@ class AlignConfig:
     ----------
     size : int
         Side of the square output frame in pixels.
-    eye_left, eye_right, nose : tuple of float
+    eye_left, eye_right, nose, mouth : tuple of float
         Targets (x, y), as fractions of the frame, of the left and right eye centres (as seen in
-        the image) and of the nose base: the Avataaars positions by default.
-    nose_weight : float
-        Weight of the nose against each eye in the least-squares fit of the similarity
-        (a real face's nose sits lower, relative to its eyes, than a cartoon's).
+        the image), of the nose base and of the mouth centre: the Avataaars positions by default.
+    nose_weight, mouth_weight : float
+        Weights of the nose and the mouth against each eye in the least-squares fit of the
+        similarity (a real face's nose and mouth sit lower, relative to its eyes, than a cartoon's).
     remove_background : bool
-        Replace the background by white with GrabCut seeded by the face.
+        Replace what the person segmentation does not see as the person by white.
     clahe_clip : float
         CLAHE clip limit (contrast normalisation); 0 disables CLAHE.
     clahe_tiles : int
@@ -62,7 +61,9 @@ class AlignConfig:
     eye_left: tuple[float, float] = AVATAR_EYE_LEFT
     eye_right: tuple[float, float] = AVATAR_EYE_RIGHT
     nose: tuple[float, float] = AVATAR_NOSE
+    mouth: tuple[float, float] = AVATAR_MOUTH
     nose_weight: float = 0.5
+    mouth_weight: float = 0.1
     remove_background: bool = True
     clahe_clip: float = 1.5
     clahe_tiles: int = 8
@@ -71,7 +72,7 @@ class AlignConfig:
 
 @dataclass(frozen=True)
 class FaceLandmarks:
-    """Five-point landmarks of one face, in source pixels.
+    """Landmarks of one face, in source pixels.
 
     Attributes
     ----------
@@ -81,11 +82,20 @@ class FaceLandmarks:
         Eye centres (x, y), left then right as seen in the image.
     nose : ndarray of float, shape (2,)
         Base of the nose (x, y).
+    mouth : ndarray of float, shape (2,)
+        Centre of the mouth (x, y).
+    mesh : FaceMesh
+        All 468 landmarks.
+    faces : int
+        Faces in the photo (the largest is this one).
     """
 
     box: tuple[int, int, int, int]
     eyes: np.ndarray
     nose: np.ndarray
+    mouth: np.ndarray
+    mesh: FaceMesh
+    faces: int = 1
 
 
 @dataclass(frozen=True)
@@ -104,6 +114,10 @@ class AlignedFace:
         The similarity transform from source pixels to frame pixels.
     landmarks : FaceLandmarks
         The landmarks it was fitted to, in source pixels.
+    mesh : FaceMesh
+        The 468 landmarks in the aligned frame.
+    person : ndarray of float32, shape (size, size)
+        Probability of the person (face, hair, body) at each pixel of the frame.
     """
 
     image: np.ndarray
@@ -111,6 +125,8 @@ class AlignedFace:
     source_box: tuple[int, int, int, int]
     matrix: np.ndarray
     landmarks: FaceLandmarks
+    mesh: FaceMesh
+    person: np.ndarray
 
     def to_frame(self, points: np.ndarray) -> np.ndarray:
         """Map source-pixel points (N, 2) into the aligned frame."""
@@ -123,36 +139,13 @@ def _apply(matrix: np.ndarray, points: np.ndarray) -> np.ndarray:
     return points @ matrix[:, :2].T + matrix[:, 2]
 
 
-def model_file(name: str) -> Path:
-    """Path of a model file shipped in the ``face_recognition_models`` package.
-
-    Its ``__init__`` needs ``pkg_resources`` (absent from recent setuptools), so the package is
-    located without importing it.
-    """
-    spec = importlib.util.find_spec("face_recognition_models")
-    if spec is None or spec.origin is None:
-        raise RobocodrawError("the face landmark models are missing; pip install face_recognition_models")
-    path = Path(spec.origin).parent / "models" / name
-    if not path.is_file():
-        raise RobocodrawError(f"face landmark model {name} is missing from {path.parent}; reinstall face_recognition_models")
-    return path
-
-
-@lru_cache(maxsize=1)
-def _detector_and_predictor():
-    try:
-        import dlib
-    except ImportError:
-        raise RobocodrawError("dlib is missing; pip install dlib-bin") from None
-    return dlib.get_frontal_face_detector(), dlib.shape_predictor(str(model_file("shape_predictor_5_face_landmarks.dat")))
-
-
-def detect_landmarks(gray: np.ndarray, min_face: int = 48) -> FaceLandmarks:
-    """Find the largest frontal face in a grayscale image and its five landmarks.
+def detect_landmarks(image: np.ndarray, min_face: int = 48) -> FaceLandmarks:
+    """Find the largest frontal face in a photo and its landmarks.
 
     Parameters
     ----------
-    gray : ndarray of uint8, shape (H, W)
+    image : ndarray of uint8, shape (H, W) or (H, W, 3)
+        Grayscale or RGB photo.
     min_face : int
         Faces smaller than this (2.5 eye distances, source pixels) are refused.
 
@@ -162,39 +155,17 @@ def detect_landmarks(gray: np.ndarray, min_face: int = 48) -> FaceLandmarks:
 
     Raises
     ------
-    RobocodrawError
-        No face found, or the largest face is smaller than ``min_face``.
+    NoFaceError
+        No face found, or the largest one is too small, turned to a profile or cut by the edge.
     """
-    import dlib
+    from robocodraw.face import FaceCheck, find_face
+    from robocodraw.face.mesh import LIPS_INNER_LOWER, LIPS_INNER_UPPER
 
-    detector, predictor = _detector_and_predictor()
-    gray = np.ascontiguousarray(gray)
-    height, width = gray.shape
-    scale = min(1.0, 800.0 / max(height, width))
-    small = cv2.resize(gray, (round(width * scale), round(height * scale)), interpolation=cv2.INTER_AREA) if scale < 1 else gray
-    faces = list(detector(small, 0))
-    if not faces:  # small faces and low-contrast photos: upsample once, equalise
-        faces = list(detector(small, 1)) or list(detector(cv2.equalizeHist(small), 1))
-    if not faces:
-        raise NoFaceError("no face found in the photo; use a frontal, well-lit portrait or pass --no-align")
-    face = max(faces, key=lambda r: r.width() * r.height())
-    rect = dlib.rectangle(
-        round(face.left() / scale), round(face.top() / scale), round(face.right() / scale), round(face.bottom() / scale)
-    )
-    shape = predictor(gray, rect)
-    points = np.array([[p.x, p.y] for p in shape.parts()], np.float64)
-    eyes = np.stack([points[0:2].mean(axis=0), points[2:4].mean(axis=0)])
-    eyes = eyes[np.argsort(eyes[:, 0])]
-    box = (rect.left(), rect.top(), rect.width(), rect.height())
-    size = 2.5 * float(np.linalg.norm(eyes[1] - eyes[0]))
-    if size < min_face:
-        raise NoFaceError(f"the face is too small to use ({size:.0f} px wide, need {min_face}); use a closer or larger photo")
-    return FaceLandmarks(box=box, eyes=eyes, nose=points[4])
-
-
-def detect_face(gray: np.ndarray, min_face: int = 48) -> tuple[int, int, int, int]:
-    """Box (x, y, w, h) of the largest frontal face (see :func:`detect_landmarks`)."""
-    return detect_landmarks(gray, min_face).box
+    detection, mesh, faces = find_face(_as_rgb(image), FaceCheck(min_face=float(min_face)))
+    x0, y0, x1, y1 = detection.box
+    box = (round(x0), round(y0), round(x1 - x0), round(y1 - y0))
+    mouth = np.vstack([mesh.part(LIPS_INNER_UPPER), mesh.part(LIPS_INNER_LOWER)]).mean(axis=0)
+    return FaceLandmarks(box=box, eyes=mesh.eye_centres(), nose=mesh.points[2, :2].copy(), mouth=mouth, mesh=mesh, faces=faces)
 
 
 def similarity_transform(source: np.ndarray, target: np.ndarray, weights: np.ndarray) -> np.ndarray:
@@ -243,25 +214,25 @@ def align_face(image: np.ndarray, config: AlignConfig = AlignConfig()) -> Aligne
         No face, a face too small, or an image that is not 8-bit gray/RGB.
     """
     rgb = _as_rgb(image)
-    gray = cv2.cvtColor(rgb, cv2.COLOR_RGB2GRAY)
-    marks = detect_landmarks(gray, config.min_face)
+    marks = detect_landmarks(rgb, config.min_face)
     size = config.size
-    target = np.array([config.eye_left, config.eye_right, config.nose], np.float64) * size
-    source = np.vstack([marks.eyes, marks.nose[None]])
-    matrix = similarity_transform(source, target, np.array([1.0, 1.0, config.nose_weight]))
+    target = np.array([config.eye_left, config.eye_right, config.nose, config.mouth], np.float64) * size
+    source = np.vstack([marks.eyes, marks.nose[None], marks.mouth[None]])
+    matrix = similarity_transform(source, target, np.array([1.0, 1.0, config.nose_weight, config.mouth_weight]))
     scale = float(np.hypot(*matrix[:, 0]))
     interp = cv2.INTER_AREA if scale < 1 else cv2.INTER_LINEAR
     white = (255, 255, 255)
     frame = cv2.warpAffine(rgb, matrix, (size, size), flags=interp, borderMode=cv2.BORDER_CONSTANT, borderValue=white)
-    inside = cv2.warpAffine(np.ones(gray.shape, np.uint8), matrix, (size, size), flags=cv2.INTER_NEAREST) > 0
+    inside = cv2.warpAffine(np.ones(rgb.shape[:2], np.uint8), matrix, (size, size), flags=cv2.INTER_NEAREST) > 0
     eyes = _apply(matrix, marks.eyes)
     distance = float(np.linalg.norm(eyes[1] - eyes[0]))
     # a box like a face detector's: 2.7 eye distances wide, the eyes 0.39 of it below its top
     width = round(2.7 * distance)
     centre_x, eye_y = eyes.mean(axis=0)
     box = (round(centre_x - width / 2), round(eye_y - 0.39 * width), width, width)
-    foreground = _foreground(frame, box, inside) if config.remove_background else None
-    return AlignedFace(_normalise(frame, foreground, config), box, marks.box, matrix, marks)
+    person = _person(frame, inside)
+    foreground = person if config.remove_background else None
+    return AlignedFace(_normalise(frame, foreground, config), box, marks.box, matrix, marks, marks.mesh.transformed(matrix), person)
 
 
 def prepare_unaligned(image: np.ndarray, config: AlignConfig = AlignConfig()) -> np.ndarray:
@@ -315,46 +286,15 @@ def _as_rgb(image: np.ndarray) -> np.ndarray:
     raise RobocodrawError(f"expected a gray (H, W) or RGB (H, W, 3) image, got shape {image.shape}")
 
 
-def _foreground(frame: np.ndarray, box: tuple[int, int, int, int], inside: np.ndarray) -> np.ndarray:
-    """GrabCut person mask seeded by the face box.
+def _person(frame: np.ndarray, inside: np.ndarray) -> np.ndarray:
+    """The person's silhouette in the aligned frame: the segmentation's largest region, softened at its edge."""
+    from robocodraw.face import person_mask
 
-    The inner face is sure foreground; head, hair and body regions are probable foreground;
-    the frame's top and side borders, the upper corners beside the head and everything outside
-    the source image are sure background.
-    """
-    size = frame.shape[0]
-    x, y, w, h = box
-    mask = np.full((size, size), cv2.GC_PR_BGD, np.uint8)
-    head_x0, head_x1 = max(0, x - w // 2), min(size, x + w + w // 2)
-    mask[max(0, y - int(0.8 * h)) : y + int(1.3 * h), head_x0:head_x1] = cv2.GC_PR_FGD
-    mask[y + int(1.3 * h) :, max(0, x - int(0.9 * w)) : min(size, x + int(1.9 * w))] = cv2.GC_PR_FGD
-    inner = w // 5
-    mask[y + inner : y + h - inner // 2, x + inner : x + w - inner] = cv2.GC_FGD
-    margin = max(2, size // 32)
-    mask[:margin, :] = cv2.GC_BGD
-    mask[: y + h, :margin] = cv2.GC_BGD
-    mask[: y + h, -margin:] = cv2.GC_BGD
-    side = int(0.65 * w)
-    mask[: y + h // 2, : max(0, x - side)] = cv2.GC_BGD
-    mask[: y + h // 2, min(size, x + w + side) :] = cv2.GC_BGD
-    mask[~inside] = cv2.GC_BGD
-    # the source photo's own top and side edges (a tight crop has its background there)
-    ring = inside & ~cv2.erode(inside.astype(np.uint8), np.ones((2 * margin + 1, 2 * margin + 1), np.uint8)).astype(bool)
-    ring[y + h :] = False
-    mask[ring] = cv2.GC_BGD
-    bgd, fgd = np.zeros((1, 65), np.float64), np.zeros((1, 65), np.float64)
-    bgr = cv2.cvtColor(frame, cv2.COLOR_RGB2BGR)
-    cv2.setRNGSeed(0)  # GrabCut's k-means initialisation draws from OpenCV's global generator
-    cv2.grabCut(bgr, mask, None, bgd, fgd, 4, cv2.GC_INIT_WITH_MASK)
-    fg = ((mask == cv2.GC_FGD) | (mask == cv2.GC_PR_FGD)).astype(np.uint8)
-    # keep the component holding the face, close small holes, soften the edge
-    count, labels = cv2.connectedComponents(fg)
+    fg = ((person_mask(frame) > 0.5) & inside).astype(np.uint8)
+    count, labels, stats, _ = cv2.connectedComponentsWithStats(fg)
     if count > 2:
-        label = labels[y + h // 2, x + w // 2]
-        if label > 0:
-            fg = (labels == label).astype(np.uint8)
+        fg = (labels == 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))).astype(np.uint8)
     fg = cv2.morphologyEx(fg, cv2.MORPH_CLOSE, np.ones((7, 7), np.uint8))
-    fg = cv2.morphologyEx(fg, cv2.MORPH_OPEN, np.ones((5, 5), np.uint8))
     return cv2.GaussianBlur(fg.astype(np.float32), (5, 5), 0)
 
 
