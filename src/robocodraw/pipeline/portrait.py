@@ -22,6 +22,7 @@ import numpy as np
 
 from robocodraw.drawing import Drawing
 from robocodraw.errors import RobocodrawError
+from robocodraw.strokes.extract import resample_polyline
 
 FEATURES = ("jaw", "eye_left", "eye_right", "brow_left", "brow_right", "nose", "mouth", "hair")
 
@@ -123,23 +124,10 @@ def read_tem(path: str | os.PathLike) -> np.ndarray:
     return points
 
 
-def _resample(polyline: np.ndarray, step: float = 1.0) -> np.ndarray:
-    """Points every ``step`` pixels along a polyline (its vertices' order)."""
-    polyline = np.asarray(polyline, np.float64)
-    if len(polyline) < 2:
-        return polyline.copy()
-    seg = np.hypot(*np.diff(polyline, axis=0).T)
-    arc = np.concatenate([[0.0], np.cumsum(seg)])
-    if arc[-1] <= 0:
-        return polyline[:1].copy()
-    t = np.linspace(0.0, arc[-1], max(2, int(np.ceil(arc[-1] / step)) + 1))
-    return np.stack([np.interp(t, arc, polyline[:, 0]), np.interp(t, arc, polyline[:, 1])], axis=1)
-
-
 def _midline(first: np.ndarray, second: np.ndarray, n: int = 24) -> np.ndarray:
     """The curve halfway between two curves with the same end points (brows, lips)."""
-    a = _resample(first)
-    b = _resample(second)
+    a = resample_polyline(first)
+    b = resample_polyline(second)
     ia = np.linspace(0, len(a) - 1, n).round().astype(int)
     ib = np.linspace(0, len(b) - 1, n).round().astype(int)
     return 0.5 * (a[ia] + b[ib])
@@ -177,7 +165,7 @@ def tem_feature_curves(points: np.ndarray) -> dict[str, np.ndarray]:
     brow_left, brow_right = _left_right(brow_a, brow_b)
     nose = np.concatenate([p[[61, 62, 63, 64, 65, 179, 180, 55]], p[[55, 181, 182, 70, 69, 68, 67, 66]]])
     mouth = _midline(p[[87, 94, 95, 96, 97, 98, 93]], p[[87, 99, 100, 101, 102, 103, 93]])
-    jaw = _below(_resample(p[[111, 125, *range(126, 133), 133, 114]]), eyes_y)
+    jaw = _below(resample_polyline(p[[111, 125, *range(126, 133), 133, 114]]), eyes_y)
     hair = p[145:158]
     hair = hair[hair[:, 1] < eyes_y]
     return {
@@ -200,7 +188,7 @@ def ibug68_feature_curves(points: np.ndarray) -> dict[str, np.ndarray]:
     brow_left, brow_right = _left_right(p[17:22], p[22:27])
     mouth = _midline(p[[60, 61, 62, 63, 64]], p[[60, 67, 66, 65, 64]])
     return {
-        "jaw": _below(_resample(p[0:17]), eyes_y),
+        "jaw": _below(resample_polyline(p[0:17]), eyes_y),
         "eye_left": eye_left,
         "eye_right": eye_right,
         "brow_left": brow_left,
@@ -278,7 +266,7 @@ def _stroke_samples(drawing: Drawing) -> tuple[np.ndarray, np.ndarray]:
     """Points every pixel along each stroke, and the stroke index of each point."""
     points, owners = [], []
     for i, stroke in enumerate(drawing.strokes):
-        samples = _resample(np.asarray(stroke, np.float64))
+        samples = resample_polyline(np.asarray(stroke, np.float64))
         points.append(samples)
         owners.append(np.full(len(samples), i))
     if not points:
@@ -297,7 +285,7 @@ def feature_scores(curves: dict[str, np.ndarray], drawing: Drawing) -> dict[str,
     """
     from scipy.spatial import cKDTree
 
-    samples = {name: _resample(curve) for name, curve in curves.items() if len(curve) >= 2}
+    samples = {name: resample_polyline(curve) for name, curve in curves.items() if len(curve) >= 2}
     points, owners = _stroke_samples(drawing)
     scores = {}
     names = list(samples)
@@ -503,7 +491,7 @@ def figure(scores: list[PortraitScore], cell: int = 256) -> np.ndarray:
             points, _ = _stroke_samples(s.drawing)
             tree = cKDTree(points) if len(points) else None
             for curve in s.curves.values():
-                samples = _resample(curve)
+                samples = resample_polyline(curve)
                 dist = tree.query(samples)[0] if tree is not None else np.full(len(samples), np.inf)
                 for (x, y), d in zip(samples * cell / 256.0, dist):
                     colour = (40, 170, 40) if d <= RADIUS_PX else (220, 30, 30)

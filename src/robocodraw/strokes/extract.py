@@ -191,6 +191,18 @@ def polyline_length(points: np.ndarray) -> float:
     return float(np.linalg.norm(np.diff(points, axis=0), axis=1).sum()) if len(points) > 1 else 0.0
 
 
+def resample_polyline(points: np.ndarray, step: float = 1.0) -> np.ndarray:
+    """Points every ``step`` pixels along a polyline (evenly spaced, its ends kept)."""
+    points = np.asarray(points, np.float64).reshape(-1, 2)
+    if len(points) < 2:
+        return points.copy()
+    arc = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(points, axis=0).T))])
+    if arc[-1] <= 0:
+        return points[:1].copy()
+    t = np.linspace(0.0, arc[-1], max(2, int(np.ceil(arc[-1] / step)) + 1))
+    return np.stack([np.interp(t, arc, points[:, 0]), np.interp(t, arc, points[:, 1])], axis=1)
+
+
 def smooth_polyline(points: np.ndarray, sigma: float) -> np.ndarray:
     """Gaussian smoothing of a polyline's points along its length; open ends stay fixed.
 

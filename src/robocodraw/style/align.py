@@ -118,6 +118,8 @@ class AlignedFace:
         The 468 landmarks in the aligned frame.
     person : ndarray of float32, shape (size, size)
         Probability of the person (face, hair, body) at each pixel of the frame.
+    inside : ndarray of bool, shape (size, size)
+        Where the frame shows the photo (False on the padding beyond its edges).
     """
 
     image: np.ndarray
@@ -127,6 +129,7 @@ class AlignedFace:
     landmarks: FaceLandmarks
     mesh: FaceMesh
     person: np.ndarray
+    inside: np.ndarray
 
     def to_frame(self, points: np.ndarray) -> np.ndarray:
         """Map source-pixel points (N, 2) into the aligned frame."""
@@ -232,7 +235,7 @@ def align_face(image: np.ndarray, config: AlignConfig = AlignConfig()) -> Aligne
     box = (round(centre_x - width / 2), round(eye_y - 0.39 * width), width, width)
     person = _person(frame, inside)
     foreground = person if config.remove_background else None
-    return AlignedFace(_normalise(frame, foreground, config), box, marks.box, matrix, marks, marks.mesh.transformed(matrix), person)
+    return AlignedFace(_normalise(frame, foreground, config), box, marks.box, matrix, marks, marks.mesh.transformed(matrix), person, inside)
 
 
 def prepare_unaligned(image: np.ndarray, config: AlignConfig = AlignConfig()) -> np.ndarray:
