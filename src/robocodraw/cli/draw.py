@@ -23,7 +23,8 @@ ROBOT_HELP = ("sim (simulated, default), urscript:FILE (write a URScript program
 @click.option("--robot", "robot", default="sim", show_default=True, help=ROBOT_HELP)
 @click.option("--solver", default=None, help="Path planner (see 'robocodraw plan --help'); default: the best.")
 @click.option("--shading/--no-shading", default=False, show_default=True, help="Hatch dark filled regions (hair).")
-@click.option("--no-align", is_flag=True, help="Use the whole photo instead of detecting and aligning the face.")
+@click.option("--no-align", is_flag=True, help="Use the whole photo instead of detecting and aligning the face (implies --paper-lines).")
+@click.option("--paper-lines", is_flag=True, help="The paper's line stage: the avatar's traced contours as they are, not the part-aware portrait.")
 @click.option("--camera", type=WholeNumber(0, 99), default=None, help="Take the photo from webcam N (with a countdown) instead of a file.")
 @click.option("--seed", type=SEED, default=0, show_default=True, help="Planner seed.")
 @click.option("--time-limit", type=SECONDS, default=None, help="Planner time limit in seconds.")
@@ -35,12 +36,17 @@ ROBOT_HELP = ("sim (simulated, default), urscript:FILE (write a URScript program
 @click.option("--plotter", type=click.Choice(("grbl", "axidraw")), default=None,
               help="Also estimate the time on this pen plotter (A4) in summary.json; grbl by default with --robot grbl:PORT.")
 @raise_limit_option
-def draw(photo: Path | None, out_dir: Path, robot: str, solver: str | None, shading: bool, no_align: bool, camera: int | None,
+def draw(photo: Path | None, out_dir: Path, robot: str, solver: str | None, shading: bool, no_align: bool, paper_lines: bool,
+         camera: int | None,
          seed: int, time_limit: float | None, board_file: Path | None, speed: float, model: Path | None, resume: bool,
          yes: bool, plotter: str | None, raise_limit: tuple[tuple[str, float], ...]) -> None:
     """Photo -> aligned face -> avatar -> contours -> strokes -> plan -> drawing.
 
-    Writes into DIR: photo.png, face.png, avatar.png, contours.png, strokes.json, sketch.svg,
+    By default the drawing is made part by part (jaw, eyes, brows, nose, mouth, hair, neck)
+    from the face's landmarks and the avatar's own lines; --paper-lines draws the avatar's
+    contours as the paper does.
+
+    Writes into DIR: photo.png, face.png, face.json (landmarks), person.png (silhouette), avatar.png, contours.png, strokes.json, sketch.svg,
     preview.png, plan.json, plan.svg, program.urscript, job.json, drawing.gif/.png (simulator),
     report.png (the whole pipeline in one picture) and summary.json (time of each stage, strokes,
     lifts, estimated drawing time for greedy and for the chosen solver).
@@ -64,7 +70,8 @@ def draw(photo: Path | None, out_dir: Path, robot: str, solver: str | None, shad
         from robocodraw.images import load_rgb
 
         image = load_rgb(photo)
-    config = DrawConfig(robot=robot, solver=solver, shading=shading, align=not no_align, seed=seed, time_limit=time_limit,
+    config = DrawConfig(robot=robot, solver=solver, shading=shading, align=not no_align, parts=not paper_lines, seed=seed,
+                        time_limit=time_limit,
                         board=board_file, speed=speed, yes=yes, model=model, plotter=plotter, limits=limits)
     result = draw_photo(image, out_dir, config=config, resume=resume, say=info, execute=execute_job)
     summary = result.summary

@@ -27,11 +27,17 @@ FACE_OVAL = (10, 338, 297, 332, 284, 251, 389, 356, 454, 323, 361, 288, 397, 365
 #: Eye contours (upper lid from the outer corner to the inner one, then the lower lid back), closed.
 EYE_IMAGE_LEFT = (33, 246, 161, 160, 159, 158, 157, 173, 133, 155, 154, 153, 145, 144, 163, 7)
 EYE_IMAGE_RIGHT = (263, 466, 388, 387, 386, 385, 384, 398, 362, 382, 381, 380, 374, 373, 390, 249)
+#: The upper eyelid creases (the fold above each eye), outer end to inner end.
+CREASE_IMAGE_LEFT = (247, 30, 29, 27, 28, 56, 190)
+CREASE_IMAGE_RIGHT = (467, 260, 259, 257, 258, 286, 414)
 #: Brow outlines: the upper edge from the outer end inwards, then the lower edge back, closed.
 BROW_IMAGE_LEFT = (46, 53, 52, 65, 55, 107, 66, 105, 63, 70)
 BROW_IMAGE_RIGHT = (276, 283, 282, 295, 285, 336, 296, 334, 293, 300)
 #: The lower nose from one ala round the nostrils to the other.
 NOSE_BASE = (48, 64, 98, 97, 2, 326, 327, 294, 278)
+#: The sides of the nose bridge, from below the eyes down to above the tip.
+NOSE_SIDE_IMAGE_LEFT = (122, 196, 3, 51, 45)
+NOSE_SIDE_IMAGE_RIGHT = (351, 419, 248, 281, 275)
 #: The nose tip and the top of the nose bridge (between the eyes).
 NOSE_TIP, NOSE_BRIDGE = 1, 168
 #: Outer lip contour, closed, from the image-left corner along the upper lip.

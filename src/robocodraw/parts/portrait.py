@@ -20,9 +20,7 @@ from robocodraw.face import mesh as fm
 from robocodraw.face.mesh import FaceMesh
 from robocodraw.parts.snap import line_distance, snap_to_lines
 from robocodraw.strokes.extract import polyline_length, resample_polyline, simplify, smooth_polyline
-
-#: The jaw: the face oval from the image-right temple round the chin to the image-left one.
-JAW = fm.FACE_OVAL[7:30]
+from robocodraw.style.align import AlignedFace
 
 
 @dataclass(frozen=True)
@@ -41,6 +39,14 @@ class PartsConfig:
         Douglas–Peucker tolerance of the final strokes.
     pupils : bool
         Draw a filled pupil in each eye, where the photo's iris is darkest.
+    pupil_size : float
+        Pupil radius as a share of the eye's opening.
+    creases : bool
+        Draw the fold above each eye.
+    temples : int
+        Face-oval points drawn above the ears on each side (0: the jaw from ear to ear).
+    nose_sides : int
+        Sides of the nose bridge drawn: 0, 1 (the one in shadow on the photo) or 2.
     strands : int
         Longest avatar hair strokes kept inside the hair.
     min_strand : float
@@ -58,6 +64,10 @@ class PartsConfig:
     smooth: float = 1.2
     simplify: float = 0.35
     pupils: bool = True
+    pupil_size: float = 0.4
+    creases: bool = True
+    temples: int = 4
+    nose_sides: int = 1
     strands: int = 3
     min_strand: float = 24.0
     min_outline: float = 14.0
@@ -90,7 +100,7 @@ def _finish(points: np.ndarray, config: PartsConfig) -> np.ndarray:
     return simplify(smooth_polyline(points, config.smooth), config.simplify)
 
 
-def _pupil(gray: np.ndarray, eye: np.ndarray, upper: np.ndarray, lower: np.ndarray) -> np.ndarray | None:
+def _pupil(gray: np.ndarray, eye: np.ndarray, upper: np.ndarray, lower: np.ndarray, size: float) -> np.ndarray | None:
     """A filled pupil (a spiral) where the photo is darkest inside the eye contour, or None for a closed eye."""
     mask = np.zeros(gray.shape, np.uint8)
     cv2.fillPoly(mask, [np.round(eye).astype(np.int32)], 1)
@@ -103,11 +113,17 @@ def _pupil(gray: np.ndarray, eye: np.ndarray, upper: np.ndarray, lower: np.ndarr
     dark = values <= np.percentile(values, 30)
     weights = (255.0 - values[dark]) ** 2
     centre = np.array([np.average(xs[dark], weights=weights), np.average(ys[dark], weights=weights)])
-    radius = float(np.clip(0.4 * opening, 1.5, 0.18 * width))
+    radius = float(np.clip(size * opening, 1.5, 0.25 * width))
     turns = max(1.0, radius / 1.0)
     theta = np.linspace(0.0, 2 * np.pi * turns, max(12, int(24 * turns)))
     r = radius * (1.0 - theta / theta[-1] * (1.0 - 0.6 / radius))
     return centre + np.column_stack([r * np.cos(theta), r * np.sin(theta)])
+
+
+def _mean_along(gray: np.ndarray, curve: np.ndarray) -> float:
+    """Mean grey level of an image along a curve."""
+    points = np.clip(np.round(resample_polyline(curve, 1.0)).astype(int), 0, np.array(gray.shape[::-1]) - 1)
+    return float(gray[points[:, 1], points[:, 0]].mean())
 
 
 def _runs(keep: np.ndarray) -> list[np.ndarray]:
@@ -148,8 +164,8 @@ def _silhouette(person: np.ndarray) -> np.ndarray | None:
     return smooth_polyline(resample_polyline(closed, 1.0), 2.0)[:-1]
 
 
-def draw_parts(avatar: np.ndarray, lines: np.ndarray, avatar_strokes: Drawing, mesh: FaceMesh, person: np.ndarray,
-               photo: np.ndarray, inside: np.ndarray, config: PartsConfig = PartsConfig()) -> PortraitParts:
+def draw_parts(avatar: np.ndarray, lines: np.ndarray, avatar_strokes: Drawing, face: AlignedFace,
+               config: PartsConfig = PartsConfig()) -> PortraitParts:
     """Draw a portrait part by part from the avatar, its lines and the face structure.
 
     Parameters
@@ -160,14 +176,9 @@ def draw_parts(avatar: np.ndarray, lines: np.ndarray, avatar_strokes: Drawing, m
         The avatar's contour lines (what :func:`~robocodraw.pipeline.sketch.sketch_image` returns).
     avatar_strokes : Drawing
         The avatar's traced strokes (hair strands are taken from them).
-    mesh : FaceMesh
-        The face mesh in the aligned frame (:attr:`~robocodraw.style.AlignedFace.mesh`).
-    person : ndarray of float, shape (S, S)
-        The person's silhouette probability in the frame.
-    photo : ndarray of uint8, shape (S, S)
-        The aligned gray photo (pupils go where its iris is darkest).
-    inside : ndarray of bool, shape (S, S)
-        Where the frame shows the photo (False on the padding).
+    face : AlignedFace
+        The aligned photo the avatar was made from: its face mesh and person silhouette in the
+        frame, and where the frame shows the photo; pupils go where its iris is darkest.
     config : PartsConfig
 
     Returns
@@ -179,6 +190,7 @@ def draw_parts(avatar: np.ndarray, lines: np.ndarray, avatar_strokes: Drawing, m
     RobocodrawError
         Inputs of different sizes, or a mesh outside the frame.
     """
+    mesh, person, photo, inside = face.mesh, face.person, face.image, face.inside
     size = avatar.shape
     if lines.shape != size or person.shape != size or photo.shape != size or inside.shape != size:
         raise RobocodrawError(f"the avatar, its lines, the silhouette and the photo must share one size, got {size}, "
@@ -188,85 +200,127 @@ def draw_parts(avatar: np.ndarray, lines: np.ndarray, avatar_strokes: Drawing, m
     if not np.isfinite(xy).all() or xy[:, 0].min() < -width or xy[:, 0].max() > 2 * width:
         raise RobocodrawError("the face landmarks lie outside the frame")
     distance = line_distance(lines)
+    pieces = _face_parts(mesh, photo, distance, config)
+    jaw = pieces[0][0]
+    allowed = _drawable(inside, int(round(config.border)))
+    pieces += _outline_parts(person, mesh, jaw, allowed, distance, config)
+    drawn = [stroke for stroke, _, part in pieces if part in ("hair", "jaw", "ear")]
+    pieces += _strands(avatar, person, mesh, avatar_strokes, drawn, allowed, config)
     out = PortraitParts(Drawing(width, height))
-
-    def add(points: np.ndarray, share: float, part: str, finish: bool = True) -> None:
-        stroke = _finish(points, config) if finish else points
+    for points, share, part in pieces:
+        stroke = points if part == "pupil" else _finish(points, config)
         if len(stroke) >= 2 and polyline_length(stroke) > 0:
             out.drawing.strokes.append(np.asarray(stroke, np.float64))
             out.drawing.layers.append(1)
             out.parts.append(part)
             out.from_avatar.append(round(share, 3))
+    return out
 
-    # the jaw, temple to temple round the chin
-    jaw, share = snap_to_lines(mesh.part(JAW), distance, config.outline_snap)
-    add(jaw, share, "jaw")
-    # eyes and pupils
-    for contour, upper, lower in ((fm.EYE_IMAGE_LEFT, 159, 145), (fm.EYE_IMAGE_RIGHT, 386, 374)):
+
+#: One part's stroke before finishing: (points, share of it on the avatar's lines, part name).
+Piece = tuple[np.ndarray, float, str]
+
+
+def _face_parts(mesh: FaceMesh, photo: np.ndarray, distance: np.ndarray, config: PartsConfig) -> list[Piece]:
+    """Jaw (first), eyes with creases and pupils, brows, nose, mouth: landmark curves snapped onto the avatar's lines."""
+    xy = mesh.points[:, :2]
+    feature = config.feature_snap
+
+    def snapped(points: np.ndarray, part: str, radius: float = feature, closed: bool = False) -> Piece:
+        moved, share = snap_to_lines(points, distance, radius, closed=closed)
+        return moved, share, part
+
+    reach = int(np.clip(config.temples, 0, 7))
+    pieces = [snapped(mesh.part(fm.FACE_OVAL[7 - reach : 30 + reach]), "jaw", config.outline_snap)]
+    for contour, crease, upper, lower in ((fm.EYE_IMAGE_LEFT, fm.CREASE_IMAGE_LEFT, 159, 145),
+                                          (fm.EYE_IMAGE_RIGHT, fm.CREASE_IMAGE_RIGHT, 386, 374)):
         eye = mesh.part(contour)
-        snapped, share = snap_to_lines(eye, distance, config.feature_snap, closed=True)
-        add(snapped, share, "eye")
-        pupil = _pupil(photo, eye, xy[upper], xy[lower]) if config.pupils else None
+        pieces.append(snapped(eye, "eye", closed=True))
+        if config.creases:
+            pieces.append(snapped(mesh.part(crease), "eye"))
+        pupil = _pupil(photo, eye, xy[upper], xy[lower], config.pupil_size) if config.pupils else None
         if pupil is not None:
-            add(pupil, 0.0, "pupil", finish=False)
-    # brows, nose, mouth
-    for indices in (fm.BROW_IMAGE_LEFT, fm.BROW_IMAGE_RIGHT):
-        add(*snap_to_lines(mesh.part(indices), distance, config.feature_snap, closed=True), "brow")
-    add(*snap_to_lines(mesh.part(fm.NOSE_BASE), distance, config.feature_snap), "nose")
-    add(*snap_to_lines(mesh.part(fm.LIPS_OUTER), distance, config.feature_snap, closed=True), "mouth")
+            pieces.append((pupil, 0.0, "pupil"))
+    pieces += [snapped(mesh.part(brow), "brow", closed=True) for brow in (fm.BROW_IMAGE_LEFT, fm.BROW_IMAGE_RIGHT)]
+    pieces.append(snapped(mesh.part(fm.NOSE_BASE), "nose"))
+    sides = sorted((mesh.part(fm.NOSE_SIDE_IMAGE_LEFT), mesh.part(fm.NOSE_SIDE_IMAGE_RIGHT)),
+                   key=lambda side: _mean_along(photo, side))  # the darker (shadow) side first
+    pieces += [snapped(side, "nose") for side in sides[: config.nose_sides]]
+    pieces.append(snapped(mesh.part(fm.LIPS_OUTER), "mouth", closed=True))
     upper, lower = mesh.part(fm.LIPS_INNER_UPPER), mesh.part(fm.LIPS_INNER_LOWER)
     if np.linalg.norm(upper - lower, axis=1).max() > 3.0:  # an open mouth: the inner contour
-        add(*snap_to_lines(np.vstack([upper, lower[-2:0:-1]]), distance, config.feature_snap, closed=True), "mouth")
+        pieces.append(snapped(np.vstack([upper, lower[-2:0:-1]]), "mouth", closed=True))
     else:
-        add(*snap_to_lines((upper + lower) / 2, distance, config.feature_snap), "mouth")
-    # the silhouette: hair and ears above the chin, neck and shoulders below; never along the
-    # frame's edge or the photo's padding, never over the jaw
-    border = int(round(config.border))
+        pieces.append(snapped((upper + lower) / 2, "mouth"))
+    return pieces
+
+
+def _drawable(inside: np.ndarray, border: int) -> np.ndarray:
+    """Where strokes may go: at least ``border`` pixels from the frame's edge and from the photo's padding."""
     allowed = cv2.erode(inside.astype(np.uint8), np.ones((2 * border + 1, 2 * border + 1), np.uint8)).astype(bool)
-    allowed[:border] = allowed[-border:] = False
-    allowed[:, :border] = allowed[:, -border:] = False
+    if border > 0:
+        allowed[:border] = allowed[-border:] = False
+        allowed[:, :border] = allowed[:, -border:] = False
+    return allowed
+
+
+def _pixels(points: np.ndarray, shape: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray]:
+    """Row and column indices of points, clipped to an image."""
+    ix = np.clip(np.round(points).astype(int), 0, [shape[1] - 1, shape[0] - 1])
+    return ix[:, 1], ix[:, 0]
+
+
+def _outline_parts(person: np.ndarray, mesh: FaceMesh, jaw: np.ndarray, allowed: np.ndarray, distance: np.ndarray,
+                   config: PartsConfig) -> list[Piece]:
+    """The silhouette: hair and ears above the chin, neck and shoulders below; never over the jaw or the padding."""
     outline = _silhouette(person)
+    if outline is None:
+        return []
+    xy = mesh.points[:, :2]
     chin_y = float(xy[152, 1])
     ear_y = float(xy[[234, 454], 1].mean())
-    if outline is not None:
-        ix = np.clip(np.round(outline).astype(int), 0, [width - 1, height - 1])
-        keep = allowed[ix[:, 1], ix[:, 0]] & ~_near(outline, jaw, 4.0)
-        for run in _runs(keep):
-            piece = outline[run]
-            for below in (False, True):
-                for sub in _runs_open((piece[:, 1] > chin_y) == below):
-                    segment = piece[sub]
-                    if polyline_length(segment) < config.min_outline:
-                        continue
-                    if below:
-                        add(segment, 0.0, "neck")
-                    else:
-                        snapped, share = snap_to_lines(segment, distance, config.outline_snap)
-                        is_ear = segment[:, 1].min() > ear_y - 0.6 * (chin_y - ear_y) and polyline_length(segment) < 60
-                        add(snapped, share, "ear" if is_ear else "hair")
-    # a few hair strands: the avatar's longest strokes beside its dark hair, away from the outline and the face
+    keep = allowed[_pixels(outline, allowed.shape)] & ~_near(outline, jaw, 4.0)
+    pieces: list[Piece] = []
+    for run in _runs(keep):
+        piece = outline[run]
+        for below in (False, True):
+            for sub in _runs_open((piece[:, 1] > chin_y) == below):
+                segment = piece[sub]
+                length = polyline_length(segment)
+                if length < config.min_outline:
+                    continue
+                if below:
+                    pieces.append((segment, 0.0, "neck"))
+                    continue
+                moved, share = snap_to_lines(segment, distance, config.outline_snap)
+                is_ear = segment[:, 1].min() > ear_y - 0.6 * (chin_y - ear_y) and length < 60
+                pieces.append((moved, share, "ear" if is_ear else "hair"))
+    return pieces
+
+
+def _strands(avatar: np.ndarray, person: np.ndarray, mesh: FaceMesh, avatar_strokes: Drawing, drawn: list[np.ndarray],
+             allowed: np.ndarray, config: PartsConfig) -> list[Piece]:
+    """A few hair strands: the avatar's longest open strokes beside its dark hair, away from the outline and the features."""
+    chin_y = float(mesh.points[152, 1])
     hair = ((avatar < config.hair_level) & (person > 0.5)).astype(np.uint8)
-    hair[int(min(chin_y, height)) :] = 0
-    face = np.zeros(size, np.uint8)
-    cv2.fillPoly(face, [np.round(mesh.part(fm.FACE_OVAL)).astype(np.int32)], 1)
+    hair[int(np.clip(chin_y, 0, avatar.shape[0])) :] = 0
     near_hair = cv2.dilate(hair, np.ones((7, 7), np.uint8)).astype(bool) & allowed
-    features = np.zeros(size, np.uint8)
+    features = np.zeros(avatar.shape, np.uint8)
     for indices in (fm.EYE_IMAGE_LEFT, fm.EYE_IMAGE_RIGHT, fm.BROW_IMAGE_LEFT, fm.BROW_IMAGE_RIGHT, fm.LIPS_OUTER):
         cv2.fillPoly(features, [np.round(mesh.part(indices)).astype(np.int32)], 1)
-    features = cv2.dilate(features, np.ones((9, 9), np.uint8)).astype(bool)
+    near_hair &= ~cv2.dilate(features, np.ones((9, 9), np.uint8)).astype(bool)
     candidates = []
-    drawn = [s for s, p in zip(out.drawing.strokes, out.parts) if p in ("hair", "jaw", "ear")]
     for stroke in avatar_strokes.strokes:
         samples = resample_polyline(stroke, 1.0)
-        ix = np.clip(np.round(samples).astype(int), 0, [width - 1, height - 1])
-        inside_hair = near_hair[ix[:, 1], ix[:, 0]] & ~features[ix[:, 1], ix[:, 0]]
-        if drawn:
-            inside_hair &= ~np.logical_or.reduce([_near(samples, s, 4.0) for s in drawn])
-        if inside_hair.mean() >= 0.8 and polyline_length(samples) >= config.min_strand:
-            candidates.append(samples[inside_hair])
-    for strand in sorted(candidates, key=polyline_length, reverse=True)[: config.strands]:
-        add(smooth_polyline(strand, 1.5), 1.0, "strand")
-    return out
+        in_hair = near_hair[_pixels(samples, avatar.shape)]
+        for other in drawn:
+            in_hair &= ~_near(samples, other, 4.0)
+        length = polyline_length(samples)
+        open_curve = np.linalg.norm(samples[-1] - samples[0]) >= 0.35 * length  # a strand, not a curl or a loop
+        if length >= config.min_strand and open_curve and in_hair.mean() >= 0.8:
+            candidates.append(samples[in_hair])
+    longest = sorted(candidates, key=polyline_length, reverse=True)[: config.strands]
+    return [(smooth_polyline(strand, 1.5), 1.0, "strand") for strand in longest]
 
 
 def _runs_open(keep: np.ndarray) -> list[np.ndarray]:

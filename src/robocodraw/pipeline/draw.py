@@ -41,7 +41,11 @@ class DrawConfig:
     shading : bool
         Hatch dark regions (hair).
     align : bool
-        Detect and align the face; False uses the whole photo (``--no-align``).
+        Detect and align the face; False uses the whole photo (``--no-align``; then the
+        drawing is the paper's line stage, with no face structure to draw parts from).
+    parts : bool
+        Draw the portrait part by part (face mesh, silhouette and the avatar's lines:
+        :mod:`robocodraw.parts`); False: the paper's pipeline, the avatar's traced contours as they are.
     seed : int
         Planner seed.
     time_limit : float or None
@@ -66,6 +70,7 @@ class DrawConfig:
     solver: str | None = None
     shading: bool = False
     align: bool = True
+    parts: bool = True
     seed: int = 0
     time_limit: float | None = None
     board: Path | None = None
@@ -134,10 +139,18 @@ def _quiet(_: str) -> None:
     pass
 
 
-def _align(photo: np.ndarray, config: DrawConfig) -> np.ndarray:
+def _align(photo: np.ndarray, config: DrawConfig):
+    """The aligned face (an AlignedFace) with ``config.align``, else the whole photo's gray frame (an array)."""
     from robocodraw.style import align_face, prepare_unaligned
 
-    return align_face(photo).image if config.align else prepare_unaligned(photo)
+    return align_face(photo) if config.align else prepare_unaligned(photo)
+
+
+def _align_line(aligned) -> str:
+    if not hasattr(aligned, "mesh"):
+        return " (whole photo, no alignment)"
+    faces = aligned.landmarks.faces
+    return " (468 landmarks" + (f"; {faces} faces, the largest drawn)" if faces > 1 else ")")
 
 
 def _avatar(face: np.ndarray, config: DrawConfig) -> np.ndarray:
@@ -288,6 +301,7 @@ def checked_options(config: DrawConfig):
     board_text = json.dumps(board.to_dict(), sort_keys=True)
     return board, {
         "align": config.align,
+        "parts": config.parts and config.align,
         "model": str(config.model) if config.model else None,
         "shading": config.shading,
         "solver": solver.value,
@@ -334,17 +348,26 @@ def _draw_locked(photo, out: Path, config: DrawConfig, resume: bool, say, execut
 
     from robocodraw.images import load_gray, save_gray
 
-    # 1. aligned face
-    if "align" in finished and (out / "face.png").exists():
-        face = load_gray(out / "face.png")
+    from robocodraw.style.align import AlignedFace
+
+    # 1. aligned face (and its landmarks and silhouette)
+    if "align" in finished and (out / "face.png").exists() and (not config.align or (out / "face.json").exists()):
+        aligned = AlignedFace.load(out) if config.align else None
+        face = aligned.image if aligned is not None else load_gray(out / "face.png")
     else:
         start = time.perf_counter()
         from PIL import Image
 
         Image.fromarray(photo).save(out / "photo.png")
-        face = _align(photo, config)
-        save_gray(out / "face.png", face)
-        done("align", time.perf_counter() - start, "face.png" + ("" if config.align else " (whole photo, --no-align)"))
+        result = _align(photo, config)
+        aligned = result if config.align else None
+        if aligned is not None:
+            aligned.save(out)
+        face = aligned.image if aligned is not None else result
+        if aligned is None:
+            save_gray(out / "face.png", face)
+        done("align", time.perf_counter() - start, ("face.png, face.json, person.png" if aligned is not None else "face.png")
+             + _align_line(result))
 
     # 2. avatar
     if "avatar" in finished and (out / "avatar.png").exists():
@@ -359,11 +382,11 @@ def _draw_locked(photo, out: Path, config: DrawConfig, resume: bool, say, execut
     if "strokes" in finished and (out / "strokes.json").exists():
         drawing = Drawing.load(out / "strokes.json")
     else:
-        from robocodraw.pipeline.sketch import sketch_avatar, write_sketch_outputs
+        from robocodraw.pipeline.sketch import sketch_portrait, write_sketch_outputs
 
         start = time.perf_counter()
         timings: dict[str, float] = {}
-        lines, drawing = sketch_avatar(avatar, shading=config.shading, timings=timings)
+        lines, drawing = sketch_portrait(avatar, aligned if config.parts else None, shading=config.shading, timings=timings)
         write_sketch_outputs(out, avatar, lines, drawing)
         summary["strokes"] = len(drawing)
         done("contours", timings["contours"], f"{int(lines.sum())} line pixels -> contours.png")
@@ -424,7 +447,7 @@ def _draw_locked(photo, out: Path, config: DrawConfig, resume: bool, say, execut
 
 def _draw_in_memory(photo: np.ndarray, config: DrawConfig, say: Callable[[str], None], board) -> DrawResult:
     """:func:`draw_photo` without a run folder: align, avatar, contours, strokes, plan, program."""
-    from robocodraw.pipeline.sketch import sketch_avatar
+    from robocodraw.pipeline.sketch import sketch_portrait
     from robocodraw.robot import PlanStrokes
 
     summary = _new_summary(photo_digest(photo))
@@ -439,12 +462,14 @@ def _draw_in_memory(photo: np.ndarray, config: DrawConfig, say: Callable[[str], 
         summary["finished"].append(stage)
         say(f"{stage:9s} {seconds[stage]:6.2f} s  {line}")
 
-    face = _align(photo, config)
-    done("align", "aligned face" + ("" if config.align else " (whole photo)"))
+    result = _align(photo, config)
+    aligned = result if config.align else None
+    face = aligned.image if aligned is not None else result
+    done("align", "aligned face" + _align_line(result))
     avatar = _avatar(face, config)
     done("avatar", "avatar")
     timings: dict[str, float] = {}
-    lines, drawing = sketch_avatar(avatar, shading=config.shading, timings=timings)
+    lines, drawing = sketch_portrait(avatar, aligned if config.parts else None, shading=config.shading, timings=timings)
     summary["strokes"] = len(drawing)
     done("contours", f"{int(lines.sum())} line pixels", timings["contours"])
     done("strokes", f"{len(drawing)} strokes", timings["strokes"])

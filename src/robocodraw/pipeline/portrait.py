@@ -14,7 +14,6 @@ from __future__ import annotations
 import os
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
-from functools import lru_cache
 from pathlib import Path
 
 import cv2
@@ -22,6 +21,7 @@ import numpy as np
 
 from robocodraw.drawing import Drawing
 from robocodraw.errors import RobocodrawError
+from robocodraw.evaluation.landmarks import dlib_68, dlib_faces
 from robocodraw.strokes.extract import resample_polyline
 
 FEATURES = ("jaw", "eye_left", "eye_right", "brow_left", "brow_right", "nose", "mouth", "hair")
@@ -196,55 +196,6 @@ def ibug68_feature_curves(points: np.ndarray) -> dict[str, np.ndarray]:
         "nose": p[31:36],
         "mouth": mouth,
     }
-
-
-def model_file(name: str) -> Path:
-    """Path of a model file shipped in the ``face_recognition_models`` package (evaluation only).
-
-    Its ``__init__`` needs ``pkg_resources`` (absent from recent setuptools), so the package is
-    located without importing it.
-    """
-    import importlib.util
-
-    spec = importlib.util.find_spec("face_recognition_models")
-    if spec is None or spec.origin is None:
-        raise RobocodrawError("the evaluation's face models are missing; pip install face_recognition_models")
-    path = Path(spec.origin).parent / "models" / name
-    if not path.is_file():
-        raise RobocodrawError(f"face landmark model {name} is missing from {path.parent}; reinstall face_recognition_models")
-    return path
-
-
-@lru_cache(maxsize=1)
-def dlib_models():
-    """dlib's HOG face detector and 68-point model (a 100 MB file), loaded once per process.
-
-    Evaluation only: the drawing pipeline never uses them (so they can judge it), and the
-    68-point model's training data excludes commercial use.
-    """
-    try:
-        import dlib
-    except ImportError:
-        raise RobocodrawError("dlib is missing; pip install dlib-bin") from None
-    return dlib.get_frontal_face_detector(), dlib.shape_predictor(str(model_file("shape_predictor_68_face_landmarks.dat")))
-
-
-def dlib_faces(gray: np.ndarray, upsample: int = 1) -> list[tuple[tuple[int, int, int, int], float]]:
-    """Every face dlib's HOG detector finds, as ((x, y, w, h), score), best first."""
-    detector, _ = dlib_models()
-    rects, scores, _ = detector.run(np.ascontiguousarray(gray), upsample, 0.0)
-    found = [((r.left(), r.top(), r.width(), r.height()), float(s)) for r, s in zip(rects, scores)]
-    return sorted(found, key=lambda f: -f[1])
-
-
-def dlib_68(gray: np.ndarray, box: tuple[int, int, int, int]) -> np.ndarray:
-    """dlib's 68 landmarks ``(68, 2)`` of the face in ``box`` (x, y, w, h)."""
-    import dlib
-
-    _, predictor = dlib_models()
-    rect = dlib.rectangle(box[0], box[1], box[0] + box[2], box[1] + box[3])
-    shape = predictor(np.ascontiguousarray(gray), rect)
-    return np.array([[q.x, q.y] for q in shape.parts()], np.float64)
 
 
 def detect_feature_curves(gray: np.ndarray) -> dict[str, np.ndarray]:

@@ -113,6 +113,43 @@ def sketch_avatar(avatar, *, shading: bool = False, source: str = "the avatar", 
     return sketch_image(avatar, shading=shading, fdog_config=avatar_fdog_config(),
                         short_config=avatar_short_stroke_config(), source=source, timings=timings)
 
+def sketch_portrait(avatar, face=None, *, shading: bool = False, parts_config=None, timings: dict | None = None):
+    """The line stage of ``draw``: the avatar's contours, then, given its aligned face, the part-aware drawing.
+
+    Parameters
+    ----------
+    avatar : ndarray of uint8, shape (S, S)
+    face : AlignedFace, optional
+        The aligned photo of the avatar (its face mesh and silhouette). None: the paper's line
+        stage, the avatar's traced contours as they are (:func:`sketch_avatar`).
+    shading : bool
+        Add the avatar's hatch lines as a layer of their own.
+    parts_config : PartsConfig, optional
+    timings : dict, optional
+        Filled with the seconds of ``"contours"`` and ``"strokes"`` (the parts included).
+
+    Returns
+    -------
+    (lines, drawing)
+        The avatar's line image and the drawing (:class:`~robocodraw.drawing.Drawing`).
+    """
+    from robocodraw.drawing import Drawing, Layer
+    from robocodraw.parts import PartsConfig, draw_parts
+
+    lines, drawing = sketch_avatar(avatar, shading=shading, timings=timings)
+    if face is None:
+        return lines, drawing
+    start = time.perf_counter()
+    contours, _ = drawing.layer(Layer.CONTOURS)
+    parts = draw_parts(avatar, lines, contours, face, parts_config or PartsConfig())
+    hatching, _ = drawing.layer(Layer.SHADING)
+    portrait = Drawing(drawing.width, drawing.height, parts.drawing.strokes + hatching.strokes,
+                       parts.drawing.layers + hatching.layers)
+    if timings is not None:
+        timings["strokes"] += time.perf_counter() - start
+    return lines, portrait
+
+
 def write_sketch_outputs(out_dir, gray, lines, drawing) -> dict[str, Path]:
     """Write ``contours.png``, ``strokes.json``, ``sketch.svg`` and ``preview.png`` into ``out_dir``.
 

@@ -12,7 +12,9 @@ crop of that frame (:func:`facial_crop`).
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
+from pathlib import Path
 
 import cv2
 import numpy as np
@@ -120,6 +122,8 @@ class AlignedFace:
         Probability of the person (face, hair, body) at each pixel of the frame.
     inside : ndarray of bool, shape (size, size)
         Where the frame shows the photo (False on the padding beyond its edges).
+    photo_size : tuple of int
+        (width, height) of the source photo.
     """
 
     image: np.ndarray
@@ -130,10 +134,59 @@ class AlignedFace:
     mesh: FaceMesh
     person: np.ndarray
     inside: np.ndarray
+    photo_size: tuple[int, int]
 
     def to_frame(self, points: np.ndarray) -> np.ndarray:
         """Map source-pixel points (N, 2) into the aligned frame."""
         return _apply(self.matrix, points)
+
+    def save(self, out_dir: str | os.PathLike) -> Path:
+        """Write ``face.png`` (the frame), ``person.png`` (the silhouette) and ``face.json`` (the rest) into a folder."""
+        from robocodraw.files import write_json
+        from robocodraw.images import save_gray
+
+        out = Path(out_dir)
+        save_gray(out / "face.png", self.image)
+        save_gray(out / "person.png", self.person)
+        record = {
+            "matrix": np.round(self.matrix, 9).tolist(),
+            "box": list(self.box),
+            "source_box": list(self.source_box),
+            "faces": self.landmarks.faces,
+            "photo_size": [int(v) for v in self.photo_size],
+            "presence": round(self.mesh.presence, 4),
+            "mesh": np.round(self.mesh.points, 3).tolist(),
+        }
+        return write_json(out / "face.json", record)
+
+    @classmethod
+    def load(cls, out_dir: str | os.PathLike) -> "AlignedFace":
+        """Read what :meth:`save` wrote; a damaged or hand-edited file gives one :class:`RobocodrawError` line."""
+        from robocodraw.files import read_json
+        from robocodraw.images import load_gray
+
+        out = Path(out_dir)
+        record = read_json(out / "face.json", "aligned-face file")
+        try:
+            matrix = np.array(record["matrix"], np.float64).reshape(2, 3)
+            points = np.array(record["mesh"], np.float64).reshape(468, 3)
+            width, height = (int(v) for v in record["photo_size"])
+            box = tuple(int(v) for v in record["box"])
+            source_box = tuple(int(v) for v in record["source_box"])
+            faces, presence = int(record["faces"]), float(record["presence"])
+        except (KeyError, TypeError, ValueError):
+            raise RobocodrawError(f"{out / 'face.json'} is damaged: run again without --resume") from None
+        if not (np.isfinite(matrix).all() and np.isfinite(points).all()) or min(width, height) < 1:
+            raise RobocodrawError(f"{out / 'face.json'} holds non-finite numbers: run again without --resume")
+        image = load_gray(out / "face.png")
+        person = load_gray(out / "person.png").astype(np.float32) / 255.0
+        if person.shape != image.shape:
+            raise RobocodrawError(f"{out / 'person.png'} does not match face.png: run again without --resume")
+        mesh = FaceMesh(points, presence)
+        inverse = cv2.invertAffineTransform(matrix)
+        source_mesh = mesh.transformed(inverse)
+        landmarks = FaceLandmarks(source_box, source_mesh.eye_centres(), source_mesh.points[2, :2], _mouth(source_mesh), source_mesh, faces)
+        return cls(image, box, source_box, matrix, landmarks, mesh, person, _inside(matrix, (height, width), image.shape[0]), (width, height))
 
 
 def _apply(matrix: np.ndarray, points: np.ndarray) -> np.ndarray:
@@ -162,13 +215,23 @@ def detect_landmarks(image: np.ndarray, min_face: int = 48) -> FaceLandmarks:
         No face found, or the largest one is too small, turned to a profile or cut by the edge.
     """
     from robocodraw.face import FaceCheck, find_face
-    from robocodraw.face.mesh import LIPS_INNER_LOWER, LIPS_INNER_UPPER
 
     detection, mesh, faces = find_face(_as_rgb(image), FaceCheck(min_face=float(min_face)))
     x0, y0, x1, y1 = detection.box
     box = (round(x0), round(y0), round(x1 - x0), round(y1 - y0))
-    mouth = np.vstack([mesh.part(LIPS_INNER_UPPER), mesh.part(LIPS_INNER_LOWER)]).mean(axis=0)
-    return FaceLandmarks(box=box, eyes=mesh.eye_centres(), nose=mesh.points[2, :2].copy(), mouth=mouth, mesh=mesh, faces=faces)
+    return FaceLandmarks(box=box, eyes=mesh.eye_centres(), nose=mesh.points[2, :2].copy(), mouth=_mouth(mesh), mesh=mesh, faces=faces)
+
+
+def _mouth(mesh: FaceMesh) -> np.ndarray:
+    """Centre of the mouth: the mean of the lips' inner edges."""
+    from robocodraw.face.mesh import LIPS_INNER_LOWER, LIPS_INNER_UPPER
+
+    return np.vstack([mesh.part(LIPS_INNER_UPPER), mesh.part(LIPS_INNER_LOWER)]).mean(axis=0)
+
+
+def _inside(matrix: np.ndarray, photo_shape: tuple[int, int], size: int) -> np.ndarray:
+    """Where the aligned frame shows the photo (True) rather than the padding beyond its edges."""
+    return cv2.warpAffine(np.ones(photo_shape, np.uint8), matrix, (size, size), flags=cv2.INTER_NEAREST) > 0
 
 
 def similarity_transform(source: np.ndarray, target: np.ndarray, weights: np.ndarray) -> np.ndarray:
@@ -226,7 +289,7 @@ def align_face(image: np.ndarray, config: AlignConfig = AlignConfig()) -> Aligne
     interp = cv2.INTER_AREA if scale < 1 else cv2.INTER_LINEAR
     white = (255, 255, 255)
     frame = cv2.warpAffine(rgb, matrix, (size, size), flags=interp, borderMode=cv2.BORDER_CONSTANT, borderValue=white)
-    inside = cv2.warpAffine(np.ones(rgb.shape[:2], np.uint8), matrix, (size, size), flags=cv2.INTER_NEAREST) > 0
+    inside = _inside(matrix, rgb.shape[:2], size)
     eyes = _apply(matrix, marks.eyes)
     distance = float(np.linalg.norm(eyes[1] - eyes[0]))
     # a box like a face detector's: 2.7 eye distances wide, the eyes 0.39 of it below its top
@@ -235,7 +298,8 @@ def align_face(image: np.ndarray, config: AlignConfig = AlignConfig()) -> Aligne
     box = (round(centre_x - width / 2), round(eye_y - 0.39 * width), width, width)
     person = _person(frame, inside)
     foreground = person if config.remove_background else None
-    return AlignedFace(_normalise(frame, foreground, config), box, marks.box, matrix, marks, marks.mesh.transformed(matrix), person, inside)
+    return AlignedFace(_normalise(frame, foreground, config), box, marks.box, matrix, marks, marks.mesh.transformed(matrix), person, inside,
+                       (rgb.shape[1], rgb.shape[0]))
 
 
 def prepare_unaligned(image: np.ndarray, config: AlignConfig = AlignConfig()) -> np.ndarray:

@@ -73,7 +73,7 @@ def _table2_markdown(t2: Table2) -> str:
     lines.append(f"| {label} | " + " | ".join(_f(v) for v in opt)
                  + f" | **{np.mean(opt):.1f}** | – | {opt_gap:.2f} % | – | {np.mean([g.exact_s for g in t2.groups]):.1f} |")
     greedy_gap = np.mean([100.0 * (g.greedy_cost - g.lower_bound) / g.lower_bound for g in t2.groups])
-    greedy = (f"| Greedy (baseline) | " + " | ".join("0" for _ in names) + f" | 0 | 0 | {greedy_gap:.2f} % | "
+    greedy = ("| Greedy (baseline) | " + " | ".join("0" for _ in names) + f" | 0 | 0 | {greedy_gap:.2f} % | "
               f"{np.mean([g.greedy_drawing_s for g in t2.groups]):.1f} | – |")
     lines.insert(0, greedy)
     paper = ["", "The paper's Table 2 (improvement over greedy, %):", "",
