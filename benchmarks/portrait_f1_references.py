@@ -1,6 +1,6 @@
 """What the portrait evaluation's F1 gives for drawings of known quality, next to the avatars'.
 
-The per-feature F1 of :mod:`robocodraw.pipeline.portrait` is the harmonic mean of coverage (the
+The per-feature F1 of :mod:`robocodraw.evaluation.portrait` is the harmonic mean of coverage (the
 share of a landmark curve with a stroke within 5 px) and precision (the share of stroke length
 near the feature, within 10 px, that lies within 5 px of it). This script scores, on the same
 held-out faces as ``benchmarks/portrait_lines.py``:
@@ -28,7 +28,7 @@ from portrait_lines import model_and_cases  # noqa: E402
 
 from robocodraw.contours import FDoGConfig  # noqa: E402
 from robocodraw.drawing import Drawing  # noqa: E402
-from robocodraw.pipeline import portrait as pq  # noqa: E402
+from robocodraw.evaluation import portrait as pq  # noqa: E402
 from robocodraw.pipeline.sketch import sketch_avatar, sketch_image  # noqa: E402
 from robocodraw.style.inference import photo_to_avatar  # noqa: E402
 

@@ -2,7 +2,7 @@
 
 The avatars of the held-out photos are computed once with a model; each line-stage setting
 (FDoG, centre lines, stroke smoothing, fragment handling) then draws them and is scored by the
-portrait evaluation (:mod:`robocodraw.pipeline.portrait`).
+portrait evaluation (:mod:`robocodraw.evaluation.portrait`).
 
 Run: ``.venv/bin/python benchmarks/portrait_lines.py [--model DIR] [--faces N]``; writes the
 ``portrait-lines`` section of docs/benchmarks.md.
@@ -24,7 +24,7 @@ from _report import git_revision, machine, publish, table  # noqa: E402
 
 from robocodraw.contours import CentreLineConfig, FDoGConfig  # noqa: E402
 from robocodraw.images import load_rgb  # noqa: E402
-from robocodraw.pipeline import portrait as pq  # noqa: E402
+from robocodraw.evaluation import portrait as pq  # noqa: E402
 from robocodraw.pipeline.sketch import avatar_fdog_config, avatar_short_stroke_config, sketch_image  # noqa: E402
 from robocodraw.strokes import ShortStrokeConfig, StrokeConfig  # noqa: E402
 from robocodraw.style import align_face  # noqa: E402

@@ -9,7 +9,7 @@ import pytest
 
 from conftest import run_cli
 from robocodraw.drawing import Drawing
-from robocodraw.pipeline import portrait as pq
+from robocodraw.evaluation import portrait as pq
 
 
 def _curves() -> dict[str, np.ndarray]:

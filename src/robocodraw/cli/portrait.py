@@ -16,11 +16,19 @@ from robocodraw.cli.output import info, progress_bar
 @click.option("--out", type=click.Path(file_okay=False, path_type=Path), default=Path("eval-portrait"), show_default=True)
 @click.option("--all-people", is_flag=True, help="Score every photo, not only the model's held-out people.")
 @click.option("--rows", type=click.IntRange(1), default=8, show_default=True, help="Faces in the figure.")
-def eval_portrait_command(faces: Path, model: Path | None, avatars: Path | None, out: Path, all_people: bool, rows: int) -> None:
-    """Feature coverage, precision, cleanliness and avatar style of the drawings of held-out faces."""
-    from robocodraw.pipeline.portrait import evaluate_portraits, format_report
+@click.option("--soft", "soft_side", type=click.IntRange(32, 4096), default=None,
+              help="Judge soft, low-resolution photos: each one's longer side taken down to this many pixels and blurred.")
+def eval_portrait_command(faces: Path, model: Path | None, avatars: Path | None, out: Path, all_people: bool, rows: int,
+                          soft_side: int | None) -> None:
+    """Readability, likeness, feature coverage, cleanliness and avatar style of the drawings of held-out faces.
+
+    Each drawing's strokes alone are shown to dlib's face detector and 68-point model (which
+    the pipeline does not use), beside the paper's line stage and a sketch of the aligned photo.
+    """
+    from robocodraw.evaluation.portrait import evaluate_portraits, format_report
 
     with progress_bar("faces", None) as update:
-        report = evaluate_portraits(faces, out, model=model, avatars=avatars, all_people=all_people, rows=rows, progress=update)
+        report = evaluate_portraits(faces, out, model=model, avatars=avatars, all_people=all_people, rows=rows,
+                                    soft_side=soft_side, progress=update)
     info(format_report(report))
     info(f"wrote {out / 'portrait.json'} and {out / 'portrait.png'}")

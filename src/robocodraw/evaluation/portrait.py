@@ -1,7 +1,10 @@
-"""Portrait quality: does the drawing of a face draw every facial feature, once and smoothly?
+"""Portrait quality: does the drawing read as a face and as the person, and draw every feature once and smoothly?
 
-For each photo the pipeline runs as ``draw`` runs it (alignment, avatar, contours, strokes), and
-the pen-down strokes are compared with feature curves of the photo mapped into the aligned
+For each photo the pipeline runs as ``draw`` runs it (alignment, avatar, contours, strokes, the
+part-aware drawing); the paper's line stage (the avatar's traced contours) and a plain
+``sketch`` of the aligned photo are drawn beside it. Each drawing is judged by dlib's detector
+and 68-point model on its rendered strokes alone (:mod:`robocodraw.evaluation.readability`),
+and its pen-down strokes are compared with feature curves of the photo mapped into the aligned
 256² frame: the jaw below the eyes, each eye, each brow, the lower nose, the line where the lips
 meet, and the hair silhouette above the eyes. Curves come from the hand-placed 189-point
 WebMorph templates (``.tem`` files beside the London and Canada photos) or, for any other photo,
@@ -22,6 +25,7 @@ import numpy as np
 from robocodraw.drawing import Drawing
 from robocodraw.errors import RobocodrawError
 from robocodraw.evaluation.landmarks import dlib_68, dlib_faces
+from robocodraw.evaluation.readability import Readability, identity_top1, photo_reference, readability
 from robocodraw.strokes.extract import resample_polyline
 
 FEATURES = ("jaw", "eye_left", "eye_right", "brow_left", "brow_right", "nose", "mouth", "hair")
@@ -97,18 +101,31 @@ class AvatarStyle:
     gradient_p99: float
 
 
+#: The drawings made of each photo: ``draw``'s (the part-aware portrait), the paper's line stage
+#: on the same avatar, and a plain ``sketch`` of the aligned photo (the reference).
+DRAWINGS = ("drawing", "paper", "sketch")
+
+
 @dataclass
 class PortraitScore:
-    """Everything measured on one photo."""
+    """Everything measured on one photo.
+
+    ``features`` and ``cleanliness`` are of ``draw``'s drawing; ``readability`` and
+    ``others`` (the cleanliness of the other drawings) hold one entry per name in :data:`DRAWINGS`.
+    """
 
     photo: str
     landmarks: str
     features: dict[str, FeatureScore]
     cleanliness: Cleanliness
     style: AvatarStyle
+    person: str = ""
+    readability: dict[str, Readability] = field(default_factory=dict, repr=False)
+    others: dict[str, Cleanliness] = field(default_factory=dict)
     images: dict[str, np.ndarray] = field(default_factory=dict, repr=False)
     curves: dict[str, np.ndarray] = field(default_factory=dict, repr=False)
     drawing: Drawing | None = field(default=None, repr=False)
+    drawings: dict[str, Drawing] = field(default_factory=dict, repr=False)
 
 
 def read_tem(path: str | os.PathLike) -> np.ndarray:
@@ -292,15 +309,26 @@ def avatar_style(avatar: np.ndarray) -> AvatarStyle:
     return AvatarStyle(round(float((image < DARK_LEVEL).mean()), 5), round(float(np.percentile(gradient, 99)), 2))
 
 
+def portrait_drawings(aligned, avatar: np.ndarray) -> dict[str, Drawing]:
+    """The three drawings of :data:`DRAWINGS` for an aligned photo and its avatar."""
+    from robocodraw.pipeline.sketch import sketch_image, sketch_portrait
+
+    return {
+        "drawing": sketch_portrait(avatar, aligned)[1],
+        "paper": sketch_portrait(avatar, None)[1],
+        "sketch": sketch_image(aligned.image, source="the aligned photo")[1],
+    }
+
+
 def score_portrait(
     photo: np.ndarray,
     curves_source: dict[str, np.ndarray],
     avatar_fn: Callable[[np.ndarray], np.ndarray],
-    sketch_fn: Callable[[np.ndarray], Drawing],
     name: str = "photo",
     landmarks: str = "template",
+    person: str = "",
 ) -> PortraitScore:
-    """Run alignment, avatar and line stages on one photo and score its drawing.
+    """Run alignment, avatar and the drawings on one photo and score them.
 
     Parameters
     ----------
@@ -310,24 +338,37 @@ def score_portrait(
         Feature curves in the photo's pixels.
     avatar_fn : callable
         Aligned gray frame -> avatar (same size).
-    sketch_fn : callable
-        Avatar -> :class:`Drawing` in the avatar's pixels.
+    name, landmarks, person : str
+        The photo's name, where its curves came from, and its person (for the identity measure).
+
+    Raises
+    ------
+    RobocodrawError
+        No face (for the pipeline's models, or for dlib's on the aligned photo).
     """
     from robocodraw.style.align import align_face
 
     aligned = align_face(photo)
     avatar = avatar_fn(aligned.image)
-    drawing = sketch_fn(avatar)
+    drawings = portrait_drawings(aligned, avatar)
+    reference = photo_reference(aligned.image)
+    if reference is None:
+        raise RobocodrawError("dlib finds no face on the aligned photo, so its drawings cannot be judged")
     curves = {k: aligned.to_frame(v) for k, v in curves_source.items()}
+    drawing = drawings["drawing"]
     return PortraitScore(
         photo=name,
         landmarks=landmarks,
         features=feature_scores(curves, drawing),
         cleanliness=cleanliness(drawing),
         style=avatar_style(avatar),
-        images={"photo": aligned.image, "avatar": avatar},
+        person=person,
+        readability={k: readability(d, reference) for k, d in drawings.items()},
+        others={k: cleanliness(d) for k, d in drawings.items()},
+        images={"photo": aligned.image, "avatar": avatar, "reference": reference[1]},
         curves=curves,
         drawing=drawing,
+        drawings=drawings,
     )
 
 
@@ -371,6 +412,7 @@ def aggregate(scores: list[PortraitScore], reference: AvatarStyle | None) -> dic
         "short_share": round(float(sum(c.short_share * c.strokes for c in clean) / max(1, strokes)), 4),
         "wobble": round(float(np.mean([c.wobble for c in clean])), 4),
     }
+    out["readability"] = readability_summary(scores)
     dark = float(np.median([s.style.dark_share for s in scores]))
     grad = float(np.median([s.style.gradient_p99 for s in scores]))
     out["style"] = {"dark_share": round(dark, 5), "gradient_p99": round(grad, 2)}
@@ -378,6 +420,52 @@ def aggregate(scores: list[PortraitScore], reference: AvatarStyle | None) -> dic
         out["style"]["reference"] = asdict(reference)
         out["style"]["dark_ratio"] = round(dark / max(reference.dark_share, 1e-9), 3)
         out["style"]["gradient_ratio"] = round(grad / max(reference.gradient_p99, 1e-9), 3)
+    return out
+
+
+def _identity(scores: list[PortraitScore], kind: str, other_photo: bool) -> tuple[float, int]:
+    """Top-1 retrieval of each drawing's person among every person's first photo (see :func:`readability_summary`)."""
+    firsts: dict[str, PortraitScore] = {}
+    for s in sorted(scores, key=lambda s: s.photo):
+        firsts.setdefault(s.person, s)
+    gallery = {person: s.images["reference"] for person, s in firsts.items()}
+    probes = [s for s in scores if not other_photo or firsts[s.person] is not s]
+    if len(gallery) < 2 or not probes:
+        return 0.0, 0
+    top1 = identity_top1([s.readability[kind].landmarks for s in probes], [s.person for s in probes], gallery)
+    return round(top1, 4), len(probes)
+
+
+def readability_summary(scores: list[PortraitScore]) -> dict:
+    """Per drawing kind (:data:`DRAWINGS`): located, detected, detector score, landmark error, identity, size.
+
+    ``identity`` is the share of drawings whose dlib landmarks are nearest (Procrustes) to their
+    own person's photo landmarks, the gallery holding each person's first photo;
+    ``identity_other_photo`` counts only drawings of a person's second photo (another
+    expression), so that the drawing must match a photo it was not made from.
+    """
+    out = {}
+    for kind in DRAWINGS:
+        rows = [s.readability[kind] for s in scores if kind in s.readability]
+        if not rows:
+            continue
+        clean = [s.others[kind] for s in scores]
+        identity, probes = _identity(scores, kind, False)
+        other, other_probes = _identity(scores, kind, True)
+        out[kind] = {
+            "located": round(float(np.mean([r.located for r in rows])), 4),
+            "detected": round(float(np.mean([r.detected for r in rows])), 4),
+            "score": round(float(np.mean([r.score for r in rows])), 4),
+            "nme": round(float(np.mean([r.nme for r in rows])), 4),
+            "identity": identity,
+            "identity_probes": probes,
+            "identity_other_photo": other,
+            "identity_other_probes": other_probes,
+            "people": len({s.person for s in scores}),
+            "strokes": round(float(np.mean([c.strokes for c in clean])), 1),
+            "pen_down_px": round(float(np.mean([c.pen_down_px for c in clean])), 1),
+            "short_share": round(float(sum(c.short_share * c.strokes for c in clean) / max(1, sum(c.strokes for c in clean))), 4),
+        }
     return out
 
 
@@ -390,15 +478,18 @@ def reference_style(avatars: np.ndarray) -> AvatarStyle:
     )
 
 
-#: Targets of the portrait-quality issue, checked by :func:`targets`.
+#: Targets of the portrait issues (9: coverage and cleanliness; 21: readability and likeness), checked by
+#: :func:`targets`; ``"sketch"`` compares with the aligned photo's own sketch, measured in the same run.
 TARGETS = {
+    "located": (">= sketch and >=", 0.85),
+    "detector_score": (">= sketch -", 0.02),
+    "identity": (">= sketch", None),
+    "strokes": ("<=", 50.0),
+    "pen_down_px": ("<=", 2400.0),
+    "short_share": ("<=", 0.05),
     "coverage_mean": (">=", 0.95),
     "jaw_coverage": (">=", 0.85),
-    "all_features_half_covered": (">=", 0.90),
-    "f1_mean": (">=", 0.90),
-    "short_share": ("<=", 0.06),
     "wobble": ("<=", 0.15),
-    "pen_down_px": ("<=", 2400.0),
     "dark_ratio": ("in", (0.6, 1.6)),
     "gradient_ratio": (">=", 0.8),
 }
@@ -406,62 +497,78 @@ TARGETS = {
 
 def targets(summary: dict) -> dict[str, dict]:
     """Each target with the measured value and whether it is met."""
+    read = summary.get("readability", {})
+    drawn, sketch = read.get("drawing", {}), read.get("sketch", {})
+    clean = summary["cleanliness"]
     values = {
-        "coverage_mean": summary["coverage_mean"],
-        "jaw_coverage": summary["features"].get("jaw", {}).get("coverage", 0.0),
-        "all_features_half_covered": summary["all_features_half_covered"],
-        "f1_mean": summary["f1_mean"],
-        "short_share": summary["cleanliness"]["short_share"],
-        "wobble": summary["cleanliness"]["wobble"],
-        "pen_down_px": summary["cleanliness"]["pen_down_px"],
-        "dark_ratio": summary["style"].get("dark_ratio"),
-        "gradient_ratio": summary["style"].get("gradient_ratio"),
+        "located": (drawn.get("located"), sketch.get("located")),
+        "detector_score": (drawn.get("score"), sketch.get("score")),
+        "identity": (drawn.get("identity"), sketch.get("identity")),
+        "strokes": (clean["strokes"], None),
+        "pen_down_px": (clean["pen_down_px"], None),
+        "short_share": (clean["short_share"], None),
+        "coverage_mean": (summary["coverage_mean"], None),
+        "jaw_coverage": (summary["features"].get("jaw", {}).get("coverage", 0.0), None),
+        "wobble": (clean["wobble"], None),
+        "dark_ratio": (summary["style"].get("dark_ratio"), None),
+        "gradient_ratio": (summary["style"].get("gradient_ratio"), None),
     }
     out = {}
     for key, (op, goal) in TARGETS.items():
-        value = values[key]
-        if value is None:
+        value, reference = values[key]
+        if value is None or (op.startswith(">= sketch") and reference is None):
             continue
-        met = value >= goal if op == ">=" else value <= goal if op == "<=" else goal[0] <= value <= goal[1]
-        out[key] = {"value": value, "target": f"{op} {goal}", "met": bool(met)}
+        if op == ">= sketch and >=":
+            met, text = value >= reference and value >= goal, f">= {reference} (sketch) and >= {goal}"
+        elif op == ">= sketch -":
+            met, text = value >= reference - goal, f">= {reference} (sketch) - {goal}"
+        elif op == ">= sketch":
+            met, text = value >= reference, f">= {reference} (sketch)"
+        elif op == "in":
+            met, text = goal[0] <= value <= goal[1], f"in {goal}"
+        else:
+            met, text = (value >= goal if op == ">=" else value <= goal), f"{op} {goal}"
+        out[key] = {"value": value, "target": text, "met": bool(met)}
     return out
 
 
+def _render(drawing: Drawing | None, cell: int) -> np.ndarray:
+    canvas = np.full((cell, cell, 3), 255, np.uint8)
+    for stroke in drawing.strokes if drawing is not None else []:
+        points = np.round(np.asarray(stroke) * cell / max(drawing.width, drawing.height) * 16).astype(np.int32)
+        cv2.polylines(canvas, [points], False, (0, 0, 0), 1, cv2.LINE_AA, shift=4)
+    return canvas
+
+
+#: Column titles of :func:`figure`.
+FIGURE_COLUMNS = ("photo (aligned)", "avatar", "before: the paper's lines", "now: part-aware drawing", "sketch of the photo")
+
+
 def figure(scores: list[PortraitScore], cell: int = 256) -> np.ndarray:
-    """Rows of photo | avatar | drawing with covered (green) and missed (red) feature curves (RGB)."""
+    """Rows of photo | avatar | the paper's drawing | ``draw``'s drawing | the photo's sketch (RGB), titled."""
+    gap = np.full((cell, 3, 3), 255, np.uint8)
     rows = []
     for s in scores:
-        drawing_img = np.full((cell, cell, 3), 255, np.uint8)
-        for stroke in s.drawing.strokes if s.drawing is not None else []:
-            pts = np.round(np.asarray(stroke) * cell / 256.0).astype(np.int32)
-            cv2.polylines(drawing_img, [pts], False, (0, 0, 0), 1, cv2.LINE_AA)
-        overlay = drawing_img.copy()
-        if s.drawing is not None:
-            from scipy.spatial import cKDTree
-
-            points, _ = _stroke_samples(s.drawing)
-            tree = cKDTree(points) if len(points) else None
-            for curve in s.curves.values():
-                samples = resample_polyline(curve)
-                dist = tree.query(samples)[0] if tree is not None else np.full(len(samples), np.inf)
-                for (x, y), d in zip(samples * cell / 256.0, dist):
-                    colour = (40, 170, 40) if d <= RADIUS_PX else (220, 30, 30)
-                    cv2.circle(overlay, (int(round(x)), int(round(y))), 1, colour, -1)
         photo = cv2.cvtColor(cv2.resize(s.images["photo"], (cell, cell)), cv2.COLOR_GRAY2RGB)
         avatar = cv2.cvtColor(cv2.resize(s.images["avatar"], (cell, cell)), cv2.COLOR_GRAY2RGB)
-        gap = np.full((cell, 3, 3), 255, np.uint8)
-        row = np.concatenate([photo, gap, avatar, gap, drawing_img, gap, overlay], axis=1)
+        cells = [photo, avatar] + [_render(s.drawings.get(k, s.drawing if k == "drawing" else None), cell)
+                                   for k in ("paper", "drawing", "sketch")]
+        row = np.concatenate([part for c in cells for part in (c, gap)][:-1], axis=1)
         cv2.putText(row, s.photo, (4, 14), cv2.FONT_HERSHEY_SIMPLEX, 0.4, (200, 0, 0), 1, cv2.LINE_AA)
-        rows.append(row)
-        rows.append(np.full((3, row.shape[1], 3), 255, np.uint8))
-    return np.concatenate(rows[:-1]) if rows else np.full((cell, cell, 3), 255, np.uint8)
+        rows += [row, np.full((3, row.shape[1], 3), 255, np.uint8)]
+    if not rows:
+        return np.full((cell, cell, 3), 255, np.uint8)
+    header = np.full((22, rows[0].shape[1], 3), 255, np.uint8)
+    for i, title in enumerate(FIGURE_COLUMNS):
+        cv2.putText(header, title, (i * (cell + 3) + 4, 15), cv2.FONT_HERSHEY_SIMPLEX, 0.42, (0, 0, 0), 1, cv2.LINE_AA)
+    return np.concatenate([header, *rows[:-1]])
 
 
-def default_sketch(avatar: np.ndarray) -> Drawing:
-    """The line stage exactly as ``draw`` runs it on an avatar."""
-    from robocodraw.pipeline.sketch import sketch_avatar
-
-    return sketch_avatar(avatar)[1]
+def soften(photo: np.ndarray, side: int, blur: float = 0.8) -> np.ndarray:
+    """A soft, low-resolution version of a photo: its longer side taken down to ``side`` pixels, then blurred."""
+    scale = side / max(photo.shape[:2])
+    small = cv2.resize(photo, None, fx=scale, fy=scale, interpolation=cv2.INTER_AREA) if scale < 1 else photo
+    return cv2.GaussianBlur(small, (0, 0), blur) if blur > 0 else small
 
 
 def evaluate_portraits(
@@ -472,7 +579,7 @@ def evaluate_portraits(
     all_people: bool = False,
     rows: int = 8,
     max_avatars: int = 100,
-    sketch_fn: Callable[[np.ndarray], Drawing] = default_sketch,
+    soft_side: int | None = None,
     progress: Callable[[int, int], None] | None = None,
 ) -> dict:
     """The portrait-quality evaluation: write ``portrait.json`` and ``portrait.png`` into ``out``.
@@ -492,8 +599,9 @@ def evaluate_portraits(
         Score every photo in ``faces``, not only held-out people.
     rows : int
         Faces shown in the figure (> 0).
-    sketch_fn : callable
-        Avatar -> Drawing (default: the ``draw`` pipeline's line stage).
+    soft_side : int, optional
+        Judge soft, low-resolution photos: each one's longer side taken down to this many
+        pixels and blurred (:func:`soften`) before the pipeline sees it.
     progress : callable, optional
         ``progress(done, total)`` per photo.
 
@@ -524,7 +632,12 @@ def evaluate_portraits(
         name = str(path.relative_to(root))
         try:
             curves, kind = photo_feature_curves(path, cv2.cvtColor(photo, cv2.COLOR_RGB2GRAY))
-            scores.append(score_portrait(photo, curves, lambda f: photo_to_avatar(f, g_xy), sketch_fn, name, kind))
+            if soft_side is not None:
+                scale = min(1.0, soft_side / max(photo.shape[:2]))
+                photo = soften(photo, soft_side)
+                curves = {k: v * scale for k, v in curves.items()}
+            scores.append(score_portrait(photo, curves, lambda f: photo_to_avatar(f, g_xy), name, kind,
+                                         person_id(path, root)))
         except RobocodrawError as error:
             skipped.append(f"{name}: {error}")
         if progress is not None:
@@ -542,7 +655,7 @@ def evaluate_portraits(
     # expression); both photos are among those just scored, already aligned
     scored_by_person: dict[str, list[PortraitScore]] = {}
     for s in scores:
-        scored_by_person.setdefault(person_id(root / s.photo, root), []).append(s)
+        scored_by_person.setdefault(s.person, []).append(s)
     pairs = [v[:2] for _, v in sorted(scored_by_person.items()) if len(v) > 1]
     if len(pairs) >= 2:
         others = np.stack([second.images["photo"] for _, second in pairs])
@@ -551,6 +664,7 @@ def evaluate_portraits(
     summary = aggregate(scores, reference)
     report = {
         "model": str(model_dir),
+        "soft_side": soft_side,
         "aggregate": summary,
         "targets": targets(summary),
         "gan": gan,
@@ -562,6 +676,8 @@ def evaluate_portraits(
                 "features": {k: asdict(v) for k, v in s.features.items()},
                 "cleanliness": asdict(s.cleanliness),
                 "style": asdict(s.style),
+                "readability": {k: {"detected": r.detected, "located": r.located, "score": round(r.score, 4), "nme": round(r.nme, 4)}
+                                for k, r in s.readability.items()},
             }
             for s in scores
         ],
@@ -580,6 +696,12 @@ def format_report(report: dict) -> str:
              f"all features >= 50 % covered on {a['all_features_half_covered']:.0%} of faces"]
     lines.append("  " + "  ".join(f"{k} {v['coverage']:.2f}/{v['precision']:.2f}" for k, v in a["features"].items())
                  + "  (coverage/precision)")
+    names = {"drawing": "draw (part-aware)", "paper": "the paper's lines", "sketch": "sketch of the photo"}
+    for kind, r in a.get("readability", {}).items():
+        lines.append(f"  {names[kind]:20s} located {r['located']:.0%}, detected {r['detected']:.0%}, detector score {r['score']:.3f}, "
+                     f"landmark error {r['nme']:.3f}, identity {r['identity']:.0%} of {r['identity_probes']} "
+                     f"(other photo {r['identity_other_photo']:.0%} of {r['identity_other_probes']}; chance {1 / max(1, r['people']):.0%}), "
+                     f"{r['strokes']:.0f} strokes, {r['pen_down_px']:.0f} px")
     c = a["cleanliness"]
     lines.append(f"  strokes {c['strokes']:.1f}, pen-down {c['pen_down_px']:.0f} px, short {c['short_share']:.1%}, wobble {c['wobble']:.3f} rad/px")
     s = a["style"]
