@@ -105,3 +105,43 @@ def test_cli_draw_urscript_and_bad_input(tmp_path, shared_dir):
         assert bad.returncode != 0
         assert "Traceback" not in bad.stderr
         assert message in bad.stderr and len(bad.stderr.strip().splitlines()) == 1, bad.stderr
+
+
+def test_draw_is_part_aware_by_default_and_the_paper_lines_one_option_away(tmp_path, photo):
+    from robocodraw.pipeline.sketch import sketch_avatar
+
+    parts = draw_photo(photo, config=DrawConfig(solver="greedy"))
+    paper = draw_photo(photo, config=DrawConfig(solver="greedy", parts=False))
+    assert np.array_equal(parts.avatar, paper.avatar)
+    expected = sketch_avatar(paper.avatar)[1]
+    assert len(paper.drawing) == len(expected) and all(np.allclose(a, b) for a, b in zip(paper.drawing.strokes, expected.strokes))
+    assert len(parts.drawing) <= 50 and parts.drawing.length() <= 2400 and len(parts.drawing) < len(paper.drawing)
+    # a run folder keeps the landmarks and the silhouette, and a resumed run reads them back
+    out = tmp_path / "run"
+    draw_photo(photo, out, config=DrawConfig(solver="greedy"), stop_before_robot=True)
+    face = json.loads((out / "face.json").read_text())
+    assert len(face["mesh"]) == 468 and face["faces"] == 1 and (out / "person.png").exists()
+    resumed = draw_photo(photo, out, config=DrawConfig(solver="greedy"), resume=True)
+    assert len(resumed.drawing) == len(parts.drawing)
+    with pytest.raises(RobocodrawError, match="another parts"):
+        draw_photo(photo, out, config=DrawConfig(solver="greedy", parts=False), resume=True)
+    (out / "face.json").write_text('{"mesh": [[1, 2]]}')
+    with pytest.raises(RobocodrawError, match="damaged"):
+        draw_photo(photo, out, config=DrawConfig(solver="greedy"), resume=True)
+
+
+def test_cli_draw_two_faces_and_a_cut_face(tmp_path, shared_dir):
+    big = load_rgb(shared_dir / "data/faces/london/neutral/001_03.jpg")
+    small = load_rgb(shared_dir / "data/faces/canada/003f.jpg")
+    canvas = np.full((460, 760, 3), 255, np.uint8)
+    canvas[10:450, 10:450] = np.asarray(Image.fromarray(big).resize((440, 440)))
+    canvas[150:410, 500:695] = np.asarray(Image.fromarray(small).resize((195, 260)))
+    two = tmp_path / "two.png"
+    Image.fromarray(canvas).save(two)
+    done = run_cli("draw", two, "--out", tmp_path / "two", "--solver", "greedy")
+    assert done.returncode == 0, done.stderr
+    assert "2 faces, the largest drawn" in done.stdout + done.stderr
+    cut = tmp_path / "cut.png"
+    Image.fromarray(np.ascontiguousarray(big[:, :380])).save(cut)
+    bad = run_cli("draw", cut, "--out", tmp_path / "cut")
+    assert bad.returncode == 2 and "cut off" in bad.stderr and len(bad.stderr.strip().splitlines()) == 1, bad.stderr

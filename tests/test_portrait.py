@@ -70,12 +70,16 @@ def test_avatar_style_of_flat_dark_shapes():
 def test_targets_report_met_and_not_met():
     summary = {
         "coverage_mean": 0.96, "features": {"jaw": {"coverage": 0.5}}, "all_features_half_covered": 0.95,
-        "f1_mean": 0.91, "cleanliness": {"short_share": 0.1, "wobble": 0.1, "pen_down_px": 2000.0},
+        "f1_mean": 0.91, "cleanliness": {"strokes": 20, "short_share": 0.1, "wobble": 0.1, "pen_down_px": 2000.0},
         "style": {"dark_ratio": 2.0, "gradient_ratio": 0.9},
+        "readability": {"drawing": {"located": 0.9, "score": 1.0, "identity": 0.3},
+                        "sketch": {"located": 0.95, "score": 1.01, "identity": 0.2}},
     }
     t = pq.targets(summary)
     assert t["coverage_mean"]["met"] and not t["jaw_coverage"]["met"] and not t["short_share"]["met"]
-    assert not t["dark_ratio"]["met"] and t["gradient_ratio"]["met"]
+    assert not t["dark_ratio"]["met"] and t["gradient_ratio"]["met"] and t["strokes"]["met"]
+    # against the photo's sketch: located below it (though above 85 %), the score within 0.02, identity above
+    assert not t["located"]["met"] and t["detector_score"]["met"] and t["identity"]["met"]
 
 
 def test_eval_portrait_command(tmp_path, shared_dir):
@@ -93,6 +97,9 @@ def test_eval_portrait_command(tmp_path, shared_dir):
     assert report["aggregate"]["faces"] == 2 and len(report["faces"]) == 2
     assert all(f["landmarks"] == "template" for f in report["faces"])
     assert 0.3 < report["aggregate"]["coverage_mean"] <= 1.0
+    read = report["aggregate"]["readability"]
+    assert set(read) == {"drawing", "paper", "sketch"} and read["drawing"]["located"] == 1.0
+    assert read["drawing"]["strokes"] < read["sketch"]["strokes"]
     assert (out / "portrait.png").stat().st_size > 10_000
     bad = run_cli("eval-portrait", "--faces", tmp_path / "nowhere", "--out", out)
     assert bad.returncode == 2 and bad.stderr.strip().startswith("error:") and len(bad.stderr.strip().splitlines()) == 1
