@@ -30,7 +30,7 @@ def portrait(shared_dir):
     avatar = photo_to_avatar(aligned.image, load_default_model())
     lines, strokes = sketch_avatar(avatar)
     curves = {k: aligned.to_frame(v) for k, v in pq.tem_feature_curves(pq.read_tem(path.with_suffix(".tem"))).items()}
-    return aligned, avatar, lines, strokes, draw_parts(avatar, lines, strokes, aligned), curves
+    return aligned, avatar, lines, strokes, draw_parts(avatar, lines, aligned), curves
 
 
 def test_a_curve_snaps_onto_a_nearby_line_and_stays_without_one():
@@ -79,7 +79,7 @@ def test_the_drawing_is_a_clean_cartoon_away_from_the_frame_edge(portrait):
 
 def test_the_avatar_decides_the_shape_within_the_snap_radius(portrait):
     aligned, avatar, lines, strokes, parts, _ = portrait
-    still = draw_parts(avatar, lines, strokes, aligned, dataclasses.replace(PartsConfig(), feature_snap=0.0, outline_snap=0.0))
+    still = draw_parts(avatar, lines, aligned, dataclasses.replace(PartsConfig(), feature_snap=0.0, outline_snap=0.0))
     snapped = [share for share, part in zip(still.from_avatar, still.parts) if part != "strand"]  # strands are the avatar's own
     assert max(parts.from_avatar) > 0.5 and max(snapped) == 0.0
     jaw, jaw_still = (p.drawing.strokes[p.parts.index("jaw")] for p in (parts, still))
@@ -94,7 +94,7 @@ def test_the_avatar_decides_the_shape_within_the_snap_radius(portrait):
 def test_mismatched_inputs_give_one_line(portrait):
     aligned, avatar, lines, strokes, *_ = portrait
     with pytest.raises(RobocodrawError, match="share one size"):
-        draw_parts(avatar[:100], lines, strokes, aligned)
+        draw_parts(avatar[:100], lines, aligned)
 
 
 def test_the_part_aware_drawing_reads_as_the_face_and_the_paper_lines_less(portrait, shared_dir):

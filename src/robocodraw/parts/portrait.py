@@ -164,8 +164,7 @@ def _silhouette(person: np.ndarray) -> np.ndarray | None:
     return smooth_polyline(resample_polyline(closed, 1.0), 2.0)[:-1]
 
 
-def draw_parts(avatar: np.ndarray, lines: np.ndarray, avatar_strokes: Drawing, face: AlignedFace,
-               config: PartsConfig = PartsConfig()) -> PortraitParts:
+def draw_parts(avatar: np.ndarray, lines: np.ndarray, face: AlignedFace, config: PartsConfig = PartsConfig()) -> PortraitParts:
     """Draw a portrait part by part from the avatar, its lines and the face structure.
 
     Parameters
@@ -173,9 +172,8 @@ def draw_parts(avatar: np.ndarray, lines: np.ndarray, avatar_strokes: Drawing, f
     avatar : ndarray of uint8, shape (S, S)
         The avatar (AvatarGAN) in the aligned frame.
     lines : ndarray of bool, shape (S, S)
-        The avatar's contour lines (what :func:`~robocodraw.pipeline.sketch.sketch_image` returns).
-    avatar_strokes : Drawing
-        The avatar's traced strokes (hair strands are taken from them).
+        The avatar's cleaned contour lines (:func:`~robocodraw.pipeline.sketch.line_layers`); the
+        hair strands are traced from them.
     face : AlignedFace
         The aligned photo the avatar was made from: its face mesh and person silhouette in the
         frame, and where the frame shows the photo; pupils go where its iris is darkest.
@@ -205,7 +203,7 @@ def draw_parts(avatar: np.ndarray, lines: np.ndarray, avatar_strokes: Drawing, f
     allowed = _drawable(inside, int(round(config.border)))
     pieces += _outline_parts(person, mesh, jaw, allowed, distance, config)
     drawn = [stroke for stroke, _, part in pieces if part in ("hair", "jaw", "ear")]
-    pieces += _strands(avatar, person, mesh, avatar_strokes, drawn, allowed, config)
+    pieces += _strands(avatar, lines, person, mesh, drawn, allowed, config)
     out = PortraitParts(Drawing(width, height))
     for points, share, part in pieces:
         stroke = points if part == "pupil" else _finish(points, config)
@@ -298,23 +296,36 @@ def _outline_parts(person: np.ndarray, mesh: FaceMesh, jaw: np.ndarray, allowed:
     return pieces
 
 
-def _strands(avatar: np.ndarray, person: np.ndarray, mesh: FaceMesh, avatar_strokes: Drawing, drawn: list[np.ndarray],
+def _strands(avatar: np.ndarray, lines: np.ndarray, person: np.ndarray, mesh: FaceMesh, drawn: list[np.ndarray],
              allowed: np.ndarray, config: PartsConfig) -> list[Piece]:
-    """A few hair strands: the avatar's longest open strokes beside its dark hair, away from the outline and the features."""
+    """A few hair strands: the avatar's longest open lines beside its dark hair, away from the outline and the features."""
+    from scipy.spatial import cKDTree
+
+    from robocodraw.strokes import strokes_from_clean
+
+    if config.strands <= 0:
+        return []
     chin_y = float(mesh.points[152, 1])
     hair = ((avatar < config.hair_level) & (person > 0.5)).astype(np.uint8)
     hair[int(np.clip(chin_y, 0, avatar.shape[0])) :] = 0
-    near_hair = cv2.dilate(hair, np.ones((7, 7), np.uint8)).astype(bool) & allowed
+    zone = cv2.dilate(hair, np.ones((7, 7), np.uint8)).astype(bool) & allowed
     features = np.zeros(avatar.shape, np.uint8)
     for indices in (fm.EYE_IMAGE_LEFT, fm.EYE_IMAGE_RIGHT, fm.BROW_IMAGE_LEFT, fm.BROW_IMAGE_RIGHT, fm.LIPS_OUTER):
         cv2.fillPoly(features, [np.round(mesh.part(indices)).astype(np.int32)], 1)
-    near_hair &= ~cv2.dilate(features, np.ones((9, 9), np.uint8)).astype(bool)
+    zone &= ~cv2.dilate(features, np.ones((9, 9), np.uint8)).astype(bool)
+    ink = (lines & cv2.dilate(zone.astype(np.uint8), np.ones((5, 5), np.uint8)).astype(bool)).astype(np.uint8)
+    count, labels, stats, _ = cv2.connectedComponentsWithStats(ink, connectivity=8)
+    big = np.flatnonzero(stats[:, cv2.CC_STAT_AREA] >= config.min_strand)
+    ink = np.isin(labels, big[big > 0])  # a line of fewer pixels than a strand's length is none
+    if not ink.any():
+        return []
+    near_drawn = cKDTree(np.vstack([resample_polyline(s, 1.0) for s in drawn])) if drawn else None
     candidates = []
-    for stroke in avatar_strokes.strokes:
+    for stroke in strokes_from_clean(ink).strokes:
         samples = resample_polyline(stroke, 1.0)
-        in_hair = near_hair[_pixels(samples, avatar.shape)]
-        for other in drawn:
-            in_hair &= ~_near(samples, other, 4.0)
+        in_hair = zone[_pixels(samples, avatar.shape)]
+        if near_drawn is not None:
+            in_hair &= near_drawn.query(samples)[0] > 4.0
         length = polyline_length(samples)
         open_curve = np.linalg.norm(samples[-1] - samples[0]) >= 0.35 * length  # a strand, not a curl or a loop
         if length >= config.min_strand and open_curve and in_hair.mean() >= 0.8:

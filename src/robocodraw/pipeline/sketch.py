@@ -69,18 +69,14 @@ def sketch_image(gray, *, edges="fdog", shading: bool = False, fdog_config=None,
     """
     import numpy as np
 
-    from robocodraw.contours import CentreLineConfig, EdgeMethod, FDoGConfig, HatchConfig, XDoGConfig, hatch_shading, line_image
-    from robocodraw.drawing import Drawing, Layer
-    from robocodraw.strokes import StrokeConfig, clean_lines, strokes_from_clean
+    from robocodraw.drawing import Drawing
+    from robocodraw.strokes import StrokeConfig, strokes_from_clean
     from robocodraw.strokes.prune import prune_short_strokes
 
     stroke_config = stroke_config or StrokeConfig()
     start = time.perf_counter()
-    raw = line_image(gray, EdgeMethod(edges), False, fdog_config or FDoGConfig(), xdog_config or XDoGConfig(),
-                     centre_config=centre_config or CentreLineConfig())
-    layers = [(Layer.CONTOURS, raw)] + ([(Layer.SHADING, hatch_shading(gray, hatch_config or HatchConfig()))] if shading else [])
-    cleaned = [(layer, clean_lines(ink, stroke_config.speck_area, stroke_config.hole_area, stroke_config.blob_width))
-               for layer, ink in layers]
+    cleaned = line_layers(gray, edges=edges, shading=shading, fdog_config=fdog_config, xdog_config=xdog_config,
+                          hatch_config=hatch_config, stroke_config=stroke_config, centre_config=centre_config)
     lines = np.logical_or.reduce([ink for _, ink in cleaned])
     middle = time.perf_counter()
     strokes, stroke_layers = [], []
@@ -100,6 +96,27 @@ def sketch_image(gray, *, edges="fdog", shading: bool = False, fdog_config=None,
         raise RobocodrawError(f"no strokes found in {source}: the image has no lines (blank or too faint?)")
     return lines, drawing
 
+
+
+def line_layers(gray, *, edges="fdog", shading: bool = False, fdog_config=None, xdog_config=None, hatch_config=None,
+                stroke_config=None, centre_config=None):
+    """The cleaned line images of :func:`sketch_image`, one per layer, before tracing.
+
+    Returns
+    -------
+    list of (Layer, ndarray of bool)
+        :attr:`Layer.CONTOURS` first, then :attr:`Layer.SHADING` with ``shading``.
+    """
+    from robocodraw.contours import CentreLineConfig, EdgeMethod, FDoGConfig, HatchConfig, XDoGConfig, hatch_shading, line_image
+    from robocodraw.drawing import Layer
+    from robocodraw.strokes import StrokeConfig, clean_lines
+
+    stroke_config = stroke_config or StrokeConfig()
+    raw = line_image(gray, EdgeMethod(edges), False, fdog_config or FDoGConfig(), xdog_config or XDoGConfig(),
+                     centre_config=centre_config or CentreLineConfig())
+    layers = [(Layer.CONTOURS, raw)] + ([(Layer.SHADING, hatch_shading(gray, hatch_config or HatchConfig()))] if shading else [])
+    return [(layer, clean_lines(ink, stroke_config.speck_area, stroke_config.hole_area, stroke_config.blob_width))
+            for layer, ink in layers]
 
 
 def sketch_avatar(avatar, *, shading: bool = False, source: str = "the avatar", timings: dict | None = None):
@@ -133,20 +150,24 @@ def sketch_portrait(avatar, face=None, *, shading: bool = False, parts_config=No
     (lines, drawing)
         The avatar's line image and the drawing (:class:`~robocodraw.drawing.Drawing`).
     """
+    import numpy as np
+
     from robocodraw.drawing import Drawing, Layer
     from robocodraw.parts import PartsConfig, draw_parts
+    from robocodraw.strokes import strokes_from_clean
 
-    lines, drawing = sketch_avatar(avatar, shading=shading, timings=timings)
     if face is None:
-        return lines, drawing
+        return sketch_avatar(avatar, shading=shading, timings=timings)
     start = time.perf_counter()
-    contours, _ = drawing.layer(Layer.CONTOURS)
-    parts = draw_parts(avatar, lines, contours, face, parts_config or PartsConfig())
-    hatching, _ = drawing.layer(Layer.SHADING)
-    portrait = Drawing(drawing.width, drawing.height, parts.drawing.strokes + hatching.strokes,
-                       parts.drawing.layers + hatching.layers)
+    layers = dict(line_layers(avatar, shading=shading, fdog_config=avatar_fdog_config()))
+    lines = np.logical_or.reduce(list(layers.values()))
+    middle = time.perf_counter()
+    parts = draw_parts(avatar, layers[Layer.CONTOURS], face, parts_config or PartsConfig())
+    hatching = strokes_from_clean(layers[Layer.SHADING]).strokes if shading else []
+    portrait = Drawing(avatar.shape[1], avatar.shape[0], parts.drawing.strokes + hatching,
+                       parts.drawing.layers + [int(Layer.SHADING)] * len(hatching))
     if timings is not None:
-        timings["strokes"] += time.perf_counter() - start
+        timings.update(contours=middle - start, strokes=time.perf_counter() - middle)
     return lines, portrait
 
 
