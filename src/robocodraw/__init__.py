@@ -5,15 +5,17 @@ The pipeline in a few names, each over the small data types of the stages::
     import robocodraw as rcd
 
     photo = rcd.load_photo("photo.jpg")              # ndarray (H, W, 3) uint8
-    face = rcd.align_face(photo).image               # aligned gray frame
-    avatar = rcd.photo_to_avatar(face)               # AvatarGAN, the shipped model
-    lines, drawing = rcd.sketch(avatar)              # FDoG contours, then a Drawing of strokes
+    aligned = rcd.align_face(photo)                  # AlignedFace: gray frame, 468 landmarks, silhouette
+    avatar = rcd.photo_to_avatar(aligned.image)      # AvatarGAN, the shipped model
+    lines, drawing = rcd.sketch_portrait(avatar, aligned)  # the part-aware drawing that draw makes
+    lines, drawing = rcd.sketch(avatar)              # or the paper's: FDoG contours traced as they are
     plan = rcd.plan(drawing)                         # Plan: order and direction of every stroke
     svg = rcd.plan_to_svg(plan)                      # str
     result = rcd.draw(photo)                         # every stage in memory (or in a run folder)
 
 ``load_photo`` is :func:`robocodraw.images.load_rgb`, ``align_face`` and ``photo_to_avatar``
 come from :mod:`robocodraw.style`, ``sketch`` is :func:`robocodraw.pipeline.sketch.sketch_image`,
+``sketch_portrait`` is :func:`robocodraw.pipeline.sketch.sketch_portrait` (:mod:`robocodraw.parts`),
 ``plan`` is :func:`robocodraw.layers.plan_layers` (:func:`robocodraw.planning.plan_drawing` per layer) and ``draw`` is
 :func:`robocodraw.pipeline.draw.draw_photo`. Heavy modules (torch, numba, OpenCV) and the package
 metadata behind ``__version__`` load on first use of a name that needs them. The command line
@@ -34,6 +36,7 @@ _LAZY = {
     "align_face": ("robocodraw.style", "align_face"),
     "photo_to_avatar": ("robocodraw.style", "photo_to_avatar"),
     "sketch": ("robocodraw.pipeline.sketch", "sketch_image"),
+    "sketch_portrait": ("robocodraw.pipeline.sketch", "sketch_portrait"),
     "plan": ("robocodraw.layers", "plan_layers"),
     "draw": ("robocodraw.pipeline.draw", "draw_photo"),
     "DrawConfig": ("robocodraw.pipeline.draw", "DrawConfig"),
@@ -48,6 +51,7 @@ if TYPE_CHECKING:
     from robocodraw.pipeline.draw import DrawConfig, DrawResult
     from robocodraw.pipeline.draw import draw_photo as draw
     from robocodraw.pipeline.sketch import sketch_image as sketch
+    from robocodraw.pipeline.sketch import sketch_portrait
     from robocodraw.planning import PlanConfig, Solver
     from robocodraw.layers import plan_layers as plan
     from robocodraw.style import align_face, photo_to_avatar

@@ -25,10 +25,10 @@ def model_file(name: str) -> Path:
 
     spec = importlib.util.find_spec("face_recognition_models")
     if spec is None or spec.origin is None:
-        raise RobocodrawError("the evaluation's face models are missing; pip install face_recognition_models")
+        raise RobocodrawError("the evaluation's face models are missing; pip install 'robocodraw[eval]'")
     path = Path(spec.origin).parent / "models" / name
     if not path.is_file():
-        raise RobocodrawError(f"face landmark model {name} is missing from {path.parent}; reinstall face_recognition_models")
+        raise RobocodrawError(f"face landmark model {name} is missing from {path.parent}; reinstall 'robocodraw[eval]'")
     return path
 
 
@@ -42,7 +42,7 @@ def dlib_models():
     try:
         import dlib
     except ImportError:
-        raise RobocodrawError("dlib is missing; pip install dlib-bin") from None
+        raise RobocodrawError("dlib (the evaluation's judge) is missing; pip install 'robocodraw[eval]'") from None
     return dlib.get_frontal_face_detector(), dlib.shape_predictor(str(model_file("shape_predictor_68_face_landmarks.dat")))
 
 
