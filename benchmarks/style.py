@@ -20,7 +20,8 @@ from _report import git_revision, machine, write_section  # noqa: E402
 
 from robocodraw.images import load_rgb  # noqa: E402
 from robocodraw.style import AlignConfig, align_face, load_default_model, photo_to_avatar  # noqa: E402
-from robocodraw.style.inference import default_model_dir, load_generator, model_summary, native_bfloat16  # noqa: E402
+from robocodraw.style.inference import default_model_dir, model_summary  # noqa: E402
+from robocodraw.style.torch_generator import load_torch_generator, native_bfloat16  # noqa: E402
 from robocodraw.style.train import Domains, Preset, Trainer, build_models, preset_config  # noqa: E402
 
 PHOTO = Path(__file__).resolve().parent.parent.parent / "shared/data/faces/london/neutral/001_03.jpg"
@@ -65,20 +66,23 @@ def main() -> None:
     load_ms = (time.perf_counter() - start) * 1000.0
     frame = align_face(photo).image if photo is not None else np.full((256, 256), 200, np.uint8)
     rows = [("load shipped model (once per process)", f"{load_ms:.0f} ms")]
-    for threads in sorted({1, args.threads}):
-        photo_to_avatar(frame, model, threads)
-        infer_ms = _median_ms(lambda: photo_to_avatar(frame, model, threads), args.repeats)
-        default = " (default)" if threads == 1 else ""
-        rows.append((f"photo_to_avatar, 256² frame, threads={threads}{default}, median of {args.repeats}", f"{infer_ms:.1f} ms"))
-        one_pass_ms = _median_ms(lambda: photo_to_avatar(frame, model, threads, facial_detail=False), args.repeats)
-        rows.append((f"  the same, one pass (facial_detail=False), threads={threads}", f"{one_pass_ms:.1f} ms"))
-    fast = load_generator(default_model_dir(), bfloat16=True)
+    photo_to_avatar(frame, model)
+    infer_ms = _median_ms(lambda: photo_to_avatar(frame, model), args.repeats)
+    rows.append((f"photo_to_avatar, 256² frame, ONNX Runtime, 1 thread (the default), median of {args.repeats}", f"{infer_ms:.1f} ms"))
+    one_pass_ms = _median_ms(lambda: photo_to_avatar(frame, model, facial_detail=False), args.repeats)
+    rows.append(("  the same, one pass (facial_detail=False)", f"{one_pass_ms:.1f} ms"))
+    torch.set_num_threads(1)
+    exact = load_torch_generator(default_model_dir())
+    photo_to_avatar(frame, exact)
+    rows.append(("photo_to_avatar with the PyTorch generator, 1 thread", f"{_median_ms(lambda: photo_to_avatar(frame, exact), args.repeats):.1f} ms"))
+    fast = load_torch_generator(default_model_dir(), bfloat16=True)
     photo_to_avatar(frame, fast)
     bf16_ms = _median_ms(lambda: photo_to_avatar(frame, fast), args.repeats)
     native = "native on this CPU" if native_bfloat16() else "emulated: this CPU lacks bfloat16 instructions"
-    rows.append((f"photo_to_avatar in bfloat16 (load_generator(bfloat16=True), {native}), threads=1", f"{bf16_ms:.1f} ms"))
+    rows.append((f"photo_to_avatar in bfloat16 (load_torch_generator(bfloat16=True), {native}), threads=1", f"{bf16_ms:.1f} ms"))
+    torch.set_num_threads(args.threads)
     if photo is not None:
-        rows.append(("align_face with GrabCut (675² photo)", f"{_median_ms(lambda: align_face(photo), 5):.0f} ms"))
+        rows.append(("align_face (face models + segmentation, 675² photo)", f"{_median_ms(lambda: align_face(photo), 5):.0f} ms"))
         no_bg = AlignConfig(remove_background=False)
         rows.append(("align_face without background removal", f"{_median_ms(lambda: align_face(photo, no_bg), 5):.0f} ms"))
     if not args.skip_training:

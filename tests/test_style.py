@@ -19,7 +19,7 @@ from robocodraw.style import AlignConfig, align_face, facial_crop, load_default_
 from robocodraw.style.avatars import make_avatars
 from robocodraw.style.data import person_id, split_people
 from robocodraw.style.evaluate import likeness
-from robocodraw.style.inference import export_model
+from robocodraw.style.torch_generator import export_model, load_torch_generator
 from robocodraw.style.train import Preset, preset_config, train
 
 FACES = ("london/neutral/001_03.jpg", "london/smiling/005_08.jpg", "canada/003f.jpg")
@@ -126,14 +126,17 @@ def test_training_losses_finite_checkpoint_roundtrip_and_resume(tiny_data, tmp_p
         train(config, faces, avatars, tmp_path / "b", progress=interrupt, log=lambda _: None)
     assert json.loads((tmp_path / "b/checkpoint.json").read_text())["step"] == 2
     train(config, faces, avatars, tmp_path / "b", resume=True, log=lambda _: None)
-    a = load_generator(tmp_path / "a", bfloat16=False).generator.state_dict()
-    b = load_generator(tmp_path / "b", bfloat16=False).generator.state_dict()
+    a = load_torch_generator(tmp_path / "a").generator.module.state_dict()
+    b = load_torch_generator(tmp_path / "b").generator.module.state_dict()
     assert all(torch.equal(a[k], b[k]) for k in a), "resuming must continue exactly where the run stopped"
-    # the exported fp16 model gives nearly the same avatar as the fp32 checkpoint
+    # the exported model runs on ONNX Runtime (no torch) and gives nearly the same avatar as the fp32 checkpoint
     model = export_model(tmp_path / "a", tmp_path / "model")
+    assert (model / "g_xy.onnx").exists() and (model / "g_yx.onnx").exists()
+    exported = load_generator(model)
+    assert type(exported.generator).__name__ == "OnnxGenerator"
     frame = np.random.default_rng(0).integers(0, 255, (64, 64), dtype=np.uint8)
-    out16 = photo_to_avatar(frame, load_generator(model, bfloat16=False)).astype(int)
-    out32 = photo_to_avatar(frame, load_generator(tmp_path / "a", bfloat16=False)).astype(int)
+    out16 = photo_to_avatar(frame, exported).astype(int)
+    out32 = photo_to_avatar(frame, load_generator(tmp_path / "a")).astype(int)
     assert out16.shape == (64, 64) and np.abs(out16 - out32).mean() < 2.0
 
 
@@ -141,6 +144,7 @@ def test_corrupt_and_mismatched_checkpoints_give_one_line_errors(tmp_path):
     bad = tmp_path / "bad"
     shutil.copytree(load_default_model().source.parent, bad)
     (bad / "g_xy.safetensors").write_bytes(b"\x00garbage" * 10)
+    (bad / "g_xy.onnx").unlink()  # a torch-only folder: loaded with PyTorch
     with pytest.raises(RobocodrawError, match="g_xy.safetensors"):
         load_generator(bad)
     mismatched = tmp_path / "mismatched"
@@ -149,7 +153,7 @@ def test_corrupt_and_mismatched_checkpoints_give_one_line_errors(tmp_path):
     info["config"]["ngf"] = info["config"]["ngf"] * 2
     (mismatched / "model.json").write_text(json.dumps(info))
     with pytest.raises(RobocodrawError, match="does not match") as excinfo:
-        load_generator(mismatched)
+        load_torch_generator(mismatched)
     assert "\n" not in str(excinfo.value)
     result = run_cli("avatar", str(tmp_path / "x.png"), "--model", str(bad))
     assert result.returncode == 2
@@ -354,14 +358,47 @@ def test_bfloat16_inference_gives_nearly_the_float32_avatar(shared_dir):
     from robocodraw.style.inference import default_model_dir
 
     frame = align_face(load_rgb(shared_dir / "data/faces/london/neutral/001_03.jpg")).image
-    fast = load_generator(default_model_dir(), bfloat16=True)
-    exact = load_generator(default_model_dir())
-    assert next(fast.generator.parameters()).dtype == torch.bfloat16 and fast.bfloat16
-    assert next(exact.generator.parameters()).dtype == torch.float32 and not exact.bfloat16
+    fast = load_torch_generator(default_model_dir(), bfloat16=True)
+    exact = load_torch_generator(default_model_dir())
+    assert next(fast.generator.module.parameters()).dtype == torch.bfloat16 and fast.generator.bfloat16
+    assert next(exact.generator.module.parameters()).dtype == torch.float32 and not exact.generator.bfloat16
     a = photo_to_avatar(frame, fast, auto_levels=False, flatten=False, flatten_face_skin=False).astype(int)
     b = photo_to_avatar(frame, exact, auto_levels=False, flatten=False, flatten_face_skin=False).astype(int)
     assert a.dtype == b.dtype and a.shape == b.shape == (256, 256)
     assert 0 < np.abs(a - b).mean() < 1.0 and np.percentile(np.abs(a - b), 99) <= 4
+
+
+def test_the_shipped_onnx_generator_draws_the_torch_avatars(shared_dir):
+    """The inference file against the PyTorch weights it was exported from, on held-out photos, after post-processing."""
+    from robocodraw.style.inference import default_model_dir
+
+    onnx, reference = load_generator(default_model_dir()), load_torch_generator(default_model_dir())
+    assert type(onnx.generator).__name__ == "OnnxGenerator" and onnx.source.name == "g_xy.onnx"
+    for name in ("london/neutral/007_03.jpg", "london/smiling/013_08.jpg", "canada/020f.jpg"):
+        frame = align_face(load_rgb(shared_dir / "data/faces" / name)).image
+        difference = np.abs(photo_to_avatar(frame, onnx).astype(int) - photo_to_avatar(frame, reference))
+        assert difference.max() <= 2, (name, difference.max())
+
+
+def test_bad_inference_files_give_one_line_naming_the_file(tmp_path):
+    from robocodraw.style.inference import default_model_dir
+
+    broken = tmp_path / "broken"
+    shutil.copytree(default_model_dir(), broken)
+    data = (broken / "g_xy.onnx").read_bytes()
+    (broken / "g_xy.onnx").write_bytes(data[: len(data) // 3])
+    with pytest.raises(RobocodrawError, match="g_xy.onnx.*export-model") as excinfo:
+        load_generator(broken)
+    assert "\n" not in str(excinfo.value)
+    resized = tmp_path / "resized"
+    shutil.copytree(default_model_dir(), resized)
+    info = json.loads((resized / "model.json").read_text())
+    info["config"]["size"] = 64
+    (resized / "model.json").write_text(json.dumps(info))
+    with pytest.raises(RobocodrawError, match="takes input"):
+        load_generator(resized)
+    result = run_cli("avatar", str(tmp_path / "x.png"), "--model", str(broken))
+    assert result.returncode == 2
 
 
 def test_levels_keep_white_and_darken_the_darkest_tones():

@@ -128,11 +128,12 @@ def eval_gan_command(model: Path | None, baseline: Path | None, faces: Path, ava
     from robocodraw.images import save_gray
     from robocodraw.style import evaluate as ev
     from robocodraw.style.data import list_images, load_frames
-    from robocodraw.style.inference import default_model_dir, load_generator
+    from robocodraw.style.inference import default_model_dir
+    from robocodraw.style.torch_generator import load_torch_generator
 
     model = model or default_model_dir()
     models = [("model", model)] + ([("baseline", baseline)] if baseline else [])
-    loaded = {name: (load_generator(path, "xy"), load_generator(path, "yx")) for name, path in models}
+    loaded = {name: (load_torch_generator(path, "xy"), load_torch_generator(path, "yx")) for name, path in models}
     test_people = loaded["model"][0].info.get("test_people", [])
     photos, people = ev.held_out_photos(faces, test_people)
     others, with_other = ev.second_photos(faces, people)

@@ -649,7 +649,9 @@ def evaluate_portraits(
         reference = reference_style(avatar_frames)
         if (model_dir / "g_yx.safetensors").exists() or (model_dir / "checkpoint.json").exists():
             photos = np.stack([s.images["photo"] for s in scores])
-            cycles = ev.cycle_losses(g_xy, load_generator(model_dir, "yx"), photos, avatar_frames)
+            from robocodraw.style.torch_generator import load_torch_generator
+
+            cycles = ev.cycle_losses(load_torch_generator(model_dir, "xy"), load_torch_generator(model_dir, "yx"), photos, avatar_frames)
             gan["cycle_losses"] = asdict(cycles)
     # likeness of the avatar of each person's first photo against their second photo (another
     # expression); both photos are among those just scored, already aligned

@@ -1,6 +1,8 @@
 """Style stage: face photo -> cartoon avatar with AvatarGAN (two-stream CycleGAN).
 
-Heavy modules (torch) load on first use of the inference functions.
+Drawing needs no torch: the generator runs as an ONNX file on ONNX Runtime
+(:mod:`robocodraw.style.inference`); training, evaluation and export use PyTorch
+(:mod:`robocodraw.style.torch_generator`, ``robocodraw[train]``).
 """
 
 from robocodraw.style.align import AlignConfig, AlignedFace, align_face, facial_crop, prepare_unaligned
@@ -13,20 +15,20 @@ def load_default_model():
     return load()
 
 
-def load_generator(path, direction: str = "xy", bfloat16: bool = False):
+def load_generator(path, direction: str = "xy"):
     """Load a generator from a model or run folder (see :func:`robocodraw.style.inference.load_generator`)."""
     from robocodraw.style.inference import load_generator as load
 
-    return load(path, direction, bfloat16)
+    return load(path, direction)
 
 
-def photo_to_avatar(gray_aligned, model=None, threads: int | None = 1, facial_detail: bool = True, auto_levels: bool = True,
+def photo_to_avatar(gray_aligned, model=None, facial_detail: bool = True, auto_levels: bool = True,
                     flatten: bool = True, sharpen: float = 0.8, flatten_face_skin: bool = True):
     """Aligned gray frame -> uint8 gray avatar, by ``model`` or the shipped one (see
     :func:`robocodraw.style.inference.photo_to_avatar`)."""
     from robocodraw.style.inference import photo_to_avatar as run
 
-    return run(gray_aligned, model, threads, facial_detail, auto_levels, flatten, sharpen, flatten_face_skin)
+    return run(gray_aligned, model, facial_detail, auto_levels, flatten, sharpen, flatten_face_skin)
 
 
 __all__ = [

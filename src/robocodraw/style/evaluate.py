@@ -67,12 +67,13 @@ def cycle_losses(g_xy: AvatarModel, g_yx: AvatarModel, photos: np.ndarray, avata
     Parameters
     ----------
     g_xy, g_yx : AvatarModel
-        Both generators of one model.
+        Both generators of one model, loaded with PyTorch
+        (:func:`~robocodraw.style.torch_generator.load_torch_generator`).
     photos, avatars : ndarray of uint8, shape (N, S, S)
         Aligned held-out photos and avatars not used in training.
     """
     size = g_xy.size
-    a, b = g_xy.generator, g_yx.generator
+    a, b = g_xy.generator.module, g_yx.generator.module
     return CycleLosses(
         face=_cycle_l1(a, b, to_tensor(photos, size)),
         avatar=_cycle_l1(b, a, to_tensor(avatars, size)),

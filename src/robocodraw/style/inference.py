@@ -8,16 +8,16 @@ from functools import lru_cache
 from importlib import resources
 from pathlib import Path
 from typing import Any
+from collections.abc import Callable
 
 import cv2
 import numpy as np
-import torch
 
 from robocodraw.errors import RobocodrawError
-from robocodraw.files import read_json, write_json
-from robocodraw.style import checkpoints as ckpt
+from robocodraw.files import read_json
+from robocodraw.runtime import onnx_session, run_session
 from robocodraw.style.align import FACE_AREA
-from robocodraw.style.networks import GeneratorConfig, ResnetGenerator, Upsample
+from robocodraw.style.shapes import GeneratorConfig, Upsample
 from robocodraw.validation import whole_number
 
 MODEL_FORMAT = "robocodraw-avatargan-model-1"
@@ -25,8 +25,10 @@ MODEL_FORMAT = "robocodraw-avatargan-model-1"
 MAX_MODEL_SIZE = 1024
 MAX_NGF = 256
 MAX_BLOCKS = 32
-#: Generator weights in an exported model folder, by direction.
+#: Generator weights in an exported model folder, by direction (PyTorch, for training and evaluation).
 WEIGHT_FILES = {"xy": "g_xy.safetensors", "yx": "g_yx.safetensors"}
+#: The same generators as ONNX files, for drawing without torch.
+ONNX_FILES = {"xy": "g_xy.onnx", "yx": "g_yx.onnx"}
 
 
 @dataclass
@@ -35,36 +37,25 @@ class AvatarModel:
 
     Attributes
     ----------
-    generator : ResnetGenerator
-        In eval mode, fp32, on the CPU.
+    generator : callable
+        ``generator(x)`` maps images ``(N, 1, S, S)`` in [-1, 1] (float32) to avatars, the same:
+        an :class:`OnnxGenerator` (ONNX Runtime) or a
+        :class:`~robocodraw.style.torch_generator.TorchGenerator` (PyTorch).
     size : int
         Network input side.
     info : dict
         The model's description (training configuration, steps, test people).
     source : Path
-        Where it was loaded from.
-    bfloat16 : bool
-        The generator's weights were cast to bfloat16 for inference (see :func:`load_generator`).
+        The file it was loaded from.
     """
 
-    generator: ResnetGenerator
+    generator: Callable[[np.ndarray], np.ndarray]
     size: int
     info: dict[str, Any]
     source: Path
-    bfloat16: bool = False
 
 
-def native_bfloat16() -> bool:
-    """Whether this CPU computes bfloat16 natively (AVX512-BF16 or AMX).
-
-    There a generator pass in bfloat16 takes about 0.4x the time of float32 (19 vs 44 ms at 128²
-    on one thread); elsewhere bfloat16 is emulated and slower. See ``load_generator(bfloat16=...)``.
-    """
-    check = getattr(torch.cpu, "_is_avx512_bf16_supported", None)  # absent from older torch
-    return bool(check is not None and check())
-
-
-def _model_info(folder: Path) -> tuple[dict[str, Any], str]:
+def model_info(folder: Path) -> tuple[dict[str, Any], str]:
     """The description of an exported model folder or a training run folder, and its kind."""
     if not folder.exists():
         raise RobocodrawError(f"model not found: {folder}")
@@ -83,32 +74,8 @@ def _model_info(folder: Path) -> tuple[dict[str, Any], str]:
     raise RobocodrawError(f"{folder} holds neither model.json nor checkpoint.json")
 
 
-def load_generator(path: str | os.PathLike, direction: str = "xy", bfloat16: bool = False) -> AvatarModel:
-    """Load G_XY (photo -> avatar, ``direction="xy"``) or G_YX from a model or run folder.
-
-    Parameters
-    ----------
-    path : path-like
-        An exported model folder (``model.json`` + ``g_xy.safetensors``) or a training run
-        folder (``checkpoint.json`` + ``checkpoint.safetensors``).
-    direction : {"xy", "yx"}
-    bfloat16 : bool
-        Run the generator in bfloat16: 2.4x faster where the CPU has bfloat16 instructions
-        (:func:`native_bfloat16`; elsewhere slower), with avatars within about 2 grey levels (0.2
-        on average) of float32. Off by default: the portrait evaluation's feature coverage was
-        0.005-0.007 lower with it on both photo sets (docs/avatargan.md).
-
-    Returns
-    -------
-    AvatarModel
-
-    Raises
-    ------
-    RobocodrawError
-        Missing, corrupt or mismatched files (the message names the file).
-    """
-    folder = Path(path)
-    info, kind = _model_info(folder)
+def network_config(info: dict[str, Any], folder: Path) -> tuple[GeneratorConfig, int]:
+    """The generator configuration and input size of a model description, checked."""
     config = info.get("config")
     if not isinstance(config, dict) or not {"ngf", "n_blocks", "size"} <= set(config):
         raise RobocodrawError(f"{folder}: the model description lacks its network configuration")
@@ -123,22 +90,68 @@ def load_generator(path: str | os.PathLike, direction: str = "xy", bfloat16: boo
     size = whole_number(config["size"], f"{folder}: config size", 16, MAX_MODEL_SIZE)
     if size % 4:
         raise RobocodrawError(f"{folder}: config size must be a multiple of 4, got {size}")
-    prefix = "G_XY" if direction == "xy" else "G_YX"
-    if kind == "model":
-        weights = folder / WEIGHT_FILES[direction]
-        tensors = ckpt.load_tensors(weights, "model")
-    else:
-        weights = folder / "checkpoint.safetensors"
-        tensors = ckpt.load_tensors(weights)
-    generator = ResnetGenerator(gen_config)
-    ckpt.load_module(generator, tensors, prefix, weights)
-    generator.eval()
-    for p in generator.parameters():
-        p.requires_grad_(False)
-    bfloat16 = bool(bfloat16)
-    if bfloat16:
-        generator.to(torch.bfloat16)
-    return AvatarModel(generator, size, info, weights, bfloat16)
+    return gen_config, size
+
+
+@dataclass
+class OnnxGenerator:
+    """A generator exported to ONNX, run by ONNX Runtime (:mod:`robocodraw.runtime`): no torch needed.
+
+    Attributes
+    ----------
+    session : onnxruntime.InferenceSession
+    """
+
+    session: Any
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        """Images ``(N, 1, S, S)`` in [-1, 1] (float32) -> avatars, the same."""
+        return np.concatenate([run_session(self.session, x[i : i + 1])[0] for i in range(len(x))])
+
+
+def load_generator(path: str | os.PathLike, direction: str = "xy") -> AvatarModel:
+    """Load G_XY (photo -> avatar, ``direction="xy"``) or G_YX from a model or run folder.
+
+    An exported model folder's ONNX file (``g_xy.onnx``) runs on ONNX Runtime, without torch; a
+    folder without one (a training run, or a model exported before the ONNX files) is loaded
+    with PyTorch when it is installed (``robocodraw[train]``,
+    :func:`robocodraw.style.torch_generator.load_torch_generator`).
+
+    Parameters
+    ----------
+    path : path-like
+        An exported model folder (``model.json`` + ``g_xy.onnx``) or a training run folder.
+    direction : {"xy", "yx"}
+
+    Returns
+    -------
+    AvatarModel
+
+    Raises
+    ------
+    RobocodrawError
+        Missing, corrupt or mismatched files, or a folder without its ONNX file and no torch
+        (the message names the file and how to export it).
+    """
+    if direction not in WEIGHT_FILES:
+        raise ValueError(f"direction must be 'xy' or 'yx', got {direction!r}")
+    folder = Path(path)
+    info, kind = model_info(folder)
+    _, size = network_config(info, folder)
+    onnx_path = folder / ONNX_FILES[direction]
+    export_hint = f"export it with `robocodraw export-model {folder}` (needs pip install 'robocodraw[train]')"
+    if kind == "model" and onnx_path.exists():
+        session = onnx_session(onnx_path.resolve(), export_hint)
+        shape = session.get_inputs()[0].shape
+        if list(shape) != [1, 1, size, size]:
+            raise RobocodrawError(f"{onnx_path} takes input {shape}, but {folder / 'model.json'} says 1 gray channel of "
+                                  f"{size}²; {export_hint}")
+        return AvatarModel(OnnxGenerator(session), size, info, onnx_path)
+    try:
+        from robocodraw.style.torch_generator import load_torch_generator
+    except ImportError:
+        raise RobocodrawError(f"{onnx_path} is missing and torch is not installed; {export_hint}") from None
+    return load_torch_generator(folder, direction)
 
 
 def default_model_dir() -> Path:
@@ -155,7 +168,6 @@ def load_default_model() -> AvatarModel:
 def photo_to_avatar(
     gray_aligned: np.ndarray,
     model: AvatarModel | None = None,
-    threads: int | None = 1,
     facial_detail: bool = True,
     auto_levels: bool = True,
     flatten: bool = True,
@@ -170,11 +182,6 @@ def photo_to_avatar(
         The frame of :func:`robocodraw.style.align_face` (or any square gray image).
     model : AvatarModel, optional
         A generator from :func:`load_generator` (default: the shipped model).
-    threads : int or None
-        torch CPU threads for this call (restored afterwards); ``None`` keeps torch's setting.
-        One thread (about 44 ms per network pass at 128² in float32, 19 ms in bfloat16) is the
-        default because two threads,
-        though faster on an idle machine, slow down many times when another process holds a core.
     facial_detail : bool
         Two-stream inference: also translate the fixed facial area on its own, at the network's
         full resolution (as the facial stream was trained), and blend it into the whole-frame
@@ -208,18 +215,11 @@ def photo_to_avatar(
     if model is None:
         model = load_default_model()
     side = image.shape[0]
-    before = torch.get_num_threads()
-    if threads is not None and threads != before:
-        torch.set_num_threads(threads)
-    try:
-        avatar = _translate(image, model, side, sharpen)
-        if facial_detail:
-            x0, y0, x1, y1 = (round(v * side) for v in FACE_AREA)
-            face = _translate(image[y0:y1, x0:x1], model, x1 - x0, sharpen)
-            avatar = _blend_face(avatar, face, (x0, y0, x1, y1))
-    finally:
-        if torch.get_num_threads() != before:
-            torch.set_num_threads(before)
+    avatar = _translate(image, model, side, sharpen)
+    if facial_detail:
+        x0, y0, x1, y1 = (round(v * side) for v in FACE_AREA)
+        face = _translate(image[y0:y1, x0:x1], model, x1 - x0, sharpen)
+        avatar = _blend_face(avatar, face, (x0, y0, x1, y1))
     avatar = stretch_levels(avatar) if auto_levels else avatar
     avatar = flatten_surroundings(avatar) if flatten else avatar
     return flatten_skin(avatar) if flatten_face_skin else avatar
@@ -340,10 +340,9 @@ def _translate(image: np.ndarray, model: AvatarModel, out_side: int, sharpen: fl
     small = image if image.shape[0] == n else cv2.resize(
         image, (n, n), interpolation=cv2.INTER_AREA if image.shape[0] > n else cv2.INTER_CUBIC
     )
-    x = torch.from_numpy(np.ascontiguousarray(small)).float().div_(127.5).sub_(1.0)[None, None]
-    with torch.inference_mode():
-        y = model.generator(x.to(torch.bfloat16) if model.bfloat16 else x)[0, 0].float()
-    avatar = ((y.clamp(-1, 1) + 1.0) * 127.5).round().byte().numpy()
+    x = (small.astype(np.float32) / np.float32(127.5) - np.float32(1.0))[None, None]
+    y = np.asarray(model.generator(x), np.float32)[0, 0]
+    avatar = np.rint((np.clip(y, -1.0, 1.0) + 1.0) * 127.5).astype(np.uint8)
     if out_side == n:
         return avatar
     return upscale_sharp(avatar, out_side, sharpen) if out_side > n else cv2.resize(avatar, (out_side, out_side), interpolation=cv2.INTER_AREA)
@@ -393,44 +392,6 @@ def upscale_sharp(image: np.ndarray, side: int, amount: float = 0.8, sigma: floa
     return np.clip(np.rint(sharp), 0, 255).astype(np.uint8)
 
 
-def export_model(run: str | os.PathLike, out: str | os.PathLike, with_inverse: bool = True, extra: dict[str, Any] | None = None) -> Path:
-    """Export a run's generators as fp16 safetensors plus ``model.json``.
-
-    Parameters
-    ----------
-    run : path-like
-        Training run folder.
-    out : path-like
-        Model folder to write (created).
-    with_inverse : bool
-        Also write G_YX (needed by ``eval-gan`` for the cycle losses).
-    extra : dict, optional
-        Added to ``model.json`` (e.g. measured metrics).
-
-    Returns
-    -------
-    Path
-        The model folder.
-    """
-    run, out = Path(run), Path(out)
-    tensors, info = ckpt.read_checkpoint(run)
-    out.mkdir(parents=True, exist_ok=True)
-    for direction, prefix in (("xy", "G_XY"), ("yx", "G_YX")):
-        if direction == "yx" and not with_inverse:
-            continue
-        picked = {k: v.half() if v.is_floating_point() else v for k, v in tensors.items() if k.startswith(prefix + ".")}
-        ckpt.save_tensors(out / WEIGHT_FILES[direction], picked, metadata={"step": str(info["step"])})
-    description = {
-        "format": MODEL_FORMAT,
-        "steps": info["step"],
-        "config": info["config"],
-        "test_people": info.get("test_people", []),
-        **(extra or {}),
-    }
-    write_json(out / "model.json", description)
-    return out
-
-
 def model_summary(model: AvatarModel) -> str:
     """One line: preset sizes, steps and source."""
     c = model.info["config"]
@@ -441,14 +402,14 @@ def model_summary(model: AvatarModel) -> str:
 
 __all__ = [
     "AvatarModel",
+    "OnnxGenerator",
     "default_model_dir",
-    "export_model",
     "flatten_skin",
     "flatten_surroundings",
     "load_default_model",
     "load_generator",
     "model_summary",
-    "native_bfloat16",
+    "network_config",
     "photo_to_avatar",
     "stretch_levels",
     "upscale_sharp",

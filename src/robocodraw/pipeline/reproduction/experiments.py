@@ -204,14 +204,14 @@ def table1(models: dict[str, Path | None], photos: np.ndarray, avatars: np.ndarr
         many of them it was trained on.
     """
     from robocodraw.style import evaluate as ev
-    from robocodraw.style import load_generator
+    from robocodraw.style.torch_generator import load_torch_generator
 
     rows, missing, notes, size = [], {}, [], 0
     for name, path in models.items():
         if path is None:
             missing[name] = "no model given (pass --cyclegan PATH)" if name == "CycleGAN" else "no model given"
             continue
-        g_xy, g_yx = load_generator(path, "xy"), load_generator(path, "yx")
+        g_xy, g_yx = load_torch_generator(path, "xy"), load_torch_generator(path, "yx")
         size = g_xy.size
         recorded = g_xy.info.get("test_people") or []
         seen = sorted(set(people) - set(recorded))
