@@ -28,7 +28,7 @@ test-slow: $(STAMP)
 	$(BIN)/python -m pytest -q -m slow
 
 demo: $(STAMP)
-	$(BIN)/robocodraw draw src/robocodraw/data/examples/photo.jpg --out out/demo
+	$(BIN)/robocodraw draw src/robocodraw/data/examples/photo.jpg --out out/demo --gif
 	@echo "results in out/demo/: report.png (the whole pipeline), drawing.gif (the simulated drawing),"
 	@echo "plan.svg, program.urscript, summary.json (seconds per stage, strokes, estimated drawing time)"
 

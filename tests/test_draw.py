@@ -27,7 +27,7 @@ def photo(shared_dir) -> np.ndarray:
 
 
 def test_draw_writes_every_intermediate_and_a_consistent_summary(tmp_path, photo):
-    result = draw_photo(photo, tmp_path / "run", config=DrawConfig(solver="greedy-2opt"))
+    result = draw_photo(photo, tmp_path / "run", config=DrawConfig(solver="greedy-2opt", gif=True))
     out = result.out_dir
     for name in OUTPUTS:
         assert (out / name).exists(), name

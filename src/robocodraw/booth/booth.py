@@ -493,7 +493,7 @@ class Booth:
         return visit
 
     def _draw(self, visit: Visit) -> None:
-        def execute(job, spec: str, speed: float, yes: bool, preview: bool) -> None:
+        def execute(job, spec: str, speed: float, yes: bool, preview) -> None:
             from robocodraw.robot.job import execute_job
 
             with self._lock:

@@ -30,6 +30,7 @@ ROBOT_HELP = ("sim (simulated, default), urscript:FILE (write a URScript program
 @click.option("--time-limit", type=SECONDS, default=None, help="Planner time limit in seconds.")
 @click.option("--board", "board_file", type=click.Path(path_type=Path), default=None, help="Board TOML file (default: built-in board).")
 @click.option("--speed", type=SIM_SPEED, default=0.0, show_default=True, help="Simulator speed: 1 real time, 0 as fast as possible.")
+@click.option("--gif", is_flag=True, help="The simulator also writes drawing.gif, the animation of the pen (about 1 s more).")
 @click.option("--model", type=click.Path(path_type=Path), default=None, help="AvatarGAN model folder (default: the shipped model).")
 @click.option("--resume", is_flag=True, help="Continue an interrupted run in DIR: finished stages and strokes are kept.")
 @click.option("--yes", is_flag=True, help="Do not ask before a real robot moves.")
@@ -38,7 +39,7 @@ ROBOT_HELP = ("sim (simulated, default), urscript:FILE (write a URScript program
 @raise_limit_option
 def draw(photo: Path | None, out_dir: Path, robot: str, solver: str | None, shading: bool, no_align: bool, paper_lines: bool,
          camera: int | None,
-         seed: int, time_limit: float | None, board_file: Path | None, speed: float, model: Path | None, resume: bool,
+         seed: int, time_limit: float | None, board_file: Path | None, speed: float, gif: bool, model: Path | None, resume: bool,
          yes: bool, plotter: str | None, raise_limit: tuple[tuple[str, float], ...]) -> None:
     """Photo -> aligned face -> avatar -> contours -> strokes -> plan -> drawing.
 
@@ -47,7 +48,7 @@ def draw(photo: Path | None, out_dir: Path, robot: str, solver: str | None, shad
     contours as the paper does.
 
     Writes into DIR: photo.png, face.png, face.json (landmarks), person.png (silhouette), avatar.png, contours.png, strokes.json, sketch.svg,
-    preview.png, plan.json, plan.svg, program.urscript, job.json, drawing.gif/.png (simulator),
+    preview.png, plan.json, plan.svg, program.urscript, job.json, drawing.png (simulator; drawing.gif with --gif),
     report.png (the whole pipeline in one picture) and summary.json (time of each stage, strokes,
     lifts, estimated drawing time for greedy and for the chosen solver).
     """
@@ -72,7 +73,7 @@ def draw(photo: Path | None, out_dir: Path, robot: str, solver: str | None, shad
         image = load_rgb(photo)
     config = DrawConfig(robot=robot, solver=solver, shading=shading, align=not no_align, parts=not paper_lines, seed=seed,
                         time_limit=time_limit,
-                        board=board_file, speed=speed, yes=yes, model=model, plotter=plotter, limits=limits)
+                        board=board_file, speed=speed, gif=gif, yes=yes, model=model, plotter=plotter, limits=limits)
     result = draw_photo(image, out_dir, config=config, resume=resume, say=info, execute=execute_job)
     summary = result.summary
     info(f"done in {time.perf_counter() - start:.1f} s ({summary['compute_s']:.2f} s of computation): "

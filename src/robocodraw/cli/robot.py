@@ -18,12 +18,20 @@ ROBOT_HELP = ("Backend: sim (simulator), urscript:FILE (write a URScript program
 PLOTTERS = ("grbl", "axidraw")  # the values of robocodraw.robot.plotter.PlotterPreset
 
 
-def execute_job(job, spec: str, speed: float = 1.0, yes: bool = False, preview: bool = True, grbl=None) -> None:
+def execute_job(job, spec: str, speed: float = 1.0, yes: bool = False, preview=None, grbl=None) -> None:
     """:func:`robocodraw.robot.job.execute_job` with this command line's messages, question and progress bar."""
     from robocodraw.robot.job import execute_job as execute
+    from robocodraw.robot.preview import Preview
 
+    preview = Preview.ANIMATED if preview is None else preview
     confirm = (lambda message: click.confirm(message, default=False)) if sys.stdin.isatty() else None
     execute(job, spec, speed, yes, preview, say=info, detail=debug, confirm=confirm, progress=progress_bar, grbl=grbl)
+
+
+def _preview(no_preview: bool):
+    from robocodraw.robot.preview import Preview
+
+    return Preview.NONE if no_preview else Preview.ANIMATED
 
 
 def page_options(command):
@@ -113,7 +121,7 @@ def run(plan_dir: Path, spec: str, board_file: Path | None, out_dir: Path, dry_r
         info(f"would run on {spec}; estimated {estimate.summary()}")
         return
     job = new_job(out_dir, plan, config, spec, limits)
-    execute_job(job, spec, speed, yes, not no_preview, GrblOptions(baud, home, unlock))
+    execute_job(job, spec, speed, yes, _preview(no_preview), GrblOptions(baud, home, unlock))
 
 
 def _check_reach(program, tool_length: float) -> None:
@@ -147,7 +155,7 @@ def resume(job_dir: Path, spec: str | None, yes: bool, speed: float, no_preview:
         return
     spec = resume_spec(job, spec)
     info(f"resuming at stroke {job.strokes_done} of {len(job.plan.strokes)} (last run: {job.status}{', ' + job.reason if job.reason else ''})")
-    execute_job(job, spec, speed, yes, not no_preview, GrblOptions(baud, home, unlock))
+    execute_job(job, spec, speed, yes, _preview(no_preview), GrblOptions(baud, home, unlock))
 
 
 @click.command("estimate")

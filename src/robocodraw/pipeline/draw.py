@@ -54,6 +54,9 @@ class DrawConfig:
         Board TOML file (None: the built-in board).
     speed : float
         Simulator speed (1 real time, 0 as fast as possible).
+    gif : bool
+        The simulator also writes ``drawing.gif``, the animation of the pen (about a second);
+        ``drawing.png`` is always written.
     yes : bool
         Do not ask before a real robot moves.
     model : Path or None
@@ -75,6 +78,7 @@ class DrawConfig:
     time_limit: float | None = None
     board: Path | None = None
     speed: float = 0.0
+    gif: bool = False
     yes: bool = False
     model: Path | None = None
     plotter: str | None = None
@@ -240,7 +244,7 @@ def draw_photo(
     say : callable
         Receives one line per finished stage.
     execute : callable, optional
-        ``execute(job, spec, speed, yes, preview)`` runs the robot job (default:
+        ``execute(job, spec, speed, yes, preview)`` (``preview`` a :class:`~robocodraw.robot.preview.Preview`) runs the robot job (default:
         :func:`robocodraw.robot.job.execute_job`, which prints nothing and asks nobody, so a
         real robot moves only with ``config.yes``; the command passes its progress bar and
         confirmation).
@@ -433,8 +437,11 @@ def _draw_locked(photo, out: Path, config: DrawConfig, resume: bool, say, execut
             job = load_job(out, config.limits)
         else:
             job = new_job(out, load_plan_strokes(out / "plan.json"), target, config.robot, config.limits)
-        execute(job, config.robot, config.speed, config.yes, True)
-        done("robot", time.perf_counter() - start, f"{config.robot}: job.json" + (", drawing.gif, drawing.png" if config.robot == "sim" else ""))
+        from robocodraw.robot.preview import Preview
+
+        execute(job, config.robot, config.speed, config.yes, Preview.ANIMATED if config.gif else Preview.STILL)
+        previews = (", drawing.png, drawing.gif" if config.gif else ", drawing.png") if config.robot == "sim" else ""
+        done("robot", time.perf_counter() - start, f"{config.robot}: job.json{previews}")
 
     # 8. report picture
     start = time.perf_counter()

@@ -17,6 +17,7 @@ from robocodraw.robot.backends import RobotFault, RobotKind, SimBackend, URScrip
 from robocodraw.robot.board import BoardConfig
 from robocodraw.robot.limits import UR5_LIMITS, SafetyLimits, check_not_plotter, raise_limit_options, raised_from_record
 from robocodraw.robot.plan import PlanStrokes
+from robocodraw.robot.preview import Preview
 from robocodraw.robot.plotter import PlotterConfig, PlotterProgram, build_plotter_program, estimate_plotter
 from robocodraw.robot.program import Program, TimeEstimate, build_program, check_program, estimate_time
 from robocodraw.validation import whole_number
@@ -344,7 +345,7 @@ def confirm_motion(spec: str, yes: bool, estimate_s: float, confirm: Callable[[s
         raise RobocodrawError("cancelled by the operator; nothing moved")
 
 
-def execute_job(job: Job, spec: str, speed: float = 1.0, yes: bool = False, preview: bool = True, *,
+def execute_job(job: Job, spec: str, speed: float = 1.0, yes: bool = False, preview: Preview = Preview.ANIMATED, *,
                 say: Callable[[str], None] = _quiet, detail: Callable[[str], None] = _quiet,
                 confirm: Callable[[str], bool] | None = None, progress: Progress = no_progress,
                 grbl: GrblOptions | None = None, halt: threading.Event | None = None) -> None:
@@ -364,8 +365,8 @@ def execute_job(job: Job, spec: str, speed: float = 1.0, yes: bool = False, prev
         Simulator speed (1 real time, 0 as fast as possible).
     yes : bool
         Do not ask before a real robot moves.
-    preview : bool
-        Write the simulator's preview (``drawing.png``, ``drawing.gif``) into the job folder.
+    preview : Preview
+        What the simulator writes into the job folder (``drawing.png``, ``drawing.gif``).
     say, detail : callable, optional
         Receive the estimate and result lines, and the preview's file names.
     confirm : callable, optional
@@ -414,10 +415,11 @@ def execute_job(job: Job, spec: str, speed: float = 1.0, yes: bool = False, prev
                 update(first, total)
                 run_job(job, backend, robot=spec, on_progress=update)
         finally:
-            if isinstance(backend, SimBackend) and preview:
+            if isinstance(backend, SimBackend) and Preview(preview) != Preview.NONE:
                 done_before = [image_to_board(s, job.plan.width, job.plan.height, job.config.board, job.config.layout) for s in job.plan.strokes[:first]]
                 inks = [layer_colour(layer) for layer in job.plan.layers]
-                files = write_drawing_preview(backend.trace, job.config.board, job.dir, already_drawn=done_before, inks=inks)
+                files = write_drawing_preview(backend.trace, job.config.board, job.dir, already_drawn=done_before, inks=inks,
+                                              animated=Preview(preview) == Preview.ANIMATED)
                 detail("preview: " + ", ".join(str(f) for f in files))
     if isinstance(backend, URScriptBackend):
         say(f"wrote {backend.path} (URScript, {total - first} strokes); job state in {job.path}")

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import enum
 import math
 import os
 from dataclasses import dataclass
@@ -51,6 +52,15 @@ def _px(uv: np.ndarray, scale: float, height: int) -> tuple[float, float]:
     return float(uv[0] * scale), float(height - 1 - uv[1] * scale)  # board +v is up
 
 
+class Preview(enum.Enum):
+    """What the simulator leaves in the job folder: nothing, ``drawing.png``, or also ``drawing.gif``
+    (and ``drawing.mp4`` with imageio-ffmpeg), the animation of the pen (about 1 s to write)."""
+
+    NONE = "none"
+    STILL = "still"
+    ANIMATED = "animated"
+
+
 def write_drawing_preview(
     trace: SimTrace,
     board: Board,
@@ -58,8 +68,9 @@ def write_drawing_preview(
     already_drawn: list[np.ndarray] | None = None,
     settings: PreviewSettings | None = None,
     inks: list[tuple[int, int, int]] | None = None,
+    animated: bool = True,
 ) -> list[Path]:
-    """Write ``drawing.gif`` (and ``drawing.mp4`` when possible) and ``drawing.png``.
+    """Write ``drawing.png`` and, when ``animated``, ``drawing.gif`` (and ``drawing.mp4`` when possible).
 
     Parameters
     ----------
@@ -74,6 +85,8 @@ def write_drawing_preview(
     settings : PreviewSettings, optional
     inks : list of RGB, optional
         Ink colour of each drawn-order stroke (its layer's colour); default all :data:`INK`.
+    animated : bool
+        Also write the animation (the frames are drawn only then).
 
     Returns
     -------
@@ -97,6 +110,11 @@ def write_drawing_preview(
     points = np.asarray(trace.points, dtype=float).reshape(-1, 3)
     colours = [ink(k) for k in (trace.strokes if len(trace.strokes) == len(times) else [-1] * len(times))]
     frames: list[Image.Image] = []
+    if not animated:
+        for j in range(len(times) - 1):
+            _segment(draw, points[j], points[j + 1], scale, height, colours[j + 1])
+        base.save(out_dir / "drawing.png")
+        return [out_dir / "drawing.png"]
     if len(times) > 1:
         n_frames = max(2, min(settings.max_frames, math.ceil((times[-1] - times[0]) * settings.fps / 4) + 1))
         frame_times = np.linspace(times[0], times[-1], n_frames)
