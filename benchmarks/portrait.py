@@ -138,7 +138,7 @@ def main() -> None:
     lines = [
         "## Portraits that read as the person (`benchmarks/portrait.py`)",
         "",
-        f"{machine()}, git {git_revision()}, {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, {time.time() - start:.0f} s. "
+        f"{machine()}, git {git_revision()}, {time.time() - start:.0f} s. "
         "Each drawing's strokes alone (2 px black lines on white, 512²) are shown to dlib's HOG face detector and "
         "68-point model, which the drawing pipeline does not use: *located* = detected and its 68 points within "
         "0.1 inter-ocular distances (mean) of the points the same model finds on the aligned photo; *detector score* = "

@@ -84,10 +84,12 @@ def detect_faces(rgb: np.ndarray, min_score: float = 0.5, overlap: float = 0.3) 
     """
     height, width = rgb.shape[:2]
     side = max(height, width)
-    square = np.zeros((side, side, 3), np.uint8)
-    top, left = (side - height) // 2, (side - width) // 2
-    square[top : top + height, left : left + width] = rgb
-    small = cv2.resize(square, (INPUT_SIZE, INPUT_SIZE), interpolation=cv2.INTER_AREA)
+    scale = INPUT_SIZE / side
+    inner = (max(1, round(width * scale)), max(1, round(height * scale)))
+    small = cv2.resize(rgb, inner, interpolation=cv2.INTER_AREA if scale < 1 else cv2.INTER_LINEAR)
+    pad_y, pad_x = INPUT_SIZE - inner[1], INPUT_SIZE - inner[0]
+    small = cv2.copyMakeBorder(small, pad_y // 2, pad_y - pad_y // 2, pad_x // 2, pad_x - pad_x // 2, cv2.BORDER_CONSTANT, value=0)
+    top, left = pad_y // 2 / scale, pad_x // 2 / scale  # the padding, in source pixels
     regressors, scores = run("face_detection_short_range", small.astype(np.float32) / 127.5 - 1.0)
     raw = regressors[0] / INPUT_SIZE
     score = 1.0 / (1.0 + np.exp(-np.clip(scores[0, :, 0].astype(np.float64), -100, 100)))

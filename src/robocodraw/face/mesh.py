@@ -1,8 +1,9 @@
 """The face mesh: MediaPipe's 468 face landmarks, and the facial parts as ordered point lists.
 
 The detector's box, turned so that the eyes are level and widened 1.5×, is cut out at 192²
-and given to the landmark model; the mesh's own bounding box then gives a second, tighter crop
-(as MediaPipe's tracking does), whose landmarks are returned. Index lists of the parts follow
+and given to the landmark model. (A second pass on the mesh's own box, as MediaPipe's tracking
+does, put the eye centres no nearer the hand-placed pupils of 60 photos: 3.2 % of the eye distance
+either way, so it is not made.) Index lists of the parts follow
 MediaPipe's face-mesh topology (``face_mesh_connections.py``, Apache-2.0).
 """
 
@@ -116,8 +117,4 @@ def face_mesh(rgb: np.ndarray, detection: FaceDetection) -> FaceMesh:
     box = detection.box
     centre = np.array([(box[0] + box[2]) / 2, (box[1] + box[3]) / 2])
     side = CROP_SCALE * max(box[2] - box[0], box[3] - box[1])
-    first = _mesh_in_crop(rgb, centre, side, _roll(*detection.keypoints[:2]))
-    xy = first.points[:, :2]
-    lo, hi = xy.min(axis=0), xy.max(axis=0)
-    eyes = first.eye_centres()
-    return _mesh_in_crop(rgb, (lo + hi) / 2, CROP_SCALE * float(max(hi - lo)), _roll(eyes[0], eyes[1]))
+    return _mesh_in_crop(rgb, centre, side, _roll(*detection.keypoints[:2]))

@@ -20,8 +20,11 @@ class FaceCheck:
     min_face : float
         Smallest face: 2.5 eye distances, in source pixels.
     min_presence : float
-        Smallest face-presence logit of the mesh model (about 27 on a clear face, 17 on a face
-        half out of its crop, below 2 on an upside-down one or none).
+        Smallest face-presence logit of the mesh model (15 to 30 on the faces of 82 portraits,
+        soft ones too; -1 to 13.5 on the same photos upside down).
+    sure_presence : float
+        Above this the face is taken as upright; between ``min_presence`` and this, the photo
+        turned upside down must not look more like a face to the detector.
     max_turn : float
         Largest sideways turn: how far the nose tip sits off the middle between the eyes' outer
         corners, as a share of half their distance (0 frontal, 1 the nose above an eye corner).
@@ -31,6 +34,7 @@ class FaceCheck:
 
     min_face: float = 48.0
     min_presence: float = 8.0
+    sure_presence: float = 18.0
     max_turn: float = 0.6
     max_outside: float = 0.08
 
@@ -67,7 +71,9 @@ def find_face(rgb: np.ndarray, check: FaceCheck = FaceCheck()) -> tuple[FaceDete
         raise NoFaceError("no face found in the photo; use a frontal, well-lit portrait")
     face = max(faces, key=lambda f: f.area)
     mesh = face_mesh(rgb, face)
-    if mesh.presence < check.min_presence:
+    upside_down = mesh.presence < check.sure_presence and max((f.score for f in detect_faces(np.ascontiguousarray(rgb[::-1, ::-1]))),
+                                                              default=0.0) > face.score
+    if mesh.presence < check.min_presence or upside_down:
         raise NoFaceError("no clear face found in the photo; use a frontal, well-lit, upright portrait")
     eyes = mesh.eye_centres()
     size = 2.5 * float(np.linalg.norm(eyes[1] - eyes[0]))

@@ -17,7 +17,7 @@ changes under a cached caller in another module (``_rkga_kernels.py``): after ed
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from robocodraw.planning._jit import njit
 
 EPS = 1e-9
 

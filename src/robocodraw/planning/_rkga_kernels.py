@@ -9,7 +9,7 @@ when it runs.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from robocodraw.planning._jit import njit
 
 from robocodraw.planning._kernels import local_search, tour_cost
 from robocodraw.planning.rkga import LK_BREADTH, LK_DEPTH

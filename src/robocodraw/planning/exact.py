@@ -15,7 +15,7 @@ import os
 import time
 
 import numpy as np
-from numba import njit
+from robocodraw.planning._jit import njit
 
 from robocodraw.errors import RobocodrawError
 from robocodraw.planning.problem import Problem

@@ -110,6 +110,10 @@ def solve(
         time_limit = default_time_limit(problem.n_items, dense=True)
     if problem.n_items == 0:
         return SolveResult(np.zeros(0, np.int64), 0.0, 0.0, info)
+    if solver is not Solver.GREEDY:
+        from robocodraw.planning._jit import require_numba
+
+        require_numba(f"solver {solver.value}")
     tour = greedy(problem)
     if solver in (Solver.GREEDY_2OPT, Solver.RKGA_2OPT):
         tour = improve(problem, tour, lin_kernighan=False)
