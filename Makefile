@@ -2,7 +2,11 @@
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
+BASE := $(VENV)/.installed-base
 STAMP := $(VENV)/.installed
+# PyTorch's CPU build (training and tests only; drawing needs no torch); PyPI's default on Linux is CUDA, several GB
+TORCH := torch==2.13.0
+TORCH_CPU_INDEX := https://download.pytorch.org/whl/cpu
 
 .PHONY: install test test-slow demo serve bench reproduce clean
 
@@ -10,13 +14,19 @@ $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --upgrade pip
 
-# torch first, pinned, so that no dependency pulls a multi-GB CUDA build.
-# Chromium from Debian for the booth's browser tests (Playwright cannot download its own browser here).
-$(STAMP): $(BIN)/python pyproject.toml src/robocodraw/planning/_sparse_engine.c
-	$(BIN)/pip install -q torch==2.13.0
+# The base install: everything that draws (make demo). No torch, numba or dlib.
+$(BASE): $(BIN)/python pyproject.toml src/robocodraw/planning/_sparse_engine.c
+	$(BIN)/pip install -q -e .
+	touch $(BASE)
+
+# Everything (make test): torch's CPU build first, named explicitly, so that no extra pulls a CUDA build;
+# then [dev]. Chromium from Debian for the booth's browser tests, where apt-get may run (as root);
+# without it those tests are skipped with one line.
+$(STAMP): $(BASE)
+	$(BIN)/pip install -q --index-url $(TORCH_CPU_INDEX) $(TORCH) || $(BIN)/pip install -q $(TORCH)
 	$(BIN)/pip install -q -e '.[dev]'
 	test -x /usr/bin/chromium || (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium) \
-		|| echo "warning: could not install chromium (apt-get needs root); the booth's browser tests will be skipped"
+		|| echo "note: chromium could not be installed (apt-get needs root): the booth's browser tests will be skipped"
 	touch $(STAMP)
 
 install: $(STAMP)
@@ -27,12 +37,12 @@ test: $(STAMP)
 test-slow: $(STAMP)
 	$(BIN)/python -m pytest -q -m slow
 
-demo: $(STAMP)
+demo: $(BASE)
 	$(BIN)/robocodraw draw src/robocodraw/data/examples/photo.jpg --out out/demo --gif
 	@echo "results in out/demo/: report.png (the whole pipeline), drawing.gif (the simulated drawing),"
 	@echo "plan.svg, program.urscript, summary.json (seconds per stage, strokes, estimated drawing time)"
 
-serve: $(STAMP)
+serve: $(BASE)
 	$(BIN)/robocodraw serve
 
 bench: $(STAMP)

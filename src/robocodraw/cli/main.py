@@ -76,9 +76,9 @@ def _sketch_commands() -> list[click.Command]:
 
 
 def _style_commands() -> list[click.Command]:
-    from robocodraw.cli.style import avatar_command, eval_gan_command, make_avatars_command, train_command
+    from robocodraw.cli.style import avatar_command, eval_gan_command, export_model_command, make_avatars_command, train_command
 
-    return [make_avatars_command, train_command, eval_gan_command, avatar_command]
+    return [make_avatars_command, train_command, eval_gan_command, avatar_command, export_model_command]
 
 
 def _robot_commands() -> list[click.Command]:
@@ -130,6 +130,7 @@ LAZY_COMMANDS = {
     "train": _style_commands,
     "eval-gan": _style_commands,
     "avatar": _style_commands,
+    "export-model": _style_commands,
     "run": _robot_commands,
     "resume": _robot_commands,
     "estimate": _robot_commands,

@@ -107,7 +107,27 @@ def train_command(
     )
     with progress_bar("training", steps) as update:
         result = train(config, faces, avatars, out, resume=resume, progress=update, log=debug)
-    info(f"trained {result['steps']} steps in {result['seconds'] / 60:.1f} min; checkpoint in {out}")
+    from robocodraw.style.torch_generator import export_model
+
+    model = export_model(out, out / "model")
+    info(f"trained {result['steps']} steps in {result['seconds'] / 60:.1f} min; checkpoint in {out}; "
+         f"the model to draw with (--model) in {model}")
+
+
+@click.command("export-model")
+@click.argument("run", type=click.Path(path_type=Path))
+@click.option("--out", type=click.Path(file_okay=False, path_type=Path), default=None,
+              help="Model folder to write (default: RUN/model).")
+@click.option("--no-inverse", is_flag=True, help="Leave out G_YX (eval-gan needs it for the cycle losses).")
+def export_model_command(run: Path, out: Path | None, no_inverse: bool) -> None:
+    """Write a training run's generators as a model folder: ONNX files to draw with (no torch), safetensors, model.json."""
+    try:
+        from robocodraw.style.torch_generator import export_model
+    except ImportError:
+        raise RobocodrawError("export-model needs PyTorch: pip install 'robocodraw[train]'") from None
+    target = out or run / "model"
+    export_model(run, target, with_inverse=not no_inverse)
+    info(f"wrote {target}: g_xy.onnx{'' if no_inverse else ', g_yx.onnx'} (robocodraw draw --model {target}), safetensors, model.json")
 
 
 @click.command("eval-gan")

@@ -24,7 +24,7 @@ import numpy as np
 from robocodraw.errors import RobocodrawError
 from robocodraw.robot.motion import MotionModel
 from robocodraw.robot.program import Program, segment_seconds
-from robocodraw.robot.urscript import rtde_path, write_urscript
+from robocodraw.robot.urscript import import_rtde, rtde_path, write_urscript
 
 StrokeDone = Callable[[int], None]
 START_TIMEOUT_S = 5.0  # how long a sent path may take to start on the controller
@@ -209,9 +209,7 @@ def connect_ur(host: str):
     RobocodrawError
         Unreachable robot, not in remote control, protective or emergency stop, not running.
     """
-    import rtde_control
-    import rtde_receive
-
+    rtde_control, rtde_receive = import_rtde()
     try:
         with _quiet_native_output():
             recv = rtde_receive.RTDEReceiveInterface(host)

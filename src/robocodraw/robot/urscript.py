@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
+from robocodraw.errors import RobocodrawError
 from robocodraw.files import write_atomic
 from robocodraw.robot.program import MoveKind, Program, check_program
 
@@ -53,6 +54,17 @@ def write_urscript(program: Program, path: str | os.PathLike, estimate_s: float 
     return write_atomic(path, program_to_urscript(program, estimate_s))
 
 
+def import_rtde():
+    """The ``rtde_control`` and ``rtde_receive`` modules of ur-rtde, or a one-line error naming the extra."""
+    try:
+        import rtde_control
+        import rtde_receive
+    except ImportError:
+        raise RobocodrawError("driving a UR robot live needs ur-rtde: pip install 'robocodraw[ur]' (it has no wheels for macOS "
+                              "or Linux on ARM: there, write the program with --robot urscript:FILE and run it on the controller)") from None
+    return rtde_control, rtde_receive
+
+
 def rtde_path(program: Program):
     """The program as an ``rtde_control.Path``.
 
@@ -60,8 +72,7 @@ def rtde_path(program: Program):
     kinematics); then one linear entry ``[x, y, z, rx, ry, rz, v, a, r]`` per target of
     :meth:`Program.waypoints`, in order. The program is checked first (:func:`check_program`).
     """
-    import rtde_control
-
+    rtde_control, _ = import_rtde()
     check_program(program)
 
     path = rtde_control.Path()

@@ -134,7 +134,8 @@ def export_model(run: str | os.PathLike, out: str | os.PathLike, with_inverse: b
     Parameters
     ----------
     run : path-like
-        Training run folder.
+        Training run folder, or a model folder without ONNX files (exported before they
+        existed): then only the ONNX files are added (``out`` may be ``run`` itself).
     out : path-like
         Model folder to write (created).
     with_inverse : bool
@@ -148,8 +149,17 @@ def export_model(run: str | os.PathLike, out: str | os.PathLike, with_inverse: b
         The model folder.
     """
     run, out = Path(run), Path(out)
-    tensors, info = ckpt.read_checkpoint(run)
     out.mkdir(parents=True, exist_ok=True)
+    if (run / "model.json").exists():  # a model folder: its weights as they are, plus the ONNX files
+        import shutil
+
+        for direction in ("xy", "yx") if with_inverse else ("xy",):
+            export_onnx(load_torch_generator(run, direction), out / ONNX_FILES[direction])
+        for name in ("model.json", *(WEIGHT_FILES[d] for d in (("xy", "yx") if with_inverse else ("xy",)))):
+            if (run / name).resolve() != (out / name).resolve():
+                shutil.copy(run / name, out / name)
+        return out
+    tensors, info = ckpt.read_checkpoint(run)
     for direction in ("xy", "yx") if with_inverse else ("xy",):
         export_onnx(load_torch_generator(run, direction), out / ONNX_FILES[direction])
     for direction, prefix in (("xy", "G_XY"), ("yx", "G_YX")):
