@@ -178,7 +178,7 @@ def main() -> None:
         "",
         *table(["stage", "ms"], [f"| {k} | {v:.0f} |" for k, v in speed.items()]),
         "",
-        "*face structure* = MediaPipe's detector and face mesh (twice: the detector's crop, then the mesh's own) on the "
+        "*face structure* = MediaPipe's detector and face mesh (one pass, on the detector's crop) on the "
         "photo, and the selfie segmentation at 256²; *photo -> strokes* = align + avatar + lines and parts.",
     ]
     publish("portrait", lines, not args.no_write)
