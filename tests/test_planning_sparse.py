@@ -169,7 +169,9 @@ def test_sparse_at_74_strokes_reaches_the_optimum_of_the_benchmark_instances():
             start = rng.uniform(0, 256, 2)
             strokes.append(np.clip(np.vstack([start, start + np.cumsum(rng.normal(0.0, 6.0, (n - 1, 2)), axis=0)]),
                                    0, 256))
-        plan = plan_drawing(Drawing(256, 256, strokes), config=PlanConfig(home=(0.0, 0.0)))
+        # a second of search (the default is 0.08 s, which the benchmark times on a quiet machine):
+        # a loaded test machine must not make a quality test fail
+        plan = plan_drawing(Drawing(256, 256, strokes), config=PlanConfig(home=(0.0, 0.0), time_limit=1.0))
         assert plan.cost <= optimum * 1.001
 
 

@@ -365,8 +365,9 @@ def execute_job(job: Job, spec: str, speed: float = 1.0, yes: bool = False, prev
         Simulator speed (1 real time, 0 as fast as possible).
     yes : bool
         Do not ask before a real robot moves.
-    preview : Preview
-        What the simulator writes into the job folder (``drawing.png``, ``drawing.gif``).
+    preview : Preview or bool
+        What the simulator writes into the job folder (``drawing.png``, ``drawing.gif``); True
+        is :attr:`Preview.ANIMATED`, False :attr:`Preview.NONE`.
     say, detail : callable, optional
         Receive the estimate and result lines, and the preview's file names.
     confirm : callable, optional
@@ -393,6 +394,9 @@ def execute_job(job: Job, spec: str, speed: float = 1.0, yes: bool = False, prev
     from robocodraw.robot.board import image_to_board
     from robocodraw.robot.preview import write_drawing_preview
 
+    if isinstance(preview, bool):  # True / False: the animation / nothing, as before the Preview kinds
+        preview = Preview.ANIMATED if preview else Preview.NONE
+    preview = Preview(preview)
     first = job.strokes_done
     kind = check_target(job.config, spec)
     estimate = program_estimate(job_program(job), job.config)
@@ -415,11 +419,11 @@ def execute_job(job: Job, spec: str, speed: float = 1.0, yes: bool = False, prev
                 update(first, total)
                 run_job(job, backend, robot=spec, on_progress=update)
         finally:
-            if isinstance(backend, SimBackend) and Preview(preview) != Preview.NONE:
+            if isinstance(backend, SimBackend) and preview is not Preview.NONE:
                 done_before = [image_to_board(s, job.plan.width, job.plan.height, job.config.board, job.config.layout) for s in job.plan.strokes[:first]]
                 inks = [layer_colour(layer) for layer in job.plan.layers]
                 files = write_drawing_preview(backend.trace, job.config.board, job.dir, already_drawn=done_before, inks=inks,
-                                              animated=Preview(preview) == Preview.ANIMATED)
+                                              animated=preview is Preview.ANIMATED)
                 detail("preview: " + ", ".join(str(f) for f in files))
     if isinstance(backend, URScriptBackend):
         say(f"wrote {backend.path} (URScript, {total - first} strokes); job state in {job.path}")
