@@ -100,3 +100,45 @@ def test_readme_python_example_runs(tmp_path, monkeypatch):
     assert result.out_dir is None and result.plan is not None
     assert set(result.summary["finished"]) == {"align", "avatar", "contours", "strokes", "plan", "program"}
     assert sorted(p.name for p in tmp_path.iterdir()) == ["photo.jpg", "plan.svg"]
+
+
+# Blocks the training and evaluation packages as if they were not installed (the base install).
+_BASE_INSTALL = "import sys\nfor name in ('torch', 'numba', 'llvmlite', 'dlib', 'safetensors', 'cairosvg'): sys.modules[name] = None\n"
+
+
+def test_drawing_serving_and_the_vpype_plugin_need_no_torch_numba_or_dlib():
+    code = _BASE_INSTALL + f"""
+import robocodraw as rcd
+result = rcd.draw(rcd.load_photo({str(SAMPLE)!r}))
+assert 5 <= result.summary['strokes'] <= 50, result.summary['strokes']
+import robocodraw.booth.app, robocodraw.cli.serve  # the booth draws with draw_photo, as above
+import vpype_cli
+from robocodraw.vpype_plugin import robocodraw_command
+print('ok', result.summary['strokes'])
+"""
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0 and done.stdout.startswith("ok"), done.stderr[-2000:]
+
+
+def test_without_torch_a_torch_only_model_and_a_paper_solver_say_what_to_install(tmp_path):
+    from robocodraw.style.inference import default_model_dir
+
+    shutil.copytree(default_model_dir(), tmp_path / "model")
+    (tmp_path / "model" / "g_xy.onnx").unlink()
+    code = _BASE_INSTALL + f"""
+from robocodraw.cli.main import main
+sys.argv = ['robocodraw', 'avatar', {str(SAMPLE)!r}, '--model', {str(tmp_path / 'model')!r}, '--out', {str(tmp_path / 'a.png')!r}]
+main()
+"""
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 2 and len(done.stderr.strip().splitlines()) == 1, done.stderr
+    assert "g_xy.onnx" in done.stderr and "export-model" in done.stderr and "robocodraw[train]" in done.stderr
+    strokes = tmp_path / "s.json"
+    rcd.Drawing(64, 64, [np.array([[1.0, 1.0], [9.0, 9.0]]), np.array([[20.0, 5.0], [30.0, 40.0]])]).save(strokes)
+    code = _BASE_INSTALL + f"""
+from robocodraw.cli.main import main
+sys.argv = ['robocodraw', 'plan', {str(strokes)!r}, '--solver', 'rkga-lk', '--out', {str(tmp_path / 'p')!r}]
+main()
+"""
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 2 and "robocodraw[solvers]" in done.stderr and len(done.stderr.strip().splitlines()) == 1, done.stderr
