@@ -103,7 +103,14 @@ def test_readme_python_example_runs(tmp_path, monkeypatch):
 
 
 # Blocks the training and evaluation packages as if they were not installed (the base install).
-_BASE_INSTALL = "import sys\nfor name in ('torch', 'numba', 'llvmlite', 'dlib', 'safetensors', 'cairosvg'): sys.modules[name] = None\n"
+_BASE_INSTALL = """
+import sys
+class _NotInstalled:
+    def find_spec(self, name, path=None, target=None):
+        if name.split('.')[0] in ('torch', 'numba', 'llvmlite', 'dlib', 'safetensors', 'cairosvg'):
+            raise ImportError(f'No module named {name!r}')
+sys.meta_path.insert(0, _NotInstalled())
+"""
 
 
 def test_drawing_serving_and_the_vpype_plugin_need_no_torch_numba_or_dlib():

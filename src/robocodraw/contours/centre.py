@@ -69,9 +69,9 @@ def thin_dark_features(gray: np.ndarray, config: CentreLineConfig = CentreLineCo
     if count <= 1:
         return np.zeros(image.shape, bool)
     distance = cv2.distanceTransform(mask, cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
-    from skimage.morphology import skeletonize
+    from robocodraw.strokes.thinning import medial_thin
 
-    skeleton = skeletonize(mask.astype(bool))
+    skeleton = medial_thin(mask.astype(bool))
     length = np.bincount(labels[skeleton], minlength=count)
     widest = np.zeros(count, np.float32)
     np.maximum.at(widest, labels.ravel(), distance.ravel())
@@ -99,8 +99,8 @@ def with_centre_lines(lines: np.ndarray, gray: np.ndarray, config: CentreLineCon
     thin = thin_dark_features(gray, config)
     if not thin.any():
         return np.asarray(lines, bool).copy()
-    from skimage.morphology import skeletonize
+    from robocodraw.strokes.thinning import medial_thin
 
     size = 2 * config.edge_margin + 1
     near = cv2.dilate(thin.astype(np.uint8), cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (size, size))).astype(bool)
-    return (np.asarray(lines, bool) & ~near) | skeletonize(thin)
+    return (np.asarray(lines, bool) & ~near) | medial_thin(thin)

@@ -2,16 +2,14 @@
 
 from __future__ import annotations
 
+import cv2
 import numpy as np
-from scipy.ndimage import gaussian_filter1d, map_coordinates
 
 from robocodraw.strokes.extract import resample_polyline
 
 
 def line_distance(lines: np.ndarray) -> np.ndarray:
     """Distance (pixels, float32) from every pixel to the nearest line pixel of a bool line image."""
-    import cv2
-
     return cv2.distanceTransform((~np.asarray(lines, bool)).astype(np.uint8), cv2.DIST_L2, 3)
 
 
@@ -22,6 +20,15 @@ def _normals(points: np.ndarray, closed: bool) -> np.ndarray:
         tangent = np.gradient(points, axis=0)
     length = np.maximum(np.hypot(tangent[:, 0], tangent[:, 1]), 1e-9)
     return np.column_stack([-tangent[:, 1], tangent[:, 0]]) / length[:, None]
+
+
+def _smooth(values: np.ndarray, sigma: float, closed: bool) -> np.ndarray:
+    """Gaussian smoothing of a sequence (around the loop if ``closed``, its ends repeated if not)."""
+    half = max(1, int(np.ceil(3 * sigma)))
+    kernel = np.exp(-0.5 * (np.arange(-half, half + 1) / sigma) ** 2)
+    kernel /= kernel.sum()
+    padded = np.pad(values, half, mode="wrap" if closed else "edge")
+    return np.convolve(padded, kernel, mode="valid")
 
 
 def _fill_gaps(values: np.ndarray, closed: bool) -> np.ndarray:
@@ -71,12 +78,12 @@ def snap_to_lines(curve: np.ndarray, distance: np.ndarray, radius: float, closed
     normals = _normals(points, closed)
     offsets = np.arange(-radius, radius + 1e-9, 0.5)
     samples = points[:, None, :] + offsets[None, :, None] * normals[:, None, :]
-    near = map_coordinates(distance, [samples[..., 1].ravel(), samples[..., 0].ravel()], order=1, mode="nearest")
-    near = near.reshape(samples.shape[:2])
+    near = cv2.remap(distance, samples[..., 0].astype(np.float32), samples[..., 1].astype(np.float32), cv2.INTER_LINEAR,
+                     borderMode=cv2.BORDER_REPLICATE)
     best = np.argmin(near + 0.25 * np.abs(offsets)[None, :] / radius, axis=1)
     hit = near[np.arange(len(points)), best] <= 1.0
     moves = np.where(hit, offsets[best], np.nan)
     share = float(hit.mean())
-    moves = gaussian_filter1d(_fill_gaps(moves, closed), smooth, mode="wrap" if closed else "nearest")
+    moves = _smooth(_fill_gaps(moves, closed), smooth, closed)
     moved = points + np.clip(moves, -radius, radius)[:, None] * normals
     return (np.vstack([moved, moved[:1]]) if closed else moved), share

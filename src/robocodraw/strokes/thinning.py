@@ -2,10 +2,14 @@
 
 from __future__ import annotations
 
+import ctypes
+import importlib.util
 from functools import lru_cache
 
 import cv2
 import numpy as np
+
+from robocodraw.errors import RobocodrawError
 
 
 def _patterns() -> np.ndarray:
@@ -18,9 +22,9 @@ def _patterns() -> np.ndarray:
 def _tables() -> tuple[np.ndarray, np.ndarray]:
     """(keep, cornerness): which centres must stay (deleting them would change the topology, or they
     end a line), and 9 − ink count of each neighbourhood."""
-    from scipy import ndimage as ndi
+    def pieces(pattern: np.ndarray) -> int:
+        return cv2.connectedComponents(pattern.astype(np.uint8), connectivity=8)[0] - 1
 
-    eight = np.ones((3, 3), bool)
     keep = np.zeros(512, np.uint8)
     for index, pattern in enumerate(_patterns()):
         if not pattern[1, 1]:
@@ -29,7 +33,7 @@ def _tables() -> tuple[np.ndarray, np.ndarray]:
         without[1, 1] = False
         # As scikit-image's medial_axis: keep a pixel whose deletion changes the number of
         # 8-connected pieces around it, or that has fewer than two ink neighbours (a line end).
-        changes = ndi.label(pattern, eight)[1] != ndi.label(without, eight)[1]
+        changes = pieces(pattern) != pieces(without)
         keep[index] = 1 if changes or pattern.sum() < 3 else 0
     cornerness = 9 - _patterns().reshape(512, 9).sum(axis=1)
     return keep, cornerness
@@ -63,18 +67,32 @@ def medial_thin(mask: np.ndarray) -> np.ndarray:
     ink = np.ascontiguousarray(mask, dtype=bool)
     if not ink.any():
         return ink.copy()
-    try:
-        from skimage.morphology._skeletonize_various_cy import _skeletonize_loop
-    except ImportError:  # scikit-image moved its private loop: use the public (slower) function
-        from skimage.morphology import medial_axis
-
-        return medial_axis(ink, rng=0)
     table, cornerness = _tables()
     distance = cv2.distanceTransform(ink.astype(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
     corner = cornerness[_neighbourhood_index(ink)]
     ys, xs = np.nonzero(ink)
-    order = np.lexsort((np.arange(len(ys)), corner[ys, xs], distance[ys, xs])).astype(np.int32)
+    order = np.lexsort((np.arange(len(ys)), corner[ys, xs], distance[ys, xs])).astype(np.int64)
     result = ink.astype(np.uint8)
-    _skeletonize_loop(result, np.ascontiguousarray(ys, np.intp), np.ascontiguousarray(xs, np.intp),
-                      np.ascontiguousarray(order), np.ascontiguousarray(table))
+    ys, xs = ys.astype(np.int64), xs.astype(np.int64)
+    table = np.ascontiguousarray(table, np.uint8)
+    pointer = lambda a, kind: a.ctypes.data_as(ctypes.POINTER(kind))  # noqa: E731
+    done = _library().rc_thin_loop(pointer(result, ctypes.c_uint8), result.shape[0], result.shape[1],
+                                   pointer(ys, ctypes.c_int64), pointer(xs, ctypes.c_int64), pointer(order, ctypes.c_int64),
+                                   len(order), pointer(table, ctypes.c_uint8))
+    if done < 0:
+        raise RobocodrawError("thinning: a pixel index outside the image (a bug)")
     return result.astype(bool)
+
+
+@lru_cache(maxsize=1)
+def _library() -> ctypes.CDLL:
+    """The compiled thinning loop (``_thin.c``, built at install)."""
+    spec = importlib.util.find_spec("robocodraw.strokes._thin")
+    if spec is None or spec.origin is None:
+        raise RobocodrawError("the stroke stage's compiled part is missing: reinstall robocodraw "
+                              "(pip install -e . builds it; it needs a C compiler)")
+    lib = ctypes.CDLL(spec.origin)
+    u8, i64 = ctypes.POINTER(ctypes.c_uint8), ctypes.POINTER(ctypes.c_int64)
+    lib.rc_thin_loop.argtypes = [u8, ctypes.c_int64, ctypes.c_int64, i64, i64, i64, ctypes.c_int64, u8]
+    lib.rc_thin_loop.restype = ctypes.c_int64
+    return lib
