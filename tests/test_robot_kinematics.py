@@ -49,3 +49,18 @@ def test_far_board_is_refused() -> None:
     far = BoardConfig(board=Board(origin=(-0.15, -1.2, 0.0)))
     with pytest.raises(RobocodrawError, match=r"out of the UR5's reach"):
         check_reachability(build_program(small_plan(), far))
+
+
+def test_our_rotation_vectors_match_scipy_including_a_tool_turned_over():
+    from scipy.spatial.transform import Rotation
+
+    from robocodraw.robot.rotation import matrix_from_rotvec, rotvec_from_matrix
+
+    rng = np.random.default_rng(3)
+    for _ in range(500):
+        rotation = Rotation.random(random_state=int(rng.integers(1 << 30)))
+        assert np.allclose(rotvec_from_matrix(rotation.as_matrix()), rotation.as_rotvec(), atol=1e-9)
+        assert np.allclose(matrix_from_rotvec(rotation.as_rotvec()), rotation.as_matrix(), atol=1e-12)
+    for matrix in (np.diag([1.0, -1.0, -1.0]), np.diag([-1.0, 1.0, -1.0]), np.diag([-1.0, -1.0, 1.0])):
+        assert np.allclose(rotvec_from_matrix(matrix), Rotation.from_matrix(matrix).as_rotvec())
+    assert np.allclose(rotvec_from_matrix(np.eye(3)), 0.0)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import cv2
 import numpy as np
 import pytest
 
@@ -258,3 +259,31 @@ def test_avatar_sketch_has_no_short_stroke_outside_the_facial_area():
     assert len(short_outside(plain)) > 0, "the texture must give stubs without pruning"
     assert short_outside(avatar) == []
     assert len(avatar) < len(plain)
+
+
+def test_the_python_chain_walk_orders_skeletons_as_scipy_does(monkeypatch):
+    from robocodraw.strokes import graph
+
+    rng = np.random.default_rng(5)
+    image = np.zeros((90, 120), np.uint8)
+    for _ in range(25):  # lines, curves and loops that cross
+        p = rng.integers(5, 85, 2)
+        q = rng.integers(5, 85, 2)
+        cv2.line(image, (int(p[1]), int(p[0])), (int(q[1]), int(q[0])), 1, 1)
+        cv2.circle(image, (int(rng.integers(10, 110)), int(rng.integers(10, 80))), int(rng.integers(3, 12)), 1, 1)
+    skeleton = thin(image.astype(bool))
+    walked = graph.skeleton_graph(skeleton)
+    monkeypatch.setattr(graph, "WALK_PIXELS", 0)
+    with_scipy = graph.skeleton_graph(skeleton)
+    assert len(walked.branches) == len(with_scipy.branches) > 20
+    for a, b in zip(walked.branches, with_scipy.branches):
+        assert np.array_equal(a.points, b.points) and a.ends == b.ends and a.closed == b.closed
+
+
+def test_close_pairs_brute_force_and_k_d_tree_agree(monkeypatch):
+    from robocodraw.strokes import extract
+
+    points = np.random.default_rng(2).uniform(0, 100, (400, 2))
+    brute = extract.close_pairs(points, 6.0)
+    monkeypatch.setattr(extract, "BRUTE_FORCE_PAIRS", 0)
+    assert len(brute) > 100 and np.array_equal(brute, extract.close_pairs(points, 6.0))

@@ -145,10 +145,19 @@ def _runs(keep: np.ndarray) -> list[np.ndarray]:
     return runs
 
 
-def _near(points: np.ndarray, curve: np.ndarray, distance: float) -> np.ndarray:
-    from scipy.spatial import cKDTree
+def _distance_to(curves: list[np.ndarray], shape: tuple[int, ...]) -> np.ndarray:
+    """Distance (pixels) from every pixel of an image to the nearest of some curves (drawn 1 px wide)."""
+    canvas = np.full(shape[:2], 255, np.uint8)
+    for curve in curves:
+        cv2.polylines(canvas, [np.round(np.asarray(curve) * 16).astype(np.int32)], False, 0, 1, cv2.LINE_8, shift=4)
+    return cv2.distanceTransform(canvas, cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
 
-    return cKDTree(resample_polyline(curve, 1.0)).query(points)[0] <= distance
+
+def _near(points: np.ndarray, distance_map: np.ndarray, distance: float) -> np.ndarray:
+    """Which points lie within ``distance`` of the curves of a :func:`_distance_to` map (outside the image: not near)."""
+    rows, cols = _pixels(points, distance_map.shape)
+    inside = (points[:, 0] >= 0) & (points[:, 1] >= 0) & (points[:, 0] <= distance_map.shape[1] - 1) & (points[:, 1] <= distance_map.shape[0] - 1)
+    return inside & (distance_map[rows, cols] <= distance)
 
 
 def _silhouette(person: np.ndarray) -> np.ndarray | None:
@@ -277,7 +286,7 @@ def _outline_parts(person: np.ndarray, mesh: FaceMesh, jaw: np.ndarray, allowed:
     xy = mesh.points[:, :2]
     chin_y = float(xy[152, 1])
     ear_y = float(xy[[234, 454], 1].mean())
-    keep = allowed[_pixels(outline, allowed.shape)] & ~_near(outline, jaw, 4.0)
+    keep = allowed[_pixels(outline, allowed.shape)] & ~_near(outline, _distance_to([jaw], allowed.shape), 4.0)
     pieces: list[Piece] = []
     for run in _runs(keep):
         piece = outline[run]
@@ -299,8 +308,6 @@ def _outline_parts(person: np.ndarray, mesh: FaceMesh, jaw: np.ndarray, allowed:
 def _strands(avatar: np.ndarray, lines: np.ndarray, person: np.ndarray, mesh: FaceMesh, drawn: list[np.ndarray],
              allowed: np.ndarray, config: PartsConfig) -> list[Piece]:
     """A few hair strands: the avatar's longest open lines beside its dark hair, away from the outline and the features."""
-    from scipy.spatial import cKDTree
-
     from robocodraw.strokes import strokes_from_clean
 
     if config.strands <= 0:
@@ -319,13 +326,13 @@ def _strands(avatar: np.ndarray, lines: np.ndarray, person: np.ndarray, mesh: Fa
     ink = np.isin(labels, big[big > 0])  # a line of fewer pixels than a strand's length is none
     if not ink.any():
         return []
-    near_drawn = cKDTree(np.vstack([resample_polyline(s, 1.0) for s in drawn])) if drawn else None
+    near_drawn = _distance_to(drawn, avatar.shape) if drawn else None
     candidates = []
     for stroke in strokes_from_clean(ink).strokes:
         samples = resample_polyline(stroke, 1.0)
         in_hair = zone[_pixels(samples, avatar.shape)]
         if near_drawn is not None:
-            in_hair &= near_drawn.query(samples)[0] > 4.0
+            in_hair &= ~_near(samples, near_drawn, 4.0)
         length = polyline_length(samples)
         open_curve = np.linalg.norm(samples[-1] - samples[0]) >= 0.35 * length  # a strand, not a curl or a loop
         if length >= config.min_strand and open_curve and in_hair.mean() >= 0.8:

@@ -94,10 +94,10 @@ class Board:
 
     def tool_rotvec(self) -> np.ndarray:
         """Rotation vector (UR axis-angle) of a tool whose z axis points into the board."""
-        from scipy.spatial.transform import Rotation
+        from robocodraw.robot.rotation import rotvec_from_matrix
 
         x, y, n = self.rotation.T
-        return Rotation.from_matrix(np.column_stack([x, -y, -n])).as_rotvec()
+        return rotvec_from_matrix(np.column_stack([x, -y, -n]))
 
     def poses(self, uvz: np.ndarray) -> np.ndarray:
         """UR poses ``(n, 6)`` ``[x, y, z, rx, ry, rz]`` for board points, tool perpendicular to the board."""

@@ -88,10 +88,10 @@ def inverse(target: np.ndarray, seed: np.ndarray, arm: ArmModel, iterations: int
 
 def pose_matrix(pose: np.ndarray) -> np.ndarray:
     """4×4 matrix of a UR pose ``[x, y, z, rx, ry, rz]``."""
-    from scipy.spatial.transform import Rotation
+    from robocodraw.robot.rotation import matrix_from_rotvec
 
     t = np.eye(4)
-    t[:3, :3] = Rotation.from_rotvec(pose[3:]).as_matrix()
+    t[:3, :3] = matrix_from_rotvec(pose[3:])
     t[:3, 3] = pose[:3]
     return t
 

@@ -28,7 +28,7 @@ def bridge_gaps(strokes: list[np.ndarray], distance: float, max_angle: float = 3
     """
     if distance <= 0 or len(strokes) == 0:
         return strokes
-    from robocodraw.strokes.extract import _end_direction, polyline_length  # extract calls this module
+    from robocodraw.strokes.extract import _end_direction, close_pairs, polyline_length  # extract calls this module
 
     strokes = [np.asarray(s, np.float64) for s in strokes]
     closed = [len(s) > 3 and bool(np.allclose(s[0], s[-1])) for s in strokes]
@@ -37,11 +37,9 @@ def bridge_gaps(strokes: list[np.ndarray], distance: float, max_angle: float = 3
         return strokes
     points = np.array([strokes[i][0] if start else strokes[i][-1] for i, start in ends])
     tangents = np.array([_end_direction(strokes[i], start, 6) for i, start in ends])
-    from scipy.spatial import cKDTree
-
     cos_max = np.cos(np.radians(max_angle))
     candidates = []
-    for a, b in cKDTree(points).query_pairs(distance):
+    for a, b in close_pairs(points, distance):
         gap = points[b] - points[a]
         length = float(np.hypot(*gap))
         if length < 1e-9:

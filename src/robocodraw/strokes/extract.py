@@ -186,6 +186,23 @@ def merge_fragments(strokes: list[np.ndarray], max_length: float, distance: floa
     return [s for s, keep in zip(strokes, alive) if keep]
 
 
+#: Up to this many points, :func:`close_pairs` compares every pair (no k-d tree, no SciPy import).
+BRUTE_FORCE_PAIRS = 3000
+
+
+def close_pairs(points: np.ndarray, distance: float) -> np.ndarray:
+    """Index pairs ``(i, j)``, ``i < j``, of points at most ``distance`` apart, as an ``(n, 2)`` array sorted by ``(i, j)``."""
+    points = np.asarray(points, np.float64).reshape(-1, 2)
+    if len(points) > BRUTE_FORCE_PAIRS:
+        from scipy.spatial import cKDTree
+
+        pairs = cKDTree(points).query_pairs(distance, output_type="ndarray")
+        return pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))] if len(pairs) else pairs.reshape(0, 2)
+    d2 = ((points[:, None, :] - points[None, :, :]) ** 2).sum(axis=2)
+    i, j = np.nonzero(np.triu(d2 <= distance * distance, k=1))
+    return np.column_stack([i, j]).astype(np.int64)
+
+
 def polyline_length(points: np.ndarray) -> float:
     """Length of a polyline in pixels."""
     return float(np.linalg.norm(np.diff(points, axis=0), axis=1).sum()) if len(points) > 1 else 0.0
@@ -380,10 +397,8 @@ def _join_touching_ends(branches: list[Branch], links: dict, distance: float) ->
                 points.append(branch.points[0] if side == 0 else branch.points[-1])
     if len(slots) < 2:
         return
-    from scipy.spatial import cKDTree
-
     pts = np.asarray(points)
-    pairs = cKDTree(pts).query_pairs(distance + 1e-9, output_type="ndarray")
+    pairs = close_pairs(pts, distance + 1e-9)
     if len(pairs) == 0:
         return
     a_idx, b_idx = pairs[:, 0], pairs[:, 1]

@@ -60,6 +60,53 @@ def _neighbour_count(mask: np.ndarray) -> np.ndarray:
     return np.rint(counts).astype(np.int32) * mask
 
 
+#: Up to this many chain pixels :func:`chain_order` walks them in Python (no SciPy import).
+WALK_PIXELS = 50_000
+
+
+def chain_order(n: int, rows: np.ndarray, cols: np.ndarray, first: np.ndarray) -> np.ndarray:
+    """Depth-first order of ``n`` pixels joined by the edges ``rows[k] -> cols[k]`` (``rows < cols``), from each of ``first``.
+
+    The order of SciPy's ``depth_first_order`` from a root joined to every pixel of ``first``
+    (undirected): from each pixel, its lowest-numbered unvisited neighbour after it, else before it.
+    Large skeletons use SciPy itself.
+    """
+    if n > WALK_PIXELS:
+        from scipy.sparse import csr_matrix
+        from scipy.sparse.csgraph import depth_first_order
+
+        root = n
+        graph = csr_matrix((np.ones(len(rows) + len(first), np.int8), (np.concatenate([rows, np.full(len(first), root)]),
+                            np.concatenate([cols, first]))), shape=(n + 1, n + 1))
+        return depth_first_order(graph, root, directed=False, return_predecessors=False)[1:]
+    after: list[list[int]] = [[] for _ in range(n)]
+    before: list[list[int]] = [[] for _ in range(n)]
+    for a, b in sorted(zip(rows.tolist(), cols.tolist())):
+        after[a].append(b)
+    for b, a in sorted(zip(cols.tolist(), rows.tolist())):
+        before[b].append(a)
+    seen = bytearray(n)
+    order: list[int] = []
+    for start in sorted(first.tolist()):
+        if seen[start]:
+            continue
+        seen[start] = 1
+        order.append(start)
+        stack = [start]
+        while stack:
+            node = stack[-1]
+            step = next((m for m in after[node] if not seen[m]), None)
+            if step is None:
+                step = next((m for m in before[node] if not seen[m]), None)
+            if step is None:
+                stack.pop()
+                continue
+            seen[step] = 1
+            order.append(step)
+            stack.append(step)
+    return np.asarray(order, np.int64)
+
+
 def skeleton_graph(skeleton: np.ndarray) -> SkeletonGraph:
     """Split a 1-px skeleton at its junctions and trace each piece into an ordered chain.
 
@@ -76,9 +123,6 @@ def skeleton_graph(skeleton: np.ndarray) -> SkeletonGraph:
     -------
     SkeletonGraph
     """
-    from scipy.sparse import csr_matrix
-    from scipy.sparse.csgraph import depth_first_order
-
     skel = skeleton.astype(bool)
     h, w = skel.shape
     junction = skel & (_neighbour_count(skel) >= 3)
@@ -106,11 +150,7 @@ def skeleton_graph(skeleton: np.ndarray) -> SkeletonGraph:
     order_key = np.where(degree <= 1, 0, 1) * (n + 1) + np.arange(n)
     by_label = np.lexsort((order_key, labels))
     first = by_label[np.r_[True, labels[by_label][1:] != labels[by_label][:-1]]]
-    root = n
-    rows = np.concatenate([rows, np.full(len(first), root)])
-    cols = np.concatenate([cols, first])
-    graph = csr_matrix((np.ones(len(rows), np.int8), (rows, cols)), shape=(n + 1, n + 1))
-    order = depth_first_order(graph, root, directed=False, return_predecessors=False)[1:]
+    order = chain_order(n, rows, cols, first)
     ordered_labels = labels[order]
     cuts = np.flatnonzero(ordered_labels[1:] != ordered_labels[:-1]) + 1
     jpad = np.zeros((h + 2, w + 2), dtype=np.int32)
