@@ -14,7 +14,7 @@ from typing import Any
 from robocodraw.errors import RobocodrawError
 
 
-def write_atomic(path: str | os.PathLike, data: bytes | str) -> Path:
+def write_atomic(path: str | os.PathLike, data: bytes | str, durable: bool = True) -> Path:
     """Write ``data`` to ``path`` so that a crash at any moment leaves either the old or the new file.
 
     Parameters
@@ -23,6 +23,9 @@ def write_atomic(path: str | os.PathLike, data: bytes | str) -> Path:
         Destination file; its folder is created if needed.
     data : bytes or str
         Content; ``str`` is written as UTF-8.
+    durable : bool
+        Flush the file to the disk before it replaces the old one (``fsync``, about 10 ms here), so
+        that even a power cut leaves one or the other. Without it a crashed process still does.
 
     Returns
     -------
@@ -45,7 +48,8 @@ def write_atomic(path: str | os.PathLike, data: bytes | str) -> Path:
         with os.fdopen(fd, "wb") as handle:
             handle.write(raw)
             handle.flush()
-            os.fsync(handle.fileno())
+            if durable:
+                os.fsync(handle.fileno())
         os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600 files; give the usual permissions
         os.replace(tmp, path)
     except OSError as exc:
@@ -72,13 +76,13 @@ def _umask() -> int:
 MAX_JSON_BYTES = 256 * 2**20
 
 
-def write_json(path: str | os.PathLike, obj: Any) -> Path:
-    """Write ``obj`` as indented JSON, atomically; a NaN or infinite number is refused, never written."""
+def write_json(path: str | os.PathLike, obj: Any, durable: bool = True) -> Path:
+    """Write ``obj`` as indented JSON, atomically (see :func:`write_atomic`); a NaN or infinite number is refused, never written."""
     try:
         text = json.dumps(obj, indent=1, allow_nan=False)
     except ValueError:
         raise RobocodrawError(f"refusing to write {path}: it would hold a NaN or infinite number") from None
-    return write_atomic(path, text + "\n")
+    return write_atomic(path, text + "\n", durable)
 
 
 def _refuse_constant(name: str) -> Any:

@@ -78,8 +78,9 @@ class Job:
         """The job file."""
         return self.dir / JOB_FILE
 
-    def save(self) -> Path:
-        """Write ``job.json`` atomically (a crash at any moment leaves a readable file)."""
+    def save(self, durable: bool = True) -> Path:
+        """Write ``job.json`` atomically (a crash at any moment leaves a readable file; with
+        ``durable``, a power cut too: see :func:`~robocodraw.files.write_atomic`)."""
         limits = {} if isinstance(self.config, PlotterConfig) else {"raised_limits": self.limits.raised()}
         return write_json(
             self.path,
@@ -256,9 +257,13 @@ def _run_locked(job: Job, backend, robot: str | None, on_progress: Callable[[int
     record = {"started": _now(), "first_stroke": job.strokes_done, "robot": job.robot, "estimate_s": round(estimate.total_s, 2)}
     job.runs.append(record)
 
+    # Every stroke is recorded as it is drawn; a real robot's or plotter's record also survives a
+    # power cut (a stroke drawn twice is ink on the paper), the simulator's need not.
+    durable = not isinstance(backend, SimBackend)
+
     def stroke_done(stroke: int) -> None:
         job.strokes_done = max(job.strokes_done, stroke + 1)
-        job.save()
+        job.save(durable)
         if on_progress is not None:
             on_progress(job.strokes_done, total)
 
