@@ -9,6 +9,7 @@ folder the stages up to the robot program run in memory.
 from __future__ import annotations
 
 import hashlib
+import os
 import json
 import time
 from collections.abc import Callable
@@ -231,8 +232,8 @@ def draw_photo(
 
     Parameters
     ----------
-    photo : ndarray of uint8, (H, W, 3) RGB or (H, W) gray
-        The photo.
+    photo : ndarray of uint8, (H, W, 3) RGB or (H, W) gray, or path-like
+        The photo, or its image file.
     out_dir : path-like, optional
         Run folder; every intermediate is written there. Without it the stages up to the robot
         program run in memory (nothing is written) and the robot and report stages, which keep
@@ -267,6 +268,10 @@ def draw_photo(
         folder made with other options (:func:`checked_options`); whatever a stage refuses (no
         face, no strokes, a plan off the board, ...).
     """
+    if isinstance(photo, (str, os.PathLike)):
+        from robocodraw.images import load_rgb
+
+        photo = load_rgb(photo)
     board, options = checked_options(config)  # every option is checked before the first stage runs
     if out_dir is None:
         if resume or config.robot != "sim":
