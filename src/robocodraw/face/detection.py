@@ -86,6 +86,9 @@ def detect_faces(rgb: np.ndarray, min_score: float = 0.5, overlap: float = 0.3) 
     side = max(height, width)
     scale = INPUT_SIZE / side
     inner = (max(1, round(width * scale)), max(1, round(height * scale)))
+    factor = int(1 / scale)
+    if factor >= 2:  # an integer shrink first: OpenCV's area averaging is twice as fast in two steps
+        rgb = cv2.resize(rgb, (max(1, width // factor), max(1, height // factor)), interpolation=cv2.INTER_AREA)
     small = cv2.resize(rgb, inner, interpolation=cv2.INTER_AREA if scale < 1 else cv2.INTER_LINEAR)
     pad_y, pad_x = INPUT_SIZE - inner[1], INPUT_SIZE - inner[0]
     small = cv2.copyMakeBorder(small, pad_y // 2, pad_y - pad_y // 2, pad_x // 2, pad_x - pad_x // 2, cv2.BORDER_CONSTANT, value=0)
