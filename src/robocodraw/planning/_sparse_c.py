@@ -7,12 +7,10 @@ Arrays are numpy's, passed by pointer; every function checks their types first.
 from __future__ import annotations
 
 import ctypes
-import importlib.util
 from functools import lru_cache
 
 import numpy as np
 
-from robocodraw.errors import RobocodrawError
 
 _I64 = ctypes.POINTER(ctypes.c_int64)
 _F64 = ctypes.POINTER(ctypes.c_double)
@@ -31,11 +29,9 @@ class _Tour(ctypes.Structure):
 
 @lru_cache(maxsize=1)
 def _library() -> ctypes.CDLL:
-    spec = importlib.util.find_spec("robocodraw.planning._sparse_engine")
-    if spec is None or spec.origin is None:
-        raise RobocodrawError("the planning engine's compiled part is missing: reinstall robocodraw "
-                              "(pip install -e . builds it; it needs a C compiler)")
-    lib = ctypes.CDLL(spec.origin)
+    from robocodraw.native import load_library
+
+    lib = load_library("robocodraw.planning._sparse_engine", "the planning engine's compiled part")
     p = ctypes.POINTER(_Problem)
     lib.rc_tour_cost.argtypes = [p, _I64]
     lib.rc_tour_cost.restype = ctypes.c_double

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import ctypes
-import importlib.util
 from functools import lru_cache
 
 import cv2
@@ -87,11 +86,9 @@ def medial_thin(mask: np.ndarray) -> np.ndarray:
 @lru_cache(maxsize=1)
 def _library() -> ctypes.CDLL:
     """The compiled thinning loop (``_thin.c``, built at install)."""
-    spec = importlib.util.find_spec("robocodraw.strokes._thin")
-    if spec is None or spec.origin is None:
-        raise RobocodrawError("the stroke stage's compiled part is missing: reinstall robocodraw "
-                              "(pip install -e . builds it; it needs a C compiler)")
-    lib = ctypes.CDLL(spec.origin)
+    from robocodraw.native import load_library
+
+    lib = load_library("robocodraw.strokes._thin", "the stroke stage's compiled part")
     u8, i64 = ctypes.POINTER(ctypes.c_uint8), ctypes.POINTER(ctypes.c_int64)
     lib.rc_thin_loop.argtypes = [u8, ctypes.c_int64, ctypes.c_int64, i64, i64, i64, ctypes.c_int64, u8]
     lib.rc_thin_loop.restype = ctypes.c_int64
