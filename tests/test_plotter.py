@@ -161,7 +161,7 @@ def test_plotter_motion_model() -> None:
 def test_estimate_command_with_a_plotter(tmp_path) -> None:
     layered_drawing().save(tmp_path / "strokes.json")
     code, out, err = invoke("estimate", tmp_path / "strokes.json", "--plotter", "axidraw", "--page", "a5")
-    assert code == 0 and "on a axidraw plotter" in out and "24 strokes, 24 pen lifts" in out, err
+    assert code == 0 and "on the axidraw plotter" in out and "24 strokes, 24 pen lifts" in out, err
     code, out, _ = invoke("estimate", tmp_path / "strokes.json")
     assert code == 0 and "plotter" not in out  # the UR model without --plotter
     assert "larger than the plotter's 300 × 218 mm travel" in one_line_error(["estimate", tmp_path / "strokes.json", "--plotter", "axidraw", "--page", "a3"])

@@ -182,7 +182,7 @@ def estimate(plan_dir: Path, board_file: Path | None, check_reach: bool, tool_le
     program = checked_program(plan, config, limits=limits)
     if check_reach and plotter is None:
         _check_reach(program, tool_length)
-    info(f"estimated{' on a ' + plotter + ' plotter' if plotter else ''} {program_estimate(program, config).summary()}")
+    info(f"estimated{' on the ' + plotter + ' plotter' if plotter else ''} {program_estimate(program, config).summary()}")
 
 
 @click.command("calibrate")

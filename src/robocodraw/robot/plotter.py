@@ -152,8 +152,10 @@ def plotter_strokes_mm(plan: PlanStrokes, config: PlotterConfig) -> list[np.ndar
     page_w, page_h = config.layout.page_mm()
     m = config.machine
     if page_w > m.width_mm + 1e-9 or page_h > m.height_mm + 1e-9:
+        turned = page_h <= m.width_mm + 1e-9 and page_w <= m.height_mm + 1e-9
+        fix = "turn the page (landscape)" if turned else "choose a smaller page or give the machine's bed size"
         raise RobocodrawError(f"refused: the {page_w:g} × {page_h:g} mm page is larger than the plotter's {m.width_mm:g} × "
-                              f"{m.height_mm:g} mm travel; choose a smaller --page or give the machine's --bed")
+                              f"{m.height_mm:g} mm travel; {fix} (--landscape, --page, --bed)")
     scale, offset = page_transform(plan, config.layout)
     out = []
     for stroke in plan.strokes:
