@@ -23,7 +23,7 @@ $(BASE): $(BIN)/python pyproject.toml src/robocodraw/planning/_sparse_engine.c
 # then [dev]. Chromium from Debian for the booth's browser tests, where apt-get may run (as root);
 # without it those tests are skipped with one line.
 $(STAMP): $(BASE)
-	$(BIN)/pip install -q --index-url $(TORCH_CPU_INDEX) $(TORCH) || $(BIN)/pip install -q $(TORCH)
+	$(BIN)/pip install -q --retries 1 --timeout 10 --index-url $(TORCH_CPU_INDEX) $(TORCH) || $(BIN)/pip install -q $(TORCH)
 	$(BIN)/pip install -q -e '.[dev]'
 	test -x /usr/bin/chromium || (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium) \
 		|| echo "note: chromium could not be installed (apt-get needs root): the booth's browser tests will be skipped"
