@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from robocodraw.robot.board import default_board, image_to_board
+from robocodraw.robot.board import PenSettings, default_board, image_to_board
 from robocodraw.robot.motion import MotionModel, run_segment_seconds, transition_seconds, trapezoid_seconds
 from robocodraw.robot.plan import PlanStrokes
 from robocodraw.robot.program import MoveKind, build_program, estimate_time, segment_seconds
@@ -89,9 +89,12 @@ def test_estimate_of_one_straight_stroke_matches_hand_calculation() -> None:
     assert estimate_time(program, m).total_s == pytest.approx(2 * est.total_s)
 
 
-def test_transition_objective_agrees_with_the_program() -> None:
+@pytest.mark.parametrize("smooth", [True, False])
+def test_transition_objective_agrees_with_the_program(smooth) -> None:
     """The lift, approach and lower between two strokes take what transition_seconds says."""
     config = default_board()
+    config.pen = PenSettings(lift_m=0.015, smooth=smooth)
+    pen = config.pen
     s1, s2 = np.array([[40.0, 100.0], [120.0, 100.0]]), np.array([[200.0, 50.0], [200.0, 150.0]])
     program = build_program(PlanStrokes(256, 256, [s1, s2]), config)
     seconds = segment_seconds(program, config.motion)
@@ -99,6 +102,11 @@ def test_transition_objective_agrees_with_the_program() -> None:
     kinds = [(program.moves[i].kind, program.moves[i].stroke) for i in index]
     between = [(MoveKind.LIFT, 0), (MoveKind.APPROACH, 1), (MoveKind.LOWER, 1)]
     expected = sum(t for t, k in zip(seconds, kinds) if k in between)
-    t = transition_seconds(s1[-1:], s2[:1], None, config.motion, program.px_to_m)[0]
+    t = transition_seconds(s1[-1:], s2[:1], None, config.motion, program.px_to_m, pen.lift_m, pen.depth_m,
+                           pen.lift_threshold_m, config.motion.blend_radius_m if smooth else 0.0)[0]
     assert t == pytest.approx(expected)
-    assert t == pytest.approx(2 * trapezoid_seconds(0.017, 0.25, 1.2) + trapezoid_seconds(math.hypot(80, 50) * 0.25 / 256, 0.25, 1.2))
+    stops = 2 * trapezoid_seconds(0.017, 0.25, 1.2) + trapezoid_seconds(math.hypot(80, 50) * 0.25 / 256, 0.25, 1.2)
+    if smooth:  # blended corners save time even though the travel runs higher
+        assert 0.7 * stops < t < stops - 0.03
+    else:
+        assert t == pytest.approx(stops)

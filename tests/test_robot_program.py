@@ -136,8 +136,8 @@ def test_urscript_parsed_back_is_safe_and_complete(tmp_path) -> None:
     for m in moves:  # tool perpendicular to the board
         assert np.allclose(Rotation.from_rotvec(m["pose"][3:]).apply([0, 0, 1]), -b.rotation[:, 2], atol=1e-5)
     z = uvz[:, 2]
-    down, up = np.isclose(z, -pen.depth_m, atol=1e-6), np.isclose(z, pen.lift_m, atol=1e-6)
-    same_uv = np.r_[False, np.linalg.norm(np.diff(uvz[:, :2], axis=0), axis=1) < 1e-6]
+    down, up = np.isclose(z, -pen.depth_m, atol=1e-6), (z >= pen.lift_m - 1e-6) & (z < pen.safe_height_m - 1e-6)
+    same_uv = np.r_[False, np.linalg.norm(np.diff(uvz[:, :2], axis=0), axis=1) < 1e-5]  # URScript keeps 6 decimals
     lowers = [i for i in range(1, len(moves)) if down[i] and up[i - 1] and same_uv[i]]
     lifts = [i for i in range(1, len(moves)) if up[i] and down[i - 1] and same_uv[i]]
     expected = lifted_transitions(plan, config)
@@ -147,13 +147,15 @@ def test_urscript_parsed_back_is_safe_and_complete(tmp_path) -> None:
         assert i - 2 in lifts or i - 2 == 0
     approaches = [i for i in range(1, len(moves)) if up[i] and not same_uv[i]]
     assert approaches == [i - 1 for i in lowers]
-    # blend radii: zero where the pen stops, below half of both neighbouring segments elsewhere
+    # blend radii: zero where the pen stops, below half of both neighbouring segments elsewhere;
+    # pen-up blends only at the top corners of a lift, travel and lower, which run higher by the radius
     seg = np.r_[np.nan, np.linalg.norm(np.diff(uvz, axis=0), axis=1)]
     radii = np.array([m["r"] for m in moves])
-    assert radii[~down].max() == 0 and radii[-1] == 0
+    assert radii[-1] == 0 and radii[lowers].max() == 0
+    assert (radii[lifts] > 0).any()
     for i in range(1, len(moves) - 1):
         if radii[i] > 0:
-            assert down[i] and down[i + 1]
+            assert (down[i] and down[i + 1]) or (up[i] and up[i - 1] != up[i + 1] and z[i] >= pen.lift_m + radii[i] - 1e-6)
             assert radii[i] < 0.5 * min(seg[i], seg[i + 1]) and radii[i] <= config.motion.blend_radius_m + 1e-12
     # every stroke's ends are drawn (thinning keeps them)
     drawn = uvz[down, :2]

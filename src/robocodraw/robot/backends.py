@@ -55,6 +55,9 @@ class SimFault:
     fraction: float = 0.5
 
 
+PATH_STEP_M = 0.002  # sample spacing of the simulated path (each blend gets at least two samples)
+
+
 @dataclass
 class SimTrace:
     """What the simulated tool did: positions (board ``(u, v, z)``) at times (seconds), and the
@@ -101,11 +104,13 @@ class SimBackend:
         """Follow the program, sleeping ``1 / speed`` of the modelled time of each move."""
         points, _, _, _, index = program.waypoints()
         seconds = segment_seconds(program, self.motion)
+        path, path_target = program.pen_path(PATH_STEP_M)  # the blended path, as the controller moves
+        bounds = np.searchsorted(path_target, np.arange(len(index) + 1))
         fault_at = self._fault_target(program, index)
         done_after = {j: stroke for stroke, j in program.stroke_ends().items()}
         clock = self.trace.times[-1] if self.trace.times else 0.0
         self.trace.times.append(clock)
-        self.trace.points.append(points[0])
+        self.trace.points.append(path[0])
         self.trace.strokes.append(-1)
         wall_start, sim_start = time.monotonic(), clock
         for j in range(len(index)):
@@ -113,10 +118,16 @@ class SimBackend:
                 self._raise_fault()
             if self.halt.is_set():
                 raise RobotFault(HALTED)
+            stroke = program.moves[index[j]].stroke
+            samples = path[bounds[j] : bounds[j + 1]]
+            if len(samples):
+                run = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(np.vstack([self.trace.points[-1], samples]), axis=0), axis=1))]
+                share = run[1:] / run[-1] if run[-1] > 0 else np.linspace(1, 1, len(samples))
+                for point, f in zip(samples, share):
+                    self.trace.times.append(clock + f * float(seconds[j]))
+                    self.trace.points.append(point)
+                    self.trace.strokes.append(stroke)
             clock += float(seconds[j])
-            self.trace.times.append(clock)
-            self.trace.points.append(points[j + 1])
-            self.trace.strokes.append(program.moves[index[j]].stroke)
             self.pen_down = points[j + 1][2] <= 0
             if self.speed > 0:
                 lag = (clock - sim_start) / self.speed - (time.monotonic() - wall_start)

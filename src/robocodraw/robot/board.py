@@ -40,6 +40,9 @@ class Board:
         Allowed range of ``z`` (negative: pressing into the board).
     max_speed, max_accel : float
         Caps on every move's tool speed (m/s) and acceleration (m/s²).
+    flatness_m : float
+        How far the paper surface departs from the board plane (``calibrate`` measures it from a
+        fourth taught corner; 0: not measured). The pen's lift height must exceed it.
 
     Every value must lie within the absolute limits ``limits`` (init only, default
     :data:`~robocodraw.robot.limits.UR5_LIMITS`), and the normal ``x × y`` must not point down
@@ -56,6 +59,7 @@ class Board:
     z_max_m: float = 0.08
     max_speed: float = 0.5
     max_accel: float = 2.0
+    flatness_m: float = 0.0
     limits: InitVar[SafetyLimits] = UR5_LIMITS
 
     def __post_init__(self, limits: SafetyLimits) -> None:
@@ -77,6 +81,7 @@ class Board:
         self.z_max_m = finite_float(self.z_max_m, "[board] z_max_m", 0.0, limits.max_lift_m, low_open=True)
         self.max_speed = finite_float(self.max_speed, "[board] max_speed", 0.0, limits.max_tcp_speed, low_open=True)
         self.max_accel = finite_float(self.max_accel, "[board] max_accel", 0.0, limits.max_tcp_accel, low_open=True)
+        self.flatness_m = finite_float(self.flatness_m, "[board] flatness_m", 0.0, limits.max_lift_m)
 
     @property
     def rotation(self) -> np.ndarray:
@@ -144,7 +149,8 @@ class PenSettings:
     depth_m : float
         Pen-down depth below the paper surface (preload into the spring holder).
     lift_m : float
-        Pen-up height above the paper.
+        Pen-up height above the paper: the pen is never lower than this over the paper between
+        strokes (a few millimetres plus the board's flatness).
     lift_threshold_m : float
         Gaps up to this length between strokes are drawn without lifting the pen.
     min_spacing_m : float
@@ -152,15 +158,24 @@ class PenSettings:
     safe_height_m : float
         Height of the program's start and end pose above home (the joint move to the start
         pose happens there, well clear of the paper).
+    smooth : bool
+        Smooth motion: each stroke is sent as few waypoints with blends as large as
+        ``curve_tolerance_m`` allows, and lift, travel and lower are one blended motion (the
+        travel runs higher by the blend radius). False: waypoints every ``min_spacing_m`` and
+        three stops per lift (the motion of earlier versions).
+    curve_tolerance_m : float
+        With smooth motion, how far the drawn line may depart from the planned stroke.
 
     Depth and heights are bounded by ``limits`` (init only, default the UR5's).
     """
 
     depth_m: float = 0.002
-    lift_m: float = 0.015
+    lift_m: float = 0.005
     lift_threshold_m: float = 0.003
     min_spacing_m: float = 0.002
     safe_height_m: float = 0.05
+    smooth: bool = True
+    curve_tolerance_m: float = 0.0003
     limits: InitVar[SafetyLimits] = UR5_LIMITS
 
     def __post_init__(self, limits: SafetyLimits) -> None:
@@ -171,6 +186,9 @@ class PenSettings:
         self.safe_height_m = finite_float(self.safe_height_m, "[pen] safe_height_m", 0.0, limits.max_lift_m)
         if self.safe_height_m < self.lift_m:
             raise RobocodrawError("pen settings: safe_height_m must be at least lift_m")
+        if not isinstance(self.smooth, bool):
+            raise RobocodrawError(f"[pen] smooth must be true or false, got {self.smooth!r}")
+        self.curve_tolerance_m = finite_float(self.curve_tolerance_m, "[pen] curve_tolerance_m", 0.0, 0.01, low_open=True)
 
 
 @dataclass
@@ -181,6 +199,13 @@ class BoardConfig:
     layout: Layout = field(default_factory=Layout)
     pen: PenSettings = field(default_factory=PenSettings)
     motion: MotionModel = field(default_factory=MotionModel)
+
+    def __post_init__(self) -> None:
+        if self.pen.lift_m <= self.board.flatness_m:
+            raise RobocodrawError(
+                f"the pen's lift height {self.pen.lift_m * 1000:.1f} mm is not above the board's measured flatness "
+                f"{self.board.flatness_m * 1000:.1f} mm: the pen would touch the paper between strokes; raise [pen] lift_m"
+            )
 
     def to_dict(self) -> dict[str, Any]:
         """Nested plain dict, as in the TOML file (``center_m`` left out when ``None``)."""

@@ -14,6 +14,7 @@ from dataclasses import InitVar, dataclass
 
 import numpy as np
 
+from robocodraw.robot.curves import BLEND_FRACTION
 from robocodraw.robot.limits import UR5_LIMITS, SafetyLimits
 from robocodraw.validation import finite_float
 
@@ -31,8 +32,8 @@ class MotionModel:
     z_speed, z_accel : float
         Pen lift and lower moves along the board normal.
     blend_radius_m : float
-        Largest blend radius between pen-down waypoints (each radius is also kept below
-        half of both neighbouring segments).
+        Largest blend radius at a waypoint (each radius is also kept below half of both
+        neighbouring segments, and with smooth motion below what the curve tolerance allows).
     calibration : float
         Factor applied to every estimated time.
     limits : SafetyLimits, init only
@@ -45,7 +46,7 @@ class MotionModel:
     travel_accel: float = 1.2
     z_speed: float = 0.25
     z_accel: float = 1.2
-    blend_radius_m: float = 0.001
+    blend_radius_m: float = 0.01
     calibration: float = 1.0
     limits: InitVar[SafetyLimits] = UR5_LIMITS
 
@@ -79,6 +80,18 @@ def trapezoid_seconds(distance, speed, accel) -> np.ndarray:
     return np.where(d <= v * v / a, 2.0 * np.sqrt(d / a), d / v + v / a)
 
 
+def lift_blend_radius(gap_m, lift_m: float, depth_m: float, max_radius_m: float) -> np.ndarray:
+    """Blend radius of the two top corners of a blended pen-up transition (lift, travel, lower).
+
+    At most ``max_radius_m`` (0: the three moves stop at their ends), :data:`BLEND_FRACTION` of the
+    travel ``gap_m`` and 0.8 of the lift plus depth, so that it stays below half of each vertical
+    move (which is ``lift_m + depth_m`` plus the radius: the travel runs that much higher, and the
+    blended corners never come lower than ``lift_m`` away from the stroke ends).
+    """
+    gap = np.asarray(gap_m, dtype=float)
+    return np.minimum(np.minimum(max_radius_m, BLEND_FRACTION * gap), 0.8 * (lift_m + depth_m))
+
+
 def transition_seconds(
     from_xy_px: np.ndarray,
     to_xy_px: np.ndarray,
@@ -88,13 +101,16 @@ def transition_seconds(
     lift_m: float = 0.015,
     depth_m: float = 0.002,
     lift_threshold_m: float = 0.003,
+    lift_blend_m: float = 0.0,
 ) -> np.ndarray:
     """Seconds from the end of one stroke (pen at rest on the paper) to the start of the next.
 
-    A lifted transition is a lift by ``lift_m + depth_m``, a pen-up travel and a lower, each
-    rest to rest; a pen-down join is one drawing move (an upper bound: the program blends it).
-    Stroke drawing times do not depend on the order, so the sum of these is the part of
-    the drawing time that a planner can change.
+    A lifted transition is a lift by ``lift_m + depth_m``, a pen-up travel and a lower; with
+    ``lift_blend_m = 0`` each is rest to rest, otherwise the two top corners are blended
+    (:func:`lift_blend_radius`) and the travel runs that radius higher, as the program builder
+    makes them. A pen-down join is one drawing move (an upper bound: the program blends it).
+    Stroke drawing times do not depend on the order, so the sum of these is the part of the
+    drawing time that a planner can change.
 
     Parameters
     ----------
@@ -109,6 +125,8 @@ def transition_seconds(
         Metres per pixel on the board (0.25 m / 256 px by default).
     lift_m, depth_m, lift_threshold_m : float
         Pen settings (see :class:`robocodraw.robot.board.PenSettings`).
+    lift_blend_m : float
+        Largest blend radius of the lifted transitions (0: three stops).
 
     Returns
     -------
@@ -119,8 +137,16 @@ def transition_seconds(
     b = np.asarray(to_xy_px, dtype=float).reshape(-1, 2)
     gap = np.linalg.norm(b - a, axis=1) * px_to_m
     up = gap > lift_threshold_m if lifted is None else np.asarray(lifted, dtype=bool).reshape(-1)
-    z_time = 2.0 * trapezoid_seconds(lift_m + depth_m, model.z_speed, model.z_accel)
-    lifted_t = z_time + trapezoid_seconds(gap, model.travel_speed, model.travel_accel)
+    radius = lift_blend_radius(gap, lift_m, depth_m, lift_blend_m)
+    vertical = lift_m + depth_m + radius
+    corner = np.minimum(min(model.z_speed, model.travel_speed), np.sqrt(min(model.z_accel, model.travel_accel) * radius))
+    zeros = np.zeros_like(gap)
+    lifted_t = profile_seconds(
+        np.column_stack([vertical, gap, vertical]),
+        np.column_stack([zeros, corner, corner, zeros]),
+        np.array([model.z_speed, model.travel_speed, model.z_speed]),
+        np.array([model.z_accel, model.travel_accel, model.z_accel]),
+    ).sum(axis=1)
     joined_t = trapezoid_seconds(gap, model.draw_speed, model.draw_accel)
     return model.calibration * np.where(up, lifted_t, joined_t)
 
@@ -192,29 +218,34 @@ def profile_seconds(length: np.ndarray, caps: np.ndarray, speed: np.ndarray, acc
 
     Parameters
     ----------
-    length : ndarray (n,)
-        Segment lengths.
-    caps : ndarray (n + 1,)
+    length : ndarray (n,) or (m, n)
+        Segment lengths (a row per run for ``m`` runs of ``n`` segments at once).
+    caps : ndarray (n + 1,) or (m, n + 1)
         Speed cap at the start, at each waypoint and at the end (0: stop there).
-    speed, accel : ndarray (n,)
+    speed, accel : ndarray (n,) or (m, n)
         Speed cap and acceleration of each segment.
 
     Returns
     -------
-    ndarray (n,)
+    ndarray, the shape of ``length``
         Seconds per segment.
     """
-    length, caps, speed, accel = (np.asarray(x, dtype=float).reshape(-1) for x in (length, caps, speed, accel))
-    n = len(length)
+    length = np.asarray(length, dtype=float)
+    rows = length.ndim == 2
+    length = length if rows else length.reshape(1, -1)
+    m, n = length.shape
+    caps = np.asarray(caps, dtype=float).reshape(m, n + 1)
+    speed, accel = (np.broadcast_to(np.asarray(x, dtype=float), (m, n)) for x in (speed, accel))
     vel = caps.copy()
     for i in range(n):  # forward: what accelerating from the previous waypoint allows
-        vel[i + 1] = min(vel[i + 1], np.sqrt(vel[i] ** 2 + 2 * accel[i] * length[i]))
+        vel[:, i + 1] = np.minimum(vel[:, i + 1], np.sqrt(vel[:, i] ** 2 + 2 * accel[:, i] * length[:, i]))
     for i in range(n - 1, -1, -1):  # backward: what braking to the next waypoint allows
-        vel[i] = min(vel[i], np.sqrt(vel[i + 1] ** 2 + 2 * accel[i] * length[i]))
-    v0, v1 = vel[:-1], vel[1:]
+        vel[:, i] = np.minimum(vel[:, i], np.sqrt(vel[:, i + 1] ** 2 + 2 * accel[:, i] * length[:, i]))
+    v0, v1 = vel[:, :-1], vel[:, 1:]
     peak = np.minimum(speed, np.sqrt((2 * accel * length + v0**2 + v1**2) / 2))
     peak = np.maximum(peak, np.maximum(v0, v1))
     cruise = np.maximum(length - (2 * peak**2 - v0**2 - v1**2) / (2 * accel), 0.0)
     with np.errstate(divide="ignore", invalid="ignore"):
         t = (peak - v0) / accel + (peak - v1) / accel + np.where(peak > 0, cruise / np.maximum(peak, 1e-12), 0.0)
-    return np.where(length > 0, t, 0.0)
+    t = np.where(length > 0, t, 0.0)
+    return t if rows else t[0]

@@ -10,10 +10,9 @@ import numpy as np
 from robocodraw.errors import RobocodrawError
 from robocodraw.robot.limits import UR5_LIMITS, SafetyLimits, check_reach
 from robocodraw.robot.board import Board, BoardConfig, image_to_board, layout_transform
-from robocodraw.robot.motion import MotionModel, run_segment_seconds
+from robocodraw.robot.curves import BLEND_FRACTION, corner_blends, sample_path, simplify
+from robocodraw.robot.motion import MotionModel, lift_blend_radius, run_segment_seconds
 from robocodraw.robot.plan import PlanStrokes
-
-BLEND_FRACTION = 0.45  # blend radius at most this fraction of each neighbouring segment (UR needs < 0.5)
 
 
 class MoveKind(str, Enum):
@@ -111,6 +110,18 @@ class Program:
                 ends[move.stroke] = max(j - 1, ends.get(move.stroke, -1))
         return ends
 
+    def pen_path(self, step_m: float = 0.001) -> tuple[np.ndarray, np.ndarray]:
+        """The path the pen tip takes, blends included (:func:`robocodraw.robot.curves.sample_path`).
+
+        Returns
+        -------
+        (points (k, 3), target (k,))
+            Board ``(u, v, z)`` samples at most ``step_m`` apart, the start first, and the index
+            (into the targets of :meth:`waypoints`) of the target being moved to at each.
+        """
+        points, blend, _, _, _ = self.waypoints()
+        return sample_path(points, blend, step_m)
+
     def stroke_name(self, stroke: int) -> str:
         """How messages name a stroke: drawn position and input index."""
         return f"stroke {stroke} (input stroke {self.source_index[stroke]})"
@@ -165,9 +176,13 @@ def build_program(plan: PlanStrokes, config: BoardConfig, first_stroke: int = 0,
     """Build the robot program that draws ``plan.strokes[first_stroke:]`` on the board.
 
     Per stroke: pen-up approach above its first point, lower, blended moves through its
-    (thinned) waypoints, lift; a stroke that starts within ``pen.lift_threshold_m`` of the
-    previous one's end is joined pen-down instead. The program starts and ends above home.
-    ``limits`` (default the UR5's) is recorded in the program for :func:`check_program`.
+    waypoints, lift; a stroke that starts within ``pen.lift_threshold_m`` of the previous one's
+    end is joined pen-down instead. The program starts and ends above home. With smooth motion
+    (``pen.smooth``, the default) the waypoints are the fewest within ``pen.curve_tolerance_m``
+    of the stroke, with blends as large as that tolerance allows, and each lift, travel and
+    lower is one blended motion; otherwise the waypoints are thinned to ``pen.min_spacing_m``
+    and every lift stops three times. ``limits`` (default the UR5's) is recorded in the program
+    for :func:`check_program`.
 
     Raises
     ------
@@ -180,15 +195,18 @@ def build_program(plan: PlanStrokes, config: BoardConfig, first_stroke: int = 0,
     home = image_to_board(np.asarray(plan.home), plan.width, plan.height, board, layout)[0]
     start = np.array([home[0], home[1], pen.safe_height_m])
     moves: list[Move] = []
-    down, up = -pen.depth_m, pen.lift_m
+    down = -pen.depth_m
     current: np.ndarray | None = None  # pen-down position, None when the pen is up
     for k in range(first_stroke, len(plan.strokes)):
-        uv = thin_polyline(image_to_board(plan.strokes[k], plan.width, plan.height, board, layout), pen.min_spacing_m)
+        uv = image_to_board(plan.strokes[k], plan.width, plan.height, board, layout)
+        uv = simplify(uv, pen.curve_tolerance_m / 2) if pen.smooth else thin_polyline(uv, pen.min_spacing_m)
         gap = np.inf if current is None else float(np.hypot(*(uv[0] - current)))
         if gap <= pen.lift_threshold_m:
             targets = uv if gap > 1e-12 else uv[1:]
         else:
+            up = pen.lift_m
             if current is not None:
+                up += float(lift_blend_radius(gap, pen.lift_m, pen.depth_m, motion.blend_radius_m)) if pen.smooth else 0.0
                 moves.append(_move(MoveKind.LIFT, k - 1, current, up, motion.z_speed, motion.z_accel))
             moves.append(_move(MoveKind.APPROACH, k, uv[:1], up, motion.travel_speed, motion.travel_accel))
             moves.append(_move(MoveKind.LOWER, k, uv[:1], down, motion.z_speed, motion.z_accel))
@@ -196,10 +214,10 @@ def build_program(plan: PlanStrokes, config: BoardConfig, first_stroke: int = 0,
         moves.append(_move(MoveKind.DRAW, k, targets, down, motion.draw_speed, motion.draw_accel))
         current = uv[-1]
     if current is not None:
-        moves.append(_move(MoveKind.LIFT, len(plan.strokes) - 1, current, up, motion.z_speed, motion.z_accel))
+        moves.append(_move(MoveKind.LIFT, len(plan.strokes) - 1, current, pen.lift_m, motion.z_speed, motion.z_accel))
     moves.append(_move(MoveKind.END, -1, home, pen.safe_height_m, motion.travel_speed, motion.travel_accel))
     program = Program(board, start, moves, first_stroke, len(plan.strokes), list(plan.source_index), px_to_m, limits)
-    _set_blends(program, motion)
+    _set_blends(program, config)
     return program
 
 
@@ -208,18 +226,29 @@ def _move(kind: MoveKind, stroke: int, uv: np.ndarray, z: float, speed: float, a
     return Move(kind, stroke, np.column_stack([uv, np.full(len(uv), z)]), speed, accel)
 
 
-def _set_blends(program: Program, motion: MotionModel) -> None:
-    """Blend pen-down waypoints that are followed by more pen-down waypoints."""
+def _set_blends(program: Program, config: BoardConfig) -> None:
+    """Blend pen-down waypoints that are followed by more pen-down waypoints; with smooth motion,
+    also the top corners of each lift, travel and lower."""
+    pen, motion = config.pen, config.motion
     points, _, _, _, index = program.waypoints()
     n = len(index)
     if n == 0:
         return
-    length = np.linalg.norm(np.diff(points, axis=0), axis=1)
-    is_draw = np.array([program.moves[i].kind is MoveKind.DRAW for i in index])
+    kinds = [program.moves[i].kind for i in index]
+    is_draw = np.array([kind is MoveKind.DRAW for kind in kinds])
     blended = np.zeros(n, dtype=bool)
     blended[:-1] = is_draw[:-1] & is_draw[1:]
-    radius = np.zeros(n)
-    radius[:-1] = np.minimum(motion.blend_radius_m, BLEND_FRACTION * np.minimum(length[:-1], length[1:]))
+    if pen.smooth:
+        radius = corner_blends(points, pen.curve_tolerance_m / 2, motion.blend_radius_m)[1:]
+        for j in range(n - 2):  # lift, approach, lower: the two top corners
+            if kinds[j] is MoveKind.LIFT and kinds[j + 1] is MoveKind.APPROACH and kinds[j + 2] is MoveKind.LOWER:
+                gap = float(np.hypot(*(points[j + 2, :2] - points[j + 1, :2])))
+                radius[j] = radius[j + 1] = float(lift_blend_radius(gap, pen.lift_m, pen.depth_m, motion.blend_radius_m))
+                blended[j] = blended[j + 1] = radius[j] > 0
+    else:
+        length = np.linalg.norm(np.diff(points, axis=0), axis=1)
+        radius = np.zeros(n)
+        radius[:-1] = np.minimum(motion.blend_radius_m, BLEND_FRACTION * np.minimum(length[:-1], length[1:]))
     radius = np.where(blended, radius, 0.0)
     offset = 0
     for move in program.moves:

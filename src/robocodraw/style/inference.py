@@ -342,10 +342,12 @@ def _translate(image: np.ndarray, model: AvatarModel, out_side: int, sharpen: fl
     )
     x = (small.astype(np.float32) / np.float32(127.5) - np.float32(1.0))[None, None]
     y = np.asarray(model.generator(x), np.float32)[0, 0]
-    avatar = np.rint((np.clip(y, -1.0, 1.0) + 1.0) * 127.5).astype(np.uint8)
-    if out_side == n:
-        return avatar
-    return upscale_sharp(avatar, out_side, sharpen) if out_side > n else cv2.resize(avatar, (out_side, out_side), interpolation=cv2.INTER_AREA)
+    avatar = (np.clip(y, -1.0, 1.0) + np.float32(1.0)) * np.float32(127.5)  # rounded once, at the end
+    if out_side > n:
+        return upscale_sharp(avatar, out_side, sharpen)
+    if out_side < n:
+        avatar = cv2.resize(avatar, (out_side, out_side), interpolation=cv2.INTER_AREA)
+    return np.clip(np.rint(avatar), 0, 255).astype(np.uint8)
 
 
 def _blend_face(avatar: np.ndarray, face: np.ndarray, area: tuple[int, int, int, int], feather: int = 14) -> np.ndarray:
@@ -377,7 +379,7 @@ def upscale_sharp(image: np.ndarray, side: int, amount: float = 0.8, sigma: floa
 
     Parameters
     ----------
-    image : ndarray of uint8, shape (s, s)
+    image : ndarray of uint8 or float32 (0–255), shape (s, s)
     side : int
         Output side (larger than ``s``).
     amount, sigma : float
@@ -387,7 +389,7 @@ def upscale_sharp(image: np.ndarray, side: int, amount: float = 0.8, sigma: floa
     -------
     ndarray of uint8, shape (side, side)
     """
-    up = cv2.resize(image, (side, side), interpolation=cv2.INTER_LANCZOS4).astype(np.float32)
+    up = cv2.resize(np.asarray(image, np.float32), (side, side), interpolation=cv2.INTER_LANCZOS4)
     sharp = up + amount * (up - cv2.GaussianBlur(up, (0, 0), sigma))
     return np.clip(np.rint(sharp), 0, 255).astype(np.uint8)
 
