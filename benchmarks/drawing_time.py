@@ -1,8 +1,14 @@
-"""Estimated drawing time of a default portrait: the part-aware drawing against the paper's line stage.
+"""Estimated drawing time of a default portrait: the motion of earlier versions against the smooth motion.
 
-Each held-out person's first photo goes through ``rcd.draw`` (in memory, the default UR5 board
-and motion model: 0.25 m/s, 1.2 m/s²), once as ``draw`` makes it and once with
-``DrawConfig(parts=False)``; the estimate splits into drawing, pen-up travel and lifts.
+Each held-out person's first photo goes through ``rcd.draw`` (in memory, the default UR5 board and
+motion model: 0.25 m/s, 1.2 m/s²), once as ``draw`` makes it (part-aware) and once with
+``DrawConfig(parts=False)`` (the paper's line stage). Each plan is then timed with the stop-and-go
+motion of earlier versions (waypoints every 2 mm, blends ≤ 1 mm, three stops per 15 mm lift) and
+with the smooth motion (fitted curves within 0.3 mm, blended 5 mm lifts); the same strokes are also
+planned with the time objective (seconds of the smooth motion per transition) instead of the
+default length objective. The drawn line is measured on the simulated pen path: its Hausdorff
+distance from the planned strokes and how far from a stroke end the pen comes lower than the lift
+height. The paper measured 43.2 s of physical drawing per portrait.
 
 Run: ``.venv/bin/python benchmarks/drawing_time.py [--no-write]``; writes the ``drawing-time``
 section of docs/benchmarks.md.
@@ -21,6 +27,41 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _report import git_revision, machine, publish, table  # noqa: E402
 
 FACES = Path(__file__).resolve().parent.parent.parent / "shared/data/faces"
+PAPER_S = 43.2
+
+
+def measure(photo, parts: bool) -> dict[str, float]:
+    """Seconds of one portrait under each motion and objective, the fidelity of the smooth motion, planning times."""
+    import robocodraw as rcd
+    from robocodraw.evaluation.motion import motion_fidelity
+    from robocodraw.layers import plan_layers
+    from robocodraw.pipeline.draw import DrawConfig
+    from robocodraw.planning import DEFAULT_SOLVER, PlanConfig, time_transition_cost
+    from robocodraw.robot.board import default_board
+    from robocodraw.robot.plan import PlanStrokes
+    from robocodraw.robot.program import build_program, estimate_time, stop_and_go_config
+
+    result = rcd.draw(photo, config=DrawConfig(parts=parts))
+    drawing, config = result.plan.drawing, default_board()
+    before = stop_and_go_config(config)
+    t0 = time.perf_counter()
+    by_length = plan_layers(drawing, DEFAULT_SOLVER, PlanConfig())
+    t1 = time.perf_counter()
+    by_time = plan_layers(drawing, DEFAULT_SOLVER, PlanConfig(objective="time"), time_transition_cost(drawing.width, drawing.height))
+    t2 = time.perf_counter()
+    length_plan, time_plan = PlanStrokes.from_plan(by_length), PlanStrokes.from_plan(by_time)
+    smooth = build_program(length_plan, config)
+    fidelity = motion_fidelity(smooth, length_plan, config)
+    return {
+        "old": estimate_time(build_program(length_plan, before), before.motion).total_s,
+        "new": estimate_time(smooth, config.motion).total_s,
+        "new_time": estimate_time(build_program(time_plan, config), config.motion).total_s,
+        "hausdorff_mm": 1000 * fidelity.hausdorff_m,
+        "low_offset_mm": 1000 * fidelity.low_offset_m,
+        "plan_length_s": t1 - t0,
+        "plan_time_s": t2 - t1,
+        "strokes": len(drawing),
+    }
 
 
 def main() -> None:
@@ -28,31 +69,43 @@ def main() -> None:
     parser.add_argument("--no-write", action="store_true")
     args = parser.parse_args()
     import robocodraw as rcd
-    from robocodraw.pipeline.draw import DrawConfig
     from robocodraw.style.evaluate import photos_by_person
     from robocodraw.style.inference import load_default_model
 
     start = time.time()
     people = load_default_model().info["test_people"]
-    rows: dict[bool, list[tuple[float, int, float]]] = {True: [], False: []}
+    rows: dict[bool, list[dict[str, float]]] = {True: [], False: []}
     for _, paths in sorted(photos_by_person(FACES, people).items()):
         photo = rcd.load_photo(sorted(paths)[0])
         for parts in (True, False):
-            summary = rcd.draw(photo, config=DrawConfig(parts=parts)).summary
-            rows[parts].append((summary["estimated_drawing_s"]["chosen"], summary["strokes"], summary["plan"]["lifts"]))
+            rows[parts].append(measure(photo, parts))
+
+    def stat(values: list[float]) -> str:
+        return f"{np.mean(values):.1f} ({min(values):.1f} – {max(values):.1f})"
+
+    body = []
+    for parts, runs in rows.items():
+        col = {k: [r[k] for r in runs] for k in runs[0]}
+        wins = np.mean([r["new_time"] <= r["new"] + 1e-9 for r in runs])
+        body.append(
+            f"| {'`draw` (part-aware)' if parts else 'the paper’s line stage (`--paper-lines`)'} | {np.mean(col['strokes']):.1f} | "
+            f"{stat(col['old'])} | {stat(col['new'])} | {stat(col['new_time'])} ({wins:.0%} no slower) | "
+            f"{max(col['hausdorff_mm']):.2f} | {max(col['low_offset_mm']):.3f} | "
+            f"{np.mean(col['plan_length_s']):.2f} / {np.mean(col['plan_time_s']):.2f} |"
+        )
+    parts_new = np.mean([r["new"] for r in rows[True]])
     lines = [
         "## Drawing time of a default portrait (`benchmarks/drawing_time.py`)",
         "",
         f"{machine()}, git {git_revision()}, {time.time() - start:.0f} s. The first photo of each of the "
-        f"{len(rows[True])} held-out people, UR5 motion model (0.25 m/s, 1.2 m/s²), the default solver; the paper "
-        "measured 43.2 s of physical drawing per portrait.",
+        f"{len(rows[True])} held-out people, UR5 motion model (0.25 m/s, 1.2 m/s²), the default solver; estimated "
+        f"seconds, mean (min – max). The paper measured {PAPER_S} s of physical drawing per portrait.",
         "",
-        *table(["drawing", "estimated s, mean (min – max)", "strokes", "pen lifts"], [
-            f"| {'`draw` (part-aware)' if parts else 'the paper’s line stage (`--paper-lines`)'} | "
-            f"{np.mean([r[0] for r in v]):.1f} ({min(r[0] for r in v):.1f} – {max(r[0] for r in v):.1f}) | "
-            f"{np.mean([r[1] for r in v]):.1f} | {np.mean([r[2] for r in v]):.1f} |"
-            for parts, v in rows.items()
-        ]),
+        *table(["drawing", "strokes", "stop-and-go motion (before)", "smooth motion", "smooth, time objective",
+                "Hausdorff, mm (max)", "pen low off a stroke end, mm (max)", "planning s, length / time objective"], body),
+        "",
+        f"Target: a default portrait in ≤ 30 s: {parts_new:.1f} s, {'met' if parts_new <= 30 else '**not met**'}; "
+        f"drawn line within 0.3 mm of the plan: {'met' if max(r['hausdorff_mm'] for v in rows.values() for r in v) <= 0.3 else '**not met**'}.",
     ]
     publish("drawing-time", lines, not args.no_write)
 

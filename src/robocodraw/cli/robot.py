@@ -170,7 +170,7 @@ def estimate(plan_dir: Path, board_file: Path | None, check_reach: bool, tool_le
              raise_limit: tuple[tuple[str, float], ...]) -> None:
     """Print the estimated drawing time of a plan and its breakdown (a UR arm, or --plotter grbl|axidraw on --page)."""
     from robocodraw.robot.board import load_board
-    from robocodraw.robot.job import checked_program, program_estimate
+    from robocodraw.robot.job import checked_program, program_estimate, stop_and_go_estimate
     from robocodraw.robot.plan import load_plan_strokes
 
     limits = safety_limits(raise_limit, plotter is not None)
@@ -183,6 +183,8 @@ def estimate(plan_dir: Path, board_file: Path | None, check_reach: bool, tool_le
     if check_reach and plotter is None:
         _check_reach(program, tool_length)
     info(f"estimated{' on the ' + plotter + ' plotter' if plotter else ''} {program_estimate(program, config).summary()}")
+    if plotter is None:
+        info(f"with the stop-and-go motion of earlier versions: {stop_and_go_estimate(plan, config, limits=limits).summary()}")
 
 
 @click.command("calibrate")

@@ -184,12 +184,16 @@ def _estimates(plan, greedy, board, summary: dict[str, Any], plotter=None, limit
     ``summary``); with a plotter (a PlotterConfig) its estimates too, as ``summary["estimated_plotter_s"]``."""
     from robocodraw.robot import build_program, check_program, estimate_time
     from robocodraw.robot.plotter import estimate_plotter, plotter_strokes_mm
+    from robocodraw.robot.program import stop_and_go_config
 
     program = build_program(plan, board, limits=limits)
     check_program(program)
     estimate = estimate_time(program, board.motion)
     greedy_estimate = estimate_time(build_program(greedy, board, limits=limits), board.motion)
-    summary["estimated_drawing_s"] = {"chosen": round(estimate.total_s, 2), "greedy": round(greedy_estimate.total_s, 2)}
+    before = stop_and_go_config(board)
+    summary["estimated_drawing_s"] = {"chosen": round(estimate.total_s, 2), "greedy": round(greedy_estimate.total_s, 2),
+                                      **{k: v for k, v in estimate.breakdown().items() if k != "total"},
+                                      "stop_and_go": estimate_time(build_program(plan, before, limits=limits), before.motion).breakdown()}
     if plotter is not None:
         chosen, other = (estimate_plotter(plotter_strokes_mm(p, plotter), plotter.machine).total_s for p in (plan, greedy))
         summary["estimated_plotter_s"] = {"page": plotter.layout.page, "chosen": round(chosen, 2), "greedy": round(other, 2),

@@ -19,7 +19,7 @@ from robocodraw.robot.limits import UR5_LIMITS, SafetyLimits, check_not_plotter,
 from robocodraw.robot.plan import PlanStrokes
 from robocodraw.robot.preview import Preview
 from robocodraw.robot.plotter import PlotterConfig, PlotterProgram, build_plotter_program, estimate_plotter
-from robocodraw.robot.program import Program, TimeEstimate, build_program, check_program, estimate_time
+from robocodraw.robot.program import Program, TimeEstimate, build_program, check_program, estimate_time, stop_and_go_config
 from robocodraw.validation import whole_number
 
 JOB_FILE = "job.json"
@@ -200,6 +200,14 @@ def program_estimate(program: Program | PlotterProgram, config: BoardConfig | Pl
     if isinstance(program, PlotterProgram):
         return estimate_plotter(program.strokes_mm, config.machine, program.first_stroke)
     return estimate_time(program, config.motion)
+
+
+def stop_and_go_estimate(plan: PlanStrokes, config: BoardConfig, first_stroke: int = 0,
+                         limits: SafetyLimits = UR5_LIMITS) -> TimeEstimate:
+    """The time estimate of the same strokes with the stop-and-go motion of earlier versions
+    (:func:`~robocodraw.robot.program.stop_and_go_config`), for comparison."""
+    before = stop_and_go_config(config)
+    return estimate_time(build_program(plan, before, first_stroke=first_stroke, limits=limits), before.motion)
 
 
 def check_target(config: BoardConfig | PlotterConfig, spec: str) -> RobotKind:

@@ -139,14 +139,11 @@ def transition_seconds(
     up = gap > lift_threshold_m if lifted is None else np.asarray(lifted, dtype=bool).reshape(-1)
     radius = lift_blend_radius(gap, lift_m, depth_m, lift_blend_m)
     vertical = lift_m + depth_m + radius
+    # both top corners pass at the same speed: what the corner allows and accelerating up the lift does
     corner = np.minimum(min(model.z_speed, model.travel_speed), np.sqrt(min(model.z_accel, model.travel_accel) * radius))
-    zeros = np.zeros_like(gap)
-    lifted_t = profile_seconds(
-        np.column_stack([vertical, gap, vertical]),
-        np.column_stack([zeros, corner, corner, zeros]),
-        np.array([model.z_speed, model.travel_speed, model.z_speed]),
-        np.array([model.z_accel, model.travel_accel, model.z_accel]),
-    ).sum(axis=1)
+    top = np.minimum(corner, np.sqrt(2 * model.z_accel * vertical))
+    lifted_t = (2 * segment_seconds_between(vertical, 0.0, top, model.z_speed, model.z_accel)
+                + segment_seconds_between(gap, top, top, model.travel_speed, model.travel_accel))
     joined_t = trapezoid_seconds(gap, model.draw_speed, model.draw_accel)
     return model.calibration * np.where(up, lifted_t, joined_t)
 
@@ -210,6 +207,21 @@ def run_segment_seconds(points: np.ndarray, blend: np.ndarray, speed: np.ndarray
     return profile_seconds(length, corner_speed_caps(points, blend, accel, speed), speed, accel)
 
 
+def segment_seconds_between(length, v0, v1, speed, accel) -> np.ndarray:
+    """Seconds of straight moves that start at speed ``v0`` and end at ``v1`` (reachable over ``length``).
+
+    Each is a trapezoid (or triangle) capped at ``speed``, with acceleration ``accel``; every
+    argument broadcasts.
+    """
+    length, v0, v1, speed, accel = (np.asarray(x, dtype=float) for x in (length, v0, v1, speed, accel))
+    peak = np.minimum(speed, np.sqrt((2 * accel * length + v0**2 + v1**2) / 2))
+    peak = np.maximum(peak, np.maximum(v0, v1))
+    cruise = np.maximum(length - (2 * peak**2 - v0**2 - v1**2) / (2 * accel), 0.0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = (peak - v0) / accel + (peak - v1) / accel + np.where(peak > 0, cruise / np.maximum(peak, 1e-12), 0.0)
+    return np.where(length > 0, t, 0.0)
+
+
 def profile_seconds(length: np.ndarray, caps: np.ndarray, speed: np.ndarray, accel: np.ndarray) -> np.ndarray:
     """Seconds of each segment of a run whose speed at each waypoint is at most ``caps``.
 
@@ -218,34 +230,23 @@ def profile_seconds(length: np.ndarray, caps: np.ndarray, speed: np.ndarray, acc
 
     Parameters
     ----------
-    length : ndarray (n,) or (m, n)
-        Segment lengths (a row per run for ``m`` runs of ``n`` segments at once).
-    caps : ndarray (n + 1,) or (m, n + 1)
+    length : ndarray (n,)
+        Segment lengths.
+    caps : ndarray (n + 1,)
         Speed cap at the start, at each waypoint and at the end (0: stop there).
-    speed, accel : ndarray (n,) or (m, n)
+    speed, accel : ndarray (n,)
         Speed cap and acceleration of each segment.
 
     Returns
     -------
-    ndarray, the shape of ``length``
+    ndarray (n,)
         Seconds per segment.
     """
-    length = np.asarray(length, dtype=float)
-    rows = length.ndim == 2
-    length = length if rows else length.reshape(1, -1)
-    m, n = length.shape
-    caps = np.asarray(caps, dtype=float).reshape(m, n + 1)
-    speed, accel = (np.broadcast_to(np.asarray(x, dtype=float), (m, n)) for x in (speed, accel))
+    length, caps, speed, accel = (np.asarray(x, dtype=float).reshape(-1) for x in (length, caps, speed, accel))
+    n = len(length)
     vel = caps.copy()
     for i in range(n):  # forward: what accelerating from the previous waypoint allows
-        vel[:, i + 1] = np.minimum(vel[:, i + 1], np.sqrt(vel[:, i] ** 2 + 2 * accel[:, i] * length[:, i]))
+        vel[i + 1] = min(vel[i + 1], np.sqrt(vel[i] ** 2 + 2 * accel[i] * length[i]))
     for i in range(n - 1, -1, -1):  # backward: what braking to the next waypoint allows
-        vel[:, i] = np.minimum(vel[:, i], np.sqrt(vel[:, i + 1] ** 2 + 2 * accel[:, i] * length[:, i]))
-    v0, v1 = vel[:, :-1], vel[:, 1:]
-    peak = np.minimum(speed, np.sqrt((2 * accel * length + v0**2 + v1**2) / 2))
-    peak = np.maximum(peak, np.maximum(v0, v1))
-    cruise = np.maximum(length - (2 * peak**2 - v0**2 - v1**2) / (2 * accel), 0.0)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t = (peak - v0) / accel + (peak - v1) / accel + np.where(peak > 0, cruise / np.maximum(peak, 1e-12), 0.0)
-    t = np.where(length > 0, t, 0.0)
-    return t if rows else t[0]
+        vel[i] = min(vel[i], np.sqrt(vel[i + 1] ** 2 + 2 * accel[i] * length[i]))
+    return segment_seconds_between(length, vel[:-1], vel[1:], speed, accel)

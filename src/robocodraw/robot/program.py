@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from enum import Enum
 
 import numpy as np
@@ -141,6 +141,11 @@ class TimeEstimate:
     drawing_m: float
     travel_m: float
 
+    def breakdown(self) -> dict[str, float]:
+        """Seconds in total and by kind, rounded to 0.01 s (as ``summary.json`` keeps them)."""
+        return {"total": round(self.total_s, 2), "drawing": round(self.drawing_s, 2), "travel": round(self.travel_s, 2),
+                "lifts": round(self.lifts_s, 2)}
+
     def summary(self) -> str:
         """One line for the command line."""
         return (
@@ -148,6 +153,22 @@ class TimeEstimate:
             f"lifts {self.lifts_s:.1f} s) for {self.n_strokes} strokes, {self.n_lifts} pen lifts, "
             f"{self.n_waypoints} waypoints, {self.drawing_m:.2f} m drawn, {self.travel_m:.2f} m pen-up travel"
         )
+
+
+#: The pen lift and blend cap of the stop-and-go motion of earlier versions (:func:`stop_and_go_config`).
+STOP_AND_GO_LIFT_M = 0.015
+STOP_AND_GO_BLEND_M = 0.001
+
+
+def stop_and_go_config(config: BoardConfig) -> BoardConfig:
+    """``config`` with the motion of earlier versions, for before-and-after comparisons.
+
+    Waypoints every ``pen.min_spacing_m`` with blends of at most 1 mm, and three stops per pen lift
+    of 15 mm (or the board's own lift, when higher); board, layout, speeds and accelerations are kept.
+    """
+    pen = replace(config.pen, smooth=False, lift_m=max(config.pen.lift_m, min(STOP_AND_GO_LIFT_M, config.pen.safe_height_m)))
+    motion = replace(config.motion, blend_radius_m=min(config.motion.blend_radius_m, STOP_AND_GO_BLEND_M))
+    return replace(config, pen=pen, motion=motion)
 
 
 def thin_polyline(points: np.ndarray, spacing: float) -> np.ndarray:
