@@ -110,3 +110,77 @@ def test_transition_objective_agrees_with_the_program(smooth) -> None:
         assert 0.7 * stops < t < stops - 0.03
     else:
         assert t == pytest.approx(stops)
+
+
+def _curves() -> list[np.ndarray]:
+    """Smooth strokes of a portrait's kinds: circles (eyes), arcs (brows, jaw), a spiral, a zig-zag and joins."""
+    t = np.linspace(0, 2 * np.pi, 200)
+    eye = np.column_stack([90 + 8 * np.cos(t), 100 + 5 * np.sin(t)])
+    jaw = np.column_stack([128 + 70 * np.cos(t[:100] / 2), 120 + 90 * np.sin(t[:100] / 2)])
+    spiral = np.column_stack([170 + t * 4 * np.cos(3 * t), 100 + t * 4 * np.sin(3 * t)])
+    zigzag = np.column_stack([np.linspace(40, 200, 9), 40 + 12 * (np.arange(9) % 2)])
+    tail = zigzag[-1] + np.array([[1.5, 0.0], [30.0, 10.0]])  # starts 1.5 px (1.5 mm) away: joined pen-down
+    return [eye, jaw, spiral, zigzag, tail]
+
+
+def test_smooth_motion_draws_within_the_tolerance_and_never_low_over_the_paper() -> None:
+    from robocodraw.evaluation.motion import motion_fidelity
+    from robocodraw.robot.program import check_program, stop_and_go_config
+
+    plan = PlanStrokes(256, 256, _curves())
+    config = default_board()
+    smooth = build_program(plan, config)
+    check_program(smooth)
+    fidelity = motion_fidelity(smooth, plan, config)
+    assert fidelity.hausdorff_m <= config.pen.curve_tolerance_m and fidelity.low_offset_m < 1e-9
+    before = stop_and_go_config(config)
+    old = build_program(plan, before)
+    assert motion_fidelity(old, plan, before).hausdorff_m > config.pen.curve_tolerance_m  # 2 mm thinning cuts the eye
+    assert estimate_time(smooth, config.motion).lifts_s < 0.75 * estimate_time(old, before.motion).lifts_s
+    assert estimate_time(smooth, config.motion).total_s < 0.95 * estimate_time(old, before.motion).total_s
+    # fewer waypoints than a point every 2 mm, and the travel clears the lift height by each blend's radius
+    assert sum(len(m.targets) for m in smooth.moves) < sum(len(m.targets) for m in old.moves)
+    for move in smooth.moves:
+        if move.kind in (MoveKind.LIFT, MoveKind.APPROACH) and move.blend.max() > 0:
+            assert move.targets[0, 2] == pytest.approx(config.pen.lift_m + move.blend[0])
+
+
+def test_smooth_path_is_what_the_simulator_draws() -> None:
+    from robocodraw.robot.backends import SimBackend
+
+    plan = PlanStrokes(256, 256, _curves())
+    config = default_board()
+    program = build_program(plan, config)
+    sim = SimBackend(config.motion, speed=0)
+    done: list[int] = []
+    sim.execute(program, done.append)
+    assert done == list(range(len(plan.strokes)))
+    trace = np.array(sim.trace.points)
+    assert len(trace) > 2 * sum(len(m.targets) for m in program.moves)  # the blends are sampled
+    assert np.all(np.diff(sim.trace.times) >= -1e-12)
+    assert sim.trace.times[-1] == pytest.approx(segment_seconds(program, config.motion).sum())
+
+
+@pytest.mark.parametrize("pen, message", [
+    ({"curve_tolerance_m": 0.0}, "curve_tolerance_m"),
+    ({"curve_tolerance_m": float("nan")}, "curve_tolerance_m"),
+    ({"curve_tolerance_m": "fine"}, "curve_tolerance_m"),
+    ({"smooth": "yes"}, "smooth"),
+])
+def test_bad_curve_settings_give_one_line(pen, message) -> None:
+    from robocodraw.errors import RobocodrawError
+    from robocodraw.robot.board import BoardConfig
+
+    with pytest.raises(RobocodrawError, match=message) as error:
+        BoardConfig.from_dict({"pen": pen})
+    assert "\n" not in str(error.value)
+
+
+def test_a_lift_below_the_measured_flatness_is_refused() -> None:
+    from robocodraw.errors import RobocodrawError
+    from robocodraw.robot.board import BoardConfig
+
+    assert BoardConfig.from_dict({"board": {"flatness_m": 0.002}, "pen": {"lift_m": 0.005}}).board.flatness_m == 0.002
+    with pytest.raises(RobocodrawError, match="flatness") as error:
+        BoardConfig.from_dict({"board": {"flatness_m": 0.006}, "pen": {"lift_m": 0.005}})
+    assert "lift_m" in str(error.value) and "\n" not in str(error.value)

@@ -235,7 +235,8 @@ def test_teach_points_in_teach_mode() -> None:
 
     class FakeArm:
         def __init__(self) -> None:
-            self.log, self.poses = [], iter([[0.1, -0.6, 0.01, 3.1, 0, 0], [0.4, -0.6, 0.01, 3.1, 0, 0], [0.1, -0.35, 0.01, 3.1, 0, 0]])
+            self.log, self.poses = [], iter([[0.1, -0.6, 0.01, 3.1, 0, 0], [0.4, -0.6, 0.01, 3.1, 0, 0], [0.1, -0.35, 0.01, 3.1, 0, 0],
+                                             [0.4, -0.35, 0.0135, 3.1, 0, 0]])  # the fourth corner 3.5 mm high
 
         def teachMode(self) -> bool:
             self.log.append("teach")
@@ -249,8 +250,12 @@ def test_teach_points_in_teach_mode() -> None:
 
     arm, asked = FakeArm(), []
     points = teach_points(arm, arm, asked.append)
-    assert arm.log == ["teach", "end"] and len(asked) == 3 and "ORIGIN" in asked[0]
+    assert arm.log == ["teach", "end"] and len(asked) == 4 and "ORIGIN" in asked[0]
     config = calibrated_config(points, default_board())
     assert np.allclose(config.board.origin, [0.1, -0.6, 0.01])
     assert (config.board.width_m, config.board.height_m) == pytest.approx((0.3, 0.25))
-    assert config.pen == default_board().pen
+    assert config.board.flatness_m == pytest.approx(0.0035)
+    assert config.pen.lift_m == pytest.approx(0.0065)  # 3 mm above the flatness
+    assert calibrated_config(points[:3], default_board()).pen == default_board().pen
+    with pytest.raises(RobocodrawError, match="not flat"):
+        calibrated_config(points[:3] + [np.array([0.4, -0.35, 0.03])], default_board())

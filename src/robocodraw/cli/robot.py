@@ -188,15 +188,19 @@ def estimate(plan_dir: Path, board_file: Path | None, check_reach: bool, tool_le
 
 
 @click.command("calibrate")
-@click.option("--robot", "spec", default=None, help="ur:IP: teach the three board points with the arm in teach mode.")
+@click.option("--robot", "spec", default=None, help="ur:IP: teach the board's four corners with the arm in teach mode.")
 @click.option("--from-poses", "poses", nargs=3, default=None, help="Three points x,y,z (metres, base frame): origin, +x point, +y point.")
+@click.option("--fourth-corner", default=None, help="With --from-poses: the fourth corner x,y,z; measures the board's flatness.")
 @click.option("--board", "base_file", type=click.Path(path_type=Path), help="Board file whose layout, pen and motion settings to keep.")
 @click.option("--out", "out_file", default="board.toml", show_default=True, type=click.Path(path_type=Path), help="Board TOML file to write.")
 @click.option("--yes", is_flag=True, help="Do not ask before putting the arm in teach mode or saving.")
 @raise_limit_option
-def calibrate(spec: str | None, poses: tuple[str, str, str] | None, base_file: Path | None, out_file: Path, yes: bool,
-              raise_limit: tuple[tuple[str, float], ...]) -> None:
+def calibrate(spec: str | None, poses: tuple[str, str, str] | None, fourth_corner: str | None, base_file: Path | None,
+              out_file: Path, yes: bool, raise_limit: tuple[tuple[str, float], ...]) -> None:
     """Make a board file from three points: the origin corner, a point along +x, a point on the +y side.
+
+    A fourth corner (taught, or --fourth-corner) measures how flat the board is: the pen then
+    lifts at least 3 mm above that.
 
     A board made with --raise-limit is read back only with the same --raise-limit options.
     """
@@ -209,7 +213,7 @@ def calibrate(spec: str | None, poses: tuple[str, str, str] | None, base_file: P
     limits = safety_limits(raise_limit)
     base = load_board(base_file, limits)
     if poses is not None:
-        points = [parse_point(p) for p in poses]
+        points = [parse_point(p) for p in poses] + ([parse_point(fourth_corner)] if fourth_corner else [])
         source = "points given with --from-poses"
     else:
         from robocodraw.robot.backends import connect_ur
@@ -229,6 +233,8 @@ def calibrate(spec: str | None, poses: tuple[str, str, str] | None, base_file: P
     config = calibrated_config(points, base, limits)
     b = config.board
     info(f"board {b.width_m * 1000:.1f} × {b.height_m * 1000:.1f} mm, origin {tuple(round(float(v), 4) for v in b.origin)} m, normal {tuple(round(float(v), 3) for v in b.rotation[:, 2])}")
+    if len(points) > 3:
+        info(f"flatness {b.flatness_m * 1000:.2f} mm: pen lift {config.pen.lift_m * 1000:.1f} mm")
     if spec is not None and not yes and not click.confirm(f"Save {out_file}?", default=True):
         raise RobocodrawError("not saved")
     if limits.raised():

@@ -17,6 +17,10 @@ from robocodraw.contours.etf import _as_unit_float
 from robocodraw.errors import RobocodrawError
 
 
+#: Share of a thin feature's centre line that may be wider than ``max_width`` (its crossings).
+MAX_WIDE_SHARE = 0.1
+
+
 @dataclass(frozen=True)
 class CentreLineConfig:
     """Which dark features count as thin, and how far their edge lines reach.
@@ -68,15 +72,20 @@ def thin_dark_features(gray: np.ndarray, config: CentreLineConfig = CentreLineCo
     count, labels, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8)
     if count <= 1:
         return np.zeros(image.shape, bool)
-    distance = cv2.distanceTransform(mask, cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
+    # widths are measured at half of each feature's darkness, not on its faint (anti-aliased) fringe
+    peak = np.zeros(count, np.float32)
+    np.maximum.at(peak, labels.ravel(), blackhat.ravel())
+    core = (mask > 0) & (blackhat >= np.maximum(config.contrast, 0.5 * peak[labels]))
+    distance = cv2.distanceTransform(core.astype(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
     from robocodraw.strokes.thinning import medial_thin
 
-    skeleton = medial_thin(mask.astype(bool))
+    skeleton = medial_thin(core)
     length = np.bincount(labels[skeleton], minlength=count)
-    widest = np.zeros(count, np.float32)
-    np.maximum.at(widest, labels.ravel(), distance.ravel())
-    # a line w pixels wide has its centre pixels about (w + 1) / 2 from the background
-    keep = (length >= config.min_length) & (2 * widest - 1 <= config.max_width + 0.5)
+    # a line w pixels wide has its centre pixels about (w + 1) / 2 from the background; a feature is
+    # thin when nearly all of its centre is (where thin lines cross, the centre is wider for a few pixels)
+    wide = skeleton & (2 * distance - 1 > config.max_width + 0.5)
+    wide_share = np.bincount(labels[wide], minlength=count) / np.maximum(length, 1)
+    keep = (length >= config.min_length) & (wide_share <= MAX_WIDE_SHARE)
     keep[0] = False
     return keep[labels]
 

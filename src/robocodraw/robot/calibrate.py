@@ -15,7 +15,10 @@ TAUGHT_POINTS = (
     "the board ORIGIN: the paper corner where the drawing's x and y start (bottom-left as the drawing is seen)",
     "a point along the board's +x edge: the bottom-right paper corner",
     "a point on the +y side: the top-left paper corner",
+    "the fourth paper corner, top-right (it measures how flat the board is)",
 )
+#: The pen-up height kept above the board's measured flatness when ``calibrate`` measures it.
+LIFT_ABOVE_FLATNESS_M = 0.003
 
 
 def parse_point(text: str) -> np.ndarray:
@@ -30,7 +33,7 @@ def parse_point(text: str) -> np.ndarray:
 
 
 def teach_points(ctrl, recv, ask: Callable[[str], None]) -> list[np.ndarray]:
-    """Record the three board points with the arm in teach (freedrive) mode.
+    """Record the board points with the arm in teach (freedrive) mode: three corners, then the fourth.
 
     Parameters
     ----------
@@ -43,7 +46,7 @@ def teach_points(ctrl, recv, ask: Callable[[str], None]) -> list[np.ndarray]:
     Returns
     -------
     list of ndarray (3,)
-        TCP positions (base frame, metres) at the origin, +x and +y points.
+        TCP positions (base frame, metres) at the origin, +x and +y points and the fourth corner.
     """
     if not ctrl.teachMode():
         raise RobocodrawError("the robot refused teach mode: check that it is in Remote Control and not stopped")
@@ -60,8 +63,12 @@ def teach_points(ctrl, recv, ask: Callable[[str], None]) -> list[np.ndarray]:
 def calibrated_config(points: list[np.ndarray], base: BoardConfig, limits: SafetyLimits = UR5_LIMITS) -> BoardConfig:
     """``base`` with its board frame and rectangle replaced by the taught or given points.
 
-    The z limits, speed and acceleration caps, layout, pen and motion settings are kept. The
-    board must lie within ``limits`` (default the UR5's; ``base`` must have been read with them).
+    The first three points are the origin, +x and +y corners. Further points (the fourth corner)
+    measure the board's flatness: their largest distance from the plane of the first three becomes
+    ``board.flatness_m``, and the pen's lift height is raised to at least that plus
+    :data:`LIFT_ABOVE_FLATNESS_M`. The z limits, speed and acceleration caps, layout, pen and
+    motion settings are otherwise kept. The board must lie within ``limits`` (default the UR5's;
+    ``base`` must have been read with them).
 
     Raises
     ------
@@ -69,10 +76,18 @@ def calibrated_config(points: list[np.ndarray], base: BoardConfig, limits: Safet
         If the points are not a valid board (see :func:`frame_from_points`) or the board, up to
         its highest pen position, is outside the arm's workspace.
     """
-    frame = frame_from_points(*points, limits=limits)
+    if len(points) < 3:
+        raise RobocodrawError(f"a board needs three points (origin, +x, +y), got {len(points)}")
+    frame = frame_from_points(*points[:3], limits=limits)
+    normal = frame.rotation[:, 2]
+    flatness = max((abs(float((np.asarray(p, dtype=float) - np.asarray(frame.origin)) @ normal)) for p in points[3:]), default=0.0)
+    if flatness > LIFT_ABOVE_FLATNESS_M * 3:
+        raise RobocodrawError(f"the fourth corner is {flatness * 1000:.1f} mm off the plane of the other three: "
+                              "the board is not flat (or a point was taught off the paper); level it and teach again")
     board = replace(base.board, origin=frame.origin, x_axis=frame.x_axis, y_axis=frame.y_axis, width_m=frame.width_m,
-                    height_m=frame.height_m, limits=limits)
+                    height_m=frame.height_m, flatness_m=flatness, limits=limits)
+    pen = replace(base.pen, lift_m=max(base.pen.lift_m, flatness + LIFT_ABOVE_FLATNESS_M), limits=limits)
     w, h, top = board.width_m, board.height_m, board.z_max_m
     corners = np.array([[u, v, z] for u in (0.0, w) for v in (0.0, h) for z in (board.z_min_m, top)])
     check_reach(board.to_base(corners), "a board corner", limits)
-    return replace(base, board=board)
+    return replace(base, board=board, pen=pen)
