@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from scipy.spatial import cKDTree
@@ -217,6 +219,28 @@ def test_a_thin_dark_line_is_drawn_once_along_its_centre():
         along = np.abs(offsets[:, 0] * direction[1] - offsets[:, 1] * direction[0])
         radial = np.abs(np.hypot(stroke[:, 0] - 130, stroke[:, 1] - 130) - 50)
         assert min(along.max(), radial.max()) <= 1.0
+
+
+@pytest.mark.parametrize("opencv", [False, True])
+def test_line_art_is_traced_once_along_its_lines(opencv):
+    """Lines 3 px wide (and OpenCV's anti-aliased thickness-3 lines, about 5 px) give one stroke each
+    along their middle, covering their ink, even where they cross."""
+    import sys
+
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from line_art_fixtures import centre_length, line_art
+
+    from robocodraw.pipeline.sketch import sketch_image
+    from robocodraw.strokes import coverage
+
+    for seed in (0, 2, 5):
+        image, centres = line_art(seed, opencv=opencv)
+        ink = image < 128
+        _, drawing = sketch_image(image)
+        length = sum(float(np.linalg.norm(np.diff(s, axis=0), axis=1).sum()) for s in drawing.strokes)
+        assert 0.9 <= length / centre_length(centres) <= 1.1  # once, not an outline on each side
+        assert coverage(ink, drawing, 3.0 if opencv else 2.0).ink_covered >= 0.98  # half the width plus half a pixel
+        assert coverage(ink, drawing, 1.0).strokes_on_ink >= 0.99
 
 
 def test_wide_dark_regions_keep_their_outline():

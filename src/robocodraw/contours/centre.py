@@ -38,7 +38,7 @@ class CentreLineConfig:
         are removed.
     """
 
-    max_width: int = 4
+    max_width: int = 5
     contrast: float = 40.0
     min_length: int = 8
     edge_margin: int = 2
@@ -113,3 +113,56 @@ def with_centre_lines(lines: np.ndarray, gray: np.ndarray, config: CentreLineCon
     size = 2 * config.edge_margin + 1
     near = cv2.dilate(thin.astype(np.uint8), cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (size, size))).astype(bool)
     return (np.asarray(lines, bool) & ~near) | medial_thin(thin)
+
+
+def centre_on_dark_lines(strokes: list[np.ndarray], gray: np.ndarray, thin: np.ndarray, reach: float = 2.5) -> list[np.ndarray]:
+    """Move stroke points that lie on thin dark features onto the features' centres, to a fraction of a pixel.
+
+    A traced centre line runs through pixel centres, up to half a pixel off the middle of a line
+    whose width is even or whose edges are anti-aliased. Each point on ``thin`` (grown by one
+    pixel) moves along the stroke's normal to the darkness-weighted centre of the image across
+    it, at most ``reach`` pixels away.
+
+    Parameters
+    ----------
+    strokes : list of ndarray (n, 2)
+        Polylines in pixel coordinates (x = column, y = row).
+    gray : ndarray, shape (H, W)
+        The image (uint8, uint16 or float 0–1).
+    thin : ndarray of bool, shape (H, W)
+        The thin dark features (:func:`thin_dark_features`).
+    reach : float
+        Farthest look, and move, across the stroke (pixels).
+
+    Returns
+    -------
+    list of ndarray (n, 2)
+        New arrays; points off the thin features are unchanged.
+    """
+    dark = np.float32(255.0) - _as_unit_float(gray).astype(np.float32) * np.float32(255.0)
+    near = cv2.dilate(np.asarray(thin, np.uint8), np.ones((3, 3), np.uint8)).astype(bool)
+    h, w = near.shape
+    offsets = np.linspace(-reach, reach, int(round(4 * reach)) + 1, dtype=np.float32)
+    out = []
+    for stroke in strokes:
+        pts = np.asarray(stroke, dtype=np.float64).reshape(-1, 2)
+        if len(pts) < 2:
+            out.append(pts.copy())
+            continue
+        ix = np.clip(np.rint(pts).astype(int), 0, [w - 1, h - 1])
+        on = near[ix[:, 1], ix[:, 0]]
+        if not on.any():
+            out.append(pts.copy())
+            continue
+        tangent = np.gradient(pts, axis=0)
+        tangent /= np.maximum(np.linalg.norm(tangent, axis=1, keepdims=True), 1e-9)
+        normal = np.column_stack([-tangent[:, 1], tangent[:, 0]])
+        across = pts[:, None, :] + offsets[None, :, None] * normal[:, None, :]  # (n, k, 2)
+        profile = cv2.remap(dark, across[..., 0].astype(np.float32), across[..., 1].astype(np.float32), cv2.INTER_LINEAR,
+                            borderMode=cv2.BORDER_CONSTANT, borderValue=0.0)
+        weight = np.maximum(profile - 0.5 * profile.max(axis=1, keepdims=True), 0.0)
+        total = weight.sum(axis=1)
+        shift = np.where(total > 0, (weight * offsets[None, :]).sum(axis=1) / np.maximum(total, 1e-9), 0.0)
+        moved = pts + np.where(on, shift, 0.0)[:, None] * normal
+        out.append(moved)
+    return out

@@ -79,11 +79,18 @@ def sketch_image(gray, *, edges="fdog", shading: bool = False, fdog_config=None,
                           hatch_config=hatch_config, stroke_config=stroke_config, centre_config=centre_config)
     lines = np.logical_or.reduce([ink for _, ink in cleaned])
     middle = time.perf_counter()
+    from robocodraw.contours import CentreLineConfig
+    from robocodraw.contours.centre import centre_on_dark_lines, thin_dark_features
+    from robocodraw.drawing import Layer
+
+    centre_config = centre_config or CentreLineConfig()
     strokes, stroke_layers = [], []
     for layer, ink in cleaned:  # each layer traced on its own: hatching never joins a contour
-        part = strokes_from_clean(ink, stroke_config)
-        strokes += part.strokes
-        stroke_layers += [int(layer)] * len(part.strokes)
+        part = strokes_from_clean(ink, stroke_config).strokes
+        if layer is Layer.CONTOURS and centre_config.max_width > 0:  # centre lines to a fraction of a pixel
+            part = centre_on_dark_lines(part, gray, thin_dark_features(gray, centre_config))
+        strokes += part
+        stroke_layers += [int(layer)] * len(part)
     if short_config is not None:
         keep = prune_short_strokes(strokes, gray, short_config)
         strokes = [s for s, k in zip(strokes, keep) if k]
