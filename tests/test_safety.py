@@ -96,6 +96,12 @@ BOARD_CASES = [
     ("board", "max_accel = 1e9", "max_accel"),
     ("board", "origin = [nan, 0.0, 0.0]", "origin"),
     ("board", "y_axis = [0.0, -1.0, 0.0]", "points down"),
+    ("board", "flatness_m = 0.006", "flatness"),  # above the 5 mm lift: the pen would touch between strokes
+    ("board", "flatness_m = nan", "flatness_m"),
+    ("pen", "curve_tolerance_m = 0.0", "curve_tolerance_m"),
+    ("pen", "curve_tolerance_m = nan", "curve_tolerance_m"),
+    ("pen", "curve_tolerance_m = -0.001", "curve_tolerance_m"),
+    ("pen", 'smooth = "yes"', "smooth"),
 ]
 
 
