@@ -21,8 +21,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _report import git_revision, machine, write_section  # noqa: E402
 from avatar_fixtures import render_avatar  # noqa: E402
 
-from robocodraw.pipeline.sketch import sketch_image  # noqa: E402
 from robocodraw.contours import fdog, xdog  # noqa: E402
+from robocodraw.pipeline.sketch import sketch_image  # noqa: E402
 from robocodraw.strokes import coverage, extract_strokes  # noqa: E402
 
 EXAMPLE = ROOT / "src" / "robocodraw" / "data" / "examples" / "avatar.png"

@@ -154,7 +154,8 @@ Paper settings: v = 0.3 m/s, a = 0.4 m/s², waypoints ≥ 5 mm apart, blend 1 mm
 default board): v = 0.25 m/s, a = 1.2 m/s², waypoints ≥ {pen.min_spacing_m * 1000:g} mm, blend 1 mm. Both: pen
 lift {pen.lift_m * 1000:g} mm + {pen.depth_m * 1000:g} mm preload, no lift for gaps ≤ {pen.lift_threshold_m * 1000:g} mm, calibration 1.
 
-| plan | strokes | pen lifts | drawn m | pen-up m | greedy, paper settings, s (draw / travel / lifts) | LKH plan, paper settings, s | greedy, UR defaults, s (draw / travel / lifts) |
+| plan | strokes | pen lifts | drawn m | pen-up m | greedy, paper settings, s (draw / travel / lifts) | LKH plan, paper settings, s \
+| greedy, UR defaults, s (draw / travel / lifts) |
 |---|---:|---:|---:|---:|---:|---:|---:|
 """ + "\n".join(rows) + f"""
 

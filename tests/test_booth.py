@@ -273,7 +273,7 @@ def test_a_restarted_booth_takes_its_queue_back(tmp_path):
         for number in (2, 3):
             _wait(lambda: again.robot_state() is RobotState.READY, what="the next drawing ready")
             again.act(OperatorAction.START)
-            _wait(lambda: back[number].state is VisitState.DONE, what=f"visitor {number} drawn")
+            _wait(lambda number=number: back[number].state is VisitState.DONE, what=f"visitor {number} drawn")
     finally:
         again.close()
     assert [v["number"] for v in Booth(BoothConfig(runs=tmp_path, warm_up=False)).snapshot(operator=True)["gallery"]] == [3, 2, 1]

@@ -6,9 +6,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from line_fixtures import SHAPES, draw
 from scipy.spatial import cKDTree
 
-from line_fixtures import SHAPES, draw
 from robocodraw.contours import (
     EdgeMethod,
     ETFConfig,

@@ -7,8 +7,8 @@ import subprocess
 import sys
 
 import numpy as np
-
 from conftest import run_cli
+
 from robocodraw.planning import load_plan
 
 

@@ -7,8 +7,8 @@ import json
 
 import numpy as np
 import pytest
-
 from conftest import run_cli
+
 from robocodraw.errors import RobocodrawError
 from robocodraw.planning import Solver, parse_gtsp, read_gtsp, solve_gtsp
 

@@ -11,12 +11,12 @@ import time
 
 import numpy as np
 import pytest
+from test_planning import brute_force, random_strokes, recompute_cost
 
 from robocodraw.drawing import Drawing
 from robocodraw.errors import RobocodrawError
 from robocodraw.planning import DEFAULT_SOLVER, PlanConfig, Solver, plan_drawing, time_transition_cost
 from robocodraw.planning.sparse import RadialCost, candidate_lists, radial_cost
-from test_planning import brute_force, random_strokes, recompute_cost
 
 
 def dense_drawing(k: int, seed: int) -> Drawing:

@@ -18,7 +18,7 @@ from robocodraw.drawing import Drawing, Layer, Plan
 from robocodraw.errors import RobocodrawError
 from robocodraw.layers import plan_layers
 from robocodraw.planning import Solver
-from robocodraw.robot.export import ExportFormat, PageLayout, export_plan, page_transform
+from robocodraw.robot.export import ExportFormat, PageLayout, export_plan
 from robocodraw.robot.plan import PlanStrokes, load_plan_strokes
 
 
@@ -164,7 +164,8 @@ def test_estimate_command_with_a_plotter(tmp_path) -> None:
     assert code == 0 and "on the axidraw plotter" in out and "24 strokes, 24 pen lifts" in out, err
     code, out, _ = invoke("estimate", tmp_path / "strokes.json")
     assert code == 0 and "plotter" not in out  # the UR model without --plotter
-    assert "larger than the plotter's 300 × 218 mm travel" in one_line_error(["estimate", tmp_path / "strokes.json", "--plotter", "axidraw", "--page", "a3"])
+    message = one_line_error(["estimate", tmp_path / "strokes.json", "--plotter", "axidraw", "--page", "a3"])
+    assert "larger than the plotter's 300 × 218 mm travel" in message
     assert "--bed must be WIDTHxHEIGHT" in one_line_error(["estimate", tmp_path / "strokes.json", "--plotter", "grbl", "--bed", "big"])
     assert "--bed width" in one_line_error(["estimate", tmp_path / "strokes.json", "--plotter", "grbl", "--bed", "nanx100"])
 

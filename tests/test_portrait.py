@@ -5,9 +5,8 @@ from __future__ import annotations
 import json
 
 import numpy as np
-import pytest
-
 from conftest import run_cli
+
 from robocodraw.drawing import Drawing
 from robocodraw.evaluation import portrait as pq
 

@@ -75,7 +75,8 @@ def test_urscript_backend_file(tmp_path, plan_dir) -> None:
 
 def test_bad_inputs_give_one_line_errors(tmp_path, plan_dir) -> None:
     (tmp_path / "bad").mkdir()
-    (tmp_path / "bad" / "plan.json").write_text('{"width": 256, "height": 256, "strokes": [[[0, 0]]], "order": [3], "reversed": [false], "home": [0, 256]}')
+    (tmp_path / "bad" / "plan.json").write_text(
+        '{"width": 256, "height": 256, "strokes": [[[0, 0]]], "order": [3], "reversed": [false], "home": [0, 256]}')
     assert "exactly once" in one_line_error(run_cli("run", tmp_path / "bad", "--out", tmp_path / "j1"))
     assert "neither plan.json nor strokes.json" in one_line_error(run_cli("estimate", tmp_path))
     assert "board file not found" in one_line_error(run_cli("run", plan_dir, "--board", tmp_path / "no.toml", "--out", tmp_path / "j2"))
@@ -114,7 +115,8 @@ def test_exports(tmp_path, plan_dir) -> None:
     assert 'width="210mm"' in text and 'height="297mm"' in text
     assert sum(text.count(tag) for tag in ("<polyline", "<line ", "<polygon")) == len(plan.strokes)
     gcode = tmp_path / "d.gcode"
-    result = run_cli("export", plan_dir, "--format", "gcode", "--out", gcode, "--page", "200x150", "--pen-up", "M5", "--pen-down", "M3 S1000", "--draw-feed", "1500")
+    result = run_cli("export", plan_dir, "--format", "gcode", "--out", gcode, "--page", "200x150", "--pen-up", "M5",
+                     "--pen-down", "M3 S1000", "--draw-feed", "1500")
     assert result.returncode == 0, result.stderr
     lines = gcode.read_text().splitlines()
     assert lines.count("M3 S1000") == len(plan.strokes) and lines.count("M5") == len(plan.strokes) + 1

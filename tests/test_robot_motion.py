@@ -82,7 +82,8 @@ def test_estimate_of_one_straight_stroke_matches_hand_calculation() -> None:
     z = trapezoid_seconds(pen.lift_m + pen.depth_m, m.z_speed, m.z_accel)
     assert est.drawing_s == pytest.approx(trapezoid_seconds(200 * 0.25 / 256, m.draw_speed, m.draw_accel))
     assert est.lifts_s == pytest.approx(2 * z)
-    assert est.travel_s == pytest.approx(trapezoid_seconds(approach, m.travel_speed, m.travel_accel) + trapezoid_seconds(back, m.travel_speed, m.travel_accel))
+    travel = trapezoid_seconds(approach, m.travel_speed, m.travel_accel) + trapezoid_seconds(back, m.travel_speed, m.travel_accel)
+    assert est.travel_s == pytest.approx(travel)
     assert est.total_s == pytest.approx(est.drawing_s + est.travel_s + est.lifts_s)
     assert (est.n_strokes, est.n_lifts) == (1, 1)
     m.calibration = 2.0

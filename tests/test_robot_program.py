@@ -11,7 +11,16 @@ from robot_fixtures import parse_urscript, random_strokes, write_plan
 from scipy.spatial.transform import Rotation
 
 from robocodraw.errors import RobocodrawError
-from robocodraw.robot.board import BoardConfig, Layout, PenSettings, default_board, frame_from_points, image_to_board, load_board, save_board
+from robocodraw.robot.board import (
+    BoardConfig,
+    Layout,
+    PenSettings,
+    default_board,
+    frame_from_points,
+    image_to_board,
+    load_board,
+    save_board,
+)
 from robocodraw.robot.plan import PlanStrokes, load_plan_strokes
 from robocodraw.robot.program import MoveKind, build_program, check_program, thin_polyline
 from robocodraw.robot.urscript import program_to_urscript, rtde_path

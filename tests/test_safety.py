@@ -215,8 +215,8 @@ def test_unwritable_out_is_one_line(tmp_path, plan_dir) -> None:
 
 def test_lkh_gets_a_default_time_limit(monkeypatch) -> None:
     import robocodraw.planning.lkh as lkh
-    from robocodraw.planning import Solver, plan_drawing
     from robocodraw.drawing import Drawing
+    from robocodraw.planning import Solver, plan_drawing
     from robocodraw.planning.solvers import default_time_limit
 
     seen = []

@@ -9,9 +9,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import REPO, run_cli
 from PIL import Image
 
-from conftest import REPO, run_cli
 from robocodraw.drawing import Drawing
 
 EXAMPLE = REPO / "src" / "robocodraw" / "data" / "examples" / "avatar.png"

@@ -5,8 +5,8 @@ from __future__ import annotations
 import cv2
 import numpy as np
 import pytest
-
 from line_fixtures import SHAPES, circle, draw
+
 from robocodraw.errors import RobocodrawError
 from robocodraw.strokes import (
     StrokeConfig,
@@ -183,6 +183,7 @@ def test_bad_line_images_and_configs_are_refused():
 @pytest.mark.parametrize("seed", [0, 1, 2, 3])
 def test_avatar_fdog_strokes(seed):
     from avatar_fixtures import render_avatar
+
     from robocodraw.pipeline.sketch import sketch_image
 
     gray = render_avatar(seed)

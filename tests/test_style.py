@@ -11,8 +11,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
-
 from conftest import run_cli
+
 from robocodraw.errors import RobocodrawError
 from robocodraw.images import load_gray, load_rgb, save_gray
 from robocodraw.style import AlignConfig, align_face, facial_crop, load_default_model, load_generator, photo_to_avatar

@@ -48,12 +48,12 @@ _LAZY = {
 if TYPE_CHECKING:
     __version__: str
     from robocodraw.images import load_rgb as load_photo
+    from robocodraw.layers import plan_layers as plan
     from robocodraw.pipeline.draw import DrawConfig, DrawResult
     from robocodraw.pipeline.draw import draw_photo as draw
     from robocodraw.pipeline.sketch import sketch_image as sketch
     from robocodraw.pipeline.sketch import sketch_portrait
     from robocodraw.planning import PlanConfig, Solver
-    from robocodraw.layers import plan_layers as plan
     from robocodraw.style import align_face, photo_to_avatar
 
 __all__ = ["Drawing", "Plan", "RobocodrawError", "__version__", "plan_to_svg", *_LAZY]

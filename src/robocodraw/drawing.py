@@ -50,9 +50,14 @@ def layer_colour(layer: int) -> tuple[int, int, int]:
     return LAYER_COLOURS[(layer - 1) % len(LAYER_COLOURS)]
 
 
+def hex_colour(rgb: tuple[int, int, int]) -> str:
+    """An RGB colour as ``#rrggbb``."""
+    return "#{:02x}{:02x}{:02x}".format(*rgb)
+
+
 def layer_hex(layer: int) -> str:
     """Preview colour of a layer as ``#rrggbb``."""
-    return "#%02x%02x%02x" % layer_colour(layer)
+    return hex_colour(layer_colour(layer))
 
 
 def check_layers(layers: Any, n: int, source: str) -> list[int]:
@@ -91,7 +96,7 @@ class Drawing:
         """The layers that hold strokes, ascending."""
         return sorted(set(self.layers))
 
-    def layer(self, layer: int) -> tuple["Drawing", list[int]]:
+    def layer(self, layer: int) -> tuple[Drawing, list[int]]:
         """The strokes of one layer as a drawing of their own, and their indices in this drawing."""
         index = [i for i, v in enumerate(self.layers) if v == layer]
         return Drawing(self.width, self.height, [self.strokes[i] for i in index], [layer] * len(index)), index
@@ -118,7 +123,7 @@ class Drawing:
         }
 
     @classmethod
-    def from_dict(cls, data: Any, source: str = "drawing") -> "Drawing":
+    def from_dict(cls, data: Any, source: str = "drawing") -> Drawing:
         """Build a drawing from its JSON form, checking every field.
 
         Raises
@@ -164,7 +169,7 @@ class Drawing:
         return write_json(path, self.to_dict())
 
     @classmethod
-    def load(cls, path: str | os.PathLike) -> "Drawing":
+    def load(cls, path: str | os.PathLike) -> Drawing:
         """Read a ``strokes.json`` file (or any JSON holding width, height and strokes)."""
         return cls.from_dict(read_json(path, "strokes file"), source=str(path))
 
@@ -255,7 +260,7 @@ class Plan:
         }
 
     @classmethod
-    def from_dict(cls, data: Any, source: str = "plan") -> "Plan":
+    def from_dict(cls, data: Any, source: str = "plan") -> Plan:
         """Read the ``plan.json`` form, checking every field (one-line :class:`RobocodrawError`)."""
         drawing = Drawing.from_dict(data, source=source)
         for key in ("order", "reversed", "home"):

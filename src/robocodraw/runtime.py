@@ -6,7 +6,7 @@ another process holds a core, and the models are small.
 
 from __future__ import annotations
 
-from functools import lru_cache
+from functools import cache
 from pathlib import Path
 
 import numpy as np
@@ -14,7 +14,7 @@ import numpy as np
 from robocodraw.errors import RobocodrawError
 
 
-@lru_cache(maxsize=None)
+@cache
 def onnx_session(path: Path, how_to_fix: str):
     """The ONNX Runtime session of a model file, made once per process.
 

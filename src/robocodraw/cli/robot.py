@@ -74,7 +74,8 @@ def _plotter_config(plotter: str | None, page: str, landscape: bool, size_mm: fl
 @click.option("--out", "out_dir", required=True, type=click.Path(path_type=Path), help="Job folder: job.json, previews.")
 @click.option("--dry-run", is_flag=True, help="Check the plan and print what would happen; move nothing, write nothing.")
 @click.option("--yes", is_flag=True, help="Do not ask before a real robot moves.")
-@click.option("--speed", default=1.0, show_default=True, type=SIM_SPEED, help="Simulator speed: 1 real time, 10 ten times faster, 0 as fast as possible.")
+@click.option("--speed", default=1.0, show_default=True, type=SIM_SPEED,
+              help="Simulator speed: 1 real time, 10 ten times faster, 0 as fast as possible.")
 @click.option("--no-preview", is_flag=True, help="Skip the simulator's GIF/PNG preview.")
 @click.option("--check-reach", is_flag=True, help="Also solve every pose on a UR5 model (reach, joint limits, singularities).")
 @click.option("--tool-length", default=0.12, show_default=True, type=TOOL_LENGTH, help="With --check-reach: pen tip distance from the flange, m.")
@@ -221,7 +222,8 @@ def calibrate(spec: str | None, poses: tuple[str, str, str] | None, fourth_corne
         if not spec.startswith("ur:") or len(spec) <= 3:
             raise RobocodrawError(f"calibrate needs --robot ur:IP, got '{spec}'")
         host = spec[3:]
-        if not yes and not click.confirm(f"Put the UR robot at {host} in teach (freedrive) mode? Hold the arm: it can sag when released", default=False):
+        question = f"Put the UR robot at {host} in teach (freedrive) mode? Hold the arm: it can sag when released"
+        if not yes and not click.confirm(question, default=False):
             raise RobocodrawError("cancelled by the operator; nothing moved")
         ctrl, recv = connect_ur(host)
         try:
@@ -232,7 +234,8 @@ def calibrate(spec: str | None, poses: tuple[str, str, str] | None, fourth_corne
         source = f"points taught on {host}"
     config = calibrated_config(points, base, limits)
     b = config.board
-    info(f"board {b.width_m * 1000:.1f} × {b.height_m * 1000:.1f} mm, origin {tuple(round(float(v), 4) for v in b.origin)} m, normal {tuple(round(float(v), 3) for v in b.rotation[:, 2])}")
+    origin, normal = tuple(round(float(v), 4) for v in b.origin), tuple(round(float(v), 3) for v in b.rotation[:, 2])
+    info(f"board {b.width_m * 1000:.1f} × {b.height_m * 1000:.1f} mm, origin {origin} m, normal {normal}")
     if len(points) > 3:
         info(f"flatness {b.flatness_m * 1000:.2f} mm: pen lift {config.pen.lift_m * 1000:.1f} mm")
     if spec is not None and not yes and not click.confirm(f"Save {out_file}?", default=True):
@@ -253,7 +256,8 @@ def calibrate(spec: str | None, poses: tuple[str, str, str] | None, fourth_corne
 @click.option("--draw-feed", type=FiniteFloat(), default=2000.0, show_default=True, help="G-code: drawing feed, mm/min.")
 @click.option("--travel-feed", type=FiniteFloat(), default=5000.0, show_default=True, help="G-code: pen-up feed, mm/min.")
 @click.option("--dwell", type=FiniteFloat(), default=0.1, show_default=True, help="G-code: pause after pen up/down, seconds.")
-@click.option("--pen-change", default="M0", show_default=True, help="G-code: command between layers, pen up (M0 pauses for a pen change; '' for none).")
+@click.option("--pen-change", default="M0", show_default=True,
+              help="G-code: command between layers, pen up (M0 pauses for a pen change; '' for none).")
 @click.option("--device", default="hp7475a", show_default=True, help="HPGL: vpype plotter device.")
 def export(plan_file: Path, fmt: str, out_file: Path, page: str, landscape: bool, size_mm: float | None, margin_mm: float,
            pen_up: str, pen_down: str, draw_feed: float, travel_feed: float, dwell: float, pen_change: str, device: str) -> None:

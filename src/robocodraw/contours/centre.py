@@ -16,7 +16,6 @@ import numpy as np
 from robocodraw.contours.etf import _as_unit_float
 from robocodraw.errors import RobocodrawError
 
-
 #: Share of a thin feature's centre line that may be wider than ``max_width`` (its crossings).
 MAX_WIDE_SHARE = 0.1
 

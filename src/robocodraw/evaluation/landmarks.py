@@ -34,7 +34,7 @@ def model_file(name: str) -> Path:
 
 @lru_cache(maxsize=1)
 def dlib_models():
-    """dlib's HOG face detector and 68-point model (a 100 MB file), loaded once per process.
+    """Dlib's HOG face detector and 68-point model (a 100 MB file), loaded once per process.
 
     Evaluation only: the drawing pipeline never uses them (so they can judge it), and the
     68-point model's training data excludes commercial use.
@@ -55,7 +55,7 @@ def dlib_faces(gray: np.ndarray, upsample: int = 1, threshold: float = 0.0) -> l
 
 
 def dlib_68(gray: np.ndarray, box: tuple[int, int, int, int]) -> np.ndarray:
-    """dlib's 68 landmarks ``(68, 2)`` of the face in ``box`` (x, y, w, h)."""
+    """Dlib's 68 landmarks ``(68, 2)`` of the face in ``box`` (x, y, w, h)."""
     import dlib
 
     _, predictor = dlib_models()

@@ -77,7 +77,7 @@ def _iou(a: tuple[int, int, int, int], b: tuple[int, int, int, int]) -> float:
 
 
 def photo_reference(photo_frame: np.ndarray) -> tuple[tuple[int, int, int, int], np.ndarray] | None:
-    """dlib's face box and 68 points on the aligned photo, at render scale (None: dlib sees no face)."""
+    """Dlib's face box and 68 points on the aligned photo, at render scale (None: dlib sees no face)."""
     big = cv2.resize(photo_frame, (RENDER_SIZE, RENDER_SIZE), interpolation=cv2.INTER_LINEAR)
     faces = dlib_faces(big, 1)
     if not faces:

@@ -71,7 +71,7 @@ class FaceMesh:
         """Centres ``(2, 2)`` of the two eye contours, the image's left eye first."""
         return np.stack([self.part(EYE_IMAGE_LEFT).mean(axis=0), self.part(EYE_IMAGE_RIGHT).mean(axis=0)])
 
-    def transformed(self, matrix: np.ndarray) -> "FaceMesh":
+    def transformed(self, matrix: np.ndarray) -> FaceMesh:
         """The mesh through a 2×3 similarity (``z`` scaled alike)."""
         xy = self.points[:, :2] @ matrix[:, :2].T + matrix[:, 2]
         scale = float(np.hypot(*matrix[:, 0]))

@@ -9,8 +9,8 @@ folder the stages up to the robot program run in memory.
 from __future__ import annotations
 
 import hashlib
-import os
 import json
+import os
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -302,7 +302,6 @@ def checked_options(config: DrawConfig):
     """
     from robocodraw.planning import DEFAULT_SOLVER, PlanConfig, Solver
     from robocodraw.robot import load_board
-
     from robocodraw.robot.backends import robot_kind
     from robocodraw.robot.limits import check_not_plotter
 
@@ -360,7 +359,6 @@ def _draw_locked(photo, out: Path, config: DrawConfig, resume: bool, say, execut
             on_stage(stage)
 
     from robocodraw.images import load_gray, save_gray
-
     from robocodraw.style.align import AlignedFace
 
     # 1. aligned face (and its landmarks and silhouette)
@@ -416,7 +414,8 @@ def _draw_locked(photo, out: Path, config: DrawConfig, resume: bool, say, execut
         plan, greedy = _plans(drawing, config, summary)
         save_plan(plan, out)
         save_plan(greedy, out / "greedy")
-        done("plan", time.perf_counter() - start, f"{plan.solver}: cost {plan.cost:.0f} px, {plan.lifts} lifts (greedy {greedy.cost:.0f}) -> plan.json, plan.svg")
+        done("plan", time.perf_counter() - start,
+             f"{plan.solver}: cost {plan.cost:.0f} px, {plan.lifts} lifts (greedy {greedy.cost:.0f}) -> plan.json, plan.svg")
 
     # 6. robot program and time estimates
     from robocodraw.robot.plan import load_plan_strokes
@@ -428,7 +427,8 @@ def _draw_locked(photo, out: Path, config: DrawConfig, resume: bool, say, execut
                                                         load_plan_strokes(out / "greedy" / "plan.json"), board, summary, _plotter(config),
                                                         config.limits)
         write_urscript(program, out / "program.urscript", estimate.total_s)
-        done("program", time.perf_counter() - start, f"program.urscript; estimated drawing {estimate.total_s:.1f} s (greedy {greedy_estimate.total_s:.1f} s)")
+        done("program", time.perf_counter() - start,
+             f"program.urscript; estimated drawing {estimate.total_s:.1f} s (greedy {greedy_estimate.total_s:.1f} s)")
     if stop_before_robot:
         return DrawResult(out, summary, face, avatar, drawing, plan)
 

@@ -7,9 +7,9 @@ Public API: :class:`Solver`, :data:`DEFAULT_SOLVER`, :class:`PlanConfig`, :class
 :func:`time_transition_cost`, :func:`solve_gtsp`, :func:`read_gtsp`.
 """
 
+from robocodraw.drawing import Plan, plan_to_svg
 from robocodraw.planning.gtsp import GTSPResult, solve_gtsp
 from robocodraw.planning.gtsplib import GTSPInstance, parse_gtsp, read_gtsp
-from robocodraw.drawing import Plan, plan_to_svg
 from robocodraw.planning.plan import PlanConfig, load_plan, plan_drawing, save_plan, time_transition_cost
 from robocodraw.planning.problem import Problem, TransitionCost, drawing_problem, gtsp_problem, pixel_cost
 from robocodraw.planning.rkga import RKGAConfig

@@ -17,6 +17,7 @@ changes under a cached caller in another module (``_rkga_kernels.py``): after ed
 from __future__ import annotations
 
 import numpy as np
+
 from robocodraw.planning._jit import njit
 
 EPS = 1e-9
@@ -459,17 +460,17 @@ def or_opt_pass(C, cin, cout, crev, citem, pitem, nbr, tour, max_len):
                 a = (s - 1) % n
                 b = (s + length) % n
                 f = tour[s]
-                l = tour[e]
+                last = tour[e]
                 ua = cout[tour[a]]
                 wb = cin[tour[b]]
-                rem = C[ua, cin[f]] + C[cout[l], wb] - C[ua, wb]
+                rem = C[ua, cin[f]] + C[cout[last], wb] - C[ua, wb]
                 if rem <= EPS:
                     continue
                 best = EPS
                 bpp = -1
                 brev = False
                 for end in range(2):
-                    x = cin[f] if end == 0 else cout[l]
+                    x = cin[f] if end == 0 else cout[last]
                     for k in range(m):
                         v = nbr[x, k]
                         if v < 0:
@@ -489,12 +490,12 @@ def or_opt_pass(C, cin, cout, crev, citem, pitem, nbr, tour, max_len):
                             w = cin[tour[(pp + 1) % n]]
                             old = C[u, w]
                             # d == 0: v = u precedes the segment; x enters it (forward) or leaves it
-                            # (reversed) ... x = in(f) -> forward, x = out(l) -> reversed; d == 1 mirrors
+                            # (reversed) ... x = in(f) -> forward, x = out(last) -> reversed; d == 1 mirrors
                             rev = (end == 1) if d == 0 else (end == 0)
                             if rev:
-                                g = rem + old - (C[u, cout[l]] + C[cin[f], w])
+                                g = rem + old - (C[u, cout[last]] + C[cin[f], w])
                             else:
-                                g = rem + old - (C[u, cin[f]] + C[cout[l], w])
+                                g = rem + old - (C[u, cin[f]] + C[cout[last], w])
                             if g > best:
                                 best = g
                                 bpp = pp

@@ -9,8 +9,8 @@ when it runs.
 from __future__ import annotations
 
 import numpy as np
-from robocodraw.planning._jit import njit
 
+from robocodraw.planning._jit import njit
 from robocodraw.planning._kernels import local_search, tour_cost
 from robocodraw.planning.rkga import LK_BREADTH, LK_DEPTH
 
@@ -145,7 +145,7 @@ def offspring(pop, fit, stall, keyed_items, item_start, crev, elite, tsize, p_cx
     changed = np.zeros(m, np.bool_)
     for i in range(m):
         best = -1
-        for t in range(tsize):
+        for _ in range(tsize):
             c = np.random.randint(0, npop)
             if best < 0 or fit[c] < fit[best]:
                 best = c

@@ -11,7 +11,6 @@ from functools import lru_cache
 
 import numpy as np
 
-
 _I64 = ctypes.POINTER(ctypes.c_int64)
 _F64 = ctypes.POINTER(ctypes.c_double)
 

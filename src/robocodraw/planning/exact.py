@@ -15,9 +15,9 @@ import os
 import time
 
 import numpy as np
-from robocodraw.planning._jit import njit
 
 from robocodraw.errors import RobocodrawError
+from robocodraw.planning._jit import njit
 from robocodraw.planning.problem import Problem
 
 

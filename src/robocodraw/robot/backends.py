@@ -225,7 +225,8 @@ def connect_ur(host: str):
         with _quiet_native_output():
             recv = rtde_receive.RTDEReceiveInterface(host)
     except RuntimeError as exc:
-        raise RobocodrawError(f"cannot reach the UR robot at {host} ({_one_line(exc)}): check the address, the network and that the controller is on") from None
+        raise RobocodrawError(f"cannot reach the UR robot at {host} ({_one_line(exc)}): "
+                              "check the address, the network and that the controller is on") from None
     try:
         if recv.isEmergencyStopped():
             raise RobocodrawError(f"the UR robot at {host} is emergency-stopped: release the stop and restart it on the pendant")

@@ -219,7 +219,7 @@ class BoardConfig:
         return out
 
     @classmethod
-    def from_dict(cls, data: Any, source: str = "board file", limits: SafetyLimits = UR5_LIMITS) -> "BoardConfig":
+    def from_dict(cls, data: Any, source: str = "board file", limits: SafetyLimits = UR5_LIMITS) -> BoardConfig:
         """Build from the nested dict form, every value within ``limits``; unknown sections or keys are refused."""
         if not isinstance(data, dict):
             raise RobocodrawError(f"{source}: expected tables [board], [layout], [pen], [motion]")
@@ -279,7 +279,8 @@ def frame_from_points(origin: Any, x_point: Any, y_point: Any, min_distance_m: f
     ex = p1 - p0
     width = float(np.linalg.norm(ex))
     if width < min_distance_m:
-        raise RobocodrawError(f"the x point is only {width * 1000:.1f} mm from the origin; teach points at least {min_distance_m * 1000:.0f} mm apart")
+        raise RobocodrawError(f"the x point is only {width * 1000:.1f} mm from the origin; "
+                              f"teach points at least {min_distance_m * 1000:.0f} mm apart")
     ex /= width
     ey = (p2 - p0) - ((p2 - p0) @ ex) * ex
     height = float(np.linalg.norm(ey))

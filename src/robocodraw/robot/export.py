@@ -75,7 +75,8 @@ class PageLayout:
             try:
                 w, h = (float(v) for v in name.split("x"))
             except ValueError:
-                raise RobocodrawError(f"unknown page '{self.page}': use {', '.join(k for k in vpype.PAGE_SIZES if k != 'tight')} or WIDTHxHEIGHT in mm") from None
+                known = ", ".join(k for k in vpype.PAGE_SIZES if k != "tight")
+                raise RobocodrawError(f"unknown page '{self.page}': use {known} or WIDTHxHEIGHT in mm") from None
             w = finite_float(w, f"page '{self.page}' width (mm)", 0.0, MAX_PAGE_MM, low_open=True)
             h = finite_float(h, f"page '{self.page}' height (mm)", 0.0, MAX_PAGE_MM, low_open=True)
         return (max(w, h), min(w, h)) if self.landscape else (w, h)
@@ -93,7 +94,8 @@ class PageLayout:
         fit = min(room_w / width, room_h / height)
         scale = fit if self.size_mm is None else self.size_mm / max(width, height)
         if room_w <= 0 or room_h <= 0 or scale > fit * (1 + 1e-9):
-            raise RobocodrawError(f"the drawing does not fit the {page_w:.0f} × {page_h:.0f} mm page with {self.margin_mm:g} mm margins; lower --size-mm or --margin-mm")
+            raise RobocodrawError(f"the drawing does not fit the {page_w:.0f} × {page_h:.0f} mm page with {self.margin_mm:g} mm margins; "
+                                  "lower --size-mm or --margin-mm")
         return scale
 
     def to_dict(self) -> dict[str, Any]:
@@ -101,7 +103,7 @@ class PageLayout:
         return {"page": self.page, "landscape": self.landscape, "size_mm": self.size_mm, "margin_mm": self.margin_mm}
 
     @classmethod
-    def from_dict(cls, data: Any, source: str = "layout") -> "PageLayout":
+    def from_dict(cls, data: Any, source: str = "layout") -> PageLayout:
         """Inverse of :meth:`to_dict` (checked)."""
         if not isinstance(data, dict) or not isinstance(data.get("page", "a4"), str) or not isinstance(data.get("landscape", False), bool):
             raise RobocodrawError(f"{source}: expected page (text), landscape (true/false), size_mm and margin_mm")
@@ -174,7 +176,7 @@ class GcodeSettings:
                 "dwell_s": self.dwell_s, "pen_change": self.pen_change}
 
     @classmethod
-    def from_dict(cls, data: Any, source: str = "gcode") -> "GcodeSettings":
+    def from_dict(cls, data: Any, source: str = "gcode") -> GcodeSettings:
         """Inverse of :meth:`to_dict` (checked)."""
         if not isinstance(data, dict) or not all(isinstance(data.get(k, ""), str) for k in ("pen_up", "pen_down", "pen_change")):
             raise RobocodrawError(f"{source}: expected pen_up, pen_down and pen_change texts and numbers draw_feed, travel_feed, dwell_s")
@@ -183,7 +185,7 @@ class GcodeSettings:
 
 
 def _escape(text: str) -> str:
-    """A pen command for a ``gwrite`` template: braces kept literally, ``\\n`` separating lines."""
+    r"""A pen command for a ``gwrite`` template: braces kept literally, ``\n`` separating lines."""
     return text.replace("{", "{{").replace("}", "}}").replace("\\n", "\n").strip()
 
 
@@ -276,7 +278,8 @@ def export_plan(
         return write_atomic(out, _svg_size_in_mm(buffer.getvalue(), *layout.page_mm()))
     if fmt is ExportFormat.HPGL:
         try:
-            vpype.write_hpgl(buffer, document, page_size=layout.page.lower(), landscape=layout.landscape, center=False, device=hpgl_device, velocity=None, quiet=True)
+            vpype.write_hpgl(buffer, document, page_size=layout.page.lower(), landscape=layout.landscape, center=False,
+                             device=hpgl_device, velocity=None, quiet=True)
         except (ValueError, KeyError) as exc:
             raise RobocodrawError(f"HPGL for device '{hpgl_device}' on page '{layout.page}' failed: {' '.join(str(exc).split())}") from None
         return write_atomic(out, buffer.getvalue())
@@ -329,4 +332,5 @@ def check_gcode(text: str, width_mm: float, height_mm: float) -> None:
             v = float(value)
             limit = {"X": width_mm, "Y": height_mm}.get(letter.upper())
             if not np.isfinite(v) or (limit is not None and not -tol <= v <= limit + tol):
-                raise RobocodrawError(f"refused: G-code line {number} '{line.strip()[:40]}' has {letter}{value}, off the {width_mm:g} × {height_mm:g} mm page or not finite")
+                raise RobocodrawError(f"refused: G-code line {number} '{line.strip()[:40]}' has {letter}{value}, "
+                                      f"off the {width_mm:g} × {height_mm:g} mm page or not finite")

@@ -37,7 +37,8 @@ ERRORS = {
     24: "two G-code commands that both need the XYZ axis words", 33: "invalid motion target",
 }
 ALARMS = {
-    1: "hard limit triggered", 2: "soft limit: the target is beyond the machine's travel", 3: "reset while in motion (position lost: home the machine)",
+    1: "hard limit triggered", 2: "soft limit: the target is beyond the machine's travel",
+    3: "reset while in motion (position lost: home the machine)",
     4: "probe fail", 5: "probe fail", 6: "homing fail: reset during homing", 7: "homing fail: door opened during homing",
     8: "homing fail: could not clear the limit switch", 9: "homing fail: limit switch not found",
 }

@@ -17,8 +17,8 @@ from robocodraw.robot.backends import RobotFault, RobotKind, SimBackend, URScrip
 from robocodraw.robot.board import BoardConfig
 from robocodraw.robot.limits import UR5_LIMITS, SafetyLimits, check_not_plotter, raise_limit_options, raised_from_record
 from robocodraw.robot.plan import PlanStrokes
-from robocodraw.robot.preview import Preview
 from robocodraw.robot.plotter import PlotterConfig, PlotterProgram, build_plotter_program, estimate_plotter
+from robocodraw.robot.preview import Preview
 from robocodraw.robot.program import Program, TimeEstimate, build_program, check_program, estimate_time, stop_and_go_config
 from robocodraw.validation import whole_number
 
@@ -403,8 +403,8 @@ def execute_job(job: Job, spec: str, speed: float = 1.0, yes: bool = False, prev
     """
     from robocodraw.drawing import layer_colour
     from robocodraw.robot.backends import parse_robot
-    from robocodraw.robot.motion import MotionModel
     from robocodraw.robot.board import image_to_board
+    from robocodraw.robot.motion import MotionModel
     from robocodraw.robot.preview import write_drawing_preview
 
     if isinstance(preview, bool):  # True / False: the animation / nothing, as before the Preview kinds
@@ -433,7 +433,8 @@ def execute_job(job: Job, spec: str, speed: float = 1.0, yes: bool = False, prev
                 run_job(job, backend, robot=spec, on_progress=update)
         finally:
             if isinstance(backend, SimBackend) and preview is not Preview.NONE:
-                done_before = [image_to_board(s, job.plan.width, job.plan.height, job.config.board, job.config.layout) for s in job.plan.strokes[:first]]
+                plan, config = job.plan, job.config
+                done_before = [image_to_board(s, plan.width, plan.height, config.board, config.layout) for s in plan.strokes[:first]]
                 inks = [layer_colour(layer) for layer in job.plan.layers]
                 files = write_drawing_preview(backend.trace, job.config.board, job.dir, already_drawn=done_before, inks=inks,
                                               animated=preview is Preview.ANIMATED)

@@ -79,7 +79,7 @@ class PlanStrokes:
         }
 
     @classmethod
-    def from_dict(cls, data: Any, source: str = "plan") -> "PlanStrokes":
+    def from_dict(cls, data: Any, source: str = "plan") -> PlanStrokes:
         """Inverse of :meth:`to_dict` (validated)."""
         drawing = Drawing.from_dict(data, source=source)
         n = len(drawing.strokes)
@@ -93,7 +93,7 @@ class PlanStrokes:
         return cls(drawing.width, drawing.height, drawing.strokes, index, rev, home, str(data.get("source", source)), drawing.layers)
 
     @classmethod
-    def from_plan(cls, plan: Plan, source: str = "") -> "PlanStrokes":
+    def from_plan(cls, plan: Plan, source: str = "") -> PlanStrokes:
         """The strokes of a :class:`~robocodraw.drawing.Plan` in its drawing order, oriented as drawn."""
         return cls(plan.drawing.width, plan.drawing.height, plan.ordered_strokes(), list(plan.order), list(plan.reversed),
                    plan.home, source, plan.ordered_layers())

@@ -77,7 +77,7 @@ class PlotterModel:
         self.calibration = finite_float(self.calibration, "plotter calibration", 0.0, 100.0, low_open=True)
 
     @classmethod
-    def preset(cls, preset: PlotterPreset | str) -> "PlotterModel":
+    def preset(cls, preset: PlotterPreset | str) -> PlotterModel:
         """The model of a :class:`PlotterPreset`."""
         return dataclasses.replace(PRESETS[PlotterPreset(preset)])
 
@@ -86,7 +86,7 @@ class PlotterModel:
         return dataclasses.asdict(self)
 
     @classmethod
-    def from_dict(cls, data: Any, source: str = "plotter") -> "PlotterModel":
+    def from_dict(cls, data: Any, source: str = "plotter") -> PlotterModel:
         """Inverse of :meth:`to_dict` (checked; missing keys keep the GRBL preset's values)."""
         if not isinstance(data, dict) or set(data) - {f.name for f in dataclasses.fields(cls)}:
             raise RobocodrawError(f"{source}: expected a table of {', '.join(f.name for f in dataclasses.fields(cls))}")
@@ -133,7 +133,7 @@ class PlotterConfig:
         return {"machine": self.machine.to_dict(), "layout": self.layout.to_dict(), "gcode": self.gcode.to_dict()}
 
     @classmethod
-    def from_dict(cls, data: Any, source: str = "plotter") -> "PlotterConfig":
+    def from_dict(cls, data: Any, source: str = "plotter") -> PlotterConfig:
         """Inverse of :meth:`to_dict` (checked)."""
         if not isinstance(data, dict) or not {"machine", "layout", "gcode"} <= set(data):
             raise RobocodrawError(f"{source}: expected machine, layout and gcode")

@@ -8,9 +8,9 @@ from enum import Enum
 import numpy as np
 
 from robocodraw.errors import RobocodrawError
-from robocodraw.robot.limits import UR5_LIMITS, SafetyLimits, check_reach
 from robocodraw.robot.board import Board, BoardConfig, image_to_board, layout_transform
 from robocodraw.robot.curves import BLEND_FRACTION, corner_blends, sample_path, simplify
+from robocodraw.robot.limits import UR5_LIMITS, SafetyLimits, check_reach
 from robocodraw.robot.motion import MotionModel, lift_blend_radius, run_segment_seconds
 from robocodraw.robot.plan import PlanStrokes
 
@@ -282,7 +282,8 @@ def _check_layout(plan: PlanStrokes, board: Board, config: BoardConfig) -> None:
     corners = np.array([[0, 0], [plan.width, 0], [plan.width, plan.height], [0, plan.height]], dtype=float)
     uv = image_to_board(corners, plan.width, plan.height, board, layout)
     m = layout.margin_m
-    if uv[:, 0].min() < m - 1e-9 or uv[:, 0].max() > board.width_m - m + 1e-9 or uv[:, 1].min() < m - 1e-9 or uv[:, 1].max() > board.height_m - m + 1e-9:
+    low, high = uv.min(axis=0), uv.max(axis=0)
+    if (low < m - 1e-9).any() or high[0] > board.width_m - m + 1e-9 or high[1] > board.height_m - m + 1e-9:
         raise RobocodrawError(
             f"a {layout.size_m:.3f} m drawing (rotated {layout.rotation_deg:g}°) with {m:.3f} m margins does not fit "
             f"the {board.width_m:.3f} × {board.height_m:.3f} m board; lower layout size_m or margin_m in the board file"
@@ -348,7 +349,8 @@ def check_program(program: Program, board: Board | None = None, limits: SafetyLi
         over = (blend[:-1] > 0) & (blend[:-1] >= limit)
         if over.any() or blend[-1] != 0 or (blend < 0).any():
             i = int(np.argmax(over)) if over.any() else len(blend) - 1
-            raise RobocodrawError(f"refused: blend radius at a waypoint of {program.stroke_name(program.moves[index[i]].stroke)} overlaps its neighbours")
+            where = program.stroke_name(program.moves[index[i]].stroke)
+            raise RobocodrawError(f"refused: blend radius at a waypoint of {where} overlaps its neighbours")
 
 
 def segment_seconds(program: Program, motion: MotionModel) -> np.ndarray:

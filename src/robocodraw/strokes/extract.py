@@ -79,7 +79,8 @@ class StrokeConfig:
     def __post_init__(self) -> None:
         if min(self.speck_area, self.hole_area, self.blob_width, self.spur_length, self.junction_merge, self.extend_length) < 0:
             raise RobocodrawError("stroke extraction sizes must be >= 0")
-        if min(self.join_distance, self.min_length, self.simplify_tolerance, self.smoothing, self.fragment_length, self.bridge_distance) < 0 or self.tangent_length < 1:
+        lengths = (self.join_distance, self.min_length, self.simplify_tolerance, self.smoothing, self.fragment_length, self.bridge_distance)
+        if min(lengths) < 0 or self.tangent_length < 1:
             raise RobocodrawError("join_distance, min_length, smoothing, simplify_tolerance must be >= 0 and tangent_length >= 1")
 
 

@@ -7,7 +7,7 @@ import colorsys
 import cv2
 import numpy as np
 
-from robocodraw.drawing import Drawing, layer_hex, layer_name
+from robocodraw.drawing import Drawing, hex_colour, layer_hex, layer_name
 
 
 def stroke_colours(count: int) -> list[tuple[int, int, int]]:
@@ -47,7 +47,7 @@ def drawing_to_svg(drawing: Drawing, stroke_width: float = 1.0, colour: str = "b
                      'stroke-linecap="round" stroke-linejoin="round">')
         for i in (i for i, v in enumerate(drawing.layers) if v == layer):
             pts = " ".join(f"{x:.2f},{y:.2f}" for x, y in drawing.strokes[i])
-            style = ' stroke="#%02x%02x%02x"' % colours[i] if coloured else ""
+            style = f' stroke="{hex_colour(colours[i])}"' if coloured else ""
             lines.append(f'<polyline id="stroke{i}"{style} points="{pts}"/>')
         lines.append("</g>")
     lines += ["</svg>", ""]

@@ -160,7 +160,7 @@ class AlignedFace:
         return write_json(out / "face.json", record)
 
     @classmethod
-    def load(cls, out_dir: str | os.PathLike) -> "AlignedFace":
+    def load(cls, out_dir: str | os.PathLike) -> AlignedFace:
         """Read what :meth:`save` wrote; a damaged or hand-edited file gives one :class:`RobocodrawError` line."""
         from robocodraw.files import read_json
         from robocodraw.images import load_gray

@@ -109,7 +109,7 @@ class PaperConfig:
         if not self.exact_time_limit > 0:
             raise RobocodrawError(f"exact time limit must be positive, got {self.exact_time_limit}")
 
-    def quick(self) -> "PaperConfig":
+    def quick(self) -> PaperConfig:
         """A few photos, groups and trials: the same report in well under a minute."""
         return replace(self, trials=1, groups=2, target_strokes=40, max_people=min(self.max_people or 3, 3), timing_photos=1,
                        cold_runs=1, prime=False, exact_time_limit=1.0, n_avatars=4)
@@ -380,9 +380,8 @@ def table2(groups: Sequence[tuple[str, list[str], Drawing]], trials: int, exact_
         Board of the drawing-time estimates (default board).
     """
     from robocodraw.planning import PlanConfig, plan_drawing
-    from robocodraw.robot import default_board
-
     from robocodraw.planning.lkh import lkh_available
+    from robocodraw.robot import default_board
 
     board = board or default_board()
     solvers = [s for s in TABLE2_SOLVERS if s is not Solver.LKH or lkh_available()]

@@ -94,7 +94,8 @@ def _groups_markdown(t2: Table2) -> str:
 def _timings_markdown(t: Timings) -> str:
     head = "| Stage | median (s) |\n|---|---:|\n"
     lines = [f"| {stage} | {t.stage_s[stage]:.3f} |" for stage in COMPUTE_STAGES]
-    lines.append(f"| **photo → robot program, warm process** | **{t.warm_s:.2f}** (range {min(t.compute_s):.2f}–{max(t.compute_s):.2f}; target ≤ 2; paper {PAPER_COMPUTE_S}) |")
+    lines.append(f"| **photo → robot program, warm process** | **{t.warm_s:.2f}** (range {min(t.compute_s):.2f}–{max(t.compute_s):.2f}; "
+                 f"target ≤ 2; paper {PAPER_COMPUTE_S}) |")
     lines.append(f"| **cold `robocodraw draw` process, wall** | **{statistics.median(t.cold_wall_s):.2f}** "
                  f"(compute inside it {statistics.median(t.cold_compute_s):.2f}; target ≤ 6) |")
     if t.priming_wall_s is not None:
@@ -111,6 +112,8 @@ def reproduction_markdown(rep: Reproduction, figure: str | None = None) -> str:
     quick = "\n**Quick mode** (few photos, groups and trials): a smoke test, not the reproduction.\n" if rep.quick else ""
     people = ("the AvatarGAN model's recorded test people (never seen in training)" if rep.held_out_recorded
               else "every person of the folder (the model records no held-out people: some may have been seen in training)")
+    groups_caption = (f" (each row of the figure: a group's avatars, then its tiled strokes, which are planned):\n\n![groups]({figure})"
+                      if figure else ":")
     return f"""# Reproduction of the paper's experiments
 
 Written by `{rep.command}` at revision {rep.revision} in {rep.seconds:.0f} s on: {rep.machine}
@@ -142,7 +145,7 @@ board (drawing 0.25 m across), mean over groups. ¹ deterministic: one run (ever
 {"" if not t2.unsketched else chr(10) + "Avatars that gave no stroke: " + ", ".join(t2.unsketched) + "." + chr(10)}
 {_table2_markdown(t2)}
 
-Groups{f" (each row of the figure: a group's avatars, then its tiled strokes, which are planned):{chr(10)}{chr(10)}![groups]({figure})" if figure else ":"}
+Groups{groups_caption}
 
 {_groups_markdown(t2)}
 
@@ -150,9 +153,10 @@ Groups{f" (each row of the figure: a group's avatars, then its tiled strokes, wh
 
 `draw_photo` with URScript output: per stage, median of {t.photos} held-out photos in one warm process (after one
 untimed run that loads the model and compiled kernels); and {len(t.cold_wall_s)} fresh `robocodraw draw` process(es)
-on the first photo{" after one priming process" if t.priming_wall_s is not None else ""}, wall time from start to exit. Torch threads: {t.torch_threads}. Planner: the default (`{t.solver}`); {statistics.median(t.strokes):.0f}
-strokes per avatar (median). The drawing time is the motion model's estimate on the default board (no robot
-here); the paper measured 43.2 s of physical drawing and 9.9 s of computation over 20 integrated trials.
+on the first photo{" after one priming process" if t.priming_wall_s is not None else ""}, wall time from start to exit.
+Torch threads: {t.torch_threads}. Planner: the default (`{t.solver}`); {statistics.median(t.strokes):.0f} strokes per avatar (median).
+The drawing time is the motion model's estimate on the default board (no robot here); the paper measured 43.2 s of
+physical drawing and 9.9 s of computation over 20 integrated trials.
 
 {_timings_markdown(t)}
 """
