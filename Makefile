@@ -8,7 +8,7 @@ STAMP := $(VENV)/.installed
 TORCH := torch==2.13.0
 TORCH_CPU_INDEX := https://download.pytorch.org/whl/cpu
 
-.PHONY: install test test-slow demo serve bench reproduce clean
+.PHONY: install test lint demo serve bench reproduce clean clean-kernels
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -31,11 +31,11 @@ $(STAMP): $(BASE)
 
 install: $(STAMP)
 
-test: $(STAMP)
+test: $(STAMP) lint
 	$(BIN)/python -m pytest -q
 
-test-slow: $(STAMP)
-	$(BIN)/python -m pytest -q -m slow
+lint: $(STAMP)
+	$(BIN)/ruff check src tests benchmarks tools
 
 demo: $(BASE)
 	$(BIN)/robocodraw draw src/robocodraw/data/examples/photo.jpg --out out/demo --gif
@@ -52,5 +52,9 @@ bench: $(STAMP)
 reproduce: $(STAMP)
 	$(BIN)/robocodraw bench paper --out docs/reproduction.md
 
-clean:
+# Numba's compiled kernels (cached beside the sources; a cached caller does not notice an edited kernel).
+clean-kernels:
+	find src -path '*/__pycache__/*' \( -name '*.nbi' -o -name '*.nbc' \) -delete
+
+clean: clean-kernels
 	rm -rf $(VENV) out build dist src/*.egg-info

@@ -29,7 +29,7 @@ from robocodraw.pipeline.sketch import avatar_fdog_config, avatar_short_stroke_c
 from robocodraw.strokes import ShortStrokeConfig, StrokeConfig  # noqa: E402
 from robocodraw.style import align_face  # noqa: E402
 from robocodraw.style import evaluate as ev  # noqa: E402
-from robocodraw.style.inference import default_model_dir, load_generator, photo_to_avatar  # noqa: E402
+from robocodraw.style.inference import AvatarPostProcessing, default_model_dir, load_generator, photo_to_avatar  # noqa: E402
 
 FACES = Path(__file__).resolve().parent.parent.parent / "shared/data/faces"
 
@@ -67,7 +67,7 @@ def draw(avatar: np.ndarray, fdog: FDoGConfig, centre: CentreLineConfig, strokes
                         source="the avatar")[1]
 
 
-#: Avatar finishing settings compared (``photo_to_avatar`` keywords), with the default line stage.
+#: Avatar finishing settings compared (``AvatarPostProcessing`` fields), with the default line stage.
 FINISHING = {
     "before: unsharp 0.5, not flattened": {"sharpen": 0.5, "flatten": False, "flatten_face_skin": False},
     "unsharp 0.8, not flattened": {"flatten": False, "flatten_face_skin": False},
@@ -144,7 +144,8 @@ def main() -> None:
     default = variants()["+ FDoG rho 0.997 (default now)"]
     finishing_rows = []
     for name, options in FINISHING.items():
-        finished = [photo_to_avatar(frame, model, **options) for _, frame in cases]
+        post = AvatarPostProcessing(**options)
+        finished = [photo_to_avatar(frame, model, post=post) for _, frame in cases]
         a = pq.aggregate(score_all(cases, finished, default), reference)
         c, st = a["cleanliness"], a["style"]
         finishing_rows.append(

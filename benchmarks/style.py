@@ -19,7 +19,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _report import git_revision, machine, write_section  # noqa: E402
 
 from robocodraw.images import load_rgb  # noqa: E402
-from robocodraw.style import AlignConfig, align_face, load_default_model, photo_to_avatar  # noqa: E402
+from robocodraw.style import AlignConfig, AvatarPostProcessing, align_face, load_default_model, photo_to_avatar  # noqa: E402
 from robocodraw.style.inference import default_model_dir, model_summary  # noqa: E402
 from robocodraw.style.torch_generator import load_torch_generator, native_bfloat16  # noqa: E402
 from robocodraw.style.train import Domains, Preset, Trainer, build_models, preset_config  # noqa: E402
@@ -69,8 +69,9 @@ def main() -> None:
     photo_to_avatar(frame, model)
     infer_ms = _median_ms(lambda: photo_to_avatar(frame, model), args.repeats)
     rows.append((f"photo_to_avatar, 256² frame, ONNX Runtime, 1 thread (the default), median of {args.repeats}", f"{infer_ms:.1f} ms"))
-    one_pass_ms = _median_ms(lambda: photo_to_avatar(frame, model, facial_detail=False), args.repeats)
-    rows.append(("  the same, one pass (facial_detail=False)", f"{one_pass_ms:.1f} ms"))
+    one_pass = AvatarPostProcessing(facial_detail=False)
+    one_pass_ms = _median_ms(lambda: photo_to_avatar(frame, model, post=one_pass), args.repeats)
+    rows.append(("  the same, one pass (AvatarPostProcessing(facial_detail=False))", f"{one_pass_ms:.1f} ms"))
     torch.set_num_threads(1)
     exact = load_torch_generator(default_model_dir())
     photo_to_avatar(frame, exact)

@@ -122,7 +122,7 @@ def test_draw_is_part_aware_by_default_and_the_paper_lines_one_option_away(tmp_p
     assert len(face["mesh"]) == 468 and face["faces"] == 1 and (out / "person.png").exists()
     resumed = draw_photo(photo, out, config=DrawConfig(solver="greedy"), resume=True)
     assert len(resumed.drawing) == len(parts.drawing)
-    with pytest.raises(RobocodrawError, match="another parts"):
+    with pytest.raises(RobocodrawError, match="another `parts`"):
         draw_photo(photo, out, config=DrawConfig(solver="greedy", parts=False), resume=True)
     (out / "face.json").write_text('{"mesh": [[1, 2]]}')
     with pytest.raises(RobocodrawError, match="damaged"):

@@ -322,7 +322,7 @@ def test_resume_with_changed_options_is_refused(tmp_path) -> None:
 
     _, before = checked_options(DrawConfig(solver="lkh"))
     _check_same_options(tmp_path, before, checked_options(DrawConfig(solver="lkh", speed=5.0, yes=True))[1])
-    with pytest.raises(RobocodrawError, match="another solver"):
+    with pytest.raises(RobocodrawError, match="another `solver`"):
         _check_same_options(tmp_path, before, checked_options(DrawConfig(solver="greedy"))[1])
     moved = tmp_path / "moved.toml"
     save_board(BoardConfig.from_dict({"layout": {"size_m": 0.2}}), moved)
@@ -617,10 +617,10 @@ def test_resume_needs_the_same_raised_limits(tmp_path, plan_dir) -> None:
     (job / "job.json").write_text(json.dumps(data))
     refused = run_cli("resume", job, "--speed", "0", "--no-preview")
     assert refused.returncode == 2 and refused.stderr.splitlines() == [
-        f"error: {job / 'job.json'} was made with raised safety limits: give --raise-limit max_reach_m=1.3 again "
-        "(given: no --raise-limit)"]
+        f"error: {job / 'job.json'} was made with raised safety limits: raise max_reach_m=1.3 again "
+        "(given: none raised)"]
     other = error_after_warnings("resume", job, "--raise-limit", "max_reach_m=1.2")
-    assert "give --raise-limit max_reach_m=1.3 again" in other
+    assert "raise max_reach_m=1.3 again (given: max_reach_m=1.2)" in other
     assert json.loads((job / "job.json").read_text())["strokes_done"] == 3  # nothing ran
     done = run_cli("resume", job, "--speed", "0", "--no-preview", *RAISED_REACH)
     assert done.returncode == 0, done.stderr
@@ -629,7 +629,7 @@ def test_resume_needs_the_same_raised_limits(tmp_path, plan_dir) -> None:
 
 
 @pytest.mark.parametrize("record, words", [
-    ({"max_reach_m": 1.3}, "give --raise-limit max_reach_m=1.3 again"),
+    ({"max_reach_m": 1.3}, "raise max_reach_m=1.3 again"),
     ({"max_reach_m": 5.0}, "at most 1.75"),
     ({"max_reach_m": "1.3"}, "max_reach_m"),
     ({"shoulder": 1.0}, "unknown safety limit"),
@@ -653,7 +653,7 @@ def test_draw_and_booth_carry_the_raised_limits(tmp_path) -> None:
     raised = raise_limits({"max_reach_m": 1.3})
     _, before = checked_options(DrawConfig(limits=raised))
     assert before["raised_limits"] == {"max_reach_m": 1.3}
-    with pytest.raises(RobocodrawError, match="another --raise-limit"):
+    with pytest.raises(RobocodrawError, match="another set of safety limits"):
         _check_same_options(tmp_path, before, checked_options(DrawConfig())[1])
     assert BoothConfig(limits=raised).draw_config().limits == raised
     with pytest.raises(RobocodrawError, match="pen plotter has none"):

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import os
@@ -15,7 +16,7 @@ from conftest import run_cli
 
 from robocodraw.errors import RobocodrawError
 from robocodraw.images import load_gray, load_rgb, save_gray
-from robocodraw.style import AlignConfig, align_face, facial_crop, load_default_model, load_generator, photo_to_avatar
+from robocodraw.style import AlignConfig, AvatarPostProcessing, align_face, facial_crop, load_default_model, load_generator, photo_to_avatar
 from robocodraw.style.avatars import make_avatars
 from robocodraw.style.data import person_id, split_people
 from robocodraw.style.evaluate import likeness
@@ -208,14 +209,11 @@ def test_cli_eval_gan_writes_metrics_and_grid(tiny_data, tmp_path):
     assert grid.shape[1] == 4 * 128 + 3 * 2 and grid.shape[0] > 3 * 128
 
 
-@pytest.mark.parametrize("facial, weighted, likeness, whole_likeness", [(True, True, 0.0, 0.0), (True, False, 0.0, 0.0),
-                                                                       (False, True, 0.0, 0.0), (True, True, 0.5, 0.0),
-                                                                       (True, True, 0.5, 0.3), (False, True, 0.0, 0.3)])
-def test_generator_loss_combines_streams_as_configured(facial, weighted, likeness, whole_likeness):
+@pytest.mark.parametrize("facial, weighted", [(True, True), (True, False), (False, True)])
+def test_generator_loss_combines_streams_as_configured(facial, weighted):
     from robocodraw.style.train import Domains, Trainer, build_models
 
-    config = preset_config(Preset.TINY, steps=10, facial_stream=facial, stream_weighted_adversarial=weighted, bf16=False,
-                           likeness=likeness, whole_likeness=whole_likeness)
+    config = preset_config(Preset.TINY, steps=10, facial_stream=facial, stream_weighted_adversarial=weighted, bf16=False)
     images = torch.rand(3, 1, 36, 36) * 2 - 1
     domains = Domains(images, images, images.flip(-1), images.flip(-1), np.zeros((1, 64, 64), np.uint8), [])
     trainer = Trainer(config, build_models(config, torch.device("cpu")), domains, torch.device("cpu"))
@@ -229,45 +227,35 @@ def test_generator_loss_combines_streams_as_configured(facial, weighted, likenes
         expected = a * (losses["adv_0"] + lam * losses["cyc_0"]) + (1 - a) * (losses["adv_1"] + lam * losses["cyc_1"])
     else:
         expected = losses["adv_0"] + losses["adv_1"] + lam * (a * losses["cyc_0"] + (1 - a) * losses["cyc_1"])
-    assert ("like" in losses) == (likeness > 0)
-    assert ("like_whole" in losses) == (whole_likeness > 0)
-    expected += likeness * losses.get("like", 0.0) + whole_likeness * losses.get("like_whole", 0.0)
     assert losses["G"] == pytest.approx(expected, rel=1e-5)
 
 
-def test_likeness_without_the_facial_stream_is_refused_in_one_line(tiny_data, tmp_path):
+def test_retired_training_options_resume_only_at_their_neutral_value(tmp_path):
+    from robocodraw.style.train import RETIRED_OPTIONS, TrainConfig, stored_config
+
+    source = tmp_path / "checkpoint.json"
+    old = {**dataclasses.asdict(TrainConfig(steps=7)), **RETIRED_OPTIONS}
+    assert stored_config(old, source) == TrainConfig(steps=7)
+    for name, neutral in RETIRED_OPTIONS.items():
+        used = {**old, name: 0.5 if neutral is not False else True}
+        with pytest.raises(RobocodrawError, match=f"retired option {name}="):
+            stored_config(used, source)
+    with pytest.raises(RobocodrawError, match="cannot read"):
+        stored_config({**old, "no_such_option": 1}, source)
+
+
+def test_post_processing_refuses_a_sharpening_outside_its_range():
+    for amount in (-0.1, 5.5, float("nan")):
+        with pytest.raises(RobocodrawError, match="sharpen must be between 0 and 5"):
+            AvatarPostProcessing(sharpen=amount)
+
+
+def test_retired_training_flags_are_gone_from_the_command_line(tiny_data, tmp_path):
     faces, avatars = tiny_data
     result = run_cli("train", "--faces", faces, "--avatars", avatars, "--out", tmp_path / "run", "--preset", "tiny",
-                     "--steps", "2", "--cyclegan", "--likeness", "0.5")
+                     "--steps", "2", "--likeness", "0.5")
     assert result.returncode == 2 and "Traceback" not in result.stderr
-    assert result.stderr.strip().splitlines() == ["error: --likeness works on the facial stream: it cannot be used with --cyclegan"]
-
-
-@pytest.mark.parametrize("option", ["--likeness", "--whole-likeness", "--edge-fakes"])
-def test_loss_weights_that_are_not_finite_are_refused_in_one_line(tiny_data, tmp_path, option):
-    faces, avatars = tiny_data
-    result = run_cli("train", "--faces", faces, "--avatars", avatars, "--out", tmp_path / "run", "--preset", "tiny",
-                     "--steps", "2", option, "nan")
-    assert result.returncode == 2 and "Traceback" not in result.stderr
-    assert len(result.stderr.strip().splitlines()) == 1 and option in result.stderr
-    assert not (tmp_path / "run" / "checkpoint.json").exists()
-    from robocodraw.style.train import check_config
-
-    with pytest.raises(RobocodrawError, match="must be a finite weight"):
-        check_config(preset_config(Preset.TINY, **{option[2:].replace("-", "_"): float("nan")}))
-
-
-def test_dark_layout_finds_features_where_they_are_whatever_their_contrast():
-    from robocodraw.style.train import dark_layout
-
-    def face(brow_y: int, darkness: float) -> torch.Tensor:
-        x = torch.ones(1, 1, 64, 64)
-        x[..., brow_y : brow_y + 3, 16:48] = 1.0 - darkness  # a dark bar (a brow) on white
-        return x
-
-    bold, faint, moved = dark_layout(face(20, 1.8)), dark_layout(face(20, 0.6)), dark_layout(face(30, 1.8))
-    assert (bold - faint).abs().mean() < 0.1 * (bold - moved).abs().mean()
-    assert bold[..., 20:23, 16:48].mean() > 5 * bold[..., 40:, :].mean()
+    assert "--likeness" in result.stderr
 
 
 @pytest.fixture(autouse=True, scope="module")
@@ -335,8 +323,9 @@ def test_facial_detail_changes_only_the_facial_area(shared_dir):
 
     frame = align_face(load_rgb(shared_dir / "data/faces/london/neutral/001_03.jpg")).image
     model = load_default_model()
-    plain = photo_to_avatar(frame, model, facial_detail=False, auto_levels=False, flatten=False, flatten_face_skin=False)
-    detailed = photo_to_avatar(frame, model, auto_levels=False, flatten=False, flatten_face_skin=False)
+    bare = AvatarPostProcessing(auto_levels=False, flatten=False, flatten_face_skin=False)
+    plain = photo_to_avatar(frame, model, post=dataclasses.replace(bare, facial_detail=False))
+    detailed = photo_to_avatar(frame, model, post=bare)
     x0, y0, x1, y1 = (round(v * frame.shape[0]) for v in FACE_AREA)
     outside = np.ones(frame.shape, bool)
     outside[y0:y1, x0:x1] = False
@@ -362,8 +351,9 @@ def test_bfloat16_inference_gives_nearly_the_float32_avatar(shared_dir):
     exact = load_torch_generator(default_model_dir())
     assert next(fast.generator.module.parameters()).dtype == torch.bfloat16 and fast.generator.bfloat16
     assert next(exact.generator.module.parameters()).dtype == torch.float32 and not exact.generator.bfloat16
-    a = photo_to_avatar(frame, fast, auto_levels=False, flatten=False, flatten_face_skin=False).astype(int)
-    b = photo_to_avatar(frame, exact, auto_levels=False, flatten=False, flatten_face_skin=False).astype(int)
+    bare = AvatarPostProcessing(auto_levels=False, flatten=False, flatten_face_skin=False)
+    a = photo_to_avatar(frame, fast, post=bare).astype(int)
+    b = photo_to_avatar(frame, exact, post=bare).astype(int)
     assert a.dtype == b.dtype and a.shape == b.shape == (256, 256)
     assert 0 < np.abs(a - b).mean() < 1.0 and np.percentile(np.abs(a - b), 99) <= 4
 

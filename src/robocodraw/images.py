@@ -50,6 +50,42 @@ def load_rgb(path: str | os.PathLike, max_side: int = MAX_SIDE) -> np.ndarray:
     return np.asarray(_open(path, max_side).convert("RGB"))
 
 
+def as_rgb(image) -> np.ndarray:
+    """An 8-bit RGB array, ``(H, W, 3)``, from an image file or a gray or RGB array.
+
+    Parameters
+    ----------
+    image : path-like or ndarray of uint8, (H, W) or (H, W, 3)
+        A file is read by :func:`load_rgb`; a gray array is repeated on the three channels.
+
+    Raises
+    ------
+    RobocodrawError
+        An unreadable file, or an array that is not 8-bit gray or RGB.
+    """
+    if isinstance(image, (str, os.PathLike)):
+        return load_rgb(image)
+    array = _checked_array(image)
+    return np.repeat(array[..., None], 3, axis=2) if array.ndim == 2 else np.ascontiguousarray(array)
+
+
+def as_gray(image) -> np.ndarray:
+    """An 8-bit gray array, ``(H, W)``, from an image file or a gray or RGB array (converted as :func:`load_gray` does)."""
+    if isinstance(image, (str, os.PathLike)):
+        return load_gray(image)
+    array = _checked_array(image)
+    return array if array.ndim == 2 else np.asarray(Image.fromarray(np.ascontiguousarray(array)).convert("L"))
+
+
+def _checked_array(image) -> np.ndarray:
+    array = np.asarray(image)
+    if array.dtype != np.uint8:
+        raise RobocodrawError(f"expected an image file or an 8-bit image array, got {type(image).__name__} of dtype {array.dtype}")
+    if not (array.ndim == 2 or (array.ndim == 3 and array.shape[2] == 3)) or array.size == 0:
+        raise RobocodrawError(f"expected a gray (H, W) or RGB (H, W, 3) image, got shape {array.shape}")
+    return array
+
+
 def decode_rgb(data: bytes, name: str = "the upload", *, formats: tuple[str, ...] = ("JPEG", "PNG", "WEBP"),
                max_side: int = MAX_SIDE, max_pixels: int = MAX_PIXELS, fit: int | None = None) -> np.ndarray:
     """Decode an image held in memory (an upload) as 8-bit RGB, ``(H, W, 3)``.

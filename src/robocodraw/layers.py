@@ -8,6 +8,7 @@ at home) and joins the tours in ``layer_order``.
 
 from __future__ import annotations
 
+import os
 from collections.abc import Sequence
 
 import numpy as np
@@ -23,7 +24,7 @@ def parse_layer_order(text: str | None) -> list[int] | None:
     try:
         return [int(part) for part in text.replace(" ", "").split(",")]
     except ValueError:
-        raise RobocodrawError(f"--layer-order must be layer numbers separated by commas, e.g. 1,2; got {text!r}") from None
+        raise RobocodrawError(f"the `layer_order` must be layer numbers separated by commas, e.g. 1,2; got {text!r}") from None
 
 
 def plan_layers(drawing: Drawing, solver=None, config=None, transition_cost=None, layer_order: Sequence[int] | None = None,
@@ -32,8 +33,9 @@ def plan_layers(drawing: Drawing, solver=None, config=None, transition_cost=None
 
     Parameters
     ----------
-    drawing : Drawing
-        Strokes with their layers (a drawing with one layer is planned as by ``plan_drawing``).
+    drawing : Drawing or path-like
+        Strokes with their layers (a drawing with one layer is planned as by ``plan_drawing``), or
+        the ``strokes.json`` file that :meth:`Drawing.save` writes.
     solver : Solver, optional
         Algorithm (default: :data:`robocodraw.planning.DEFAULT_SOLVER`).
     config : PlanConfig, optional
@@ -54,16 +56,22 @@ def plan_layers(drawing: Drawing, solver=None, config=None, transition_cost=None
     Raises
     ------
     RobocodrawError
-        If ``layer_order`` does not list each of the drawing's layers once.
+        If ``layer_order`` does not list each of the drawing's layers once, or ``drawing`` is
+        neither a :class:`Drawing` nor a readable strokes file.
     """
     from robocodraw.planning import DEFAULT_SOLVER, PlanConfig, plan_drawing
+
+    if isinstance(drawing, (str, os.PathLike)):
+        drawing = Drawing.load(drawing)
+    if not isinstance(drawing, Drawing):
+        raise RobocodrawError(f"expected a Drawing or the path of a strokes file, got {type(drawing).__name__}")
 
     config = config or PlanConfig()
     solver = DEFAULT_SOLVER if solver is None else solver
     present = drawing.layer_ids()
     order_of_layers = list(layer_order) if layer_order is not None else present
     if sorted(order_of_layers) != present:
-        raise RobocodrawError(f"--layer-order {','.join(map(str, order_of_layers))} must list each of the drawing's layers "
+        raise RobocodrawError(f"the `layer_order` {','.join(map(str, order_of_layers))} must list each of the drawing's layers "
                               f"{','.join(map(str, present))} once")
     if len(present) <= 1:
         plan = plan_drawing(drawing, solver, config, transition_cost, progress)

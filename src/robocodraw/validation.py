@@ -86,13 +86,3 @@ def finite_vector(value: Any, field: str, length: int, bound: float | None = Non
         raise RobocodrawError(f"{field} must be a list of {length} numbers, got {value!r}")
     low = None if bound is None else -bound
     return tuple(finite_float(v, f"{field}[{i}]", low, bound) for i, v in enumerate(value))
-
-
-def finite_array(value: Any, field: str, bound: float | None = None) -> np.ndarray:
-    """A float array with only finite entries (each within ``±bound`` when given)."""
-    arr = np.asarray(value, dtype=float)
-    if not np.isfinite(arr).all():
-        raise RobocodrawError(f"{field} holds a NaN or infinite number")
-    if bound is not None and arr.size and np.abs(arr).max() > bound:
-        raise RobocodrawError(f"{field} holds a number beyond ±{bound:g}")
-    return arr

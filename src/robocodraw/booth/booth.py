@@ -247,11 +247,11 @@ class Booth:
         from robocodraw.robot.backends import parse_robot
 
         if config.speed < 0:
-            raise RobocodrawError("--speed must be 0 (as fast as possible) or positive")
+            raise RobocodrawError("`speed` must be 0 (as fast as possible) or positive")
         parse_robot(config.robot, MotionModel())
         load_board(config.board, config.limits)
         if config.runs.exists() and not config.runs.is_dir():
-            raise RobocodrawError(f"--runs {config.runs} is a file, expected a folder")
+            raise RobocodrawError(f"the runs folder {config.runs} is a file, expected a folder")
         config.runs.mkdir(parents=True, exist_ok=True)
         self.config = config
         self.changes = Changes()

@@ -77,3 +77,9 @@ def safety_limits(raised: tuple[tuple[str, float], ...], plotter: bool = False) 
     for line in limits.warnings():
         warn(line)
     return limits
+
+
+def raise_limit_options(limits: SafetyLimits) -> str:
+    """The command-line options that give ``limits`` (``"no --raise-limit"`` for the UR5 limits)."""
+    raised = limits.raised()
+    return " ".join(f"--raise-limit {name}={value!r}" for name, value in raised.items()) or "no --raise-limit"

@@ -6,6 +6,7 @@ A command's module (and whatever it imports at the top) loads only when that com
 
 from __future__ import annotations
 
+import re
 import sys
 
 import click
@@ -36,7 +37,7 @@ class _Group(click.Group):
         try:
             return super().invoke(ctx)
         except RobocodrawError as exc:
-            error(" ".join(str(exc).split()))
+            error(in_flag_words(" ".join(str(exc).split()), self._options(ctx)))
             sys.exit(2)
         except OSError as exc:
             where = f" {exc.filename}" if exc.filename else ""
@@ -48,6 +49,36 @@ class _Group(click.Group):
         except KeyboardInterrupt:
             error("interrupted")
             sys.exit(130)
+
+    def _options(self, ctx: click.Context) -> list[click.Option]:
+        """The options of the command being run (of every subcommand, for a group such as ``bench``)."""
+        command = self.get_command(ctx, ctx.invoked_subcommand) if ctx.invoked_subcommand else None
+        if command is None:
+            return []
+        commands = list(command.commands.values()) if isinstance(command, click.Group) else [command]
+        return [p for c in commands for p in c.params if isinstance(p, click.Option)]
+
+
+def in_flag_words(message: str, options: list[click.Option]) -> str:
+    """A library message with the parameters it names written as the command's flags.
+
+    Library messages name a parameter in backticks, as Python callers write it: `` `speed` ``,
+    `` `resume=False` ``, `` `robot=sim` ``. For each option of the command, `` `name` `` becomes
+    its flag (``--speed``), `` `name=True` `` the flag, `` `name=False` `` its off form
+    (``--no-align``, or ``no --resume``) and `` `name=VALUE` `` the flag and the value.
+    """
+    for option in options:
+        name = re.escape(option.name or "")
+        flag = max(option.opts, key=len)
+        if option.is_flag and option.name and option.name.startswith("no_"):  # --no-align for `align=False`
+            message = message.replace(f"`{option.name[3:]}=False`", flag)
+        if option.is_flag:
+            off = max(option.secondary_opts, key=len) if option.secondary_opts else f"no {flag}"
+            message = re.sub(rf"`{name}=True`", flag, message)
+            message = re.sub(rf"`{name}=False`", off, message)
+        message = re.sub(rf"`{name}=([^`]*)`", lambda m, flag=flag: f"{flag} {m.group(1)}", message)
+        message = message.replace(f"`{option.name}`", flag)
+    return message
 
 
 def _show_version(ctx: click.Context, param: click.Parameter, value: bool) -> None:

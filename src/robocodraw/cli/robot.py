@@ -7,7 +7,7 @@ from pathlib import Path
 
 import click
 
-from robocodraw.cli.limits import raise_limit_option, safety_limits
+from robocodraw.cli.limits import raise_limit_option, raise_limit_options, safety_limits
 from robocodraw.cli.options import SIM_SPEED, FiniteFloat, WholeNumber
 from robocodraw.cli.output import debug, info, progress_bar
 from robocodraw.errors import RobocodrawError
@@ -207,7 +207,6 @@ def calibrate(spec: str | None, poses: tuple[str, str, str] | None, fourth_corne
     """
     from robocodraw.robot.board import load_board, save_board
     from robocodraw.robot.calibrate import calibrated_config, parse_point, teach_points
-    from robocodraw.robot.limits import raise_limit_options
 
     if (spec is None) == (poses is None):
         raise RobocodrawError("give either --robot ur:IP (teach the points) or --from-poses P0 P1 P2")

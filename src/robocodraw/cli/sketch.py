@@ -36,7 +36,7 @@ EDGE_CHOICES = ("fdog", "xdog")
 @click.option("--min-length", type=FiniteFloat(0.0, 1e6), default=3.0, show_default=True, help="Drop strokes shorter than this (px).")
 @click.option("--spur-length", type=WholeNumber(0, 10000), default=2, show_default=True, help="Prune side branches shorter than this (px).")
 @click.option("--join-distance", type=FiniteFloat(0.0, 1e4), default=3.0, show_default=True, help="Join stroke ends this close (px).")
-@click.option("--centre-width", type=WholeNumber(0, 1000), default=4, show_default=True,
+@click.option("--centre-width", type=WholeNumber(0, 1000), default=5, show_default=True,
               help="Dark lines at most this wide (px) are drawn once along their centre, not round both sides (0: off).")
 @click.option("--smooth", "smoothing", type=FiniteFloat(0.0, 100.0), default=1.5, show_default=True,
               help="Smooth the pixel staircase of each stroke (Gaussian σ in points; 0 = follow every pixel).")

@@ -48,13 +48,6 @@ def make_avatars_command(count: int, out: Path, seed: int, size: int) -> None:
 @click.option("--no-bf16", is_flag=True, help="Train in fp32 instead of bf16 autocast.")
 @click.option("--upsample", type=click.Choice(["nearest", "transpose"]), default="transpose", show_default=True,
               help="Generator upsampling: nearest-neighbour + conv (no checkerboard) or transposed conv (the shipped model's).")
-@click.option("--diff-augment", is_flag=True, help="DiffAugment (translation, cutout) on every discriminator input (experimental).")
-@click.option("--edge-fakes", type=FiniteFloat(0.0, 10.0), default=0.0, show_default=True,
-              help="Weight of blurred / low-contrast avatars shown to the avatar discriminators as fakes (0: off).")
-@click.option("--likeness", type=FiniteFloat(0.0, 100.0), default=0.0, show_default=True,
-              help="Weight of the facial-area likeness term: the avatar keeps its dark features (brows, eyes, nose, mouth) where the photo has them (0: off).")
-@click.option("--whole-likeness", type=FiniteFloat(0.0, 100.0), default=0.0, show_default=True,
-              help="Weight of the same likeness term on the whole image: the face outline, jaw and hair silhouette stay where the photo has them (0: off).")
 @click.option("--snapshot-every", type=click.IntRange(0), default=1000, show_default=True,
               help="Steps between generator snapshots in RUN/snapshots/ (0: none).")
 @click.option("--resume", is_flag=True, help="Continue from the run folder's checkpoint.")
@@ -74,11 +67,7 @@ def train_command(
     threads: int,
     no_bf16: bool,
     upsample: str,
-    diff_augment: bool,
-    edge_fakes: float,
     snapshot_every: int,
-    likeness: float,
-    whole_likeness: float,
     resume: bool,
 ) -> None:
     """Train AvatarGAN (or CycleGAN) from photos and avatars; several processes via torchrun."""
@@ -99,11 +88,7 @@ def train_command(
         threads=threads,
         bf16=not no_bf16,
         upsample=upsample,
-        diff_augment=diff_augment,
-        edge_fakes=edge_fakes,
         snapshot_every=snapshot_every,
-        likeness=likeness,
-        whole_likeness=whole_likeness,
     )
     with progress_bar("training", steps) as update:
         result = train(config, faces, avatars, out, resume=resume, progress=update, log=debug)

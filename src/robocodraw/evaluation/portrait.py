@@ -617,7 +617,7 @@ def evaluate_portraits(
     from robocodraw.style.inference import default_model_dir, load_generator, photo_to_avatar
 
     if rows <= 0:
-        raise RobocodrawError(f"--rows must be positive, got {rows}")
+        raise RobocodrawError(f"`rows` must be positive, got {rows}")
     out = Path(out)
     model_dir = Path(model) if model is not None else default_model_dir()
     g_xy = load_generator(model_dir, "xy")

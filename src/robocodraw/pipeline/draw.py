@@ -134,7 +134,7 @@ def _load_summary(out_dir: Path, digest: str, resume: bool) -> dict[str, Any]:
         return _new_summary(digest)
     summary = read_json(path, "run summary")
     if not isinstance(summary, dict) or summary.get("photo_sha256") != digest:
-        raise RobocodrawError(f"{out_dir} holds a run of another photo: choose another --out or drop --resume")
+        raise RobocodrawError(f"{out_dir} holds a run of another photo: choose another folder, or start again with `resume=False`")
     summary.setdefault("finished", [])
     summary.setdefault("seconds", {})
     return summary
@@ -283,8 +283,8 @@ def draw_photo(
         return _draw_in_memory(photo, config, say, board)
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
-        raise RobocodrawError(f"--out {out} is a file, expected a folder")
-    with folder_lock(out, "--out"):
+        raise RobocodrawError(f"{out} is a file, expected a folder for the run")
+    with folder_lock(out, "run folder"):
         return _draw_locked(photo, out, config, resume, say, execute, board, options, on_stage, stop_before_robot)
 
 
@@ -326,7 +326,7 @@ def checked_options(config: DrawConfig):
 
 
 #: How a resume refusal names an option recorded under another key.
-OPTION_NAMES = {"board_sha256": "board file", "raised_limits": "--raise-limit (safety limits)"}
+OPTION_NAMES = {"board_sha256": "board file", "raised_limits": "set of safety limits"}
 
 
 def _check_same_options(out: Path, before: Any, now: dict[str, Any]) -> None:
@@ -335,8 +335,8 @@ def _check_same_options(out: Path, before: Any, now: dict[str, Any]) -> None:
         return  # a run folder from before the options were recorded
     changed = [key for key in now if key in before and before[key] != now[key]]
     if changed:
-        names = ", ".join(OPTION_NAMES.get(key, key.replace("_", "-")) for key in changed)
-        raise RobocodrawError(f"{out} was run with another {names}; resume with the same options, or drop --resume to start again")
+        names = ", ".join(OPTION_NAMES.get(key, f"`{key}`") for key in changed)
+        raise RobocodrawError(f"{out} was run with another {names}; resume with the same options, or start again with `resume=False`")
 
 
 def _draw_locked(photo, out: Path, config: DrawConfig, resume: bool, say, execute, board, options: dict[str, Any],

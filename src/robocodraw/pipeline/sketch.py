@@ -39,8 +39,8 @@ def sketch_image(gray, *, edges="fdog", shading: bool = False, fdog_config=None,
 
     Parameters
     ----------
-    gray : ndarray of uint8, shape (H, W)
-        The image.
+    gray : ndarray of uint8, shape (H, W) gray or (H, W, 3) RGB, or path-like
+        The image, or its image file (read as gray).
     edges : EdgeMethod or str
         ``"fdog"`` or ``"xdog"``.
     shading : bool
@@ -70,9 +70,11 @@ def sketch_image(gray, *, edges="fdog", shading: bool = False, fdog_config=None,
     import numpy as np
 
     from robocodraw.drawing import Drawing
+    from robocodraw.images import as_gray
     from robocodraw.strokes import StrokeConfig, strokes_from_clean
     from robocodraw.strokes.prune import prune_short_strokes
 
+    gray = as_gray(gray)
     stroke_config = stroke_config or StrokeConfig()
     start = time.perf_counter()
     cleaned = line_layers(gray, edges=edges, shading=shading, fdog_config=fdog_config, xdog_config=xdog_config,
@@ -203,7 +205,7 @@ def write_sketch_outputs(out_dir, gray, lines, drawing) -> dict[str, Path]:
 
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
-        raise RobocodrawError(f"--out {out} is a file, expected a folder")
+        raise RobocodrawError(f"{out} is a file, expected a folder for the sketch")
     preview = render_preview(gray, lines, drawing)
     ok, png = cv2.imencode(".png", cv2.cvtColor(preview, cv2.COLOR_RGB2BGR))
     if not ok:

@@ -10,8 +10,8 @@ in it by its reverse, which keeps the segment's inner costs (``C`` is symmetric)
 Lin–Kernighan moves have O(1) gains.
 
 Numba caches compiled code per module (``cache=True``) and does not notice when a kernel here
-changes under a cached caller in another module (``_rkga_kernels.py``): after editing this file, delete
-``__pycache__/*.nbi`` / ``*.nbc`` of the package.
+changes under a cached caller in another module (``_rkga_kernels.py``): after editing this file,
+run ``make clean-kernels`` (it deletes the package's ``__pycache__/*.nbi`` and ``*.nbc``).
 """
 
 from __future__ import annotations
@@ -87,16 +87,6 @@ def _reverse(tour, pos, crev, citem, i, j):
     if length % 2 == 1:
         m = (i + length // 2) % n
         tour[m] = crev[tour[m]]
-
-
-@njit(cache=True)
-def reverse_all(tour, crev):
-    """The same cycle walked the other way (cost unchanged for a symmetric C)."""
-    n = tour.size
-    out = np.empty(n, np.int64)
-    for p in range(n):
-        out[p] = crev[tour[n - 1 - p]]
-    return out
 
 
 @njit(cache=True)

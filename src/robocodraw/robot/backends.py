@@ -90,7 +90,7 @@ class SimBackend:
     def __init__(self, motion: MotionModel, speed: float = 1.0, fault: SimFault | None = None, lift_m: float = 0.015,
                  halt: threading.Event | None = None) -> None:
         if speed < 0:
-            raise RobocodrawError("--speed must be 0 (as fast as possible) or positive")
+            raise RobocodrawError("`speed` must be 0 (as fast as possible) or positive")
         self.motion, self.speed, self.fault, self.lift_m = motion, speed, fault, lift_m
         self.halt = halt or threading.Event()
         self.trace = SimTrace()

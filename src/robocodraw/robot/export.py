@@ -61,8 +61,8 @@ class PageLayout:
 
     def __post_init__(self) -> None:
         if self.size_mm is not None:
-            self.size_mm = finite_float(self.size_mm, "--size-mm", 0.0, MAX_PAGE_MM, low_open=True)
-        self.margin_mm = finite_float(self.margin_mm, "--margin-mm", 0.0, MAX_PAGE_MM)
+            self.size_mm = finite_float(self.size_mm, "`size_mm`", 0.0, MAX_PAGE_MM, low_open=True)
+        self.margin_mm = finite_float(self.margin_mm, "`margin_mm`", 0.0, MAX_PAGE_MM)
 
     def page_mm(self) -> tuple[float, float]:
         """Page width and height in mm."""
@@ -95,7 +95,7 @@ class PageLayout:
         scale = fit if self.size_mm is None else self.size_mm / max(width, height)
         if room_w <= 0 or room_h <= 0 or scale > fit * (1 + 1e-9):
             raise RobocodrawError(f"the drawing does not fit the {page_w:.0f} × {page_h:.0f} mm page with {self.margin_mm:g} mm margins; "
-                                  "lower --size-mm or --margin-mm")
+                                  "lower `size_mm` or `margin_mm`")
         return scale
 
     def to_dict(self) -> dict[str, Any]:
@@ -145,9 +145,9 @@ class GcodeSettings:
     pen_change: str = "M0"
 
     def __post_init__(self) -> None:
-        self.draw_feed = finite_float(self.draw_feed, "--draw-feed", 0.0, MAX_FEED, low_open=True)
-        self.travel_feed = finite_float(self.travel_feed, "--travel-feed", 0.0, MAX_FEED, low_open=True)
-        self.dwell_s = finite_float(self.dwell_s, "--dwell", 0.0, MAX_DWELL_S)
+        self.draw_feed = finite_float(self.draw_feed, "`draw_feed`", 0.0, MAX_FEED, low_open=True)
+        self.travel_feed = finite_float(self.travel_feed, "`travel_feed`", 0.0, MAX_FEED, low_open=True)
+        self.dwell_s = finite_float(self.dwell_s, "`dwell`", 0.0, MAX_DWELL_S)
 
     def profile(self) -> dict[str, object]:
         """The vpype-gcode ``gwrite`` profile."""

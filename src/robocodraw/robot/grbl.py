@@ -114,12 +114,12 @@ class GrblBackend:
         try:
             self._write(SOFT_RESET)
             if not self._wait_for(lambda line: line.startswith("Grbl"), self.open_timeout_s):
-                raise RobocodrawError(f"no GRBL answer on {self.port} at {self.baud} baud: is it a GRBL controller, and is --baud right?")
+                raise RobocodrawError(f"no GRBL answer on {self.port} at {self.baud} baud: is it a GRBL controller, and is the `baud` rate right?")
             state = self._state()
             if state.startswith("Alarm"):
                 if not (self.home or self.unlock):
-                    raise RobocodrawError(f"the plotter on {self.port} is in an alarm ({self.status}): home it with --home ($H), "
-                                          "or check the head is at the page origin and pass --unlock ($X)")
+                    raise RobocodrawError(f"the plotter on {self.port} is in an alarm ({self.status}): home it (`home=True`, $H), "
+                                          "or check the head is at the page origin and unlock it (`unlock=True`, $X)")
                 self._command("$H" if self.home else "$X", 120.0 if self.home else 5.0)
             elif self.home:
                 self._command("$H", 120.0)

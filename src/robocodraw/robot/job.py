@@ -15,7 +15,7 @@ from robocodraw.errors import RobocodrawError
 from robocodraw.files import folder_lock, read_json, write_json
 from robocodraw.robot.backends import RobotFault, RobotKind, SimBackend, URScriptBackend, robot_kind
 from robocodraw.robot.board import BoardConfig
-from robocodraw.robot.limits import UR5_LIMITS, SafetyLimits, check_not_plotter, raise_limit_options, raised_from_record
+from robocodraw.robot.limits import UR5_LIMITS, SafetyLimits, check_not_plotter, raised_from_record
 from robocodraw.robot.plan import PlanStrokes
 from robocodraw.robot.plotter import PlotterConfig, PlotterProgram, build_plotter_program, estimate_plotter
 from robocodraw.robot.preview import Preview
@@ -105,12 +105,12 @@ def new_job(job_dir: str | os.PathLike, plan: PlanStrokes, config: BoardConfig |
     """Create a job folder for a plan (an existing unfinished job there is refused); ``limits``: a UR job's absolute limits."""
     job_dir = Path(job_dir)
     if job_dir.exists() and not job_dir.is_dir():
-        raise RobocodrawError(f"--out {job_dir} is a file, expected a folder")
-    with folder_lock(job_dir, "--out"):
+        raise RobocodrawError(f"{job_dir} is a file, expected a folder for the job")
+    with folder_lock(job_dir, "job folder"):
         if (job_dir / JOB_FILE).exists():
             old = read_json(job_dir / JOB_FILE, "job file")
             if isinstance(old, dict) and old.get("status") in ("running", "interrupted"):
-                raise RobocodrawError(f"{job_dir} holds an unfinished job: continue it with 'robocodraw resume {job_dir}' or choose another --out")
+                raise RobocodrawError(f"{job_dir} holds an unfinished job: continue it (robocodraw resume {job_dir}) or choose another folder")
         job = Job(job_dir, plan, config, robot, limits=limits)
         job.save()
     return job
@@ -140,10 +140,10 @@ def load_job(job_dir: str | os.PathLike, limits: SafetyLimits = UR5_LIMITS) -> J
     else:
         made_with = raised_from_record(data.get("raised_limits", {}), source)
         if made_with.raised() != limits.raised():
-            given = f"(given: {raise_limit_options(limits)})"
+            given = f"(given: {limits.describe()})"
             if made_with.raised():
-                raise RobocodrawError(f"{source} was made with raised safety limits: give {raise_limit_options(made_with)} again {given}")
-            raise RobocodrawError(f"{source} was made with the UR5 safety limits: give no --raise-limit {given}")
+                raise RobocodrawError(f"{source} was made with raised safety limits: raise {made_with.describe()} again {given}")
+            raise RobocodrawError(f"{source} was made with the UR5 safety limits: raise none {given}")
         config = BoardConfig.from_dict(data["board"], source=f"{source} board", limits=limits)
     done = whole_number(data["strokes_done"], f"{source}: strokes_done", 0, len(plan.strokes))
     if not isinstance(data["robot"], str):
@@ -158,7 +158,7 @@ def resume_spec(job: Job, spec: str | None) -> str:
     """The backend to resume a job on: ``spec`` when given, else the job's own.
 
     A job file cannot choose where files are written: a job last written as URScript needs
-    ``--robot urscript:FILE`` again.
+    ``spec="urscript:FILE"`` again.
 
     Raises
     ------
@@ -170,7 +170,7 @@ def resume_spec(job: Job, spec: str | None) -> str:
     if robot_kind(job.robot)[0] is RobotKind.URSCRIPT:
         raise RobocodrawError(
             f"{job.path} was written as URScript ({job.robot}); a job file does not choose where files are written: "
-            "give --robot urscript:FILE (or sim, ur:IP)"
+            "give the robot again (`robot=urscript:FILE`, or sim, ur:IP)"
         )
     return job.robot
 
@@ -215,8 +215,8 @@ def check_target(config: BoardConfig | PlotterConfig, spec: str) -> RobotKind:
     kind, _ = robot_kind(spec)
     if kind.is_plotter != isinstance(config, PlotterConfig):
         have = "a plotter (page, G-code)" if isinstance(config, PlotterConfig) else "a UR board"
-        raise RobocodrawError(f"--robot {spec} cannot draw a job made for {have}; use "
-                              f"{'grbl:PORT' if isinstance(config, PlotterConfig) else 'sim, urscript:FILE or ur:IP'}, or start a new job with robocodraw run")
+        use = "grbl:PORT" if isinstance(config, PlotterConfig) else "sim, urscript:FILE or ur:IP"
+        raise RobocodrawError(f"the robot {spec} cannot draw a job made for {have}; use {use}, or start a new job (robocodraw run)")
     return kind
 
 
@@ -349,7 +349,8 @@ def confirm_motion(spec: str, yes: bool, estimate_s: float, confirm: Callable[[s
     if not kind.moves or yes:
         return
     if confirm is None:
-        raise RobocodrawError(f"the {'plotter on' if kind.is_plotter else 'robot at'} {where} would move: run interactively to confirm, or pass --yes")
+        what = "plotter on" if kind.is_plotter else "robot at"
+        raise RobocodrawError(f"the {what} {where} would move: run interactively to confirm, or pass `yes=True`")
     if kind.is_plotter:
         message = f"The plotter on {where} will move now (about {estimate_s:.0f} s). Is the page in place and the pen in its holder?"
     else:

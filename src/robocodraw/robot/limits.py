@@ -113,8 +113,12 @@ class SafetyLimits:
     def warnings(self) -> list[str]:
         """One line per raised limit naming it, its UR5 value and its value here."""
         return [f"safety limit {name} raised from {getattr(UR5_LIMITS, name):g} to {value!r} {UNITS.get(name, 'm')} "
-                f"(--raise-limit {name}={value!r}); every board, program and pose is checked against the raised value"
+                f"({name}={value!r}); every board, program and pose is checked against the raised value"
                 for name, value in self.raised().items()]
+
+    def describe(self) -> str:
+        """The raised limits as ``name=value`` words, or ``"none raised"`` for the UR5 limits."""
+        return ", ".join(f"{name}={value!r}" for name, value in self.raised().items()) or "none raised"
 
 
 #: The UR5 drawing setup's limits, the default everywhere.
@@ -160,12 +164,6 @@ def raised_from_record(data: object, source: str) -> SafetyLimits:
         raise RobocodrawError(f"{source}: {exc}") from None
 
 
-def raise_limit_options(limits: SafetyLimits) -> str:
-    """The command-line options that give ``limits`` (``"no --raise-limit"`` for the UR5 limits)."""
-    raised = limits.raised()
-    return " ".join(f"--raise-limit {name}={value!r}" for name, value in raised.items()) or "no --raise-limit"
-
-
 def check_not_plotter(limits: SafetyLimits, plotter: bool) -> None:
     """Refuse raised UR limits for a pen plotter, which has none (its own limits are the plotter settings).
 
@@ -175,7 +173,7 @@ def check_not_plotter(limits: SafetyLimits, plotter: bool) -> None:
         ``plotter`` and a raised limit.
     """
     if plotter and limits.raised():
-        raise RobocodrawError("--raise-limit raises a UR safety limit; a pen plotter has none to raise: give no --raise-limit")
+        raise RobocodrawError("raised safety limits are a UR arm's; a pen plotter has none to raise: raise none")
 
 
 def check_reach(xyz: np.ndarray, what: str = "a pose", limits: SafetyLimits = UR5_LIMITS) -> None:

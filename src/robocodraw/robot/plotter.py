@@ -153,9 +153,9 @@ def plotter_strokes_mm(plan: PlanStrokes, config: PlotterConfig) -> list[np.ndar
     m = config.machine
     if page_w > m.width_mm + 1e-9 or page_h > m.height_mm + 1e-9:
         turned = page_h <= m.width_mm + 1e-9 and page_w <= m.height_mm + 1e-9
-        fix = "turn the page (landscape)" if turned else "choose a smaller page or give the machine's bed size"
+        fix = "turn the page (`landscape=True`)" if turned else "choose a smaller `page` or give the machine's `bed` size"
         raise RobocodrawError(f"refused: the {page_w:g} × {page_h:g} mm page is larger than the plotter's {m.width_mm:g} × "
-                              f"{m.height_mm:g} mm travel; {fix} (--landscape, --page, --bed)")
+                              f"{m.height_mm:g} mm travel; {fix}")
     scale, offset = page_transform(plan, config.layout)
     out = []
     for stroke in plan.strokes:
@@ -326,9 +326,9 @@ def parse_bed(text: str | None) -> tuple[float, float] | None:
     try:
         w, h = (float(v) for v in text.lower().split("x"))
     except ValueError:
-        raise RobocodrawError(f"--bed must be WIDTHxHEIGHT in mm, e.g. 300x200; got {text!r}") from None
-    return (finite_float(w, "--bed width (mm)", 0.0, limits.MAX_BED_MM, low_open=True),
-            finite_float(h, "--bed height (mm)", 0.0, limits.MAX_BED_MM, low_open=True))
+        raise RobocodrawError(f"the `bed` must be WIDTHxHEIGHT in mm, e.g. 300x200; got {text!r}") from None
+    return (finite_float(w, "the `bed` width (mm)", 0.0, limits.MAX_BED_MM, low_open=True),
+            finite_float(h, "the `bed` height (mm)", 0.0, limits.MAX_BED_MM, low_open=True))
 
 
 def plotter_config(preset: PlotterPreset | str = PlotterPreset.GRBL, layout: PageLayout | None = None,

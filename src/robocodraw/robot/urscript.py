@@ -61,7 +61,7 @@ def import_rtde():
         import rtde_receive
     except ImportError:
         raise RobocodrawError("driving a UR robot live needs ur-rtde: pip install 'robocodraw[ur]' (it has no wheels for macOS "
-                              "or Linux on ARM: there, write the program with --robot urscript:FILE and run it on the controller)") from None
+                              "or Linux on ARM: there, write the program as URScript, `robot=urscript:FILE`, and run it on the controller)") from None
     return rtde_control, rtde_receive
 
 

@@ -22,18 +22,27 @@ def load_generator(path, direction: str = "xy"):
     return load(path, direction)
 
 
-def photo_to_avatar(gray_aligned, model=None, facial_detail: bool = True, auto_levels: bool = True,
-                    flatten: bool = True, sharpen: float = 0.8, flatten_face_skin: bool = True):
-    """Aligned gray frame -> uint8 gray avatar, by ``model`` or the shipped one (see
-    :func:`robocodraw.style.inference.photo_to_avatar`)."""
+def photo_to_avatar(gray_aligned, model=None, *, post=None):
+    """Aligned gray frame -> uint8 gray avatar, by ``model`` or the shipped one, finished as ``post``
+    (an :class:`AvatarPostProcessing`) says (see :func:`robocodraw.style.inference.photo_to_avatar`)."""
     from robocodraw.style.inference import photo_to_avatar as run
 
-    return run(gray_aligned, model, facial_detail, auto_levels, flatten, sharpen, flatten_face_skin)
+    return run(gray_aligned, model, post=post)
+
+
+def __getattr__(name: str):
+    """``AvatarPostProcessing`` (:class:`robocodraw.style.inference.AvatarPostProcessing`), imported on first use."""
+    if name == "AvatarPostProcessing":
+        from robocodraw.style.inference import AvatarPostProcessing
+
+        return AvatarPostProcessing
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 __all__ = [
     "AlignConfig",
     "AlignedFace",
+    "AvatarPostProcessing",
     "align_face",
     "facial_crop",
     "load_default_model",

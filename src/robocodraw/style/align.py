@@ -21,6 +21,7 @@ import numpy as np
 
 from robocodraw.errors import RobocodrawError
 from robocodraw.face.mesh import FaceMesh
+from robocodraw.images import as_rgb
 
 #: Facial area as fractions (x0, y0, x1, y1) of the aligned frame: forehead to chin, cheek to
 #: cheek, for photos and for the rendered avatars alike.
@@ -175,13 +176,13 @@ class AlignedFace:
             source_box = tuple(int(v) for v in record["source_box"])
             faces, presence = int(record["faces"]), float(record["presence"])
         except (KeyError, TypeError, ValueError):
-            raise RobocodrawError(f"{out / 'face.json'} is damaged: run again without --resume") from None
+            raise RobocodrawError(f"{out / 'face.json'} is damaged: start again with `resume=False`") from None
         if not (np.isfinite(matrix).all() and np.isfinite(points).all()) or min(width, height) < 1:
-            raise RobocodrawError(f"{out / 'face.json'} holds non-finite numbers: run again without --resume")
+            raise RobocodrawError(f"{out / 'face.json'} holds non-finite numbers: start again with `resume=False`")
         image = load_gray(out / "face.png")
         person = load_gray(out / "person.png").astype(np.float32) / 255.0
         if person.shape != image.shape:
-            raise RobocodrawError(f"{out / 'person.png'} does not match face.png: run again without --resume")
+            raise RobocodrawError(f"{out / 'person.png'} does not match face.png: start again with `resume=False`")
         mesh = FaceMesh(points, presence)
         inverse = cv2.invertAffineTransform(matrix)
         source_mesh = mesh.transformed(inverse)
@@ -216,7 +217,7 @@ def detect_landmarks(image: np.ndarray, min_face: int = 48) -> FaceLandmarks:
     """
     from robocodraw.face import FaceCheck, find_face
 
-    detection, mesh, faces = find_face(_as_rgb(image), FaceCheck(min_face=float(min_face)))
+    detection, mesh, faces = find_face(as_rgb(image), FaceCheck(min_face=float(min_face)))
     x0, y0, x1, y1 = detection.box
     box = (round(x0), round(y0), round(x1 - x0), round(y1 - y0))
     return FaceLandmarks(box=box, eyes=mesh.eye_centres(), nose=mesh.points[2, :2].copy(), mouth=_mouth(mesh), mesh=mesh, faces=faces)
@@ -266,8 +267,8 @@ def align_face(image: np.ndarray, config: AlignConfig = AlignConfig()) -> Aligne
 
     Parameters
     ----------
-    image : ndarray of uint8, shape (H, W) or (H, W, 3)
-        Grayscale or RGB photo.
+    image : ndarray of uint8, shape (H, W) or (H, W, 3), or path-like
+        Grayscale or RGB photo, or its image file.
     config : AlignConfig
 
     Returns
@@ -279,7 +280,7 @@ def align_face(image: np.ndarray, config: AlignConfig = AlignConfig()) -> Aligne
     RobocodrawError
         No face, a face too small, or an image that is not 8-bit gray/RGB.
     """
-    rgb = _as_rgb(image)
+    rgb = as_rgb(image)
     marks = detect_landmarks(rgb, config.min_face)
     size = config.size
     target = np.array([config.eye_left, config.eye_right, config.nose, config.mouth], np.float64) * size
@@ -315,7 +316,7 @@ def prepare_unaligned(image: np.ndarray, config: AlignConfig = AlignConfig()) ->
     -------
     ndarray of uint8, shape (size, size)
     """
-    rgb = _as_rgb(image)
+    rgb = as_rgb(image)
     height, width = rgb.shape[:2]
     side = min(height, width)
     top, left = (height - side) // 2, (width - side) // 2
@@ -342,15 +343,6 @@ def facial_crop(frame: np.ndarray) -> np.ndarray:
     return frame[..., y0:y1, x0:x1]
 
 
-def _as_rgb(image: np.ndarray) -> np.ndarray:
-    image = np.asarray(image)
-    if image.dtype != np.uint8:
-        raise RobocodrawError(f"expected an 8-bit image, got dtype {image.dtype}")
-    if image.ndim == 2:
-        return cv2.cvtColor(image, cv2.COLOR_GRAY2RGB)
-    if image.ndim == 3 and image.shape[2] == 3:
-        return np.ascontiguousarray(image)
-    raise RobocodrawError(f"expected a gray (H, W) or RGB (H, W, 3) image, got shape {image.shape}")
 
 
 def _person(frame: np.ndarray, inside: np.ndarray) -> np.ndarray:

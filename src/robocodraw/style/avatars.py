@@ -120,7 +120,7 @@ def make_avatars(
     from robocodraw.images import save_gray
 
     if n <= 0:
-        raise RobocodrawError(f"--n must be positive, got {n}")
+        raise RobocodrawError(f"the number of avatars `n` must be positive, got {n}")
     if size < 32:
         raise RobocodrawError(f"avatar size must be at least 32 px, got {size}")
     out = Path(out)

@@ -106,5 +106,5 @@ def read_checkpoint(folder: Path) -> tuple[dict[str, torch.Tensor], dict[str, An
     with safe_open(str(path), framework="pt") as handle:
         step = (handle.metadata() or {}).get("step")
     if not isinstance(info, dict) or "step" not in info or str(info["step"]) != step:
-        raise RobocodrawError(f"{folder}: checkpoint.json and checkpoint.safetensors are from different steps; rerun without --resume")
+        raise RobocodrawError(f"{folder}: checkpoint.json and checkpoint.safetensors are from different steps; start again with `resume=False`")
     return tensors, info

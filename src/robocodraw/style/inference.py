@@ -165,23 +165,12 @@ def load_default_model() -> AvatarModel:
     return load_generator(default_model_dir())
 
 
-def photo_to_avatar(
-    gray_aligned: np.ndarray,
-    model: AvatarModel | None = None,
-    facial_detail: bool = True,
-    auto_levels: bool = True,
-    flatten: bool = True,
-    sharpen: float = 0.8,
-    flatten_face_skin: bool = True,
-) -> np.ndarray:
-    """Translate an aligned grayscale face frame into an avatar.
+@dataclass(frozen=True)
+class AvatarPostProcessing:
+    """What :func:`photo_to_avatar` does around and after the generator (the defaults: everything).
 
-    Parameters
+    Attributes
     ----------
-    gray_aligned : ndarray of uint8, shape (S, S)
-        The frame of :func:`robocodraw.style.align_face` (or any square gray image).
-    model : AvatarModel, optional
-        A generator from :func:`load_generator` (default: the shipped model).
     facial_detail : bool
         Two-stream inference: also translate the fixed facial area on its own, at the network's
         full resolution (as the facial stream was trained), and blend it into the whole-frame
@@ -197,10 +186,46 @@ def photo_to_avatar(
         art, instead of the generator's photographic texture (which the line stage would trace
         as many short strokes).
     sharpen : float
-        Unsharp-mask amount of the upscaling from the network's size (:func:`upscale_sharp`).
+        Unsharp-mask amount of the upscaling from the network's size (:func:`upscale_sharp`),
+        between 0 and 5.
     flatten_face_skin : bool
         Also smooth the forehead, cheeks and chin gently (:func:`flatten_skin`): the flat skin of
         the Avataaars art, without the stray lines the generator's skin texture gives.
+
+    Raises
+    ------
+    RobocodrawError
+        ``sharpen`` outside [0, 5] or not finite.
+    """
+
+    facial_detail: bool = True
+    auto_levels: bool = True
+    flatten: bool = True
+    sharpen: float = 0.8
+    flatten_face_skin: bool = True
+
+    def __post_init__(self) -> None:
+        if not (np.isfinite(self.sharpen) and 0 <= self.sharpen <= 5):
+            raise RobocodrawError(f"sharpen must be between 0 and 5, got {self.sharpen}")
+
+
+def photo_to_avatar(
+    gray_aligned: np.ndarray,
+    model: AvatarModel | None = None,
+    *,
+    post: AvatarPostProcessing | None = None,
+) -> np.ndarray:
+    """Translate an aligned grayscale face frame into an avatar.
+
+    Parameters
+    ----------
+    gray_aligned : ndarray of uint8, shape (S, S)
+        The frame of :func:`robocodraw.style.align_face` (or any square gray image).
+    model : AvatarModel, optional
+        A generator from :func:`load_generator` (default: the shipped model).
+    post : AvatarPostProcessing, optional
+        The facial-area pass, levels, flattening and sharpening (default: ``AvatarPostProcessing()``,
+        all of them).
 
     Returns
     -------
@@ -210,19 +235,19 @@ def photo_to_avatar(
     image = np.asarray(gray_aligned)
     if image.dtype != np.uint8 or image.ndim != 2 or image.shape[0] != image.shape[1]:
         raise RobocodrawError(f"expected a square 8-bit gray frame, got {image.dtype} {image.shape}")
-    if not (np.isfinite(sharpen) and 0 <= sharpen <= 5):
-        raise RobocodrawError(f"sharpen must be between 0 and 5, got {sharpen}")
+    if post is None:
+        post = AvatarPostProcessing()
     if model is None:
         model = load_default_model()
     side = image.shape[0]
-    avatar = _translate(image, model, side, sharpen)
-    if facial_detail:
+    avatar = _translate(image, model, side, post.sharpen)
+    if post.facial_detail:
         x0, y0, x1, y1 = (round(v * side) for v in FACE_AREA)
-        face = _translate(image[y0:y1, x0:x1], model, x1 - x0, sharpen)
+        face = _translate(image[y0:y1, x0:x1], model, x1 - x0, post.sharpen)
         avatar = _blend_face(avatar, face, (x0, y0, x1, y1))
-    avatar = stretch_levels(avatar) if auto_levels else avatar
-    avatar = flatten_surroundings(avatar) if flatten else avatar
-    return flatten_skin(avatar) if flatten_face_skin else avatar
+    avatar = stretch_levels(avatar) if post.auto_levels else avatar
+    avatar = flatten_surroundings(avatar) if post.flatten else avatar
+    return flatten_skin(avatar) if post.flatten_face_skin else avatar
 
 
 #: Skin areas of the Avataaars face, as fractions (x0, y0, x1, y1) of the aligned frame: the forehead
@@ -374,8 +399,8 @@ def upscale_sharp(image: np.ndarray, side: int, amount: float = 0.8, sigma: floa
 
     A network run at 128² loses edge sharpness that plain interpolation cannot bring back: real
     Avataaars renders taken down to 128² and back up with Lanczos interpolation alone keep 0.79×
-    of their 99th-percentile gradient, with this (amount 0.8) 0.92× (mean absolute change 1.49 ->
-    1.54 grey levels; amount 0.8 was chosen by the portrait evaluation over 0.5 and 1.0).
+    of their 99th-percentile gradient, with this (amount 0.8) 0.92×. The amount 0.8 was chosen by
+    the portrait evaluation (benchmarks/portrait_lines.py) over 0.5 and 1.0.
 
     Parameters
     ----------
@@ -404,6 +429,7 @@ def model_summary(model: AvatarModel) -> str:
 
 __all__ = [
     "AvatarModel",
+    "AvatarPostProcessing",
     "OnnxGenerator",
     "default_model_dir",
     "flatten_skin",

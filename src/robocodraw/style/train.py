@@ -73,9 +73,9 @@ class TrainConfig:
     stream_weighted_adversarial : bool
         Weight each stream's adversarial loss like its cycle loss (alpha, 1 - alpha), as the
         authors' code does: ``alpha (adv0 + lam cyc0) + (1 - alpha) (adv1 + lam cyc1)``. Off: the
-        paper's ``adv0 + adv1 + lam (alpha cyc0 + (1 - alpha) cyc1)``, whose whole-image stream is
-        dominated by the adversarial term (at 128², 1000 steps it turned every face into a dark
-        silhouette). Ignored without the facial stream.
+        paper's ``adv0 + adv1 + lam (alpha cyc0 + (1 - alpha) cyc1)``, where the whole-image
+        adversarial term weighs ``1 / alpha`` times more against its cycle term than in the
+        authors' form. Ignored without the facial stream.
     pool_size : int
         Image pool of generated images shown to each discriminator.
     lr, beta1 : float
@@ -93,28 +93,10 @@ class TrainConfig:
         Steps between loss rows, sample grids and checkpoints.
     upsample : str
         Generator upsampling, an :class:`Upsample` value: ``"nearest"`` (+ conv, no checkerboard)
-        or ``"transpose"`` (CycleGAN's; the default: the recipe of the shipped model, which the
-        portrait evaluation chose over a nearest-neighbour run, docs/avatargan.md).
-    diff_augment : bool
-        Differentiable augmentation (Zhao et al. 2020: random translation by up to 1/8 of the
-        side and a cutout of 1/4 of the side) of every image a discriminator sees, real or fake,
-        in both updates: the discriminators cannot memorise a few hundred photos. Off by default:
-        with it (and ``edge_fakes``) a run here gave inverted faces (light skin on
-        grey, tones reversed) and was stopped.
-    edge_fakes : float
-        Weight of extra fakes shown to the avatar discriminators: real avatars blurred, and real
-        avatars at half contrast (CartoonGAN's edge-promoting loss, against pale, soft avatars);
-        0 (the default) turns them off.
+        or ``"transpose"`` (CycleGAN's transposed convolution; the default, the shipped model's).
     snapshot_every : int
         Steps between generator snapshots kept in ``snapshots/`` (for choosing a checkpoint by
         evaluation); 0 keeps none.
-    likeness : float
-        Weight of a likeness term in the facial stream: the L1 distance between where the photo
-        and its avatar have dark features (:func:`dark_layout`), so that the avatar's brows, eyes, nose,
-        mouth and jaw stay where the person's are. 0 (the default): the paper's losses only.
-    whole_likeness : float
-        Weight of the same term in the whole-image stream, where the face outline, the jaw and the
-        hair silhouette are (they lie outside the facial area). 0 (the default): off.
     """
 
     size: int = 128
@@ -139,11 +121,7 @@ class TrainConfig:
     sample_every: int = 250
     checkpoint_every: int = 250
     upsample: str = Upsample.TRANSPOSE.value
-    diff_augment: bool = False
-    edge_fakes: float = 0.0
     snapshot_every: int = 1000
-    likeness: float = 0.0
-    whole_likeness: float = 0.0
 
     def generator_config(self) -> GeneratorConfig:
         """Shape of G_XY and G_YX."""
@@ -151,8 +129,12 @@ class TrainConfig:
 
 
 #: Fields that checkpoints written before they existed lack, with the behaviour those runs had.
-LEGACY_DEFAULTS: dict[str, Any] = {"upsample": Upsample.TRANSPOSE.value, "diff_augment": False, "edge_fakes": 0.0, "snapshot_every": 0,
-                                   "likeness": 0.0, "whole_likeness": 0.0}
+LEGACY_DEFAULTS: dict[str, Any] = {"upsample": Upsample.TRANSPOSE.value, "snapshot_every": 0}
+
+#: Options that earlier versions had and no shipped model used, with the value that turned each
+#: off. A checkpoint that stores one at that value resumes without it; any other value is refused
+#: (this version cannot train it). docs/avatargan.md, "Training notes", says what they did.
+RETIRED_OPTIONS: dict[str, Any] = {"diff_augment": False, "edge_fakes": 0.0, "likeness": 0.0, "whole_likeness": 0.0}
 
 
 PRESETS: dict[Preset, dict[str, int]] = {
@@ -261,50 +243,6 @@ def gan_loss(prediction: torch.Tensor, real: bool, kind: GanLoss) -> torch.Tenso
     return nnf.binary_cross_entropy_with_logits(prediction, target)
 
 
-def diff_augment(x: torch.Tensor, rng: np.random.Generator) -> torch.Tensor:
-    """DiffAugment's translation (white border, up to 1/8 of the side) and cutout (1/4 side, grey).
-
-    Differentiable in ``x``; the random offsets come from ``rng`` (reproducible per step).
-    """
-    side = x.shape[-1]
-    shift = max(1, side // 8)
-    dx, dy = (int(v) for v in rng.integers(-shift, shift + 1, 2))
-    padded = nnf.pad(x, (shift, shift, shift, shift), value=1.0)
-    x = padded[..., shift + dy : shift + dy + side, shift + dx : shift + dx + side]
-    cut = side // 4
-    cx, cy = (int(v) for v in rng.integers(0, side - cut + 1, 2))
-    mask = torch.ones_like(x)
-    mask[..., cy : cy + cut, cx : cx + cut] = 0.0
-    return x * mask
-
-
-def gaussian_blur(x: torch.Tensor, sigma: float) -> torch.Tensor:
-    """Separable Gaussian blur of (B, 1, H, W) images, edges replicated; differentiable."""
-    radius = int(math.ceil(3 * sigma))
-    t = torch.arange(-radius, radius + 1, dtype=x.dtype, device=x.device)
-    kernel = torch.exp(-0.5 * (t / sigma) ** 2)
-    kernel = kernel / kernel.sum()
-    padded = nnf.pad(x, (radius, radius, radius, radius), mode="replicate")
-    return nnf.conv2d(nnf.conv2d(padded, kernel.view(1, 1, 1, -1)), kernel.view(1, 1, -1, 1))
-
-
-def edge_fakes(y: torch.Tensor, rng: np.random.Generator) -> torch.Tensor:
-    """Real avatars made soft: Gaussian-blurred (sigma 1-2.5 px) or at half contrast, at random."""
-    if rng.random() < 0.5:
-        return gaussian_blur(y, float(rng.uniform(1.0, 2.5)))
-    return 0.5 * y + 0.5 * y.mean()
-
-
-def dark_layout(x: torch.Tensor, surround: float = 6.0) -> torch.Tensor:
-    """Where (B, 1, H, W) images have dark features: how much darker each pixel is than its
-    surroundings (a Gaussian of ``surround`` px), blurred by 1.5 px and divided by its mean per
-    image, so that a photo and a flat cartoon of it compare by where their brows, eyes, nostrils,
-    mouth and outlines are, not by how dark. On 10 held-out people's facial areas it matched each
-    shipped avatar to its own photo (top-1 10 of 10; edge maps: 9 of 10)."""
-    darker = gaussian_blur(torch.relu(gaussian_blur(x, surround) - x), 1.5)
-    return darker / (darker.mean(dim=(2, 3), keepdim=True) + 1e-3)
-
-
 @dataclass
 class Models:
     """Both generators, the discriminators in use and their optimisers."""
@@ -400,7 +338,6 @@ class Trainer:
             streams.append(("1", self.domains.photo_faces, self.domains.avatar_faces))
         batches = {s: (_sample(xs, cfg.size, rng, self.device), _sample(ys, cfg.size, rng, self.device)) for s, xs, ys in streams}
 
-        augment = (lambda t: diff_augment(t, rng)) if cfg.diff_augment else (lambda t: t)
         for disc in m.discriminators.values():
             disc.requires_grad_(False)
         losses: dict[str, float] = {}
@@ -410,28 +347,19 @@ class Trainer:
             cycles: dict[str, torch.Tensor] = {}
             for s, (x, y) in batches.items():
                 fake_y, fake_x = m.g_xy(x), m.g_yx(y)
-                adv = gan_loss(m.discriminators["D_Y" + s](augment(fake_y)), True, self.kind) + gan_loss(
-                    m.discriminators["D_X" + s](augment(fake_x)), True, self.kind
+                adv = gan_loss(m.discriminators["D_Y" + s](fake_y), True, self.kind) + gan_loss(
+                    m.discriminators["D_X" + s](fake_x), True, self.kind
                 )
                 cyc = (m.g_yx(fake_y).float() - x).abs().mean() + (m.g_xy(fake_x).float() - y).abs().mean()
                 advs[s], cycles[s] = adv, cyc
                 fakes[s] = (fake_x, fake_y)
                 losses[f"adv_{s}"], losses[f"cyc_{s}"] = adv.item(), cyc.item()
-            likeness_terms = []
-            for s, weight, name in (("1", cfg.likeness, "like"), ("0", cfg.whole_likeness, "like_whole")):
-                if weight > 0:  # the facial stream exists when its weight is set (check_config)
-                    x, fake_y = batches[s][0], fakes[s][1]
-                    term = (dark_layout(fake_y.float()) - dark_layout(x)).abs().mean()
-                    losses[name] = term.item()
-                    likeness_terms.append(weight * term)
             if not cfg.facial_stream:
                 loss_g = advs["0"] + cfg.lam * cycles["0"]
             elif cfg.stream_weighted_adversarial:
                 loss_g = cfg.alpha * (advs["0"] + cfg.lam * cycles["0"]) + (1 - cfg.alpha) * (advs["1"] + cfg.lam * cycles["1"])
             else:
                 loss_g = advs["0"] + advs["1"] + cfg.lam * (cfg.alpha * cycles["0"] + (1 - cfg.alpha) * cycles["1"])
-            for term in likeness_terms:
-                loss_g = loss_g + term
         m.opt_g.zero_grad(set_to_none=True)
         loss_g.backward()
         g_params = [p for group in m.opt_g.param_groups for p in group["params"]]
@@ -449,11 +377,8 @@ class Trainer:
                 for name, real, fake in (("D_X" + s, x, fake_x), ("D_Y" + s, y, fake_y)):
                     disc = m.discriminators[name]
                     pooled = self.pools[name].query(fake, rng)
-                    fake_loss = gan_loss(disc(augment(pooled)), False, self.kind)
-                    if name.startswith("D_Y") and cfg.edge_fakes > 0:
-                        soft = gan_loss(disc(augment(edge_fakes(real, rng))), False, self.kind)
-                        fake_loss = (fake_loss + cfg.edge_fakes * soft) / (1.0 + cfg.edge_fakes)
-                    d = 0.5 * (gan_loss(disc(augment(real)), True, self.kind) + fake_loss)
+                    fake_loss = gan_loss(disc(pooled), False, self.kind)
+                    d = 0.5 * (gan_loss(disc(real), True, self.kind) + fake_loss)
                     losses[name] = d.item()
                     loss_d = loss_d + d
         loss_d.backward()
@@ -555,22 +480,53 @@ def _device(rank: int) -> torch.device:
     return torch.device("cpu")
 
 
+def stored_config(stored: Any, source: Path) -> TrainConfig:
+    """The training configuration stored in a checkpoint, as this version runs it.
+
+    Fields that the checkpoint's version did not have yet take their :data:`LEGACY_DEFAULTS`;
+    :data:`RETIRED_OPTIONS` at their neutral value are dropped.
+
+    Parameters
+    ----------
+    stored : dict
+        The ``"config"`` entry of ``checkpoint.json``.
+    source : Path
+        The file it comes from, for the error messages.
+
+    Returns
+    -------
+    TrainConfig
+
+    Raises
+    ------
+    RobocodrawError
+        A retired option at any other value (the run cannot be continued the way it was
+        trained), or fields this version does not know.
+    """
+    if not isinstance(stored, dict):
+        raise RobocodrawError(f"{source} has a configuration this version cannot read")
+    fields = dict(stored)
+    for name, neutral in RETIRED_OPTIONS.items():
+        value = fields.pop(name, neutral)
+        if value != neutral:
+            raise RobocodrawError(f"{source} was trained with the retired option {name}={value}; "
+                                  "this version cannot resume it (train a new run in another folder)")
+    try:
+        return TrainConfig(**{**LEGACY_DEFAULTS, **fields})
+    except TypeError:
+        raise RobocodrawError(f"{source} has a configuration this version cannot read") from None
+
+
 def check_config(config: TrainConfig) -> None:
     """Refuse configurations the networks cannot run with, in one line."""
     if config.size < 16 or config.size % 4:
         raise RobocodrawError(f"network size must be a multiple of 4 and at least 16, got {config.size}")
     if config.steps <= 0:
-        raise RobocodrawError(f"--steps must be positive, got {config.steps}")
+        raise RobocodrawError(f"steps must be positive, got {config.steps}")
     if not 0.0 <= config.alpha <= 1.0:
         raise RobocodrawError(f"alpha must be in [0, 1], got {config.alpha}")
     if config.jitter < 1.0:
         raise RobocodrawError(f"jitter must be at least 1, got {config.jitter}")
-    weights = {"likeness": config.likeness, "whole_likeness": config.whole_likeness, "edge_fakes": config.edge_fakes}
-    for name, weight in weights.items():
-        if not (math.isfinite(weight) and weight >= 0):
-            raise RobocodrawError(f"{name} must be a finite weight of at least 0, got {weight}")
-    if config.likeness > 0 and not config.facial_stream:
-        raise RobocodrawError("--likeness works on the facial stream: it cannot be used with --cyclegan")
     GanLoss(config.gan_loss)
 
 
@@ -594,8 +550,9 @@ def train(
         Run folder: ``checkpoint.safetensors`` + ``checkpoint.json``, ``losses.csv``,
         ``samples/step_NNNNNN.png``, ``tensorboard/``, ``cache/`` (aligned photos).
     resume : bool
-        Continue from the run folder's checkpoint: its configuration wins, except ``steps``
-        (the new total; the learning-rate schedule follows it) and ``threads``.
+        Continue from the run folder's checkpoint: its configuration (read by
+        :func:`stored_config`) wins, except ``steps`` (the new total; the learning-rate schedule
+        follows it) and ``threads``.
     progress : callable, optional
         ``progress(step, total)`` after every step.
     log : callable
@@ -614,12 +571,9 @@ def train(
         tensors, info = ckpt.read_checkpoint(out)
         if info.get("format") != CHECKPOINT_FORMAT:
             raise RobocodrawError(f"{out / 'checkpoint.json'} is not a robocodraw AvatarGAN checkpoint")
-        try:
-            stored = TrainConfig(**{**LEGACY_DEFAULTS, **info["config"]})
-        except TypeError:
-            raise RobocodrawError(f"{out / 'checkpoint.json'} has a configuration this version cannot read") from None
+        stored = stored_config(info.get("config"), out / "checkpoint.json")
         if config.steps <= int(info["step"]):
-            raise RobocodrawError(f"{out} is already at step {info['step']}; pass a larger --steps to train on")
+            raise RobocodrawError(f"{out} is already at step {info['step']}; set steps above {info['step']} to train on")
         config = dataclasses.replace(stored, steps=config.steps, threads=config.threads)
     check_config(config)
     if config.threads > 0:
@@ -695,7 +649,7 @@ def save_snapshot(out: Path, trainer: Trainer, step: int) -> Path:
 
 
 def _append_csv(path: Path, step: int, per_step: float, means: dict[str, float]) -> None:
-    fields = ["step", "seconds_per_step", "G", "adv_0", "cyc_0", "adv_1", "cyc_1", *DISCRIMINATORS, "lr", "like", "like_whole"]
+    fields = ["step", "seconds_per_step", "G", "adv_0", "cyc_0", "adv_1", "cyc_1", *DISCRIMINATORS, "lr"]
     new = not path.exists()
     if not new:  # a resumed run keeps the columns its file began with
         with path.open(newline="") as handle:

@@ -209,7 +209,7 @@ def table1(models: dict[str, Path | None], photos: np.ndarray, avatars: np.ndarr
     rows, missing, notes, size = [], {}, [], 0
     for name, path in models.items():
         if path is None:
-            missing[name] = "no model given (pass --cyclegan PATH)" if name == "CycleGAN" else "no model given"
+            missing[name] = "no model given (pass `cyclegan`, a model folder)" if name == "CycleGAN" else "no model given"
             continue
         g_xy, g_yx = load_torch_generator(path, "xy"), load_torch_generator(path, "yx")
         size = g_xy.size
@@ -530,7 +530,7 @@ def _model_folder(model: Path | None) -> Path:
 
     folder = Path(model) if model else default_model_dir()
     if not folder.exists():
-        raise RobocodrawError(f"no AvatarGAN model at {folder}: pass --model MODEL_OR_RUN_FOLDER")
+        raise RobocodrawError(f"no AvatarGAN model at {folder}: pass `model`, a model or training-run folder")
     return folder
 
 
