@@ -34,9 +34,9 @@ def measure(photo, parts: bool) -> dict[str, float]:
     """Seconds of one portrait under each motion and objective, the fidelity of the smooth motion, planning times."""
     import robocodraw as rcd
     from robocodraw.evaluation.motion import motion_fidelity
-    from robocodraw.layers import plan_layers
     from robocodraw.pipeline.draw import DrawConfig
     from robocodraw.planning import DEFAULT_SOLVER, PlanConfig, time_transition_cost
+    from robocodraw.planning.layers import plan_layers
     from robocodraw.robot.board import default_board
     from robocodraw.robot.plan import PlanStrokes
     from robocodraw.robot.program import build_program, estimate_time, stop_and_go_config
@@ -69,7 +69,7 @@ def main() -> None:
     parser.add_argument("--no-write", action="store_true")
     args = parser.parse_args()
     import robocodraw as rcd
-    from robocodraw.style.evaluate import photos_by_person
+    from robocodraw.evaluation.gan import photos_by_person
     from robocodraw.style.inference import load_default_model
 
     start = time.time()

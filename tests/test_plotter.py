@@ -16,8 +16,8 @@ from robot_fixtures import random_strokes
 from robocodraw.cli.main import cli
 from robocodraw.drawing import Drawing, Layer, Plan
 from robocodraw.errors import RobocodrawError
-from robocodraw.layers import plan_layers
 from robocodraw.planning import Solver
+from robocodraw.planning.layers import plan_layers
 from robocodraw.robot.export import ExportFormat, PageLayout, export_plan
 from robocodraw.robot.plan import PlanStrokes, load_plan_strokes
 

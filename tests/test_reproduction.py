@@ -10,8 +10,8 @@ from conftest import run_cli
 
 from robocodraw.drawing import Drawing
 from robocodraw.errors import RobocodrawError
-from robocodraw.pipeline.reproduction import PaperConfig, choose_groups, table1, tile
-from robocodraw.pipeline.reproduction.experiments import _torch_threads
+from robocodraw.evaluation.reproduction import PaperConfig, choose_groups, table1, tile
+from robocodraw.evaluation.reproduction.experiments import _torch_threads
 from robocodraw.style.inference import default_model_dir
 
 MUST_NOT_LOSE = ("greedy-2opt", "greedy-lk", "rkga-2opt", "rkga-lk", "auto")

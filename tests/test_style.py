@@ -15,11 +15,11 @@ import torch
 from conftest import run_cli
 
 from robocodraw.errors import RobocodrawError
+from robocodraw.evaluation.gan import likeness
 from robocodraw.images import load_gray, load_rgb, save_gray
 from robocodraw.style import AlignConfig, AvatarPostProcessing, align_face, facial_crop, load_default_model, load_generator, photo_to_avatar
 from robocodraw.style.avatars import make_avatars
 from robocodraw.style.data import person_id, split_people
-from robocodraw.style.evaluate import likeness
 from robocodraw.style.torch_generator import export_model, load_torch_generator
 from robocodraw.style.train import Preset, preset_config, train
 
@@ -273,7 +273,7 @@ def _one_torch_thread():
 
 
 def test_second_photos_pair_each_person_with_another_photo(tiny_data):
-    from robocodraw.style.evaluate import held_out_photos, second_photos
+    from robocodraw.evaluation.gan import held_out_photos, second_photos
 
     faces, _ = tiny_data
     first, people = held_out_photos(faces, [])

@@ -16,7 +16,7 @@ The pipeline in a few names, each over the small data types of the stages::
 ``load_photo`` is :func:`robocodraw.images.load_rgb`, ``align_face`` and ``photo_to_avatar``
 come from :mod:`robocodraw.style`, ``sketch`` is :func:`robocodraw.pipeline.sketch.sketch_image`,
 ``sketch_portrait`` is :func:`robocodraw.pipeline.sketch.sketch_portrait` (:mod:`robocodraw.parts`),
-``plan`` is :func:`robocodraw.layers.plan_layers` (:func:`robocodraw.planning.plan_drawing` per layer) and ``draw`` is
+``plan`` is :func:`robocodraw.planning.layers.plan_layers` (:func:`robocodraw.planning.plan_drawing` per layer) and ``draw`` is
 :func:`robocodraw.pipeline.draw.draw_photo`. Heavy modules (torch, numba, OpenCV) and the package
 metadata behind ``__version__`` load on first use of a name that needs them. The command line
 (:mod:`robocodraw.cli`) calls these too.
@@ -37,7 +37,7 @@ _LAZY = {
     "photo_to_avatar": ("robocodraw.style", "photo_to_avatar"),
     "sketch": ("robocodraw.pipeline.sketch", "sketch_image"),
     "sketch_portrait": ("robocodraw.pipeline.sketch", "sketch_portrait"),
-    "plan": ("robocodraw.layers", "plan_layers"),
+    "plan": ("robocodraw.planning.layers", "plan_layers"),
     "draw": ("robocodraw.pipeline.draw", "draw_photo"),
     "DrawConfig": ("robocodraw.pipeline.draw", "DrawConfig"),
     "DrawResult": ("robocodraw.pipeline.draw", "DrawResult"),
@@ -48,12 +48,12 @@ _LAZY = {
 if TYPE_CHECKING:
     __version__: str
     from robocodraw.images import load_rgb as load_photo
-    from robocodraw.layers import plan_layers as plan
     from robocodraw.pipeline.draw import DrawConfig, DrawResult
     from robocodraw.pipeline.draw import draw_photo as draw
     from robocodraw.pipeline.sketch import sketch_image as sketch
     from robocodraw.pipeline.sketch import sketch_portrait
     from robocodraw.planning import PlanConfig, Solver
+    from robocodraw.planning.layers import plan_layers as plan
     from robocodraw.style import align_face, photo_to_avatar
 
 __all__ = ["Drawing", "Plan", "RobocodrawError", "__version__", "plan_to_svg", *_LAZY]

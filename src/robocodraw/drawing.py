@@ -204,7 +204,7 @@ class Plan:
         Unit of ``cost``.
     layer_order : list of int
         The drawing's layers in the order they are drawn (empty: ascending); ``order`` draws
-        each layer's strokes together when the plan comes from :func:`robocodraw.layers.plan_layers`.
+        each layer's strokes together when the plan comes from :func:`robocodraw.planning.layers.plan_layers`.
     """
 
     drawing: Drawing

@@ -38,8 +38,8 @@ def add_plan(document: vpype.Document, plan, size_px: float) -> vpype.Document:
 
 
 def _plan(drawing, solver: str | None):
-    from robocodraw.layers import plan_layers
     from robocodraw.planning import Solver
+    from robocodraw.planning.layers import plan_layers
 
     try:
         chosen = Solver(solver) if solver else None

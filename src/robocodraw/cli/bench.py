@@ -36,7 +36,7 @@ def paper(faces: Path | None, model: Path | None, cyclegan: Path | None, avatars
     """Table 1 (cycle losses), Table 2 (path optimisation) and timings, next to the paper's numbers."""
     import sys
 
-    from robocodraw.pipeline.reproduction import PaperConfig, run_paper, write_reproduction
+    from robocodraw.evaluation.reproduction import PaperConfig, run_paper, write_reproduction
 
     if faces is None:
         if not SHARED_FACES.is_dir():

@@ -62,8 +62,8 @@ def plan(strokes_file: Path, solver: str, seed: int, time_limit: float | None, l
     strokes) and DIR/plan.svg (strokes in layer colours, with pen-up travel dashed and numbered).
     """
     from robocodraw.drawing import Drawing
-    from robocodraw.layers import parse_layer_order, plan_layers
     from robocodraw.planning import PlanConfig, Solver, save_plan, time_transition_cost
+    from robocodraw.planning.layers import parse_layer_order, plan_layers
 
     drawing = Drawing.load(strokes_file)
     config = PlanConfig(lift_cost=lift_cost, lift_threshold=lift_threshold, home=parse_home(home), seed=seed,

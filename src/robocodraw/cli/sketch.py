@@ -79,8 +79,8 @@ def sketch(image: Path, out_dir: Path, edges: str, shading: bool, sigma_c: float
     for path in paths.values():
         debug(f"wrote {path}")
     if plan_solver is not None:
-        from robocodraw.layers import plan_layers
         from robocodraw.planning import Solver, save_plan
+        from robocodraw.planning.layers import plan_layers
 
         plan = plan_layers(drawing, Solver(plan_solver))
         paths["plan"] = save_plan(plan, out_dir)

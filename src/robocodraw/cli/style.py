@@ -129,9 +129,9 @@ def eval_gan_command(model: Path | None, baseline: Path | None, faces: Path, ava
 
     import numpy as np
 
+    from robocodraw.evaluation import gan as ev
     from robocodraw.files import write_json
     from robocodraw.images import save_gray
-    from robocodraw.style import evaluate as ev
     from robocodraw.style.data import list_images, load_frames
     from robocodraw.style.inference import default_model_dir
     from robocodraw.style.torch_generator import load_torch_generator

@@ -610,9 +610,9 @@ def evaluate_portraits(
     dict
         The summary (aggregate, targets, per-face rows, GAN metrics) also written to JSON.
     """
+    from robocodraw.evaluation import gan as ev
     from robocodraw.files import write_json
     from robocodraw.images import load_rgb, save_gray
-    from robocodraw.style import evaluate as ev
     from robocodraw.style.data import list_images, load_frames, person_id
     from robocodraw.style.inference import default_model_dir, load_generator, photo_to_avatar
 

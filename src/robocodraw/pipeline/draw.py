@@ -167,8 +167,8 @@ def _avatar(face: np.ndarray, config: DrawConfig) -> np.ndarray:
 
 def _plans(drawing: Drawing, config: DrawConfig, summary: dict[str, Any]) -> tuple[Plan, Plan]:
     """The plan with the configured solver and greedy's, for comparison, recorded in ``summary``."""
-    from robocodraw.layers import plan_layers
     from robocodraw.planning import DEFAULT_SOLVER, PlanConfig, Solver
+    from robocodraw.planning.layers import plan_layers
 
     solver = Solver(config.solver) if config.solver else DEFAULT_SOLVER
     plan_config = PlanConfig(seed=config.seed, time_limit=config.time_limit)

@@ -15,7 +15,7 @@ The experiments live in :mod:`.experiments`, the markdown in :mod:`.tables`, the
 :mod:`.figures`.
 """
 
-from robocodraw.pipeline.reproduction.experiments import (
+from robocodraw.evaluation.reproduction.experiments import (
     PaperConfig,
     Reproduction,
     Table1,
@@ -29,8 +29,8 @@ from robocodraw.pipeline.reproduction.experiments import (
     tile,
     timings,
 )
-from robocodraw.pipeline.reproduction.figures import figure_path, group_figure
-from robocodraw.pipeline.reproduction.tables import reproduction_markdown, write_reproduction
+from robocodraw.evaluation.reproduction.figures import figure_path, group_figure
+from robocodraw.evaluation.reproduction.tables import reproduction_markdown, write_reproduction
 
 __all__ = [
     "PaperConfig",

@@ -19,7 +19,7 @@ import numpy as np
 
 from robocodraw.drawing import Drawing
 from robocodraw.errors import RobocodrawError
-from robocodraw.pipeline.reproduction.figures import group_figure
+from robocodraw.evaluation.reproduction.figures import group_figure
 from robocodraw.planning import Solver
 
 #: The paper's Table 1: mean cycle loss per input domain (face, avatar, real facial area, avatar facial area).
@@ -203,7 +203,7 @@ def table1(models: dict[str, Path | None], photos: np.ndarray, avatars: np.ndarr
         Who the photos show; a model that records other test people gets a note saying how
         many of them it was trained on.
     """
-    from robocodraw.style import evaluate as ev
+    from robocodraw.evaluation import gan as ev
     from robocodraw.style.torch_generator import load_torch_generator
 
     rows, missing, notes, size = [], {}, [], 0

@@ -10,8 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from robocodraw.files import write_atomic, write_json
-from robocodraw.pipeline.reproduction.experiments import (
+from robocodraw.evaluation.reproduction.experiments import (
     COMPUTE_STAGES,
     DOMAINS,
     LABELS,
@@ -24,7 +23,8 @@ from robocodraw.pipeline.reproduction.experiments import (
     Table2,
     Timings,
 )
-from robocodraw.pipeline.reproduction.figures import figure_path
+from robocodraw.evaluation.reproduction.figures import figure_path
+from robocodraw.files import write_atomic, write_json
 
 
 def _shown(path: str | Path) -> str:
