@@ -15,13 +15,13 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 
 from robocodraw.drawing import Drawing, Plan
 from robocodraw.errors import RobocodrawError
-from robocodraw.files import folder_lock, read_json, write_json
+from robocodraw.files import LOCK_FILE, folder_lock, read_json, write_json
 from robocodraw.robot.limits import UR5_LIMITS, SafetyLimits
 
 SUMMARY = "summary.json"
@@ -228,7 +228,7 @@ def draw_photo(
     config: DrawConfig = DrawConfig(),
     resume: bool = False,
     say: Callable[[str], None] = _quiet,
-    execute: Callable[..., None] | None = None,
+    execute: ExecuteJob | None = None,
     on_stage: Callable[[str], None] | None = None,
     stop_before_robot: bool = False,
 ) -> DrawResult:
@@ -280,12 +280,20 @@ def draw_photo(
     if out_dir is None:
         if resume or config.robot != "sim":
             raise RobocodrawError(f"{'resuming' if resume else f'drawing on {config.robot}'} needs a run folder (out_dir)")
-        return _draw_in_memory(photo, config, say, board)
+        work = _Work(photo, config, board, {**_new_summary(photo_digest(photo)), "config": _config_record(config)})
+        return _run_stages(work, say, None, "program")
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
         raise RobocodrawError(f"{out} is a file, expected a folder for the run")
-    with folder_lock(out, "run folder"):
-        return _draw_locked(photo, out, config, resume, say, execute, board, options, on_stage, stop_before_robot)
+    made = not out.exists()
+    try:
+        with folder_lock(out, "run folder"):
+            work = _Work(photo, config, board, {}, out, execute, resume)
+            return _draw_locked(work, resume, say, options, on_stage, stop_before_robot)
+    finally:
+        if made and out.is_dir() and [p.name for p in out.iterdir()] == [LOCK_FILE]:
+            (out / LOCK_FILE).unlink(missing_ok=True)
+            out.rmdir()
 
 
 def checked_options(config: DrawConfig):
@@ -339,163 +347,295 @@ def _check_same_options(out: Path, before: Any, now: dict[str, Any]) -> None:
         raise RobocodrawError(f"{out} was run with another {names}; resume with the same options, or start again with `resume=False`")
 
 
-def _draw_locked(photo, out: Path, config: DrawConfig, resume: bool, say, execute, board, options: dict[str, Any],
-                 on_stage: Callable[[str], None] | None, stop_before_robot: bool) -> DrawResult:
-    summary = _load_summary(out, photo_digest(photo), resume)
-    if resume:
-        _check_same_options(out, summary.get("options"), options)
-    summary["options"] = options
-    summary["config"] = _config_record(config)
-    seconds: dict[str, float] = summary["seconds"]
-    finished: list[str] = summary["finished"]
+class ExecuteJob(Protocol):
+    """The robot stage's callback: draw ``job`` on ``robot`` (see :func:`robocodraw.robot.job.execute_job`)."""
 
-    def done(stage: str, elapsed: float, line: str) -> None:
-        seconds[stage] = round(elapsed, 4)
-        if stage not in finished:
-            finished.append(stage)
-        write_json(out / SUMMARY, summary)
-        say(f"{stage:9s} {seconds[stage]:6.2f} s  {line}")
-        if on_stage is not None:
-            on_stage(stage)
+    def __call__(self, job: Any, robot: str, speed: float, yes: bool, preview: Any) -> None: ...
 
-    from robocodraw.images import load_gray, save_gray
+
+@dataclass
+class _Work:
+    """What the stages of one run share: its inputs, and each stage's output once it has run."""
+
+    photo: np.ndarray
+    config: DrawConfig
+    board: Any
+    summary: dict[str, Any]
+    out: Path | None = None
+    execute: ExecuteJob | None = None
+    resume: bool = False
+    aligned: Any = None
+    face: np.ndarray | None = None
+    avatar: np.ndarray | None = None
+    lines: np.ndarray | None = None
+    drawing: Drawing | None = None
+    plan: Plan | None = None
+    greedy: Plan | None = None
+    program: Any = None
+    estimate: Any = None
+    timings: dict[str, float] = field(default_factory=dict)
+
+    def plan_strokes(self, plan: Plan, name: str = "plan.json"):
+        """``plan`` as the robot stages take it (a :class:`~robocodraw.robot.PlanStrokes`), named after its file."""
+        from robocodraw.robot.plan import PlanStrokes
+
+        return PlanStrokes.from_plan(plan, str(self.out / name) if self.out is not None else "")
+
+
+@dataclass(frozen=True)
+class Done:
+    """One line of a finished stage: its name in ``summary.json``, what it made and, when the stage
+    reports a part of its time under another name (``contours`` within ``strokes``), that part's seconds."""
+
+    stage: str
+    line: str
+    seconds: float | None = None
+
+
+def _align_stage(work: _Work) -> list[Done]:
+    work.aligned = _align(work.photo, work.config)
+    work.face = work.aligned.image if work.config.align else work.aligned
+    return [Done("align", _align_line(work.aligned).strip(" ()") or "aligned")]
+
+
+def _save_align(work: _Work, out: Path) -> str:
+    from PIL import Image
+
+    from robocodraw.images import save_gray
+
+    Image.fromarray(work.photo).save(out / "photo.png")
+    if work.config.align:
+        work.aligned.save(out)
+        return "face.png, face.json, person.png"
+    save_gray(out / "face.png", work.face)
+    return "face.png"
+
+
+def _load_align(work: _Work, out: Path) -> bool:
+    from robocodraw.images import load_gray
     from robocodraw.style.align import AlignedFace
 
-    # 1. aligned face (and its landmarks and silhouette)
-    if "align" in finished and (out / "face.png").exists() and (not config.align or (out / "face.json").exists()):
-        aligned = AlignedFace.load(out) if config.align else None
-        face = aligned.image if aligned is not None else load_gray(out / "face.png")
+    if not (out / "face.png").exists() or (work.config.align and not (out / "face.json").exists()):
+        return False
+    work.aligned = AlignedFace.load(out) if work.config.align else load_gray(out / "face.png")
+    work.face = work.aligned.image if work.config.align else work.aligned
+    return True
+
+
+def _avatar_stage(work: _Work) -> list[Done]:
+    work.avatar = _avatar(work.face, work.config)
+    return [Done("avatar", "avatar")]
+
+
+def _save_avatar(work: _Work, out: Path) -> str:
+    from robocodraw.images import save_gray
+
+    save_gray(out / "avatar.png", work.avatar)
+    return "avatar.png"
+
+
+def _load_avatar(work: _Work, out: Path) -> bool:
+    from robocodraw.images import load_gray
+
+    if not (out / "avatar.png").exists():
+        return False
+    work.avatar = load_gray(out / "avatar.png")
+    return True
+
+
+def _strokes_stage(work: _Work) -> list[Done]:
+    from robocodraw.pipeline.sketch import sketch_portrait
+
+    face = work.aligned if work.config.parts and work.config.align else None
+    work.lines, work.drawing = sketch_portrait(work.avatar, face, shading=work.config.shading, timings=work.timings)
+    work.summary["strokes"] = len(work.drawing)
+    return [Done("contours", f"{int(work.lines.sum())} line pixels", work.timings["contours"]), Done("strokes", f"{len(work.drawing)} strokes")]
+
+
+def _save_strokes(work: _Work, out: Path) -> str:
+    from robocodraw.pipeline.sketch import write_sketch_outputs
+
+    write_sketch_outputs(out, work.avatar, work.lines, work.drawing)
+    return "contours.png, strokes.json, sketch.svg, preview.png"
+
+
+def _load_strokes(work: _Work, out: Path) -> bool:
+    if not (out / "strokes.json").exists():
+        return False
+    work.drawing = Drawing.load(out / "strokes.json")
+    return True
+
+
+def _plan_stage(work: _Work) -> list[Done]:
+    work.plan, work.greedy = _plans(work.drawing, work.config, work.summary)
+    return [Done("plan", f"{work.plan.solver}: cost {work.plan.cost:.0f} px, {work.plan.lifts} lifts (greedy {work.greedy.cost:.0f})")]
+
+
+def _save_plan(work: _Work, out: Path) -> str:
+    from robocodraw.planning import save_plan
+
+    save_plan(work.plan, out)
+    save_plan(work.greedy, out / "greedy")
+    return "plan.json, plan.svg"
+
+
+def _load_plan(work: _Work, out: Path) -> bool:
+    from robocodraw.planning import load_plan
+
+    if not ((out / "plan.json").exists() and (out / "greedy" / "plan.json").exists()):
+        return False
+    work.plan, work.greedy = load_plan(out / "plan.json"), load_plan(out / "greedy" / "plan.json")
+    return True
+
+
+def _program_stage(work: _Work) -> list[Done]:
+    work.program, work.estimate, greedy_estimate = _estimates(work.plan_strokes(work.plan), work.plan_strokes(work.greedy, "greedy/plan.json"),
+                                                              work.board, work.summary, _plotter(work.config), work.config.limits)
+    ur = f"{work.estimate.total_s:.1f} s (greedy {greedy_estimate.total_s:.1f} s)"
+    plotter = work.summary.get("estimated_plotter_s")
+    if plotter is None:
+        line = f"estimated drawing {ur}"
     else:
-        start = time.perf_counter()
-        from PIL import Image
+        line = (f"estimated drawing on the {work.config.plotter_preset()} plotter {plotter['chosen']:.1f} s "
+                f"(greedy {plotter['greedy']:.1f} s), on the UR arm {ur}")
+    return [Done("program", line)]
 
-        Image.fromarray(photo).save(out / "photo.png")
-        result = _align(photo, config)
-        aligned = result if config.align else None
-        if aligned is not None:
-            aligned.save(out)
-        face = aligned.image if aligned is not None else result
-        if aligned is None:
-            save_gray(out / "face.png", face)
-        done("align", time.perf_counter() - start, ("face.png, face.json, person.png" if aligned is not None else "face.png")
-             + _align_line(result))
 
-    # 2. avatar
-    if "avatar" in finished and (out / "avatar.png").exists():
-        avatar = load_gray(out / "avatar.png")
-    else:
-        start = time.perf_counter()
-        avatar = _avatar(face, config)
-        save_gray(out / "avatar.png", avatar)
-        done("avatar", time.perf_counter() - start, "avatar.png")
-
-    # 3-4. contours and strokes
-    if "strokes" in finished and (out / "strokes.json").exists():
-        drawing = Drawing.load(out / "strokes.json")
-    else:
-        from robocodraw.pipeline.sketch import sketch_portrait, write_sketch_outputs
-
-        start = time.perf_counter()
-        timings: dict[str, float] = {}
-        lines, drawing = sketch_portrait(avatar, aligned if config.parts else None, shading=config.shading, timings=timings)
-        write_sketch_outputs(out, avatar, lines, drawing)
-        summary["strokes"] = len(drawing)
-        done("contours", timings["contours"], f"{int(lines.sum())} line pixels -> contours.png")
-        done("strokes", time.perf_counter() - start - timings["contours"],
-             f"{len(drawing)} strokes -> strokes.json, sketch.svg, preview.png")
-
-    # 5. plan (and greedy, for comparison)
-    from robocodraw.planning import load_plan, save_plan
-
-    if "plan" in finished and (out / "plan.json").exists():
-        plan = load_plan(out / "plan.json")
-    else:
-        start = time.perf_counter()
-        plan, greedy = _plans(drawing, config, summary)
-        save_plan(plan, out)
-        save_plan(greedy, out / "greedy")
-        done("plan", time.perf_counter() - start,
-             f"{plan.solver}: cost {plan.cost:.0f} px, {plan.lifts} lifts (greedy {greedy.cost:.0f}) -> plan.json, plan.svg")
-
-    # 6. robot program and time estimates
-    from robocodraw.robot.plan import load_plan_strokes
+def _save_program(work: _Work, out: Path) -> str:
     from robocodraw.robot.urscript import write_urscript
 
-    if "program" not in finished:
-        start = time.perf_counter()
-        program, estimate, greedy_estimate = _estimates(load_plan_strokes(out / "plan.json"),
-                                                        load_plan_strokes(out / "greedy" / "plan.json"), board, summary, _plotter(config),
-                                                        config.limits)
-        write_urscript(program, out / "program.urscript", estimate.total_s)
-        done("program", time.perf_counter() - start,
-             f"program.urscript; estimated drawing {estimate.total_s:.1f} s (greedy {greedy_estimate.total_s:.1f} s)")
-    if stop_before_robot:
-        return DrawResult(out, summary, face, avatar, drawing, plan)
-
-    # 7. drawing on the robot (simulated by default)
-    if "robot" not in finished:
-        from robocodraw.robot.backends import robot_kind
-        from robocodraw.robot.job import load_job, new_job
-
-        if execute is None:
-            from robocodraw.robot.job import execute_job as execute
-        start = time.perf_counter()
-        job_file = out / "job.json"
-        target = _plotter(config) if robot_kind(config.robot)[0].is_plotter else board
-        if resume and job_file.exists():
-            job = load_job(out, config.limits)
-        else:
-            job = new_job(out, load_plan_strokes(out / "plan.json"), target, config.robot, config.limits)
-        from robocodraw.robot.preview import Preview
-
-        execute(job, config.robot, config.speed, config.yes, Preview.ANIMATED if config.gif else Preview.STILL)
-        previews = (", drawing.png, drawing.gif" if config.gif else ", drawing.png") if config.robot == "sim" else ""
-        done("robot", time.perf_counter() - start, f"{config.robot}: job.json{previews}")
-
-    # 8. report picture
-    start = time.perf_counter()
-    write_report(out, summary)
-    done("report", time.perf_counter() - start, "report.png")
-    summary["compute_s"] = _compute_s(seconds)
-    write_json(out / SUMMARY, summary)
-    return DrawResult(out, summary, face, avatar, drawing, plan)
+    write_urscript(work.program, out / "program.urscript", work.estimate.total_s)
+    return "program.urscript"
 
 
-def _draw_in_memory(photo: np.ndarray, config: DrawConfig, say: Callable[[str], None], board) -> DrawResult:
-    """:func:`draw_photo` without a run folder: align, avatar, contours, strokes, plan, program."""
-    from robocodraw.pipeline.sketch import sketch_portrait
-    from robocodraw.robot import PlanStrokes
+def _robot_stage(work: _Work) -> list[Done]:
+    from robocodraw.robot.backends import robot_kind
+    from robocodraw.robot.job import execute_job, load_job, new_job
+    from robocodraw.robot.preview import Preview
 
-    summary = _new_summary(photo_digest(photo))
-    summary["config"] = _config_record(config)
+    config, out = work.config, work.out
+    target = _plotter(config) if robot_kind(config.robot)[0].is_plotter else work.board
+    if work.resume and (out / "job.json").exists():
+        job = load_job(out, config.limits)
+    else:
+        job = new_job(out, work.plan_strokes(work.plan), target, config.robot, config.limits)
+    execute = work.execute or execute_job
+    execute(job, config.robot, config.speed, config.yes, Preview.ANIMATED if config.gif else Preview.STILL)
+    previews = (", drawing.png, drawing.gif" if config.gif else ", drawing.png") if config.robot == "sim" else ""
+    return [Done("robot", f"{config.robot}: job.json{previews}")]
+
+
+def _report_stage(work: _Work) -> list[Done]:
+    write_report(work.out, work.summary)
+    return [Done("report", "report.png")]
+
+
+@dataclass(frozen=True)
+class Stage:
+    """One row of :data:`PIPELINE`.
+
+    Attributes
+    ----------
+    name : str
+        The stage's name in ``summary.json`` (its ``finished`` list).
+    inputs, outputs : tuple of str
+        The :class:`_Work` fields it reads and sets.
+    compute : callable
+        ``compute(work) -> [Done, ...]``: runs the stage, sets its outputs.
+    save : callable, optional
+        ``save(work, folder) -> str``: writes the outputs into a run folder, returns the files' names.
+    load : callable, optional
+        ``load(work, folder) -> bool``: reads a finished stage's outputs back (False: its files are
+        missing, run it again). A stage without one runs again on resume until it is finished.
+    needs_folder : bool
+        Runs only with a run folder (the robot and the report keep their state and pictures there).
+    always : bool
+        Runs again on resume even when finished (the report shows the run as it is now).
+    """
+
+    name: str
+    inputs: tuple[str, ...]
+    outputs: tuple[str, ...]
+    compute: Callable[[_Work], list[Done]]
+    save: Callable[[_Work, Path], str] | None = None
+    load: Callable[[_Work, Path], bool] | None = None
+    needs_folder: bool = False
+    always: bool = False
+
+
+#: The stages of ``draw``, in order.
+PIPELINE = (
+    Stage("align", ("photo",), ("aligned", "face"), _align_stage, _save_align, _load_align),
+    Stage("avatar", ("face",), ("avatar",), _avatar_stage, _save_avatar, _load_avatar),
+    Stage("strokes", ("avatar", "aligned"), ("lines", "drawing"), _strokes_stage, _save_strokes, _load_strokes),
+    Stage("plan", ("drawing",), ("plan", "greedy"), _plan_stage, _save_plan, _load_plan),
+    Stage("program", ("plan", "greedy"), (), _program_stage, _save_program),
+    Stage("robot", ("plan",), (), _robot_stage, needs_folder=True),
+    Stage("report", (), (), _report_stage, needs_folder=True, always=True),
+)
+
+
+def _run_stages(work: _Work, say: Callable[[str], None], on_stage: Callable[[str], None] | None, last: str) -> DrawResult:
+    """Run (or, on resume, read back) every stage of :data:`PIPELINE` up to and including ``last``."""
+    summary, out = work.summary, work.out
     seconds: dict[str, float] = summary["seconds"]
-    clock = [time.perf_counter()]
-
-    def done(stage: str, line: str, elapsed: float | None = None) -> None:
-        now = time.perf_counter()
-        seconds[stage] = round(now - clock[0] if elapsed is None else elapsed, 4)
-        clock[0] = now
-        summary["finished"].append(stage)
-        say(f"{stage:9s} {seconds[stage]:6.2f} s  {line}")
-
-    result = _align(photo, config)
-    aligned = result if config.align else None
-    face = aligned.image if aligned is not None else result
-    done("align", "aligned face" + _align_line(result))
-    avatar = _avatar(face, config)
-    done("avatar", "avatar")
-    timings: dict[str, float] = {}
-    lines, drawing = sketch_portrait(avatar, aligned if config.parts else None, shading=config.shading, timings=timings)
-    summary["strokes"] = len(drawing)
-    done("contours", f"{int(lines.sum())} line pixels", timings["contours"])
-    done("strokes", f"{len(drawing)} strokes", timings["strokes"])
-    plan, greedy = _plans(drawing, config, summary)
-    done("plan", f"{plan.solver}: cost {plan.cost:.0f} px, {plan.lifts} lifts (greedy {greedy.cost:.0f})")
-    _, estimate, greedy_estimate = _estimates(PlanStrokes.from_plan(plan), PlanStrokes.from_plan(greedy), board, summary, _plotter(config),
-                                              config.limits)
-    done("program", f"estimated drawing {estimate.total_s:.1f} s (greedy {greedy_estimate.total_s:.1f} s)")
+    finished: list[str] = summary["finished"]
+    for stage in PIPELINE:
+        if stage.needs_folder and out is None:
+            break
+        reusable = stage.name in finished and not stage.always
+        if reusable and (stage.load is None or (out is not None and stage.load(work, out))):
+            if stage.name == last:
+                break
+            continue
+        start = time.perf_counter()
+        reports = stage.compute(work)
+        files = stage.save(work, out) if stage.save is not None and out is not None else ""
+        rest = time.perf_counter() - start - sum(r.seconds for r in reports if r.seconds is not None)
+        for report in reports:
+            seconds[report.stage] = round(report.seconds if report.seconds is not None else rest, 4)
+            if report.stage not in finished:
+                finished.append(report.stage)
+            if out is not None:
+                write_json(out / SUMMARY, summary)
+            say(f"{report.stage:9s} {seconds[report.stage]:6.2f} s  {report.line}" + (f" -> {files}" if files and report is reports[-1] else ""))
+            if on_stage is not None:
+                on_stage(report.stage)
+        if stage.name == last:
+            break
     summary["compute_s"] = _compute_s(seconds)
-    return DrawResult(None, summary, face, avatar, drawing, plan)
+    if out is not None and last == PIPELINE[-1].name:
+        write_json(out / SUMMARY, summary)
+    return DrawResult(out, summary, work.face, work.avatar, work.drawing, work.plan)
+
+
+def _draw_locked(work: _Work, resume: bool, say, options: dict[str, Any], on_stage, stop_before_robot: bool) -> DrawResult:
+    out = work.out
+    created = not out.exists() or not any(p.name != LOCK_FILE for p in out.iterdir())
+    work.summary = _load_summary(out, photo_digest(work.photo), resume)
+    if resume:
+        _check_same_options(out, work.summary.get("options"), options)
+    work.summary["options"] = options
+    work.summary["config"] = _config_record(work.config)
+    try:
+        return _run_stages(work, say, on_stage, "program" if stop_before_robot else PIPELINE[-1].name)
+    except BaseException as exc:
+        finished = work.summary["finished"]
+        if created and not finished:
+            _remove_run_files(out)
+        elif finished and isinstance(exc, RobocodrawError):
+            exc.args = (f"{exc}; the finished stages ({', '.join(finished)}) are kept in {out}: resume with `resume=True`",)
+        raise
+
+
+def _remove_run_files(out: Path) -> None:
+    """Take back what a run that finished no stage wrote into the folder it made (the lock file stays until released)."""
+    import shutil
+
+    for path in out.iterdir():
+        if path.name == LOCK_FILE:
+            continue
+        shutil.rmtree(path) if path.is_dir() else path.unlink(missing_ok=True)
 
 
 def write_report(out: Path, summary: dict[str, Any]) -> Path:

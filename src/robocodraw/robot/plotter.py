@@ -333,7 +333,10 @@ def parse_bed(text: str | None) -> tuple[float, float] | None:
 
 def plotter_config(preset: PlotterPreset | str = PlotterPreset.GRBL, layout: PageLayout | None = None,
                    gcode: GcodeSettings | None = None, bed: str | None = None) -> PlotterConfig:
-    """A plotter job's settings: the preset's machine (with ``--bed`` when given), the page, the pen commands.
+    """A plotter job's settings: the preset's machine (with ``bed`` when given), the page, the pen commands.
+
+    Without a ``layout`` the page is A4, turned to landscape where only that fits the machine's
+    travel (the AxiDraw's 300 × 218 mm).
 
     Raises
     ------
@@ -346,6 +349,10 @@ def plotter_config(preset: PlotterPreset | str = PlotterPreset.GRBL, layout: Pag
     size = parse_bed(bed)
     if size is not None:
         machine = dataclasses.replace(machine, width_mm=size[0], height_mm=size[1])
-    layout = layout or PageLayout()
+    if layout is None:
+        layout = PageLayout()
+        width, height = layout.page_mm()
+        if (width > machine.width_mm or height > machine.height_mm) and height <= machine.width_mm and width <= machine.height_mm:
+            layout = dataclasses.replace(layout, landscape=True)
     layout.page_mm()
     return PlotterConfig(machine, layout, gcode or GcodeSettings())
