@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from PIL import Image, ImageDraw, ImageFont
@@ -70,3 +71,33 @@ def compose_report(panels: list[tuple[str, np.ndarray]], path: str | os.PathLike
     path.parent.mkdir(parents=True, exist_ok=True)
     canvas.save(path)
     return path
+
+
+def write_report(out: Path, summary: dict[str, Any]) -> Path:
+    """Compose ``report.png`` from the images that the stages wrote into ``out``."""
+    from robocodraw.images import load_gray, load_rgb
+    from robocodraw.strokes.render import PREVIEW_GAP_PX
+
+    def strokes_panel(path: Path):
+        """The left panel of ``preview.png``: the strokes in their colours over the faded avatar."""
+        preview = load_rgb(path)
+        return preview[:, : (preview.shape[1] - PREVIEW_GAP_PX) // 2]
+
+    panels = []
+    for label, name, loader in (
+        ("photo", "photo.png", load_rgb),
+        ("aligned face", "face.png", load_gray),
+        ("avatar (AvatarGAN)", "avatar.png", load_gray),
+        ("contours (FDoG)", "contours.png", load_gray),
+        ("strokes", "preview.png", strokes_panel),
+        ("drawing", "drawing.png", load_rgb),
+    ):
+        if (out / name).exists():
+            panels.append((label, loader(out / name)))
+    estimate = summary.get("estimated_drawing_s", {})
+    footer = (
+        f"{summary.get('strokes', '?')} strokes, {summary.get('plan', {}).get('lifts', '?')} pen lifts; "
+        f"estimated drawing {estimate.get('chosen', '?')} s ({summary.get('plan', {}).get('solver', '?')}) "
+        f"vs {estimate.get('greedy', '?')} s (greedy)"
+    )
+    return compose_report(panels, out / "report.png", footer)

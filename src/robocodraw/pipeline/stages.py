@@ -1,0 +1,363 @@
+"""The stages of ``draw`` as a table: :data:`PIPELINE`, run in order by :func:`run_stages`.
+
+Each :class:`Stage` names the :class:`Work` fields it reads and sets, computes them, and, with a
+run folder, writes them there and reads them back when a resumed run finds the stage finished.
+:func:`robocodraw.pipeline.draw.draw_photo` builds the :class:`Work` and calls :func:`run_stages`.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, Protocol
+
+import numpy as np
+
+from robocodraw.drawing import Drawing, Plan
+from robocodraw.files import write_json
+from robocodraw.robot.limits import UR5_LIMITS, SafetyLimits
+
+if TYPE_CHECKING:
+    from robocodraw.pipeline.draw import DrawConfig
+
+SUMMARY = "summary.json"
+
+
+def _align(photo: np.ndarray, config: DrawConfig):
+    """The aligned face (an AlignedFace) with ``config.align``, else the whole photo's gray frame (an array)."""
+    from robocodraw.style import align_face, prepare_unaligned
+
+    return align_face(photo) if config.align else prepare_unaligned(photo)
+
+
+def _align_line(aligned) -> str:
+    if not hasattr(aligned, "mesh"):
+        return " (whole photo, no alignment)"
+    faces = aligned.landmarks.faces
+    return " (468 landmarks" + (f"; {faces} faces, the largest drawn)" if faces > 1 else ")")
+
+
+def _avatar(face: np.ndarray, config: DrawConfig) -> np.ndarray:
+    from robocodraw.style import load_default_model, load_generator, photo_to_avatar
+
+    model = load_generator(config.model) if config.model else load_default_model()
+    return photo_to_avatar(face, model)
+
+
+def _plans(drawing: Drawing, config: DrawConfig, summary: dict[str, Any]) -> tuple[Plan, Plan]:
+    """The plan with the configured solver and greedy's, for comparison, recorded in ``summary``."""
+    from robocodraw.planning import DEFAULT_SOLVER, PlanConfig, Solver
+    from robocodraw.planning.layers import plan_layers
+
+    solver = Solver(config.solver) if config.solver else DEFAULT_SOLVER
+    plan_config = PlanConfig(seed=config.seed, time_limit=config.time_limit)
+    plan = plan_layers(drawing, solver, plan_config)
+    greedy = plan_layers(drawing, Solver.GREEDY, plan_config)
+    summary["plan"] = {"solver": plan.solver, "cost": plan.cost, "lifts": plan.lifts, "travel_px": plan.travel_px}
+    summary["greedy"] = {"cost": greedy.cost, "lifts": greedy.lifts, "travel_px": greedy.travel_px}
+    return plan, greedy
+
+
+def _estimates(plan, greedy, board, summary: dict[str, Any], plotter=None, limits: SafetyLimits = UR5_LIMITS):
+    """The robot program of ``plan`` (PlanStrokes), checked with ``limits``, its time estimate and greedy's (also in
+    ``summary``); with a plotter (a PlotterConfig) its estimates too, as ``summary["estimated_plotter_s"]``."""
+    from robocodraw.robot import build_program, check_program, estimate_time
+    from robocodraw.robot.plotter import estimate_plotter, plotter_strokes_mm
+    from robocodraw.robot.program import stop_and_go_config
+
+    program = build_program(plan, board, limits=limits)
+    check_program(program)
+    estimate = estimate_time(program, board.motion)
+    greedy_estimate = estimate_time(build_program(greedy, board, limits=limits), board.motion)
+    before = stop_and_go_config(board)
+    summary["estimated_drawing_s"] = {"chosen": round(estimate.total_s, 2), "greedy": round(greedy_estimate.total_s, 2),
+                                      **{k: v for k, v in estimate.breakdown().items() if k != "total"},
+                                      "stop_and_go": estimate_time(build_program(plan, before, limits=limits), before.motion).breakdown()}
+    if plotter is not None:
+        chosen, other = (estimate_plotter(plotter_strokes_mm(p, plotter), plotter.machine).total_s for p in (plan, greedy))
+        summary["estimated_plotter_s"] = {"page": plotter.layout.page, "chosen": round(chosen, 2), "greedy": round(other, 2),
+                                          "machine": plotter.machine.to_dict()}
+    return program, estimate, greedy_estimate
+
+
+def _plotter(config: DrawConfig):
+    """The run's PlotterConfig (an A4 page, a servo pen: M5 up, M3 S1000 down), or None without a plotter."""
+    from robocodraw.robot.export import GcodeSettings
+    from robocodraw.robot.plotter import plotter_config
+
+    preset = config.plotter_preset()
+    return None if preset is None else plotter_config(preset, gcode=GcodeSettings("M5", "M3 S1000"))
+
+
+def _compute_s(seconds: dict[str, float]) -> float:
+    return round(sum(v for k, v in seconds.items() if k not in ("robot", "report")), 3)
+
+
+class ExecuteJob(Protocol):
+    """The robot stage's callback: draw ``job`` on ``robot`` (see :func:`robocodraw.robot.job.execute_job`)."""
+
+    def __call__(self, job: Any, robot: str, speed: float, yes: bool, preview: Any) -> None: ...
+
+
+@dataclass
+class Work:
+    """What the stages of one run share: its inputs, and each stage's output once it has run."""
+
+    photo: np.ndarray
+    config: DrawConfig
+    board: Any
+    summary: dict[str, Any]
+    out: Path | None = None
+    execute: ExecuteJob | None = None
+    resume: bool = False
+    aligned: Any = None
+    face: np.ndarray | None = None
+    avatar: np.ndarray | None = None
+    lines: np.ndarray | None = None
+    drawing: Drawing | None = None
+    plan: Plan | None = None
+    greedy: Plan | None = None
+    program: Any = None
+    estimate: Any = None
+    timings: dict[str, float] = field(default_factory=dict)
+
+    def plan_strokes(self, plan: Plan, name: str = "plan.json"):
+        """``plan`` as the robot stages take it (a :class:`~robocodraw.robot.PlanStrokes`), named after its file."""
+        from robocodraw.robot.plan import PlanStrokes
+
+        return PlanStrokes.from_plan(plan, str(self.out / name) if self.out is not None else "")
+
+
+@dataclass(frozen=True)
+class Done:
+    """One line of a finished stage: its name in ``summary.json``, what it made and, when the stage
+    reports a part of its time under another name (``contours`` within ``strokes``), that part's seconds."""
+
+    stage: str
+    line: str
+    seconds: float | None = None
+
+
+def _align_stage(work: Work) -> list[Done]:
+    work.aligned = _align(work.photo, work.config)
+    work.face = work.aligned.image if work.config.align else work.aligned
+    return [Done("align", _align_line(work.aligned).strip(" ()") or "aligned")]
+
+
+def _save_align(work: Work, out: Path) -> str:
+    from PIL import Image
+
+    from robocodraw.images import save_gray
+
+    Image.fromarray(work.photo).save(out / "photo.png")
+    if work.config.align:
+        work.aligned.save(out)
+        return "face.png, face.json, person.png"
+    save_gray(out / "face.png", work.face)
+    return "face.png"
+
+
+def _load_align(work: Work, out: Path) -> bool:
+    from robocodraw.images import load_gray
+    from robocodraw.style.align import AlignedFace
+
+    if not (out / "face.png").exists() or (work.config.align and not (out / "face.json").exists()):
+        return False
+    work.aligned = AlignedFace.load(out) if work.config.align else load_gray(out / "face.png")
+    work.face = work.aligned.image if work.config.align else work.aligned
+    return True
+
+
+def _avatar_stage(work: Work) -> list[Done]:
+    work.avatar = _avatar(work.face, work.config)
+    return [Done("avatar", "avatar")]
+
+
+def _save_avatar(work: Work, out: Path) -> str:
+    from robocodraw.images import save_gray
+
+    save_gray(out / "avatar.png", work.avatar)
+    return "avatar.png"
+
+
+def _load_avatar(work: Work, out: Path) -> bool:
+    from robocodraw.images import load_gray
+
+    if not (out / "avatar.png").exists():
+        return False
+    work.avatar = load_gray(out / "avatar.png")
+    return True
+
+
+def _strokes_stage(work: Work) -> list[Done]:
+    from robocodraw.pipeline.sketch import sketch_portrait
+
+    face = work.aligned if work.config.parts and work.config.align else None
+    work.lines, work.drawing = sketch_portrait(work.avatar, face, shading=work.config.shading, timings=work.timings)
+    work.summary["strokes"] = len(work.drawing)
+    return [Done("contours", f"{int(work.lines.sum())} line pixels", work.timings["contours"]), Done("strokes", f"{len(work.drawing)} strokes")]
+
+
+def _save_strokes(work: Work, out: Path) -> str:
+    from robocodraw.pipeline.sketch import write_sketch_outputs
+
+    write_sketch_outputs(out, work.avatar, work.lines, work.drawing)
+    return "contours.png, strokes.json, sketch.svg, preview.png"
+
+
+def _load_strokes(work: Work, out: Path) -> bool:
+    if not (out / "strokes.json").exists():
+        return False
+    work.drawing = Drawing.load(out / "strokes.json")
+    return True
+
+
+def _plan_stage(work: Work) -> list[Done]:
+    work.plan, work.greedy = _plans(work.drawing, work.config, work.summary)
+    return [Done("plan", f"{work.plan.solver}: cost {work.plan.cost:.0f} px, {work.plan.lifts} lifts (greedy {work.greedy.cost:.0f})")]
+
+
+def _save_plan(work: Work, out: Path) -> str:
+    from robocodraw.planning import save_plan
+
+    save_plan(work.plan, out)
+    save_plan(work.greedy, out / "greedy")
+    return "plan.json, plan.svg"
+
+
+def _load_plan(work: Work, out: Path) -> bool:
+    from robocodraw.planning import load_plan
+
+    if not ((out / "plan.json").exists() and (out / "greedy" / "plan.json").exists()):
+        return False
+    work.plan, work.greedy = load_plan(out / "plan.json"), load_plan(out / "greedy" / "plan.json")
+    return True
+
+
+def _program_stage(work: Work) -> list[Done]:
+    work.program, work.estimate, greedy_estimate = _estimates(work.plan_strokes(work.plan), work.plan_strokes(work.greedy, "greedy/plan.json"),
+                                                              work.board, work.summary, _plotter(work.config), work.config.limits)
+    ur = f"{work.estimate.total_s:.1f} s (greedy {greedy_estimate.total_s:.1f} s)"
+    plotter = work.summary.get("estimated_plotter_s")
+    if plotter is None:
+        line = f"estimated drawing {ur}"
+    else:
+        line = (f"estimated drawing on the {work.config.plotter_preset()} plotter {plotter['chosen']:.1f} s "
+                f"(greedy {plotter['greedy']:.1f} s), on the UR arm {ur}")
+    return [Done("program", line)]
+
+
+def _save_program(work: Work, out: Path) -> str:
+    from robocodraw.robot.urscript import write_urscript
+
+    write_urscript(work.program, out / "program.urscript", work.estimate.total_s)
+    return "program.urscript"
+
+
+def _robot_stage(work: Work) -> list[Done]:
+    from robocodraw.robot.backends import robot_kind
+    from robocodraw.robot.job import execute_job, load_job, new_job
+    from robocodraw.robot.preview import Preview
+
+    config, out = work.config, work.out
+    target = _plotter(config) if robot_kind(config.robot)[0].is_plotter else work.board
+    if work.resume and (out / "job.json").exists():
+        job = load_job(out, config.limits)
+    else:
+        job = new_job(out, work.plan_strokes(work.plan), target, config.robot, config.limits)
+    execute = work.execute or execute_job
+    execute(job, config.robot, config.speed, config.yes, Preview.ANIMATED if config.gif else Preview.STILL)
+    previews = (", drawing.png, drawing.gif" if config.gif else ", drawing.png") if config.robot == "sim" else ""
+    return [Done("robot", f"{config.robot}: job.json{previews}")]
+
+
+def _report_stage(work: Work) -> list[Done]:
+    from robocodraw.pipeline.report import write_report
+
+    write_report(work.out, work.summary)
+    return [Done("report", "report.png")]
+
+
+@dataclass(frozen=True)
+class Stage:
+    """One row of :data:`PIPELINE`.
+
+    Attributes
+    ----------
+    name : str
+        The stage's name in ``summary.json`` (its ``finished`` list).
+    inputs, outputs : tuple of str
+        The :class:`Work` fields it reads and sets.
+    compute : callable
+        ``compute(work) -> [Done, ...]``: runs the stage, sets its outputs.
+    save : callable, optional
+        ``save(work, folder) -> str``: writes the outputs into a run folder, returns the files' names.
+    load : callable, optional
+        ``load(work, folder) -> bool``: reads a finished stage's outputs back (False: its files are
+        missing, run it again). A stage without one runs again on resume until it is finished.
+    needs_folder : bool
+        Runs only with a run folder (the robot and the report keep their state and pictures there).
+    always : bool
+        Runs again on resume even when finished (the report shows the run as it is now).
+    """
+
+    name: str
+    inputs: tuple[str, ...]
+    outputs: tuple[str, ...]
+    compute: Callable[[Work], list[Done]]
+    save: Callable[[Work, Path], str] | None = None
+    load: Callable[[Work, Path], bool] | None = None
+    needs_folder: bool = False
+    always: bool = False
+
+
+#: The stages of ``draw``, in order.
+PIPELINE = (
+    Stage("align", ("photo",), ("aligned", "face"), _align_stage, _save_align, _load_align),
+    Stage("avatar", ("face",), ("avatar",), _avatar_stage, _save_avatar, _load_avatar),
+    Stage("strokes", ("avatar", "aligned"), ("lines", "drawing"), _strokes_stage, _save_strokes, _load_strokes),
+    Stage("plan", ("drawing",), ("plan", "greedy"), _plan_stage, _save_plan, _load_plan),
+    Stage("program", ("plan", "greedy"), (), _program_stage, _save_program),
+    Stage("robot", ("plan",), (), _robot_stage, needs_folder=True),
+    Stage("report", (), (), _report_stage, needs_folder=True, always=True),
+)
+
+
+def run_stages(work: Work, say: Callable[[str], None], on_stage: Callable[[str], None] | None, last: str) -> Work:
+    """Run (or, on resume, read back) every stage of :data:`PIPELINE` up to and including ``last``."""
+    summary, out = work.summary, work.out
+    seconds: dict[str, float] = summary["seconds"]
+    finished: list[str] = summary["finished"]
+    for stage in PIPELINE:
+        if stage.needs_folder and out is None:
+            break
+        reusable = stage.name in finished and not stage.always
+        if reusable and (stage.load is None or (out is not None and stage.load(work, out))):
+            if stage.name == last:
+                break
+            continue
+        start = time.perf_counter()
+        reports = stage.compute(work)
+        files = stage.save(work, out) if stage.save is not None and out is not None else ""
+        rest = time.perf_counter() - start - sum(r.seconds for r in reports if r.seconds is not None)
+        for report in reports:
+            seconds[report.stage] = round(report.seconds if report.seconds is not None else rest, 4)
+            if report.stage not in finished:
+                finished.append(report.stage)
+            if out is not None:
+                write_json(out / SUMMARY, summary)
+            say(f"{report.stage:9s} {seconds[report.stage]:6.2f} s  {report.line}" + (f" -> {files}" if files and report is reports[-1] else ""))
+            if on_stage is not None:
+                on_stage(report.stage)
+        if stage.name == last:
+            break
+    summary["compute_s"] = _compute_s(seconds)
+    if out is not None and last == PIPELINE[-1].name:
+        write_json(out / SUMMARY, summary)
+    return work
+
+
+#: Stage names in order, as ``summary.json`` records them (``contours`` is timed within ``strokes``).
+STAGES = ("align", "avatar", "contours", "strokes", "plan", "program", "robot", "report")
