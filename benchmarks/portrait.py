@@ -1,6 +1,6 @@
 """Portraits that read as the person: readability, likeness, cleanliness and speed of the part-aware drawing.
 
-Runs ``eval-portrait`` (:func:`robocodraw.evaluation.portrait.evaluate_portraits`) on the shipped
+Runs ``eval-portrait`` (:func:`robocodraw.evaluation.portrait_report.evaluate_portraits`) on the shipped
 model's held-out people, once on the photos as they are and once on soft, low-resolution
 versions of them (315 px, blurred), and, with ``--all-people``, on every person of the London
 set grouped by the ethnicity its ``info.csv`` records (the GAN was trained on those people, the
@@ -50,7 +50,7 @@ COLUMNS = ["drawing", "located", "detected", "detector score", "landmark error",
 
 
 def evaluate(faces: Path, out: Path, **options) -> dict:
-    from robocodraw.evaluation.portrait import evaluate_portraits
+    from robocodraw.evaluation.portrait_report import evaluate_portraits
 
     return evaluate_portraits(faces, out, **options)
 

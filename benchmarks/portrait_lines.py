@@ -23,6 +23,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _report import git_revision, machine, publish, table  # noqa: E402
 
 from robocodraw.contours import CentreLineConfig, FDoGConfig  # noqa: E402
+from robocodraw.evaluation import feature_curves as fc  # noqa: E402
 from robocodraw.evaluation import gan as ev  # noqa: E402
 from robocodraw.evaluation import portrait as pq  # noqa: E402
 from robocodraw.images import load_rgb  # noqa: E402
@@ -86,7 +87,7 @@ def held_out_cases(model, n_faces: int) -> list[tuple[dict[str, np.ndarray], np.
     for path in paths:
         photo = load_rgb(path)
         try:
-            curves, _ = pq.photo_feature_curves(path, cv2.cvtColor(photo, cv2.COLOR_RGB2GRAY))
+            curves, _ = fc.photo_feature_curves(path, cv2.cvtColor(photo, cv2.COLOR_RGB2GRAY))
             aligned = align_face(photo)
         except Exception as error:  # a face the detector misses is reported, not fatal
             print(f"skipped {path.name}: {error}")

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from robocodraw.errors import NoFaceError
-from robocodraw.evaluation.portrait import read_tem
+from robocodraw.evaluation.feature_curves import read_tem
 from robocodraw.face import FaceCheck, detect_faces, face_mesh, find_face, person_mask
 from robocodraw.face.mesh import EYE_IMAGE_LEFT, FACE_OVAL, LIPS_OUTER, FaceMesh
 from robocodraw.face.runtime import session

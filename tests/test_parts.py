@@ -10,6 +10,7 @@ import pytest
 
 from robocodraw.drawing import Drawing
 from robocodraw.errors import RobocodrawError
+from robocodraw.evaluation import feature_curves as fc
 from robocodraw.evaluation import portrait as pq
 from robocodraw.evaluation.readability import photo_reference, procrustes_distance, readability, render_drawing
 from robocodraw.images import load_rgb
@@ -29,7 +30,7 @@ def portrait(shared_dir):
     aligned = align_face(photo)
     avatar = photo_to_avatar(aligned.image, load_default_model())
     lines, strokes = sketch_avatar(avatar)
-    curves = {k: aligned.to_frame(v) for k, v in pq.tem_feature_curves(pq.read_tem(path.with_suffix(".tem"))).items()}
+    curves = {k: aligned.to_frame(v) for k, v in fc.tem_feature_curves(fc.read_tem(path.with_suffix(".tem"))).items()}
     return aligned, avatar, lines, strokes, draw_parts(avatar, lines, aligned), curves
 
 

@@ -8,7 +8,9 @@ import numpy as np
 from conftest import run_cli
 
 from robocodraw.drawing import Drawing
+from robocodraw.evaluation import feature_curves as fc
 from robocodraw.evaluation import portrait as pq
+from robocodraw.evaluation import portrait_report
 
 
 def _curves() -> dict[str, np.ndarray]:
@@ -49,9 +51,9 @@ def test_cleanliness_tells_a_staircase_from_a_smooth_line():
 
 def test_template_curves_sit_on_the_face(shared_dir):
     path = shared_dir / "data/faces/london/neutral/001_03.jpg"
-    curves = pq.tem_feature_curves(pq.read_tem(path.with_suffix(".tem")))
-    assert set(curves) == set(pq.FEATURES)
-    pupils = pq.read_tem(path.with_suffix(".tem"))[:2]
+    curves = fc.tem_feature_curves(fc.read_tem(path.with_suffix(".tem")))
+    assert set(curves) == set(fc.FEATURES)
+    pupils = fc.read_tem(path.with_suffix(".tem"))[:2]
     eye_y = pupils[:, 1].mean()
     assert curves["eye_left"][:, 0].mean() < curves["eye_right"][:, 0].mean()
     assert curves["brow_left"][:, 1].mean() < eye_y < curves["nose"][:, 1].mean() < curves["mouth"][:, 1].mean()
@@ -74,7 +76,7 @@ def test_targets_report_met_and_not_met():
         "readability": {"drawing": {"located": 0.9, "score": 1.0, "identity": 0.3},
                         "sketch": {"located": 0.95, "score": 1.01, "identity": 0.2}},
     }
-    t = pq.targets(summary)
+    t = portrait_report.targets(summary)
     assert t["coverage_mean"]["met"] and not t["jaw_coverage"]["met"] and not t["short_share"]["met"]
     assert not t["dark_ratio"]["met"] and t["gradient_ratio"]["met"] and t["strokes"]["met"]
     # against the photo's sketch: located below it (though above 85 %), the score within 0.02, identity above

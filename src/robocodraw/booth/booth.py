@@ -1,3 +1,4 @@
+# Over 450 lines: the queue, its two workers and the operator's controls share one lock and one state; apart they would share private state.
 """The booth's queue: photos are computed one at a time, drawn one at a time, under the operator's control.
 
 Two worker threads do the work. The compute worker runs every stage of

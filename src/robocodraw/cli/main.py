@@ -195,6 +195,10 @@ def main() -> None:
         error(" ".join(exc.format_message().split()))
         sys.exit(2)
     except click.Abort:
+        if not sys.stdin.isatty():  # a question met a closed or piped input (click raises Abort on EOF too)
+            error("a question needs an answer and the input is not a terminal: "
+                  "run the command in a terminal, or answer it with --yes where the command has it")
+            sys.exit(2)
         error("interrupted")
         sys.exit(130)
     sys.exit(code if isinstance(code, int) else 0)

@@ -25,7 +25,7 @@ def eval_portrait_command(faces: Path, model: Path | None, avatars: Path | None,
     Each drawing's strokes alone are shown to dlib's face detector and 68-point model (which
     the pipeline does not use), beside the paper's line stage and a sketch of the aligned photo.
     """
-    from robocodraw.evaluation.portrait import evaluate_portraits, format_report
+    from robocodraw.evaluation.portrait_report import evaluate_portraits, format_report
 
     with progress_bar("faces", None) as update:
         report = evaluate_portraits(faces, out, model=model, avatars=avatars, all_people=all_people, rows=rows,

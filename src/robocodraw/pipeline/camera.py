@@ -20,7 +20,12 @@ def capture_photo(index: int = 0, countdown: int = 3, say: Callable[[str], None]
     """
     import cv2
 
-    camera = cv2.VideoCapture(index)
+    level = cv2.utils.logging.getLogLevel()
+    cv2.utils.logging.setLogLevel(cv2.utils.logging.LOG_LEVEL_ERROR)  # a missing camera is our one error line, not OpenCV's warnings
+    try:
+        camera = cv2.VideoCapture(index)
+    finally:
+        cv2.utils.logging.setLogLevel(level)
     try:
         if not camera.isOpened():
             raise RobocodrawError(f"cannot open camera {index}: check that it is connected, or pass a photo file instead")

@@ -1,3 +1,4 @@
+# Over 450 lines: numba kernels that call each other stay in one module, so that its cache sees their edits together.
 """Numba kernels shared by every solver: tour cost, greedy, 2-opt / Lin–Kernighan, or-opt, choice DP.
 
 A *problem* is a set of items (a drawing's home and strokes, or a GTSP's clusters). Each item has

@@ -1,3 +1,4 @@
+# Over 450 lines: the job file, its checks and execute_job, which every backend, resume and the booth share.
 """A drawing job: the plan, the board (a UR) or the plotter, and the progress, kept in ``DIR/job.json`` so a run can resume."""
 
 from __future__ import annotations
@@ -402,12 +403,6 @@ def execute_job(job: Job, spec: str, speed: float = 1.0, yes: bool = False, prev
     RobocodrawError
         Refused plan, bad backend, declined confirmation, failed connection, interruption.
     """
-    from robocodraw.drawing import layer_colour
-    from robocodraw.robot.backends import parse_robot
-    from robocodraw.robot.board import image_to_board
-    from robocodraw.robot.motion import MotionModel
-    from robocodraw.robot.preview import write_drawing_preview
-
     if isinstance(preview, bool):  # True / False: the animation / nothing, as before the Preview kinds
         preview = Preview.ANIMATED if preview else Preview.NONE
     preview = Preview(preview)
@@ -415,14 +410,7 @@ def execute_job(job: Job, spec: str, speed: float = 1.0, yes: bool = False, prev
     kind = check_target(job.config, spec)
     estimate = program_estimate(job_program(job), job.config)
     say(f"{len(job.plan.strokes) - first} strokes to draw on {spec}: estimated {estimate.summary()}")
-    if kind.is_plotter:
-        options = grbl or GrblOptions()
-        backend = parse_robot(spec, MotionModel(), halt=halt, baud=options.baud, home=options.home, unlock=options.unlock)
-        if not yes and confirm is not None:
-            backend.pen_change = lambda layer: confirm(f"Next layer: {layer}. Put its pen in the holder; continue?")
-        backend.ask = confirm
-    else:
-        backend = parse_robot(spec, job.config.motion, speed, job.config.pen.lift_m, halt)
+    backend = _backend(job, spec, speed, yes, kind.is_plotter, grbl or GrblOptions(), confirm, halt)
     if isinstance(backend, URScriptBackend):
         backend.estimate_s = estimate.total_s
     confirm_motion(spec, yes, estimate.total_s, confirm)
@@ -434,13 +422,36 @@ def execute_job(job: Job, spec: str, speed: float = 1.0, yes: bool = False, prev
                 run_job(job, backend, robot=spec, on_progress=update)
         finally:
             if isinstance(backend, SimBackend) and preview is not Preview.NONE:
-                plan, config = job.plan, job.config
-                done_before = [image_to_board(s, plan.width, plan.height, config.board, config.layout) for s in plan.strokes[:first]]
-                inks = [layer_colour(layer) for layer in job.plan.layers]
-                files = write_drawing_preview(backend.trace, job.config.board, job.dir, already_drawn=done_before, inks=inks,
-                                              animated=preview is Preview.ANIMATED)
+                files = _write_preview(job, backend, first, animated=preview is Preview.ANIMATED)
                 detail("preview: " + ", ".join(str(f) for f in files))
     if isinstance(backend, URScriptBackend):
         say(f"wrote {backend.path} (URScript, {total - first} strokes); job state in {job.path}")
     else:
         say(f"done: {total} of {total} strokes drawn; job state in {job.path}")
+
+
+def _backend(job: Job, spec: str, speed: float, yes: bool, is_plotter: bool, options: GrblOptions,
+             confirm: Callable[[str], bool] | None, halt: threading.Event | None):
+    """The backend that ``spec`` names, set up for ``job`` (a plotter asks for each pen change unless ``yes``)."""
+    from robocodraw.robot.backends import parse_robot
+    from robocodraw.robot.motion import MotionModel
+
+    if not is_plotter:
+        return parse_robot(spec, job.config.motion, speed, job.config.pen.lift_m, halt)
+    backend = parse_robot(spec, MotionModel(), halt=halt, baud=options.baud, home=options.home, unlock=options.unlock)
+    if not yes and confirm is not None:
+        backend.pen_change = lambda layer: confirm(f"Next layer: {layer}. Put its pen in the holder; continue?")
+    backend.ask = confirm
+    return backend
+
+
+def _write_preview(job: Job, backend: SimBackend, first: int, animated: bool) -> list[Path]:
+    """The simulator's picture of the job: the strokes drawn before this run, then what it traced."""
+    from robocodraw.drawing import layer_colour
+    from robocodraw.robot.board import image_to_board
+    from robocodraw.robot.preview import write_drawing_preview
+
+    plan, config = job.plan, job.config
+    done_before = [image_to_board(s, plan.width, plan.height, config.board, config.layout) for s in plan.strokes[:first]]
+    inks = [layer_colour(layer) for layer in plan.layers]
+    return write_drawing_preview(backend.trace, config.board, job.dir, already_drawn=done_before, inks=inks, animated=animated)

@@ -109,32 +109,12 @@ def write_drawing_preview(
     times = np.asarray(trace.times, dtype=float)
     points = np.asarray(trace.points, dtype=float).reshape(-1, 3)
     colours = [ink(k) for k in (trace.strokes if len(trace.strokes) == len(times) else [-1] * len(times))]
-    frames: list[Image.Image] = []
     if not animated:
         for j in range(len(times) - 1):
             _segment(draw, points[j], points[j + 1], scale, height, colours[j + 1])
         base.save(out_dir / "drawing.png")
         return [out_dir / "drawing.png"]
-    if len(times) > 1:
-        n_frames = max(2, min(settings.max_frames, math.ceil((times[-1] - times[0]) * settings.fps / 4) + 1))
-        frame_times = np.linspace(times[0], times[-1], n_frames)
-        j = 0
-        for t in frame_times:
-            while j + 1 < len(times) and times[j + 1] <= t:
-                _segment(draw, points[j], points[j + 1], scale, height, colours[j + 1])
-                j += 1
-            pen = points[j]
-            frame = base.copy()
-            if j + 1 < len(times) and times[j + 1] > times[j]:
-                f = (t - times[j]) / (times[j + 1] - times[j])
-                pen = points[j] + f * (points[j + 1] - points[j])
-                _segment(ImageDraw.Draw(frame), points[j], pen, scale, height, colours[j + 1])
-            x, y = _px(pen, scale, height)
-            r = 3 if pen[2] <= 0 else 5
-            ImageDraw.Draw(frame).ellipse([x - r, y - r, x + r, y + r], outline=PEN, width=2)
-            frames.append(frame)
-    else:
-        frames.append(base.copy())
+    frames = _frames(draw, base, times, points, colours, scale, settings) if len(times) > 1 else [base.copy()]
     written = [out_dir / "drawing.png", out_dir / "drawing.gif"]
     final = base.copy()
     final.save(written[0])
@@ -144,6 +124,30 @@ def write_drawing_preview(
     palette[0].save(written[1], save_all=True, append_images=palette[1:], duration=[duration] * (len(palette) - 1) + [2000], loop=0)
     mp4 = _write_mp4(frames, out_dir / "drawing.mp4", settings.fps)
     return written + ([mp4] if mp4 else [])
+
+
+def _frames(draw: ImageDraw.ImageDraw, base: Image.Image, times: np.ndarray, points: np.ndarray, colours: list, scale: float,
+            settings: PreviewSettings) -> list[Image.Image]:
+    """The animation's frames, evenly spaced in time: the ink so far on ``base`` (drawn into it) and the pen."""
+    height = base.height
+    n_frames = max(2, min(settings.max_frames, math.ceil((times[-1] - times[0]) * settings.fps / 4) + 1))
+    frames = []
+    j = 0
+    for t in np.linspace(times[0], times[-1], n_frames):
+        while j + 1 < len(times) and times[j + 1] <= t:
+            _segment(draw, points[j], points[j + 1], scale, height, colours[j + 1])
+            j += 1
+        pen = points[j]
+        frame = base.copy()
+        if j + 1 < len(times) and times[j + 1] > times[j]:
+            f = (t - times[j]) / (times[j + 1] - times[j])
+            pen = points[j] + f * (points[j + 1] - points[j])
+            _segment(ImageDraw.Draw(frame), points[j], pen, scale, height, colours[j + 1])
+        x, y = _px(pen, scale, height)
+        r = 3 if pen[2] <= 0 else 5
+        ImageDraw.Draw(frame).ellipse([x - r, y - r, x + r, y + r], outline=PEN, width=2)
+        frames.append(frame)
+    return frames
 
 
 def _segment(draw: ImageDraw.ImageDraw, a: np.ndarray, b: np.ndarray, scale: float, height: int, ink=INK) -> None:

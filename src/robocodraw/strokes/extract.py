@@ -1,3 +1,4 @@
+# Over 450 lines: the tracing steps (skeleton graph, junction split, trace, join, smooth) work on one graph form.
 """From a binary line image to ordered, simplified strokes (a :class:`~robocodraw.drawing.Drawing`)."""
 
 from __future__ import annotations

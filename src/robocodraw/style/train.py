@@ -1,3 +1,4 @@
+# Over 450 lines: the configuration, losses, trainer and checkpoints of one training loop (networks and data are apart).
 """AvatarGAN training: two-stream CycleGAN (whole image + fixed facial area), or vanilla CycleGAN.
 
 L = alpha (L_adv(whole) + lambda L_cyc(whole)) + (1 - alpha) (L_adv(face) + lambda L_cyc(face))
@@ -568,13 +569,7 @@ def train(
     device = _device(rank)
     tensors = info = None
     if resume:
-        tensors, info = ckpt.read_checkpoint(out)
-        if info.get("format") != CHECKPOINT_FORMAT:
-            raise RobocodrawError(f"{out / 'checkpoint.json'} is not a robocodraw AvatarGAN checkpoint")
-        stored = stored_config(info.get("config"), out / "checkpoint.json")
-        if config.steps <= int(info["step"]):
-            raise RobocodrawError(f"{out} is already at step {info['step']}; set steps above {info['step']} to train on")
-        config = dataclasses.replace(stored, steps=config.steps, threads=config.threads)
+        tensors, info, config = _resumed(out, config)
     check_config(config)
     if config.threads > 0:
         torch.set_num_threads(config.threads)
@@ -588,8 +583,7 @@ def train(
         start = trainer.restore(tensors, info, out / "checkpoint.safetensors")
         say(f"resumed from step {start}")
     if rank == 0:
-        out.mkdir(parents=True, exist_ok=True)
-        (out / "samples").mkdir(exist_ok=True)
+        (out / "samples").mkdir(parents=True, exist_ok=True)
     writer = _tensorboard(out / "tensorboard") if rank == 0 else None
     csv_path = out / "losses.csv"
     sums: dict[str, float] = {}
@@ -606,30 +600,10 @@ def train(
                 progress(done, config.steps)
             if rank == 0 and (done % config.log_every == 0 or done == config.steps):
                 n = config.log_every if done % config.log_every == 0 else done % config.log_every
-                means = {k: v / n for k, v in sums.items()}
+                _log_losses(csv_path, writer, say, config, done, (time.perf_counter() - began) / (done - start), {k: v / n for k, v in sums.items()})
                 sums = {}
-                per_step = (time.perf_counter() - began) / (done - start)
-                _append_csv(csv_path, done, per_step, means)
-                if writer is not None:
-                    for k, v in means.items():
-                        writer.add_scalar(f"loss/{k}" if k != "lr" else "lr", v, done)
-                eta = per_step * (config.steps - done)
-                say(
-                    f"step {done}/{config.steps}  G {means['G']:.3f}  cyc {means['cyc_0']:.3f}"
-                    + (f"/{means['cyc_1']:.3f}" if "cyc_1" in means else "")
-                    + f"  {per_step:.2f} s/step  ETA {eta / 60:.0f} min"
-                )
-            if rank == 0 and (done % config.sample_every == 0 or done == config.steps):
-                from robocodraw.images import save_gray
-
-                grid = trainer.sample_grid()
-                save_gray(out / "samples" / f"step_{done:06d}.png", grid)
-                if writer is not None:
-                    writer.add_image("samples", grid, done, dataformats="HW")
-            if rank == 0 and (done % config.checkpoint_every == 0 or done == config.steps):
-                ckpt.save_checkpoint(out, *trainer.checkpoint_tensors_and_info(done))
-            if rank == 0 and config.snapshot_every > 0 and done % config.snapshot_every == 0:
-                save_snapshot(out, trainer, done)
+            if rank == 0:
+                _keep(out, trainer, writer, config, done)
     finally:
         if writer is not None:
             writer.close()
@@ -637,6 +611,48 @@ def train(
     if not all(math.isfinite(v) for v in last.values()):
         raise RobocodrawError(f"training diverged (non-finite loss at step {step + 1}); lower the learning rate")
     return {"steps": done, "seconds": time.perf_counter() - began, "last": last}
+
+
+def _resumed(out: Path, config: TrainConfig) -> tuple[dict, dict, TrainConfig]:
+    """The checkpoint's tensors and info, and the stored configuration with ``config``'s steps and threads."""
+    tensors, info = ckpt.read_checkpoint(out)
+    if info.get("format") != CHECKPOINT_FORMAT:
+        raise RobocodrawError(f"{out / 'checkpoint.json'} is not a robocodraw AvatarGAN checkpoint")
+    stored = stored_config(info.get("config"), out / "checkpoint.json")
+    if config.steps <= int(info["step"]):
+        raise RobocodrawError(f"{out} is already at step {info['step']}; set steps above {info['step']} to train on")
+    return tensors, info, dataclasses.replace(stored, steps=config.steps, threads=config.threads)
+
+
+def _log_losses(csv_path: Path, writer, say: Callable[[str], None], config: TrainConfig, done: int, per_step: float,
+                means: dict[str, float]) -> None:
+    """One row of mean losses in ``losses.csv``, TensorBoard and the log."""
+    _append_csv(csv_path, done, per_step, means)
+    if writer is not None:
+        for k, v in means.items():
+            writer.add_scalar(f"loss/{k}" if k != "lr" else "lr", v, done)
+    eta = per_step * (config.steps - done)
+    say(
+        f"step {done}/{config.steps}  G {means['G']:.3f}  cyc {means['cyc_0']:.3f}"
+        + (f"/{means['cyc_1']:.3f}" if "cyc_1" in means else "")
+        + f"  {per_step:.2f} s/step  ETA {eta / 60:.0f} min"
+    )
+
+
+def _keep(out: Path, trainer: Trainer, writer, config: TrainConfig, done: int) -> None:
+    """The sample grid, checkpoint and snapshot that are due after ``done`` steps."""
+    last = done == config.steps
+    if done % config.sample_every == 0 or last:
+        from robocodraw.images import save_gray
+
+        grid = trainer.sample_grid()
+        save_gray(out / "samples" / f"step_{done:06d}.png", grid)
+        if writer is not None:
+            writer.add_image("samples", grid, done, dataformats="HW")
+    if done % config.checkpoint_every == 0 or last:
+        ckpt.save_checkpoint(out, *trainer.checkpoint_tensors_and_info(done))
+    if config.snapshot_every > 0 and done % config.snapshot_every == 0:
+        save_snapshot(out, trainer, done)
 
 
 def save_snapshot(out: Path, trainer: Trainer, step: int) -> Path:

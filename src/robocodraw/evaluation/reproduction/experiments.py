@@ -1,3 +1,4 @@
+# Over 450 lines: the paper's three experiments and their shared held-out data, to be read beside the paper's Section 5.
 """The paper's experiments: held-out data, Table 1, Table 2 and the timings, and :func:`run_paper`."""
 
 from __future__ import annotations
