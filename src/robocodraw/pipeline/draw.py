@@ -240,7 +240,9 @@ def checked_options(config: DrawConfig):
     from robocodraw.robot.limits import check_not_plotter
 
     board = load_board(config.board, config.limits)
-    config.plotter_preset()  # refuses a bad --robot
+    if config.model is not None and not Path(config.model).exists():
+        raise RobocodrawError(f"model not found: {config.model}")
+    config.plotter_preset()  # refuses a bad `robot`
     check_not_plotter(config.limits, robot_kind(config.robot)[0].is_plotter)
     solver = Solver(config.solver) if config.solver else DEFAULT_SOLVER
     PlanConfig(seed=config.seed, time_limit=config.time_limit)
