@@ -57,6 +57,18 @@ def _distance_to_segment(points: np.ndarray, a: np.ndarray, b: np.ndarray) -> np
     return np.linalg.norm(points - (a + t[:, None] * ab), axis=1)
 
 
+def segments(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Lengths ``(n - 1,)`` and unit directions ``(n - 1, d)`` of a polyline's segments (a zero-length segment's direction is 0)."""
+    seg = np.diff(points, axis=0)
+    length = np.linalg.norm(seg, axis=1)
+    return length, seg / np.maximum(length, 1e-15)[:, None]
+
+
+def turn_cosines(unit: np.ndarray) -> np.ndarray:
+    """Cosine of the angle between each two consecutive directions of :func:`segments`, ``(n - 2,)``, within [-1, 1]."""
+    return np.clip(np.einsum("ij,ij->i", unit[:-1], unit[1:]), -1.0, 1.0)
+
+
 def corner_blends(points: np.ndarray, max_cut: float, max_radius: float) -> np.ndarray:
     """Largest blend radius at each waypoint of a polyline (0 at both ends).
 
@@ -76,10 +88,8 @@ def corner_blends(points: np.ndarray, max_cut: float, max_radius: float) -> np.n
     radius = np.zeros(len(pts))
     if len(pts) < 3:
         return radius
-    seg = np.diff(pts, axis=0)
-    length = np.linalg.norm(seg, axis=1)
-    unit = seg / np.maximum(length, 1e-15)[:, None]
-    phi = np.arccos(np.clip(np.einsum("ij,ij->i", unit[:-1], unit[1:]), -1.0, 1.0))
+    length, unit = segments(pts)
+    phi = np.arccos(turn_cosines(unit))
     with np.errstate(divide="ignore"):
         by_cut = np.where(phi > 1e-9, max_cut / np.tan(np.minimum(phi, np.pi * (1 - 1e-9)) / 4), np.inf)
     radius[1:-1] = np.minimum.reduce([np.full(len(phi), max_radius), BLEND_FRACTION * length[:-1], BLEND_FRACTION * length[1:], by_cut])
@@ -135,9 +145,7 @@ def sample_path(points: np.ndarray, blend: np.ndarray, step: float) -> tuple[np.
     n = len(r)
     if n == 0:
         return pts[:1].copy(), np.zeros(1, dtype=int)
-    seg = np.diff(pts, axis=0)
-    length = np.linalg.norm(seg, axis=1)
-    unit = seg / np.maximum(length, 1e-15)[:, None]
+    length, unit = segments(pts)
     cut = np.where(length[:-1] > 0, np.minimum(r[:-1], length[:-1] / 2), 0.0) if n > 1 else np.zeros(0)
     cut = np.minimum(cut, length[1:] / 2) if n > 1 else cut
     samples, target = [pts[:1]], [0]

@@ -14,7 +14,7 @@ from dataclasses import InitVar, dataclass
 
 import numpy as np
 
-from robocodraw.robot.curves import BLEND_FRACTION
+from robocodraw.robot.curves import BLEND_FRACTION, segments, turn_cosines
 from robocodraw.robot.limits import UR5_LIMITS, SafetyLimits
 from robocodraw.validation import finite_float
 
@@ -169,11 +169,8 @@ def corner_speed_caps(points: np.ndarray, blend: np.ndarray, accel: np.ndarray, 
     caps = np.zeros(n + 1)
     if n < 2:
         return caps
-    seg = np.diff(points, axis=0)
-    length = np.linalg.norm(seg, axis=1)
-    unit = seg / np.maximum(length, 1e-12)[:, None]
-    cos_phi = np.clip(np.einsum("ij,ij->i", unit[:-1], unit[1:]), -1.0, 1.0)
-    phi = np.arccos(cos_phi)
+    length, unit = segments(points)
+    phi = np.arccos(turn_cosines(unit))
     tan_half = np.tan(phi / 2.0)
     with np.errstate(divide="ignore"):
         radius = np.where(tan_half > 1e-9, blend[:-1] / np.maximum(tan_half, 1e-12), np.inf)

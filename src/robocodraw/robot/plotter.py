@@ -18,6 +18,7 @@ import numpy as np
 
 from robocodraw.errors import RobocodrawError
 from robocodraw.robot import limits
+from robocodraw.robot.curves import segments, turn_cosines
 from robocodraw.robot.export import END_MARK, LAYER_MARK, STROKE_MARK, GcodeSettings, PageLayout, gcode_text, page_transform, plan_document
 from robocodraw.robot.motion import profile_seconds, trapezoid_seconds
 from robocodraw.robot.plan import PlanStrokes
@@ -169,10 +170,8 @@ def junction_speed_caps(points: np.ndarray, deviation_mm: float, accel: float, s
     caps = np.zeros(len(points))
     if len(points) < 3:
         return caps
-    seg = np.diff(points, axis=0)
-    length = np.linalg.norm(seg, axis=1)
-    unit = seg / np.maximum(length, 1e-12)[:, None]
-    cos_theta = np.clip(-np.einsum("ij,ij->i", unit[:-1], unit[1:]), -1.0, 1.0)
+    length, unit = segments(points)
+    cos_theta = -turn_cosines(unit)
     sin_half = np.sqrt(0.5 * (1.0 - cos_theta))
     with np.errstate(divide="ignore", invalid="ignore"):
         v = np.sqrt(accel * deviation_mm * sin_half / np.maximum(1.0 - sin_half, 1e-12))
