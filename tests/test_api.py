@@ -47,6 +47,17 @@ def test_nothing_outside_cli_imports_the_cli():
     assert offenders == [], f"library modules importing robocodraw.cli: {offenders}"
 
 
+def test_stage_packages_do_not_import_orchestration_evaluation_or_the_booth():
+    stages = ("face", "style", "contours", "strokes", "parts", "planning", "robot")
+    above = ("robocodraw.pipeline", "robocodraw.booth", "robocodraw.evaluation", "robocodraw.cli")
+    offenders = []
+    for stage in stages:
+        for path in sorted((PACKAGE / stage).rglob("*.py")):
+            offenders += [f"{path.relative_to(REPO)} imports {m}" for m in _imported_modules(path)
+                          if any(m == a or m.startswith(a + ".") for a in above)]
+    assert offenders == []
+
+
 def test_robot_stage_does_not_import_the_planner():
     offenders = [str(p.relative_to(REPO)) for p in sorted((PACKAGE / "robot").rglob("*.py"))
                  if any(m.startswith("robocodraw.planning") for m in _imported_modules(p))]

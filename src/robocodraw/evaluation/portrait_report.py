@@ -1,5 +1,5 @@
 """The portrait evaluation run (``robocodraw eval-portrait``): held-out photos scored by
-:mod:`robocodraw.evaluation.portrait`, the issues' targets checked, ``portrait.json``, the figure
+:mod:`robocodraw.evaluation.portrait`, the quality targets checked, ``portrait.json``, the figure
 ``portrait.png`` and the terminal report."""
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ from robocodraw.evaluation.portrait import (
     score_portrait,
 )
 
-#: Targets of the portrait issues (9: coverage and cleanliness; 21: readability and likeness), checked by
+#: Quality targets (coverage and cleanliness; readability and likeness), checked by
 #: :func:`targets`; ``"sketch"`` compares with the aligned photo's own sketch, measured in the same run.
 TARGETS = {
     "located": (">= sketch and >=", 0.85),

@@ -18,9 +18,9 @@ from robocodraw.planning.rkga import RKGAConfig, rkga
 from robocodraw.planning.search import greedy, improve
 
 EXACT_DEFAULT_LIMIT = 60.0
-#: Default time limits (seconds) by number of items, linear in between: the issue's targets
-#: (74 strokes in 0.3 s, 500 in 3 s, 2000 in 15 s, 10^4 in 10 s, 10^5 in 60 s with the set-up; the
-#: sparse engine reaches the optimum of the 74-stroke benchmark instances in 0.05 s).
+#: Default time limits (seconds) by number of items, linear in between: a portrait plans in well
+#: under a second, 10^5 strokes in under a minute with the set-up (the sparse engine reaches the
+#: optimum of the 74-stroke benchmark instances in 0.05 s; docs/benchmarks.md).
 DEFAULT_LIMITS = ((0, 0.03), (100, 0.1), (500, 2.8), (2000, 14.0), (10_000, 9.0), (100_000, 40.0))
 
 
