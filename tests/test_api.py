@@ -110,6 +110,7 @@ def test_readme_python_example_runs(tmp_path, monkeypatch):
     result = namespace["result"]
     assert result.out_dir is None and result.plan is not None
     assert set(result.summary["finished"]) == {"align", "avatar", "contours", "strokes", "plan", "program"}
+    assert 5 < result.summary["estimated_drawing_s"]["chosen"] < 120  # the number the README prints
     assert sorted(p.name for p in tmp_path.iterdir()) == ["photo.jpg", "plan.svg"]
 
 
