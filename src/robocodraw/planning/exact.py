@@ -98,6 +98,45 @@ def solve_exact(problem: Problem, start_tour: np.ndarray, time_limit: float = 60
     keep = (problem.pitem[iu] != problem.pitem[ju])
     iu, ju = iu[keep], ju[keep]
     n_var = iu.size
+    h = _degree_model(problem, iu, ju, partner)
+    pitem_u, pitem_v = problem.pitem[iu], problem.pitem[ju]
+    best_tour = start_tour
+    lower = 0.0
+    rounds = 0
+    optimal = False
+    while True:
+        left = time_limit - (time.perf_counter() - t0)
+        if left <= 0.05:
+            break
+        h.setOptionValue("time_limit", float(left))
+        x0 = _edge_values(problem, best_tour, iu, ju)
+        h.setSolution(n_var, np.arange(n_var, dtype=np.int32), x0)
+        h.run()
+        rounds += 1
+        status = h.getModelStatus()
+        info = h.getInfo()
+        lower = max(lower, float(info.mip_dual_bound)) if np.isfinite(info.mip_dual_bound) else lower
+        if status != highspy.HighsModelStatus.kOptimal:
+            break
+        x = np.asarray(h.getSolution().col_value)
+        comps = _item_components(problem.n_items, pitem_u, pitem_v, x)
+        if len(comps) == 1:
+            tour = _tour_from_edges(problem, iu[x > 0.5], ju[x > 0.5], partner)
+            if tour is not None and problem.tour_cost(tour) <= best_cost + 1e-6:
+                best_tour, best_cost = tour, problem.tour_cost(tour)
+            optimal = True
+            lower = best_cost
+            break
+        _add_subtour_cuts(h, problem.n_items, pitem_u, pitem_v, comps)
+    return best_tour, {"optimal": optimal, "lower_bound": min(lower, best_cost), "rounds": rounds}
+
+
+def _degree_model(problem: Problem, iu: np.ndarray, ju: np.ndarray, partner: np.ndarray):
+    """A HiGHS model with one binary column per inter-item edge ``(iu, ju)`` and the degree rows."""
+    import highspy
+
+    n_pts = problem.cost.shape[0]
+    n_var = iu.size
     cost = problem.cost[iu, ju]
     with _quiet_stdout():
         h = highspy.Highs()
@@ -116,76 +155,56 @@ def solve_exact(problem: Problem, start_tour: np.ndarray, time_limit: float = 60
     starts = np.searchsorted(inc, np.arange(n_pts)).astype(np.int32)
     deg = np.where(partner >= 0, 1.0, 2.0)
     h.addRows(n_pts, deg, deg, var.size, starts, var.astype(np.int32), np.ones(var.size))
-    pitem_u, pitem_v = problem.pitem[iu], problem.pitem[ju]
+    return h
 
-    def edge_values(tour: np.ndarray) -> np.ndarray:
-        a = problem.cout[tour]
-        b = problem.cin[np.roll(tour, -1)]
-        lo, hi = np.minimum(a, b), np.maximum(a, b)
-        key = lo * n_pts + hi
-        ekey = iu * n_pts + ju
-        x = np.zeros(n_var)
-        idx = np.searchsorted(ekey, key)
-        np.add.at(x, idx, 1.0)
-        return x
 
-    def components(x: np.ndarray) -> list[np.ndarray]:
-        parent = np.arange(problem.n_items)
+def _edge_values(problem: Problem, tour: np.ndarray, iu: np.ndarray, ju: np.ndarray) -> np.ndarray:
+    """The MILP column values of ``tour`` (1 on each edge it uses, columns ``(iu, ju)``)."""
+    n_pts = problem.cost.shape[0]
+    a = problem.cout[tour]
+    b = problem.cin[np.roll(tour, -1)]
+    lo, hi = np.minimum(a, b), np.maximum(a, b)
+    key = lo * n_pts + hi
+    ekey = iu * n_pts + ju
+    x = np.zeros(iu.size)
+    idx = np.searchsorted(ekey, key)
+    np.add.at(x, idx, 1.0)
+    return x
 
-        def find(a: int) -> int:
-            while parent[a] != a:
-                parent[a] = parent[parent[a]]
-                a = parent[a]
-            return a
 
-        for e in np.flatnonzero(x > 0.5):
-            ra, rb = find(int(pitem_u[e])), find(int(pitem_v[e]))
-            if ra != rb:
-                parent[ra] = rb
-        roots = np.array([find(i) for i in range(problem.n_items)])
-        return [np.flatnonzero(roots == r) for r in np.unique(roots)]
+def _item_components(n_items: int, pitem_u: np.ndarray, pitem_v: np.ndarray, x: np.ndarray) -> list[np.ndarray]:
+    """The items of each connected component of the edges chosen in ``x`` (union-find)."""
+    parent = np.arange(n_items)
 
-    best_tour = start_tour
-    lower = 0.0
-    rounds = 0
-    optimal = False
-    while True:
-        left = time_limit - (time.perf_counter() - t0)
-        if left <= 0.05:
-            break
-        h.setOptionValue("time_limit", float(left))
-        x0 = edge_values(best_tour)
-        h.setSolution(n_var, np.arange(n_var, dtype=np.int32), x0)
-        h.run()
-        rounds += 1
-        status = h.getModelStatus()
-        info = h.getInfo()
-        lower = max(lower, float(info.mip_dual_bound)) if np.isfinite(info.mip_dual_bound) else lower
-        if status != highspy.HighsModelStatus.kOptimal:
-            break
-        x = np.asarray(h.getSolution().col_value)
-        comps = components(x)
-        if len(comps) == 1:
-            tour = _tour_from_edges(problem, iu[x > 0.5], ju[x > 0.5], partner)
-            if tour is not None and problem.tour_cost(tour) <= best_cost + 1e-6:
-                best_tour, best_cost = tour, problem.tour_cost(tour)
-            optimal = True
-            lower = best_cost
-            break
-        in_set = np.zeros(problem.n_items, bool)
-        rows_idx, rows_start = [], []
-        nnz = 0
-        for comp in comps:
-            in_set[:] = False
-            in_set[comp] = True
-            cut = np.flatnonzero(in_set[pitem_u] != in_set[pitem_v]).astype(np.int32)
-            rows_start.append(nnz)
-            rows_idx.append(cut)
-            nnz += cut.size
-        idx = np.concatenate(rows_idx)
-        h.addRows(len(comps), np.full(len(comps), 2.0), np.full(len(comps), np.inf), idx.size,
-                  np.asarray(rows_start, np.int32), idx, np.ones(idx.size))
-    return best_tour, {"optimal": optimal, "lower_bound": min(lower, best_cost), "rounds": rounds}
+    def find(a: int) -> int:
+        while parent[a] != a:
+            parent[a] = parent[parent[a]]
+            a = parent[a]
+        return a
+
+    for e in np.flatnonzero(x > 0.5):
+        ra, rb = find(int(pitem_u[e])), find(int(pitem_v[e]))
+        if ra != rb:
+            parent[ra] = rb
+    roots = np.array([find(i) for i in range(n_items)])
+    return [np.flatnonzero(roots == r) for r in np.unique(roots)]
+
+
+def _add_subtour_cuts(h, n_items: int, pitem_u: np.ndarray, pitem_v: np.ndarray, comps: list[np.ndarray]) -> None:
+    """Add one subtour-elimination row per component: at least two chosen edges leave it."""
+    in_set = np.zeros(n_items, bool)
+    rows_idx, rows_start = [], []
+    nnz = 0
+    for comp in comps:
+        in_set[:] = False
+        in_set[comp] = True
+        cut = np.flatnonzero(in_set[pitem_u] != in_set[pitem_v]).astype(np.int32)
+        rows_start.append(nnz)
+        rows_idx.append(cut)
+        nnz += cut.size
+    idx = np.concatenate(rows_idx)
+    h.addRows(len(comps), np.full(len(comps), 2.0), np.full(len(comps), np.inf), idx.size,
+              np.asarray(rows_start, np.int32), idx, np.ones(idx.size))
 
 
 def _tour_from_edges(problem: Problem, eu: np.ndarray, ev: np.ndarray, partner: np.ndarray) -> np.ndarray:

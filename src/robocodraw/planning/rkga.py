@@ -90,16 +90,8 @@ def rkga(
     fixed_choice = int(p.item_start[p.fixed_first]) if p.fixed_first >= 0 else -1
     args = (p.cost, p.cin, p.cout, p.crev, p.citem, p.pitem, p.item_start, p.neighbours, keyed, key_of_item,
             fixed_choice, p.fixed_first)
-    npop = max(config.population, config.elite + 2)
-    pop = np.zeros((npop, keyed.size))
-    fit = np.full(npop, np.inf)
-    kern.seed_rng(int(seed) % (2**32))
-    first = 0
-    if start_tour is not None and keyed.size:
-        pop[0] = np.sort(np.random.default_rng(seed).random(keyed.size))
-        kern.encode(np.asarray(start_tour, np.int64), pop[0], key_of_item, p.item_start, p.citem, p.fixed_first)
-        first = 1
-    kern.fill_random(pop, first, keyed, p.item_start)
+    pop, fit = _initial_population(p, config, seed, start_tour, keyed, key_of_item)
+    npop = pop.shape[0]
     deadline = None if time_limit is None else t0 + time_limit
 
     def evaluate(todo: np.ndarray, thr: float) -> bool:
@@ -136,3 +128,21 @@ def rkga(
     kern.decode(pop[int(np.argmin(fit))], keyed, fixed_choice, p.item_start, tour)
     cost = float(tour_cost(p.cost, p.cin, p.cout, tour))
     return tour, {"generations": generations, "cost": cost}
+
+
+def _initial_population(p: Problem, config: RKGAConfig, seed: int, start_tour: np.ndarray | None, keyed: np.ndarray,
+                        key_of_item: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Seed numba's generator; random keys (``start_tour`` encoded first, if given) and infinite fitness."""
+    from robocodraw.planning import _rkga_kernels as kern
+
+    npop = max(config.population, config.elite + 2)
+    pop = np.zeros((npop, keyed.size))
+    fit = np.full(npop, np.inf)
+    kern.seed_rng(int(seed) % (2**32))
+    first = 0
+    if start_tour is not None and keyed.size:
+        pop[0] = np.sort(np.random.default_rng(seed).random(keyed.size))
+        kern.encode(np.asarray(start_tour, np.int64), pop[0], key_of_item, p.item_start, p.citem, p.fixed_first)
+        first = 1
+    kern.fill_random(pop, first, keyed, p.item_start)
+    return pop, fit

@@ -199,6 +199,25 @@ def solve_sparse(
     partner[2::2] = np.arange(1, n, 2)
     nbr = candidate_lists(P, partner, config.neighbours, cost)
     problem = SparseProblem(P, partner, nbr, cost.lift, cost.threshold, cost.table, cost.inv_step)
+    tour = _greedy_tour(problem, P, nbr, cost)
+    info: dict = {"construction_cost": problem.tour_cost(tour)}
+
+    def report(current: float) -> None:
+        if progress is not None:
+            used = (time.perf_counter() - t0) / time_limit if time_limit else 0.0
+            progress(min(1.0, used), current)
+
+    pos = _local_optimum(problem, tour, info["construction_cost"], config, report)
+    info["seconds_to_local_optimum"] = time.perf_counter() - t0
+    tour, kicks = _kicks(problem, tour, pos, random_state(seed), deadline, config, report)
+    tour = np.roll(tour, -int(np.flatnonzero(tour == 0)[0]))
+    info.update(kicks=kicks, cost=problem.tour_cost(tour))
+    return tour, info
+
+
+def _greedy_tour(problem, P: np.ndarray, nbr: np.ndarray, cost: RadialCost) -> np.ndarray:
+    """Greedy matching over the candidate edges (each pair once), cheapest first."""
+    n = len(P)
     eu = np.repeat(np.arange(n, dtype=np.int64), nbr.shape[1])
     ev = nbr.reshape(-1)
     keep = (ev >= 0) & (eu != ev)
@@ -206,27 +225,30 @@ def solve_sparse(
     key = np.unique(eu * n + ev)
     eu, ev = key // n, key % n
     ec = cost.of_distance(np.hypot(*(P[eu] - P[ev]).T))
-    tour = problem.greedy_matching(np.argsort(ec, kind="stable").astype(np.int64), eu, ev)
-    info: dict = {"construction_cost": problem.tour_cost(tour)}
+    return problem.greedy_matching(np.argsort(ec, kind="stable").astype(np.int64), eu, ev)
+
+
+def _local_optimum(problem, tour: np.ndarray, current: float, config: SparseConfig,
+                   report: Callable[[float], None]) -> np.ndarray:
+    """Local search on ``tour`` (in place) from a full work queue until it empties; returns the positions."""
+    n = len(tour)
     pos = np.empty(n, np.int64)
     pos[tour] = np.arange(n)
     queue = tour.copy()
     inq = np.ones(n, np.bool_)
     head, count = 0, n
-    current = info["construction_cost"]
-
-    def report() -> None:
-        if progress is not None:
-            used = (time.perf_counter() - t0) / time_limit if time_limit else 0.0
-            progress(min(1.0, used), current)
-
     while count > 0:
         gain, head, count = problem.local_search(tour, pos, queue, inq, head, count, 50_000, config.or_length,
                                                  config.lk_depth)
         current -= gain
-        report()
-    info["seconds_to_local_optimum"] = time.perf_counter() - t0
-    rng = random_state(seed)
+        report(current)
+    return pos
+
+
+def _kicks(problem, tour: np.ndarray, pos: np.ndarray, rng, deadline: float | None, config: SparseConfig,
+           report: Callable[[float], None]) -> tuple[np.ndarray, int]:
+    """Iterated local search until ``deadline`` or a stall; returns the tour kept and the kicks made."""
+    n = len(tour)
     log = np.zeros((1 << 16, 2), np.int64)
     kicks, stall, batch = 0, 0, 64
     stall_limit = max(config.stall_kicks_per_point * n, config.min_stall_kicks)
@@ -245,9 +267,5 @@ def solve_sparse(
         # about 0.05 s per call (less near the deadline), growing at most 4x: time checks stay fine-grained
         span = 0.05 if deadline is None else min(0.05, max(deadline - now, 0.0))
         batch = int(min(max(batch / max(now - t1, 1e-6) * span, 16), 4 * batch, 1 << 20))
-        report()
-    if slack > 0:
-        tour = best_tour
-    tour = np.roll(tour, -int(np.flatnonzero(tour == 0)[0]))
-    info.update(kicks=kicks, cost=problem.tour_cost(tour))
-    return tour, info
+        report(current)
+    return (best_tour if slack > 0 else tour), kicks
