@@ -29,7 +29,7 @@ from robocodraw.robot.job import new_job, run_job  # noqa: E402
 from robocodraw.robot.motion import MotionModel, transition_seconds  # noqa: E402
 from robocodraw.robot.plan import PlanStrokes  # noqa: E402
 from robocodraw.robot.preview import write_drawing_preview  # noqa: E402
-from robocodraw.robot.program import build_program, check_program, estimate_time  # noqa: E402
+from robocodraw.robot.program import build_program, check_program, estimate_time, stop_and_go_config  # noqa: E402
 from robocodraw.robot.urscript import program_to_urscript, rtde_path  # noqa: E402
 
 PAPER_SECONDS = 43.2
@@ -91,7 +91,8 @@ def grouped(drawings: list[Drawing]) -> Drawing:
 
 
 def paper_config():
-    config = default_board()
+    """The paper's motion: its speeds, waypoints 5 mm apart, 1 mm blends, three stops per 15 mm lift."""
+    config = stop_and_go_config(default_board())
     config.motion = MotionModel(draw_speed=0.3, draw_accel=0.4, travel_speed=0.3, travel_accel=0.4, z_speed=0.3, z_accel=0.4, blend_radius_m=0.001)
     config.pen = replace(config.pen, min_spacing_m=0.005)
     return config
@@ -141,7 +142,7 @@ def main() -> None:
         t_sim, _ = timed(lambda: run_job(job, sim), repeat=1)
         t_prev, _ = timed(lambda: write_drawing_preview(sim.trace, default.board, tmp / "job"), repeat=1)
 
-    pen = PenSettings()
+    pen, paper_pen, motion = PenSettings(), paper_config().pen, default_board().motion
     body = f"""## robot
 
 `benchmarks/robot.py` at {git_revision()}; {line}.
@@ -150,9 +151,11 @@ Plans: {N_AVATARS} py-avataaars avatars traced by `robocodraw sketch` (FDoG defa
 of four avatars in one 256 px image (the paper's path-optimisation setting: 74 lines on average there), each
 ordered greedily (nearest end with flips from the bottom-left home; the paper's baseline) and by
 `robocodraw plan --solver lkh` (pixel objective). Drawing 0.25 m across.
-Paper settings: v = 0.3 m/s, a = 0.4 m/s², waypoints ≥ 5 mm apart, blend 1 mm. UR defaults (the
-default board): v = 0.25 m/s, a = 1.2 m/s², waypoints ≥ {pen.min_spacing_m * 1000:g} mm, blend 1 mm. Both: pen
-lift {pen.lift_m * 1000:g} mm + {pen.depth_m * 1000:g} mm preload, no lift for gaps ≤ {pen.lift_threshold_m * 1000:g} mm, calibration 1.
+Paper settings (the motion before smooth curves): v = 0.3 m/s, a = 0.4 m/s², waypoints ≥ 5 mm apart, blend 1 mm, each pen
+lift {paper_pen.lift_m * 1000:g} mm up, across and down in three stops. UR defaults (the default board): v = 0.25 m/s, a = 1.2 m/s²,
+each stroke a smooth curve within {pen.curve_tolerance_m * 1000:g} mm (blends up to {motion.blend_radius_m * 1000:g} mm), lifts of
+{pen.lift_m * 1000:g} mm as one blended arc. Both: {pen.depth_m * 1000:g} mm preload, no lift for gaps ≤
+{pen.lift_threshold_m * 1000:g} mm, calibration 1.
 
 | plan | strokes | pen lifts | drawn m | pen-up m | greedy, paper settings, s (draw / travel / lifts) | LKH plan, paper settings, s \
 | greedy, UR defaults, s (draw / travel / lifts) |
@@ -163,7 +166,9 @@ Single avatars, greedy order, paper's settings: mean {np.mean(singles):.1f} s (r
 against the paper's measured **{PAPER_SECONDS} s** average physical drawing per avatar (20 trials, 18–29
 segments per avatar in the authors' extraction). The model has not been fitted to a real arm (no
 robot here): set `calibration` in the board file from one timed run. With a = 0.4 m/s² a rest-to-rest
-17 mm lift or lower alone takes 0.41 s, so pen lifts take a third or more of the time of plans with many short strokes.
+17 mm lift or lower alone takes 0.41 s, so in the paper's motion pen lifts take a third or more of the time of plans with
+many short strokes; the default motion (smooth curves, blended lifts) is compared with it on real portraits in
+`benchmarks/drawing_time.py`.
 
 Speed ({big_name}, {len(big.strokes)} strokes, {sum(len(m.targets) for m in program.moves)} waypoints; best of 5):
 build_program {t_build * 1000:.1f} ms, check_program {t_check * 1000:.1f} ms, estimate_time {t_est * 1000:.1f} ms,
