@@ -83,8 +83,9 @@ def main() -> None:
                 "length / centre length"], body),
         "",
         f"Target (≥ 99 % of the ink covered, ≤ 1 % of the stroke length off it, each line drawn once, on the mean): "
-        f"{'; '.join(verdicts)}. The worst drawings lose ink where two lines run together and merge into one wider "
-        "band, which is traced once along its middle.",
+        f"{'; '.join(verdicts)}. Where two lines run together into one wider band, its centre line misses the "
+        "band's sides; those pieces are traced as strokes of their own (`CentreLineConfig.missed_area`). The OpenCV "
+        "drawings lose most where three or more lines cross in one solid blob, which is drawn round, not filled.",
     ]
     publish("line-art", lines, not args.no_write)
 

@@ -36,14 +36,18 @@ def line_art(seed: int, size: int = 256, width: float = 3.0, curves: int = 4, op
         image = np.full((size, size), 255, np.uint8)
         cv2.polylines(image, [np.rint(c).astype(np.int32) for c in centres], False, 0, int(round(width)), cv2.LINE_AA)
         return image, centres
+    return render_lines(centres, size, width), centres
+
+
+def render_lines(centres: list[np.ndarray], size: int, width: float) -> np.ndarray:
+    """A white ``(size, size)`` uint8 picture of the polylines ``centres`` as dark lines ``width`` pixels wide, anti-aliased."""
     s = SUPERSAMPLE
     canvas = np.full((size * s, size * s), 255, np.uint8)
     for c in centres:  # supersampled pixel (i, j) has its centre at ((i + 0.5) / s - 0.5) full pixels
         cv2.polylines(canvas, [np.rint((c + 0.5) * s - 0.5).astype(np.int32)], False, 0, 1, cv2.LINE_8)
     distance = cv2.distanceTransform((canvas > 0).astype(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
     band = np.where(distance <= width * s / 2, 0, 255).astype(np.uint8)
-    image = cv2.resize(band, (size, size), interpolation=cv2.INTER_AREA)
-    return image, centres
+    return cv2.resize(band, (size, size), interpolation=cv2.INTER_AREA)
 
 
 def centre_length(centres: list[np.ndarray]) -> float:

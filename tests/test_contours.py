@@ -243,6 +243,30 @@ def test_line_art_is_traced_once_along_its_lines(opencv):
         assert coverage(ink, drawing, 1.0).strokes_on_ink >= 0.99
 
 
+def test_lines_that_run_together_are_drawn_to_their_sides():
+    """Two 3 px lines leaving one point 6 degrees apart merge into one band up to 6 px wide: its
+    single centre line misses the band's sides, which the missed-ink strokes draw."""
+    import sys
+
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from line_art_fixtures import render_lines
+
+    from robocodraw.contours import CentreLineConfig
+    from robocodraw.pipeline.sketch import sketch_image
+    from robocodraw.strokes import coverage
+
+    t = np.linspace(0, 140, 200)[:, None]
+    start = np.array([[20.0, 60.0]])
+    image = render_lines([start + t * [1, 0], start + t * [np.cos(0.105), np.sin(0.105)]], 180, 3.0)
+    ink = image < 128
+    covered = {area: coverage(ink, sketch_image(image, centre_config=CentreLineConfig(missed_area=area))[1], 2.0).ink_covered
+               for area in (0, CentreLineConfig().missed_area)}
+    assert covered[0] < 0.97 and covered[CentreLineConfig().missed_area] >= 0.99
+    _, drawing = sketch_image(image)
+    assert coverage(ink, drawing, 1.0).strokes_on_ink >= 0.99
+    assert sum(float(np.linalg.norm(np.diff(s, axis=0), axis=1).sum()) for s in drawing.strokes) <= 1.1 * 2 * 140
+
+
 def test_wide_dark_regions_keep_their_outline():
     import cv2
 

@@ -35,16 +35,22 @@ class CentreLineConfig:
     edge_margin : int
         Edge-filter line pixels within this distance of a thin feature are its outline and
         are removed.
+    missed_area : int
+        Where two thin lines run together into one wider band, its single centre line leaves the
+        band's sides undrawn: dark pieces of a thin feature at least this many pixels large that
+        the traced strokes pass farther than the feature's half width from are traced as
+        strokes of their own (0: off; see :func:`missed_thin_ink`).
     """
 
     max_width: int = 5
     contrast: float = 40.0
     min_length: int = 8
     edge_margin: int = 2
+    missed_area: int = 6
 
     def __post_init__(self) -> None:
-        if self.max_width < 0 or self.min_length < 0 or self.edge_margin < 0 or not self.contrast > 0:
-            raise RobocodrawError("centre lines need max_width, min_length, edge_margin >= 0 and contrast > 0")
+        if min(self.max_width, self.min_length, self.edge_margin, self.missed_area) < 0 or not self.contrast > 0:
+            raise RobocodrawError("centre lines need max_width, min_length, edge_margin, missed_area >= 0 and contrast > 0")
 
 
 def thin_dark_features(gray: np.ndarray, config: CentreLineConfig = CentreLineConfig()) -> np.ndarray:
@@ -87,6 +93,56 @@ def thin_dark_features(gray: np.ndarray, config: CentreLineConfig = CentreLineCo
     keep = (length >= config.min_length) & (wide_share <= MAX_WIDE_SHARE)
     keep[0] = False
     return keep[labels]
+
+
+def missed_thin_ink(strokes: list[np.ndarray], gray: np.ndarray, thin: np.ndarray, min_area: int) -> np.ndarray:
+    """The dark pixels of thin features that no stroke covers: what a single centre line misses.
+
+    A stroke covers the pixels within its feature's half width (the median distance from the
+    feature's centre line to its edge, as the thin mask measures it). Where two lines merge
+    into a band wider than one line, its sides stay uncovered.
+
+    Parameters
+    ----------
+    strokes : list of ndarray (n, 2)
+        Traced polylines in pixel coordinates (x = column, y = row).
+    gray : ndarray, shape (H, W)
+        The image (uint8, uint16 or float 0–1).
+    thin : ndarray of bool, shape (H, W)
+        The thin dark features (:func:`thin_dark_features`).
+    min_area : int
+        Uncovered pieces smaller than this many pixels are left out (0: none is returned).
+
+    Returns
+    -------
+    ndarray of bool, shape (H, W)
+        The uncovered pieces (8-connected), each at least ``min_area`` pixels.
+    """
+    thin = np.asarray(thin, bool)
+    if min_area <= 0 or not thin.any():
+        return np.zeros(thin.shape, bool)
+    from robocodraw.strokes.metrics import sample_polyline
+    from robocodraw.strokes.thinning import medial_thin
+
+    count, labels = cv2.connectedComponents(thin.astype(np.uint8), connectivity=8)
+    inside = cv2.distanceTransform(thin.astype(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
+    centre = medial_thin(thin)
+    half_width = np.zeros(count, np.float32)
+    for label in np.unique(labels[centre]):
+        half_width[label] = np.median(inside[centre & (labels == label)])
+    ys, xs = np.nonzero(thin & (_as_unit_float(gray) < 0.5))
+    samples = [sample_polyline(s, 0.25) for s in strokes if len(s)]
+    away = np.full(len(xs), np.inf)
+    if samples and len(xs):
+        from scipy.spatial import cKDTree
+
+        away, _ = cKDTree(np.vstack(samples)).query(np.column_stack([xs, ys]).astype(np.float64))
+    missed = np.zeros(thin.shape, np.uint8)
+    missed[ys, xs] = away > half_width[labels[ys, xs]]
+    count, pieces, stats, _ = cv2.connectedComponentsWithStats(missed, connectivity=8)
+    big = stats[:, cv2.CC_STAT_AREA] >= min_area
+    big[0] = False
+    return big[pieces]
 
 
 def with_centre_lines(lines: np.ndarray, gray: np.ndarray, config: CentreLineConfig = CentreLineConfig()) -> np.ndarray:

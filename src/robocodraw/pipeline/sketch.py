@@ -8,6 +8,7 @@ keep of it. Both are called by the commands, the pipeline and the benchmarks.
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 from pathlib import Path
 
 from robocodraw.errors import RobocodrawError
@@ -82,7 +83,7 @@ def sketch_image(gray, *, edges="fdog", shading: bool = False, fdog_config=None,
     lines = np.logical_or.reduce([ink for _, ink in cleaned])
     middle = time.perf_counter()
     from robocodraw.contours import CentreLineConfig
-    from robocodraw.contours.centre import centre_on_dark_lines, thin_dark_features
+    from robocodraw.contours.centre import centre_on_dark_lines, missed_thin_ink, thin_dark_features
     from robocodraw.drawing import Layer
 
     centre_config = centre_config or CentreLineConfig()
@@ -90,7 +91,11 @@ def sketch_image(gray, *, edges="fdog", shading: bool = False, fdog_config=None,
     for layer, ink in cleaned:  # each layer traced on its own: hatching never joins a contour
         part = strokes_from_clean(ink, stroke_config).strokes
         if layer is Layer.CONTOURS and centre_config.max_width > 0:  # centre lines to a fraction of a pixel
-            part = centre_on_dark_lines(part, gray, thin_dark_features(gray, centre_config))
+            thin = thin_dark_features(gray, centre_config)
+            part = centre_on_dark_lines(part, gray, thin)
+            missed = missed_thin_ink(part, gray, thin, centre_config.missed_area)
+            if missed.any():  # the sides of a band where two thin lines run together
+                part += strokes_from_clean(missed, replace(stroke_config, speck_area=0, fragment_length=0)).strokes
         strokes += part
         stroke_layers += [int(layer)] * len(part)
     if short_config is not None:
