@@ -92,6 +92,31 @@ def test_the_avatar_decides_the_shape_within_the_snap_radius(portrait):
     assert 0.2 < gap.mean() and gap.max() <= PartsConfig().outline_snap + 1.0
 
 
+def test_the_hairline_is_where_dark_hair_meets_the_forehead(portrait):
+    """Each hairline stroke runs between the temples above the brows, clear of the hair outline,
+    with the avatar's hair darker just above it than the skin just below."""
+    from robocodraw.face import mesh as fm
+    from robocodraw.parts.portrait import TEMPLES
+    from robocodraw.strokes import resample_polyline
+
+    aligned, avatar, lines, strokes, parts, _ = portrait
+    xy = aligned.mesh.points[:, :2]
+    hairlines = [s for s, p in zip(parts.drawing.strokes, parts.parts) if p == "hairline"]
+    assert hairlines
+    outline = np.vstack([resample_polyline(s, 0.5) for s, p in zip(parts.drawing.strokes, parts.parts) if p == "hair"])
+    left, right = sorted(xy[list(TEMPLES), 0])
+    brow_top = xy[list(fm.BROW_IMAGE_LEFT) + list(fm.BROW_IMAGE_RIGHT), 1].min()
+    for stroke in hairlines:
+        points = resample_polyline(stroke, 1.0)
+        assert points[:, 0].min() >= left and points[:, 0].max() <= right and points[:, 1].max() < brow_top
+        assert np.linalg.norm(points[:, None] - outline[None], axis=2).min() >= 4.0
+        ix = np.clip(np.round(points).astype(int), 3, 252)
+        above, below = avatar[ix[:, 1] - 3, ix[:, 0]].astype(float), avatar[ix[:, 1] + 3, ix[:, 0]].astype(float)
+        assert np.median(below - above) > 20
+    without = draw_parts(avatar, lines, aligned, dataclasses.replace(PartsConfig(), hairline=False))
+    assert "hairline" not in without.parts
+
+
 def test_mismatched_inputs_give_one_line(portrait):
     aligned, avatar, lines, strokes, *_ = portrait
     with pytest.raises(RobocodrawError, match="share one size"):

@@ -1,9 +1,10 @@
-"""A portrait drawn part by part: jaw, ears, eyes and pupils, brows, nose, mouth, hair, strands, neck and shoulders.
+"""A portrait drawn part by part: jaw, ears, eyes and pupils, brows, nose, mouth, hair, hairline, strands, neck and shoulders.
 
 Every part starts from the face mesh's geometry (or, for the hair, neck and shoulders, from the
 person's silhouette) in the aligned frame, is moved onto the avatar's own lines within a few
 pixels (:func:`~robocodraw.parts.snap.snap_to_lines`), smoothed and simplified into one or two
-strokes. A few long hair strands come from the avatar's strokes where its hair is dark. What
+strokes. The hairline is where the avatar's dark hair meets the forehead; a few long hair strands
+come from the avatar's strokes where its hair is dark. What
 lies along the frame's edge or the photo's padding is never drawn.
 """
 
@@ -47,6 +48,9 @@ class PartsConfig:
         Face-oval points drawn above the ears on each side (0: the jaw from ear to ear).
     nose_sides : int
         Sides of the nose bridge drawn: 0, 1 (the one in shadow on the photo) or 2.
+    hairline : bool
+        Draw where the avatar's dark hair meets the forehead (a fringe, a hairline), where
+        that lies clear of the hair outline.
     strands : int
         Longest avatar hair strokes kept inside the hair.
     min_strand : float
@@ -68,6 +72,7 @@ class PartsConfig:
     creases: bool = True
     temples: int = 4
     nose_sides: int = 1
+    hairline: bool = True
     strands: int = 3
     min_strand: float = 24.0
     min_outline: float = 14.0
@@ -85,7 +90,7 @@ class PortraitParts:
         The strokes, part after part.
     parts : list of str
         The part of each stroke (``jaw``, ``eye``, ``pupil``, ``brow``, ``nose``, ``mouth``,
-        ``hair``, ``strand``, ``ear``, ``neck``).
+        ``hair``, ``hairline``, ``strand``, ``ear``, ``neck``).
     from_avatar : list of float
         For each stroke, the share of it that follows the avatar's own lines (0: drawn from the
         landmarks alone, where the avatar lost the part).
@@ -212,6 +217,9 @@ def draw_parts(avatar: np.ndarray, lines: np.ndarray, face: AlignedFace, config:
     allowed = _drawable(inside, int(round(config.border)))
     pieces += _outline_parts(person, mesh, jaw, allowed, distance, config)
     drawn = [stroke for stroke, _, part in pieces if part in ("hair", "jaw", "ear")]
+    if config.hairline:
+        pieces += _hairline(avatar, person, mesh, drawn, allowed, distance, config)
+    drawn += [stroke for stroke, _, part in pieces if part == "hairline"]
     pieces += _strands(avatar, lines, person, mesh, drawn, allowed, config)
     out = PortraitParts(Drawing(width, height))
     for points, share, part in pieces:
@@ -302,6 +310,40 @@ def _outline_parts(person: np.ndarray, mesh: FaceMesh, jaw: np.ndarray, allowed:
                 moved, share = snap_to_lines(segment, distance, config.outline_snap)
                 is_ear = segment[:, 1].min() > ear_y - 0.6 * (chin_y - ear_y) and length < 60
                 pieces.append((moved, share, "ear" if is_ear else "hair"))
+    return pieces
+
+
+#: Mesh points at the temples: the hairline is looked for between them.
+TEMPLES = (127, 356)
+#: Shortest hairline, as a share of the distance between the temples (shorter: a tuft, not a hairline).
+HAIRLINE_SHARE = 0.3
+
+
+def _hairline(avatar: np.ndarray, person: np.ndarray, mesh: FaceMesh, drawn: list[np.ndarray], allowed: np.ndarray,
+              distance: np.ndarray, config: PartsConfig) -> list[Piece]:
+    """Where the avatar's dark hair meets the skin below it, above the brows and between the temples,
+    away from the strokes already drawn (the hair outline, the jaw)."""
+    xy = mesh.points[:, :2]
+    inside_person = person > 0.5
+    hair = cv2.morphologyEx(((avatar < config.hair_level) & inside_person).astype(np.uint8), cv2.MORPH_OPEN,
+                            np.ones((3, 3), np.uint8))
+    skin = (avatar >= config.hair_level) & inside_person
+    brow_top = float(xy[list(fm.BROW_IMAGE_LEFT) + list(fm.BROW_IMAGE_RIGHT), 1].min())
+    left, right = sorted(float(xy[i, 0]) for i in TEMPLES)
+    near_drawn = _distance_to(drawn, avatar.shape) if drawn else None
+    contours, _ = cv2.findContours(hair, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+    pieces: list[Piece] = []
+    for contour in contours:
+        edge = contour.reshape(-1, 2).astype(np.float64)
+        rows, cols = _pixels(edge + [0.0, 3.0], avatar.shape)
+        keep = (skin[rows, cols] & allowed[_pixels(edge, allowed.shape)] & (edge[:, 0] > left + 4) & (edge[:, 0] < right - 4)
+                & (edge[:, 1] < brow_top - 4))
+        if near_drawn is not None:
+            keep &= ~_near(edge, near_drawn, 6.0)
+        for run in _runs(keep):  # a contour is a loop
+            if polyline_length(edge[run]) >= max(config.min_strand, HAIRLINE_SHARE * (right - left)):
+                moved, share = snap_to_lines(edge[run], distance, config.outline_snap)
+                pieces.append((smooth_polyline(moved, 2.0), share, "hairline"))
     return pieces
 
 
