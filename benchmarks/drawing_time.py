@@ -45,9 +45,10 @@ def measure(photo, parts: bool) -> dict[str, float]:
     drawing, config = result.plan.drawing, default_board()
     before = stop_and_go_config(config)
     t0 = time.perf_counter()
-    by_length = plan_layers(drawing, DEFAULT_SOLVER, PlanConfig())
+    by_length = plan_layers(drawing, DEFAULT_SOLVER, config=PlanConfig())
     t1 = time.perf_counter()
-    by_time = plan_layers(drawing, DEFAULT_SOLVER, PlanConfig(objective="time"), time_transition_cost(drawing.width, drawing.height))
+    by_time = plan_layers(drawing, DEFAULT_SOLVER, config=PlanConfig(objective="time"),
+                         transition_cost=time_transition_cost(drawing.width, drawing.height))
     t2 = time.perf_counter()
     length_plan, time_plan = PlanStrokes.from_plan(by_length), PlanStrokes.from_plan(by_time)
     smooth = build_program(length_plan, config)

@@ -85,7 +85,7 @@ def main() -> None:
     if photo is not None:
         rows.append(("align_face (face models + segmentation, 675² photo)", f"{_median_ms(lambda: align_face(photo), 5):.0f} ms"))
         no_bg = AlignConfig(remove_background=False)
-        rows.append(("align_face without background removal", f"{_median_ms(lambda: align_face(photo, no_bg), 5):.0f} ms"))
+        rows.append(("align_face without background removal", f"{_median_ms(lambda: align_face(photo, config=no_bg), 5):.0f} ms"))
     if not args.skip_training:
         for preset in (Preset.SMALL,):
             for facial, name in ((True, "AvatarGAN (two streams)"), (False, "CycleGAN (one stream)")):

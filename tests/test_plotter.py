@@ -371,7 +371,7 @@ def test_time_objective_on_a_plotter(tmp_path) -> None:
     cost = plotter_transition_cost(model, 0.5)
     assert cost(np.array([[0.0, 0.0]]), np.array([[0.0, 0.0]]))[0] == pytest.approx(model.pen_lift_s + model.pen_drop_s)
     drawing = layered_drawing()
-    plan = plan_layers(drawing, Solver.GREEDY_2OPT, PlanConfig(objective="time"), cost)
+    plan = plan_layers(drawing, Solver.GREEDY_2OPT, config=PlanConfig(objective="time"), transition_cost=cost)
     assert plan.objective == "time" and plan.ordered_layers() == sorted(plan.ordered_layers())
     drawing.save(tmp_path / "strokes.json")
     code, out, err = invoke("plan", tmp_path / "strokes.json", "--solver", "greedy", "--objective", "time", "--plotter", "axidraw",

@@ -41,7 +41,7 @@ def tiny_data(tmp_path_factory, shared_dir) -> tuple[Path, Path]:
 @pytest.mark.parametrize("name", FACES)
 def test_align_puts_eyes_and_nose_on_the_avatar_positions(shared_dir, name):
     config = AlignConfig()
-    aligned = align_face(load_rgb(shared_dir / "data/faces" / name), config)
+    aligned = align_face(load_rgb(shared_dir / "data/faces" / name), config=config)
     assert aligned.image.shape == (config.size, config.size) and aligned.image.dtype == np.uint8
     eyes = aligned.to_frame(aligned.landmarks.eyes)
     target = np.array([config.eye_left, config.eye_right]) * config.size
@@ -56,7 +56,7 @@ def test_align_puts_eyes_and_nose_on_the_avatar_positions(shared_dir, name):
     pupils = pupils[np.argsort(pupils[:, 0])]
     assert not tem_path.exists() or np.abs(pupils - target).max() < 6.0
     # the face is found again where it was put: the alignment is consistent
-    again = align_face(aligned.image, AlignConfig(remove_background=False))
+    again = align_face(aligned.image, config=AlignConfig(remove_background=False))
     assert np.abs(again.to_frame(again.landmarks.eyes) - target).max() < 4.0  # the mesh on the small gray frame: within 4 px
     # background to white: the top corners are white, the face centre is not
     img = aligned.image
@@ -89,7 +89,7 @@ def test_no_face_and_small_face_errors(shared_dir):
     canvas = np.full((400, 400), 200, np.uint8)
     canvas[100:300, 100:300] = cv2.resize(photo, (200, 200), interpolation=cv2.INTER_AREA)
     with pytest.raises(RobocodrawError, match="too small"):
-        align_face(canvas, AlignConfig(min_face=120))
+        align_face(canvas, config=AlignConfig(min_face=120))
 
 
 def test_person_split_keeps_both_photos_of_a_person_together(tiny_data):
@@ -295,7 +295,7 @@ def test_several_faces_align_the_largest(shared_dir):
     from robocodraw.face import detect_faces
 
     assert len(detect_faces(canvas)) == 2
-    aligned = align_face(canvas, AlignConfig(remove_background=False))
+    aligned = align_face(canvas, config=AlignConfig(remove_background=False))
     x, _, w, _ = aligned.source_box
     assert x + w <= 450 and w > 150, "the larger (left) face must be the one aligned"
     assert aligned.landmarks.faces == 2

@@ -45,7 +45,7 @@ def load_gray(path: str | os.PathLike, max_side: int = MAX_SIDE) -> np.ndarray:
     return np.asarray(_open(path, max_side).convert("L"))
 
 
-def load_rgb(path: str | os.PathLike, max_side: int = MAX_SIDE) -> np.ndarray:
+def load_rgb(path: str | os.PathLike, *, max_side: int = MAX_SIDE) -> np.ndarray:
     """Load an image file as 8-bit RGB, ``(H, W, 3)``, with the same checks as :func:`load_gray`."""
     return np.asarray(_open(path, max_side).convert("RGB"))
 

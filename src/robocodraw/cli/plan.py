@@ -78,7 +78,7 @@ def plan(strokes_file: Path, solver: str, seed: int, time_limit: float | None, l
         cost_fn = time_transition_cost(drawing.width, drawing.height)
     debug(f"planning {len(drawing)} strokes with {solver}")
     with progress_bar("planning (% of the time limit)", 100) as update:
-        result = plan_layers(drawing, Solver(solver), config, cost_fn, parse_layer_order(layer_order),
+        result = plan_layers(drawing, Solver(solver), config=config, transition_cost=cost_fn, layer_order=parse_layer_order(layer_order),
                              progress=lambda used, cost: update(int(100 * used), 100))
     path = save_plan(result, out_dir)
     unit = "s" if objective == "time" else "px"

@@ -53,8 +53,8 @@ def _plans(drawing: Drawing, config: DrawConfig, summary: dict[str, Any]) -> tup
 
     solver = Solver(config.solver) if config.solver else DEFAULT_SOLVER
     plan_config = PlanConfig(seed=config.seed, time_limit=config.time_limit)
-    plan = plan_layers(drawing, solver, plan_config)
-    greedy = plan_layers(drawing, Solver.GREEDY, plan_config)
+    plan = plan_layers(drawing, solver, config=plan_config)
+    greedy = plan_layers(drawing, Solver.GREEDY, config=plan_config)
     summary["plan"] = {"solver": plan.solver, "cost": plan.cost, "lifts": plan.lifts, "travel_px": plan.travel_px}
     summary["greedy"] = {"cost": greedy.cost, "lifts": greedy.lifts, "travel_px": greedy.travel_px}
     return plan, greedy

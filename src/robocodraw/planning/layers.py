@@ -27,7 +27,7 @@ def parse_layer_order(text: str | None) -> list[int] | None:
         raise RobocodrawError(f"the `layer_order` must be layer numbers separated by commas, e.g. 1,2; got {text!r}") from None
 
 
-def plan_layers(drawing: Drawing, solver=None, config=None, transition_cost=None, layer_order: Sequence[int] | None = None,
+def plan_layers(drawing: Drawing, solver=None, *, config=None, transition_cost=None, layer_order: Sequence[int] | None = None,
                 progress=None) -> Plan:
     """Plan every layer of a drawing on its own and draw the layers one after another.
 

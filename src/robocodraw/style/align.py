@@ -262,7 +262,7 @@ def similarity_transform(source: np.ndarray, target: np.ndarray, weights: np.nda
     return matrix
 
 
-def align_face(image: np.ndarray, config: AlignConfig = AlignConfig()) -> AlignedFace:
+def align_face(image: np.ndarray, *, config: AlignConfig = AlignConfig()) -> AlignedFace:
     """Detect the largest face and bring its eyes and nose onto the avatar positions.
 
     Parameters

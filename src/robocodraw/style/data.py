@@ -91,7 +91,7 @@ def align_photos(
     frames, kept = [], []
     for i, path in enumerate(paths):
         try:
-            frames.append(align_face(load_rgb(path), config).image)
+            frames.append(align_face(load_rgb(path), config=config).image)
             kept.append(path)
         except RobocodrawError:
             pass
