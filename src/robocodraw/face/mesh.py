@@ -36,9 +36,9 @@ BROW_IMAGE_LEFT = (46, 53, 52, 65, 55, 107, 66, 105, 63, 70)
 BROW_IMAGE_RIGHT = (276, 283, 282, 295, 285, 336, 296, 334, 293, 300)
 #: The lower nose from one ala round the nostrils to the other.
 NOSE_BASE = (48, 64, 98, 97, 2, 326, 327, 294, 278)
-#: The sides of the nose bridge, from below the eyes down to above the tip.
-NOSE_SIDE_IMAGE_LEFT = (122, 196, 3, 51, 45)
-NOSE_SIDE_IMAGE_RIGHT = (351, 419, 248, 281, 275)
+#: The sides of the nose bridge, from between the brows down to above the tip.
+NOSE_SIDE_IMAGE_LEFT = (193, 122, 196, 3, 51, 45)
+NOSE_SIDE_IMAGE_RIGHT = (417, 351, 419, 248, 281, 275)
 #: The nose tip and the top of the nose bridge (between the eyes).
 NOSE_TIP, NOSE_BRIDGE = 1, 168
 #: Outer lip contour, closed, from the image-left corner along the upper lip.
