@@ -63,8 +63,8 @@ class PartsConfig:
         Avatar grey level under which a pixel counts as hair (for the strands).
     """
 
-    feature_snap: float = 2.0
-    outline_snap: float = 3.5
+    feature_snap: float = 1.0
+    outline_snap: float = 1.5
     smooth: float = 1.2
     simplify: float = 0.35
     pupils: bool = True
