@@ -217,9 +217,9 @@ def draw_parts(avatar: np.ndarray, lines: np.ndarray, face: AlignedFace, config:
     allowed = _drawable(inside, int(round(config.border)))
     pieces += _outline_parts(person, mesh, jaw, allowed, distance, config)
     drawn = [stroke for stroke, _, part in pieces if part in ("hair", "jaw", "ear")]
-    if config.hairline:
-        pieces += _hairline(avatar, person, mesh, drawn, allowed, distance, config)
-    drawn += [stroke for stroke, _, part in pieces if part == "hairline"]
+    hairline = _hairline(avatar, person, mesh, drawn, allowed, distance, config) if config.hairline else []
+    pieces += hairline
+    drawn += [stroke for stroke, _, _ in hairline]
     pieces += _strands(avatar, lines, person, mesh, drawn, allowed, config)
     out = PortraitParts(Drawing(width, height))
     for points, share, part in pieces:
