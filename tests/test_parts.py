@@ -117,6 +117,31 @@ def test_the_hairline_is_where_dark_hair_meets_the_forehead(portrait):
     assert "hairline" not in without.parts
 
 
+def test_dark_skin_is_not_hair_no_strand_crosses_the_face(portrait):
+    """On an avatar whose whole face is as dark as hair (dark skin), no strand runs over the cheeks,
+    nose, mouth or chin: strands stay in the hair."""
+    from robocodraw.face import mesh as fm
+    from robocodraw.strokes import resample_polyline
+
+    aligned, avatar, lines, *_ = portrait
+    xy = aligned.mesh.points[:, :2]
+    face = np.zeros(avatar.shape, np.uint8)
+    cv2.fillPoly(face, [np.round(aligned.mesh.part(fm.FACE_OVAL)).astype(np.int32)], 1)
+    dark = avatar.copy()
+    dark[face.astype(bool)] = np.minimum(dark[face.astype(bool)], PartsConfig().hair_level - 30)
+    # an avatar line down the cheek, the kind that strands were taken from on a dark face
+    cheek = np.round(xy[[50, 187, 207, 212]]).astype(np.int32)
+    with_cheek = lines.copy().view(np.uint8)
+    cv2.polylines(with_cheek, [cheek], False, 1, 1)
+    parts = draw_parts(dark, with_cheek.view(bool), aligned, dataclasses.replace(PartsConfig(), strands=20, min_strand=10.0))
+    brow_top = xy[list(fm.BROW_IMAGE_LEFT) + list(fm.BROW_IMAGE_RIGHT), 1].min()
+    for stroke, part in zip(parts.drawing.strokes, parts.parts):
+        if part == "strand":
+            points = np.round(resample_polyline(stroke, 1.0)).astype(int)
+            on_face = face[points[:, 1], points[:, 0]].astype(bool) & (points[:, 1] > brow_top + 2)
+            assert on_face.mean() < 0.1, stroke
+
+
 def test_mismatched_inputs_give_one_line(portrait):
     aligned, avatar, lines, strokes, *_ = portrait
     with pytest.raises(RobocodrawError, match="share one size"):

@@ -34,8 +34,8 @@ CREASE_IMAGE_RIGHT = (467, 260, 259, 257, 258, 286, 414)
 #: Brow outlines: the upper edge from the outer end inwards, then the lower edge back, closed.
 BROW_IMAGE_LEFT = (46, 53, 52, 65, 55, 107, 66, 105, 63, 70)
 BROW_IMAGE_RIGHT = (276, 283, 282, 295, 285, 336, 296, 334, 293, 300)
-#: The lower nose from one ala round the nostrils to the other.
-NOSE_BASE = (48, 64, 98, 97, 2, 326, 327, 294, 278)
+#: The lower nose: up one nose wing (ala), round the nostrils, up the other wing.
+NOSE_BASE = (209, 49, 48, 64, 98, 97, 2, 326, 327, 294, 278, 279, 429)
 #: The sides of the nose bridge, from between the brows down to above the tip.
 NOSE_SIDE_IMAGE_LEFT = (193, 122, 196, 3, 51, 45)
 NOSE_SIDE_IMAGE_RIGHT = (417, 351, 419, 248, 281, 275)

@@ -362,6 +362,7 @@ def _strands(avatar: np.ndarray, lines: np.ndarray, person: np.ndarray, mesh: Fa
     for indices in (fm.EYE_IMAGE_LEFT, fm.EYE_IMAGE_RIGHT, fm.BROW_IMAGE_LEFT, fm.BROW_IMAGE_RIGHT, fm.LIPS_OUTER):
         cv2.fillPoly(features, [np.round(mesh.part(indices)).astype(np.int32)], 1)
     zone &= ~cv2.dilate(features, np.ones((9, 9), np.uint8)).astype(bool)
+    zone &= ~_face_below_brows(mesh, avatar.shape)  # dark skin is not hair
     ink = (lines & cv2.dilate(zone.astype(np.uint8), np.ones((5, 5), np.uint8)).astype(bool)).astype(np.uint8)
     count, labels, stats, _ = cv2.connectedComponentsWithStats(ink, connectivity=8)
     big = np.flatnonzero(stats[:, cv2.CC_STAT_AREA] >= config.min_strand)
@@ -381,6 +382,16 @@ def _strands(avatar: np.ndarray, lines: np.ndarray, person: np.ndarray, mesh: Fa
             candidates.append(samples[in_hair])
     longest = sorted(candidates, key=polyline_length, reverse=True)[: config.strands]
     return [(smooth_polyline(strand, 1.5), 1.0, "strand") for strand in longest]
+
+
+def _face_below_brows(mesh: FaceMesh, shape: tuple[int, ...]) -> np.ndarray:
+    """The face oval below the top of the brows (cheeks, nose, mouth, chin), as a boolean mask."""
+    xy = mesh.points[:, :2]
+    face = np.zeros(shape[:2], np.uint8)
+    cv2.fillPoly(face, [np.round(mesh.part(fm.FACE_OVAL)).astype(np.int32)], 1)
+    brow_top = float(xy[list(fm.BROW_IMAGE_LEFT) + list(fm.BROW_IMAGE_RIGHT), 1].min())
+    face[: int(np.clip(np.floor(brow_top), 0, shape[0]))] = 0
+    return face.astype(bool)
 
 
 def _runs_open(keep: np.ndarray) -> list[np.ndarray]:
