@@ -51,7 +51,11 @@ def test_every_part_is_drawn_once_where_the_template_puts_it(portrait):
     names = parts.parts
     for part, count in (("jaw", 1), ("eye", 4), ("pupil", 2), ("brow", 2), ("mouth", 2)):
         assert names.count(part) == count, (part, names)
-    assert "hair" in names and names.count("nose") == 2
+    assert "hair" in names and names.count("nose") == 3  # the base, the tip, the side in shadow
+    base, tip = [s for s, p in zip(parts.drawing.strokes, names) if p == "nose"][:2]
+    # the tip curve closes the lower nose: it starts and ends on the base and arches above it
+    assert max(np.linalg.norm(base - end, axis=1).min() for end in (tip[0], tip[-1])) < 3.0
+    assert base[:, 1].max() - tip[:, 1].min() > 3.0
     # judged with the hand-placed template (not the mesh that drew it): every feature covered
     scores = pq.feature_scores({k: v for k, v in curves.items() if k != "hair"}, parts.drawing)
     coverage = {k: round(s.coverage, 2) for k, s in scores.items()}

@@ -122,11 +122,16 @@ def procrustes_distance(a: np.ndarray, b: np.ndarray) -> float:
     return float(np.sqrt(max(0.0, 1.0 - singular.sum() ** 2)))
 
 
+def identity_ranks(probes: list[np.ndarray], probe_people: list[str], gallery: dict[str, np.ndarray]) -> np.ndarray:
+    """For each probe, how many other people's gallery entries lie nearer (:func:`procrustes_distance`)
+    than its own person's (0: retrieved first)."""
+    ranks = []
+    for marks, person in zip(probes, probe_people):
+        own = procrustes_distance(gallery[person], marks)
+        ranks.append(sum(procrustes_distance(entry, marks) < own for name, entry in gallery.items() if name != person))
+    return np.asarray(ranks, dtype=int)
+
+
 def identity_top1(probes: list[np.ndarray], probe_people: list[str], gallery: dict[str, np.ndarray]) -> float:
     """Share of probes whose nearest gallery entry (by :func:`procrustes_distance`) is their own person."""
-    names = list(gallery)
-    hits = 0
-    for marks, person in zip(probes, probe_people):
-        distances = [procrustes_distance(gallery[name], marks) for name in names]
-        hits += names[int(np.argmin(distances))] == person
-    return hits / max(1, len(probes))
+    return float(np.mean(identity_ranks(probes, probe_people, gallery) == 0)) if probes else 0.0

@@ -36,6 +36,8 @@ BROW_IMAGE_LEFT = (46, 53, 52, 65, 55, 107, 66, 105, 63, 70)
 BROW_IMAGE_RIGHT = (276, 283, 282, 295, 285, 336, 296, 334, 293, 300)
 #: The lower nose: up one nose wing (ala), round the nostrils, up the other wing.
 NOSE_BASE = (209, 49, 48, 64, 98, 97, 2, 326, 327, 294, 278, 279, 429)
+#: Over the tip of the nose, from one nose wing to the other.
+NOSE_TIP_CURVE = (64, 166, 79, 44, 1, 274, 309, 392, 294)
 #: The sides of the nose bridge, from between the brows down to above the tip.
 NOSE_SIDE_IMAGE_LEFT = (193, 122, 196, 3, 51, 45)
 NOSE_SIDE_IMAGE_RIGHT = (417, 351, 419, 248, 281, 275)

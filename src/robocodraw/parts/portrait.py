@@ -48,6 +48,8 @@ class PartsConfig:
         Face-oval points drawn above the ears on each side (0: the jaw from ear to ear).
     nose_sides : int
         Sides of the nose bridge drawn: 0, 1 (the one in shadow on the photo) or 2.
+    nose_tip : bool
+        Draw the curve over the tip of the nose, from one nose wing to the other.
     hairline : bool
         Draw where the avatar's dark hair meets the forehead (a fringe, a hairline), where
         that lies clear of the hair outline.
@@ -72,6 +74,7 @@ class PartsConfig:
     creases: bool = True
     temples: int = 4
     nose_sides: int = 1
+    nose_tip: bool = True
     hairline: bool = True
     strands: int = 3
     min_strand: float = 24.0
@@ -258,6 +261,8 @@ def _face_parts(mesh: FaceMesh, photo: np.ndarray, distance: np.ndarray, config:
             pieces.append((pupil, 0.0, "pupil"))
     pieces += [snapped(mesh.part(brow), "brow", closed=True) for brow in (fm.BROW_IMAGE_LEFT, fm.BROW_IMAGE_RIGHT)]
     pieces.append(snapped(mesh.part(fm.NOSE_BASE), "nose"))
+    if config.nose_tip:
+        pieces.append(snapped(mesh.part(fm.NOSE_TIP_CURVE), "nose"))
     sides = sorted((mesh.part(fm.NOSE_SIDE_IMAGE_LEFT), mesh.part(fm.NOSE_SIDE_IMAGE_RIGHT)),
                    key=lambda side: _mean_along(photo, side))  # the darker (shadow) side first
     pieces += [snapped(side, "nose") for side in sides[: config.nose_sides]]
