@@ -40,13 +40,14 @@ def readability_rows(read: dict) -> list[str]:
     for kind in ("drawing", "paper", "sketch"):
         r = read[kind]
         rows.append(f"| {NAMES[kind]} | {r['located']:.0%} | {r['detected']:.0%} | {r['score']:.3f} | {r['nme']:.3f} | "
-                    f"{r['identity']:.0%} ({r['identity_probes']}) | {r['identity_other_photo']:.0%} ({r['identity_other_probes']}) | "
+                    f"{r['identity']:.0%} ({r['identity_probes']}) | {r['identity_rank']:.1f} | "
+                    f"{r['identity_other_photo']:.0%} ({r['identity_other_probes']}) | "
                     f"{r['strokes']:.1f} | {r['pen_down_px']:.0f} | {r['short_share']:.1%} |")
     return rows
 
 
 COLUMNS = ["drawing", "located", "detected", "detector score", "landmark error", "identity (probes)",
-           "identity, other photo (probes)", "strokes", "pen-down px", "strokes < 10 px"]
+           "mean rank of own person", "identity, other photo (probes)", "strokes", "pen-down px", "strokes < 10 px"]
 
 
 def evaluate(faces: Path, out: Path, **options) -> dict:

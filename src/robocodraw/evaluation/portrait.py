@@ -23,7 +23,7 @@ import numpy as np
 from robocodraw.drawing import Drawing
 from robocodraw.errors import RobocodrawError
 from robocodraw.evaluation.feature_curves import FEATURES
-from robocodraw.evaluation.readability import Readability, identity_top1, photo_reference, readability
+from robocodraw.evaluation.readability import Readability, identity_ranks, photo_reference, readability
 from robocodraw.strokes.extract import resample_polyline
 
 #: A pen-down stroke within this distance (frame pixels, 256² frame) covers a curve point.
@@ -307,17 +307,18 @@ def aggregate(scores: list[PortraitScore], reference: AvatarStyle | None) -> dic
     return out
 
 
-def _identity(scores: list[PortraitScore], kind: str, other_photo: bool) -> tuple[float, int]:
-    """Top-1 retrieval of each drawing's person among every person's first photo (see :func:`readability_summary`)."""
+def _identity(scores: list[PortraitScore], kind: str, other_photo: bool) -> tuple[float, int, float]:
+    """Top-1 retrieval of each drawing's person among every person's first photo, the probes, and
+    the mean rank of the own person (see :func:`readability_summary`)."""
     firsts: dict[str, PortraitScore] = {}
     for s in sorted(scores, key=lambda s: s.photo):
         firsts.setdefault(s.person, s)
     gallery = {person: s.images["reference"] for person, s in firsts.items()}
     probes = [s for s in scores if not other_photo or firsts[s.person] is not s]
     if len(gallery) < 2 or not probes:
-        return 0.0, 0
-    top1 = identity_top1([s.readability[kind].landmarks for s in probes], [s.person for s in probes], gallery)
-    return round(top1, 4), len(probes)
+        return 0.0, 0, 0.0
+    ranks = identity_ranks([s.readability[kind].landmarks for s in probes], [s.person for s in probes], gallery)
+    return round(float(np.mean(ranks == 0)), 4), len(probes), round(float(ranks.mean()), 2)
 
 
 def readability_summary(scores: list[PortraitScore]) -> dict:
@@ -326,7 +327,9 @@ def readability_summary(scores: list[PortraitScore]) -> dict:
     ``identity`` is the share of drawings whose dlib landmarks are nearest (Procrustes) to their
     own person's photo landmarks, the gallery holding each person's first photo;
     ``identity_other_photo`` counts only drawings of a person's second photo (another
-    expression), so that the drawing must match a photo it was not made from.
+    expression), so that the drawing must match a photo it was not made from; ``identity_rank``
+    is the mean number of other people nearer than the own one (0 is best; steadier than the
+    top-1 share on few people).
     """
     out = {}
     for kind in DRAWINGS:
@@ -334,8 +337,8 @@ def readability_summary(scores: list[PortraitScore]) -> dict:
         if not rows:
             continue
         clean = [s.others[kind] for s in scores]
-        identity, probes = _identity(scores, kind, False)
-        other, other_probes = _identity(scores, kind, True)
+        identity, probes, rank = _identity(scores, kind, False)
+        other, other_probes, _ = _identity(scores, kind, True)
         out[kind] = {
             "located": round(float(np.mean([r.located for r in rows])), 4),
             "detected": round(float(np.mean([r.detected for r in rows])), 4),
@@ -343,6 +346,7 @@ def readability_summary(scores: list[PortraitScore]) -> dict:
             "nme": round(float(np.mean([r.nme for r in rows])), 4),
             "identity": identity,
             "identity_probes": probes,
+            "identity_rank": rank,
             "identity_other_photo": other,
             "identity_other_probes": other_probes,
             "people": len({s.person for s in scores}),
