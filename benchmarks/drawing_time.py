@@ -5,8 +5,9 @@ motion model: 0.25 m/s, 1.2 m/s²), once as ``draw`` makes it (part-aware) and o
 ``DrawConfig(parts=False)`` (the paper's line stage). Each plan is then timed with the stop-and-go
 motion of earlier versions (waypoints every 2 mm, blends ≤ 1 mm, three stops per 15 mm lift) and
 with the smooth motion (fitted curves within 0.3 mm, blended 5 mm lifts); the same strokes are also
-planned with the time objective (seconds of the smooth motion per transition) instead of the
-default length objective. The drawn line is measured on the simulated pen path: its Hausdorff
+planned with the time objective (:func:`robocodraw.planning.plan_for_time`: seconds of the smooth
+motion per transition, pen-down joins priced by their corners) instead of the default length
+objective, and with that objective's transition prices alone (as before 2026-12-22). The drawn line is measured on the simulated pen path: its Hausdorff
 distance from the planned strokes and how far from a stroke end the pen comes lower than the lift
 height. The paper measured 43.2 s of physical drawing per portrait.
 
@@ -35,7 +36,7 @@ def measure(photo, parts: bool) -> dict[str, float]:
     import robocodraw as rcd
     from robocodraw.evaluation.motion import motion_fidelity
     from robocodraw.pipeline.draw import DrawConfig
-    from robocodraw.planning import DEFAULT_SOLVER, PlanConfig, time_transition_cost
+    from robocodraw.planning import DEFAULT_SOLVER, PlanConfig, plan_for_time, time_transition_cost
     from robocodraw.planning.layers import plan_layers
     from robocodraw.robot.board import default_board
     from robocodraw.robot.plan import PlanStrokes
@@ -47,9 +48,10 @@ def measure(photo, parts: bool) -> dict[str, float]:
     t0 = time.perf_counter()
     by_length = plan_layers(drawing, DEFAULT_SOLVER, config=PlanConfig())
     t1 = time.perf_counter()
-    by_time = plan_layers(drawing, DEFAULT_SOLVER, config=PlanConfig(objective="time"),
-                         transition_cost=time_transition_cost(drawing.width, drawing.height))
+    by_time = plan_for_time(drawing, DEFAULT_SOLVER)
     t2 = time.perf_counter()
+    by_transition = plan_layers(drawing, DEFAULT_SOLVER, config=PlanConfig(objective="time"),
+                                transition_cost=time_transition_cost(drawing.width, drawing.height))
     length_plan, time_plan = PlanStrokes.from_plan(by_length), PlanStrokes.from_plan(by_time)
     smooth = build_program(length_plan, config)
     fidelity = motion_fidelity(smooth, length_plan, config)
@@ -57,6 +59,7 @@ def measure(photo, parts: bool) -> dict[str, float]:
         "old": estimate_time(build_program(length_plan, before), before.motion).total_s,
         "new": estimate_time(smooth, config.motion).total_s,
         "new_time": estimate_time(build_program(time_plan, config), config.motion).total_s,
+        "new_transition": estimate_time(build_program(PlanStrokes.from_plan(by_transition), config), config.motion).total_s,
         "hausdorff_mm": 1000 * fidelity.hausdorff_m,
         "low_offset_mm": 1000 * fidelity.low_offset_m,
         "plan_length_s": t1 - t0,
@@ -87,12 +90,15 @@ def main() -> None:
     body = []
     for parts, runs in rows.items():
         col = {k: [r[k] for r in runs] for k in runs[0]}
-        wins = np.mean([r["new_time"] <= r["new"] + 1e-9 for r in runs])
+        faster = np.mean([r["new_time"] < r["new"] - 1e-6 for r in runs])
+        slower = np.mean([r["new_time"] > r["new"] + 1e-6 for r in runs])
         body.append(
             f"| {'`draw` (part-aware)' if parts else 'the paper’s line stage (`--paper-lines`)'} | {np.mean(col['strokes']):.1f} | "
-            f"{stat(col['old'])} | {stat(col['new'])} | {stat(col['new_time'])} ({wins:.0%} no slower) | "
+            f"{stat(col['old'])} | {np.mean(col['new']):.2f} ({min(col['new']):.1f} – {max(col['new']):.1f}) | "
+            f"{np.mean(col['new_time']):.2f} ({min(col['new_time']):.1f} – {max(col['new_time']):.1f}) | "
+            f"{faster:.0%} / {slower:.0%} | {np.mean(col['new_transition']):.2f} | "
             f"{max(col['hausdorff_mm']):.2f} | {max(col['low_offset_mm']):.3f} | "
-            f"{np.mean(col['plan_length_s']):.2f} / {np.mean(col['plan_time_s']):.2f} |"
+            f"{np.mean(col['plan_length_s']):.3f} / {np.mean(col['plan_time_s']):.3f} |"
         )
     parts_new = np.mean([r["new"] for r in rows[True]])
     lines = [
@@ -102,8 +108,13 @@ def main() -> None:
         f"{len(rows[True])} held-out people, UR5 motion model (0.25 m/s, 1.2 m/s²), the default solver; estimated "
         f"seconds, mean (min – max). The paper measured {PAPER_S} s of physical drawing per portrait.",
         "",
-        *table(["drawing", "strokes", "stop-and-go motion (before)", "smooth motion", "smooth, time objective",
+        *table(["drawing", "strokes", "stop-and-go motion (before)", "smooth motion (length objective)",
+                "smooth, time objective", "time objective faster / slower than length", "time objective, transition prices only (before)",
                 "Hausdorff, mm (max)", "pen low off a stroke end, mm (max)", "planning s, length / time objective"], body),
+        "",
+        "The time objective (`plan_for_time`, `plan --objective time`) prices lifts by the pen-up distance in the "
+        "solver, then refines the order under `time_cost_matrix`, which also prices each pen-down join by the "
+        "corner the arm runs through; *transition prices only* is that objective without the refinement.",
         "",
         f"Target: a default portrait in ≤ 30 s: {parts_new:.1f} s, {'met' if parts_new <= 30 else '**not met**'}; "
         f"drawn line within 0.3 mm of the plan: {'met' if max(r['hausdorff_mm'] for v in rows.values() for r in v) <= 0.3 else '**not met**'}.",

@@ -185,3 +185,48 @@ def test_a_lift_below_the_measured_flatness_is_refused() -> None:
     with pytest.raises(RobocodrawError, match="flatness") as error:
         BoardConfig.from_dict({"board": {"flatness_m": 0.006}, "pen": {"lift_m": 0.005}})
     assert "lift_m" in str(error.value) and "\n" not in str(error.value)
+
+
+def test_a_join_costs_what_it_adds_to_the_program_and_a_hairpin_more_than_a_straight_run() -> None:
+    """time_cost_matrix prices a pen-down join as the program draws it: the joined run less the
+    two strokes drawn alone; running straight on is cheaper than turning back."""
+    from robocodraw.robot.program import board_waypoints, pen_down_seconds, time_cost_matrix
+
+    config = default_board()
+    first = np.column_stack([np.linspace(40, 120, 9), np.full(9, 100.0)])
+    straight = np.column_stack([np.linspace(121.5, 200, 9), np.full(9, 100.0)])  # 1.5 px on, same direction
+    hairpin = np.column_stack([np.linspace(121.5, 60, 9), np.full(9, 101.5)])  # 1.5 px off, back the way it came
+    strokes = [first, straight, hairpin]
+    cost = time_cost_matrix(strokes, 256, 256, (0.0, 256.0), config)
+    assert np.allclose(cost, cost.T)
+    end_first, start_straight, start_hairpin = 2, 3, 5  # points: home, start 0, end 0, start 1, ...
+    assert cost[end_first, start_straight] < cost[end_first, start_hairpin] - 0.05
+    for k, second in ((start_straight, straight), (start_hairpin, hairpin)):
+        program = build_program(PlanStrokes(256, 256, [first, second]), config)
+        drawing = estimate_time(program, config.motion).drawing_s
+        alone = sum(pen_down_seconds(board_waypoints(s, 256, 256, config), config) for s in (first, second))
+        assert program.n_lifts == 1 and drawing == pytest.approx(alone + cost[end_first, k], abs=1e-9)
+
+
+def test_the_time_objective_joins_where_the_arm_runs_straight_on_and_is_no_slower() -> None:
+    """Two strokes can continue a line pen-down, one straight on and one turning back: the time
+    objective takes the straight join and its program is no slower than the length objective's."""
+    from robocodraw.drawing import Drawing
+    from robocodraw.planning import PlanConfig, plan_drawing, plan_for_time
+
+    config = default_board()
+    drawing = Drawing(256, 256)
+    for stroke in (np.column_stack([np.linspace(40, 120, 9), np.full(9, 100.0)]),
+                   np.column_stack([np.linspace(60, 121.5, 9), np.full(9, 101.5)]),
+                   np.column_stack([np.linspace(121.5, 200, 9), np.full(9, 100.0)]),
+                   np.column_stack([np.full(9, 150.0), np.linspace(140, 200, 9)])):
+        drawing.strokes.append(stroke)
+        drawing.layers.append(1)
+
+    def seconds(plan) -> float:
+        return estimate_time(build_program(PlanStrokes.from_plan(plan), config), config.motion).total_s
+
+    by_time, by_length = plan_for_time(drawing), plan_drawing(drawing, config=PlanConfig())
+    assert by_time.objective == "time" and seconds(by_time) <= seconds(by_length) + 1e-9
+    position = {stroke: i for i, stroke in enumerate(by_time.order)}
+    assert abs(position[0] - position[2]) == 1  # the first line runs straight on into the third

@@ -62,7 +62,7 @@ def plan(strokes_file: Path, solver: str, seed: int, time_limit: float | None, l
     strokes) and DIR/plan.svg (strokes in layer colours, with pen-up travel dashed and numbered).
     """
     from robocodraw.drawing import Drawing
-    from robocodraw.planning import PlanConfig, Solver, save_plan, time_transition_cost
+    from robocodraw.planning import PlanConfig, Solver, plan_for_time, save_plan
     from robocodraw.planning.layers import parse_layer_order, plan_layers
 
     drawing = Drawing.load(strokes_file)
@@ -74,12 +74,13 @@ def plan(strokes_file: Path, solver: str, seed: int, time_limit: float | None, l
         from robocodraw.robot.plotter import PlotterModel, plotter_transition_cost
 
         cost_fn = plotter_transition_cost(PlotterModel.preset(plotter), PageLayout().scale(drawing.width, drawing.height))
-    elif objective == "time":
-        cost_fn = time_transition_cost(drawing.width, drawing.height)
     debug(f"planning {len(drawing)} strokes with {solver}")
     with progress_bar("planning (% of the time limit)", 100) as update:
-        result = plan_layers(drawing, Solver(solver), config=config, transition_cost=cost_fn, layer_order=parse_layer_order(layer_order),
-                             progress=lambda used, cost: update(int(100 * used), 100))
+        options = dict(config=config, layer_order=parse_layer_order(layer_order), progress=lambda used, cost: update(int(100 * used), 100))
+        if objective == "time" and plotter is None:  # the robot's seconds, joins priced by their corners
+            result = plan_for_time(drawing, Solver(solver), **options)
+        else:
+            result = plan_layers(drawing, Solver(solver), transition_cost=cost_fn, **options)
     path = save_plan(result, out_dir)
     unit = "s" if objective == "time" else "px"
     if result.solver != solver and solver != "auto":

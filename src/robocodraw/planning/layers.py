@@ -11,8 +11,6 @@ from __future__ import annotations
 import os
 from collections.abc import Sequence
 
-import numpy as np
-
 from robocodraw.drawing import Drawing, Plan
 from robocodraw.errors import RobocodrawError
 
@@ -60,6 +58,7 @@ def plan_layers(drawing: Drawing, solver=None, *, config=None, transition_cost=N
         neither a :class:`Drawing` nor a readable strokes file.
     """
     from robocodraw.planning import DEFAULT_SOLVER, PlanConfig, plan_drawing
+    from robocodraw.planning.plan import measure_plan
 
     if isinstance(drawing, (str, os.PathLike)):
         drawing = Drawing.load(drawing)
@@ -91,8 +90,5 @@ def plan_layers(drawing: Drawing, solver=None, *, config=None, transition_cost=N
         parts.append(part)
     first = parts[0]
     plan = Plan(drawing, order, rev, cost, 0, 0.0, seconds, first.solver, first.seed, first.home, first.objective, order_of_layers)
-    a, b = plan.transitions()
-    gaps = np.hypot(*(b - a).T)
-    plan.lifts = int((gaps > config.lift_threshold).sum())
-    plan.travel_px = float(gaps.sum())
+    measure_plan(plan, config.lift_threshold)
     return plan

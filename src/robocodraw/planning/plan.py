@@ -175,10 +175,16 @@ def plan_drawing(
     plan = Plan(drawing, order, rev, 0.0, 0, 0.0, seconds, engine.value, config.seed, home, config.objective)
     a, b = plan.transitions()
     plan.cost = float(np.asarray(cost_fn(a, b), np.float64).sum()) if len(a) else 0.0
-    d = np.hypot(*(b - a).T)
-    plan.lifts = int((d > config.lift_threshold).sum())
-    plan.travel_px = float(d.sum())
+    measure_plan(plan, config.lift_threshold)
     return plan
+
+
+def measure_plan(plan: Plan, lift_threshold: float) -> None:
+    """Set a plan's ``lifts`` (transitions longer than ``lift_threshold``) and ``travel_px``, home legs included."""
+    a, b = plan.transitions()
+    gaps = np.hypot(*(b - a).T)
+    plan.lifts = int((gaps > lift_threshold).sum())
+    plan.travel_px = float(gaps.sum())
 
 
 def time_transition_cost(width: int, height: int) -> TransitionCost:
@@ -195,6 +201,64 @@ def time_transition_cost(width: int, height: int) -> TransitionCost:
                                   board.pen.lift_threshold_m, board.motion.blend_radius_m if board.pen.smooth else 0.0)
 
     return cost
+
+
+def plan_for_time(drawing: Drawing, solver: Solver = DEFAULT_SOLVER, *, config: PlanConfig | None = None,
+                  layer_order=None, progress: Progress | None = None) -> Plan:
+    """Plan for the fewest robot seconds on the default board (the ``time`` objective).
+
+    The solver prices each transition with :func:`time_transition_cost` (lift, travel and lower
+    by the pen-up distance); the plan is then refined by :func:`~robocodraw.planning.refine.refine_order`
+    under :func:`~robocodraw.robot.program.time_cost_matrix`, which also prices each pen-down join
+    by the corner the arm runs through there (drawings of up to
+    :data:`~robocodraw.planning.refine.MAX_REFINE_STROKES` strokes).
+
+    Parameters
+    ----------
+    drawing : Drawing
+    solver : Solver
+    config : PlanConfig, optional
+        Its ``objective`` is set to ``"time"``.
+    layer_order, progress
+        As for :func:`~robocodraw.planning.layers.plan_layers`.
+
+    Returns
+    -------
+    Plan
+        ``cost`` in seconds of transitions (joins: what they add to the drawing time);
+        ``seconds`` includes the refinement. Without a ``config.time_limit`` the solver gets the
+        default limit less the seconds spent pricing the joins (at least half of it).
+    """
+    from dataclasses import replace
+
+    from robocodraw.planning.layers import plan_layers
+    from robocodraw.planning.refine import MAX_REFINE_STROKES, refine_order, tour_cost
+    from robocodraw.robot.board import default_board
+    from robocodraw.robot.program import time_cost_matrix
+
+    config = replace(config or PlanConfig(), objective="time")
+    refine = 0 < len(drawing) <= MAX_REFINE_STROKES
+    t0 = time.perf_counter()
+    if refine:
+        home = config.home if config.home is not None else (0.0, float(drawing.height))
+        cost = time_cost_matrix(drawing.strokes, drawing.width, drawing.height, home, default_board())
+        if config.time_limit is None:  # the solver and the refinement share the default time budget
+            budget = default_time_limit(len(drawing) + 1) - (time.perf_counter() - t0)
+            config = replace(config, time_limit=max(budget, 0.5 * default_time_limit(len(drawing) + 1)))
+    matrix_seconds = time.perf_counter() - t0
+    plan = plan_layers(drawing, solver, config=config, transition_cost=time_transition_cost(drawing.width, drawing.height),
+                       layer_order=layer_order, progress=progress)
+    if not refine:
+        return plan
+    t0 = time.perf_counter()
+    layers = [drawing.layers[s] for s in plan.order]
+    starts = [i for i in range(len(layers)) if i == 0 or layers[i] != layers[i - 1]]
+    blocks = list(zip(starts, starts[1:] + [len(layers)]))
+    plan.order, plan.reversed = refine_order(plan.order, plan.reversed, cost, blocks)
+    plan.cost = tour_cost(plan.order, plan.reversed, cost)
+    measure_plan(plan, config.lift_threshold)
+    plan.seconds += matrix_seconds + time.perf_counter() - t0
+    return plan
 
 
 def save_plan(plan: Plan, out_dir: str | os.PathLike) -> Path:
