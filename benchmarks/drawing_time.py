@@ -7,9 +7,9 @@ motion of earlier versions (waypoints every 2 mm, blends ≤ 1 mm, three stops p
 with the smooth motion (fitted curves within 0.3 mm, blended 5 mm lifts); the same strokes are also
 planned with the time objective (:func:`robocodraw.planning.plan_for_time`: seconds of the smooth
 motion per transition, pen-down joins priced by their corners) instead of the default length
-objective, and with that objective's transition prices alone (as before 2026-12-22). The drawn line is measured on the simulated pen path: its Hausdorff
-distance from the planned strokes and how far from a stroke end the pen comes lower than the lift
-height. The paper measured 43.2 s of physical drawing per portrait.
+objective, and with that objective's transition prices alone (as before 2026-12-22). The drawn
+line is measured on the simulated pen path: its Hausdorff distance from the planned strokes and how
+far from a stroke end the pen comes lower than the lift height. The paper measured 43.2 s of physical drawing per portrait.
 
 Run: ``.venv/bin/python benchmarks/drawing_time.py [--no-write]``; writes the ``drawing-time``
 section of docs/benchmarks.md.

@@ -190,7 +190,8 @@ def test_a_lift_below_the_measured_flatness_is_refused() -> None:
 def test_a_join_costs_what_it_adds_to_the_program_and_a_hairpin_more_than_a_straight_run() -> None:
     """time_cost_matrix prices a pen-down join as the program draws it: the joined run less the
     two strokes drawn alone; running straight on is cheaper than turning back."""
-    from robocodraw.robot.program import board_waypoints, pen_down_seconds, time_cost_matrix
+    from robocodraw.robot.program import board_waypoints
+    from robocodraw.robot.time_prices import pen_down_seconds, time_cost_matrix
 
     config = default_board()
     first = np.column_stack([np.linspace(40, 120, 9), np.full(9, 100.0)])

@@ -209,7 +209,7 @@ def plan_for_time(drawing: Drawing, solver: Solver = DEFAULT_SOLVER, *, config: 
 
     The solver prices each transition with :func:`time_transition_cost` (lift, travel and lower
     by the pen-up distance); the plan is then refined by :func:`~robocodraw.planning.refine.refine_order`
-    under :func:`~robocodraw.robot.program.time_cost_matrix`, which also prices each pen-down join
+    under :func:`~robocodraw.robot.time_prices.time_cost_matrix`, which also prices each pen-down join
     by the corner the arm runs through there (drawings of up to
     :data:`~robocodraw.planning.refine.MAX_REFINE_STROKES` strokes).
 
@@ -234,7 +234,7 @@ def plan_for_time(drawing: Drawing, solver: Solver = DEFAULT_SOLVER, *, config: 
     from robocodraw.planning.layers import plan_layers
     from robocodraw.planning.refine import MAX_REFINE_STROKES, refine_order, tour_cost
     from robocodraw.robot.board import default_board
-    from robocodraw.robot.program import time_cost_matrix
+    from robocodraw.robot.time_prices import time_cost_matrix
 
     config = replace(config or PlanConfig(), objective="time")
     refine = 0 < len(drawing) <= MAX_REFINE_STROKES

@@ -4,7 +4,7 @@ one stroke included) and moves of one stroke to another place, either way round.
 The solvers price a transition by the two points alone. Some prices need more: a pen-down join
 of two strokes costs the arm more at a hairpin than on a straight continuation, which the
 strokes' end directions decide. :func:`refine_order` takes such a matrix (e.g.
-:func:`robocodraw.robot.program.time_cost_matrix`) and improves a solved plan under it.
+:func:`robocodraw.robot.time_prices.time_cost_matrix`) and improves a solved plan under it.
 """
 
 from __future__ import annotations

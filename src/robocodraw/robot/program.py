@@ -11,7 +11,7 @@ from robocodraw.errors import RobocodrawError
 from robocodraw.robot.board import Board, BoardConfig, image_to_board, layout_transform
 from robocodraw.robot.curves import BLEND_FRACTION, corner_blends, sample_path, simplify
 from robocodraw.robot.limits import UR5_LIMITS, SafetyLimits, check_reach
-from robocodraw.robot.motion import MotionModel, lift_blend_radius, run_segment_seconds, transition_seconds
+from robocodraw.robot.motion import MotionModel, lift_blend_radius, run_segment_seconds
 from robocodraw.robot.plan import PlanStrokes
 
 
@@ -249,8 +249,8 @@ def board_waypoints(stroke_px: np.ndarray, width: float, height: float, config: 
     return simplify(uv, pen.curve_tolerance_m / 2) if pen.smooth else thin_polyline(uv, pen.min_spacing_m)
 
 
-def _corner_radii(points: np.ndarray, config: BoardConfig) -> np.ndarray:
-    """The largest blend radius at each waypoint of a run of moves (before the choice of which to blend)."""
+def corner_radii(points: np.ndarray, config: BoardConfig) -> np.ndarray:
+    """The largest blend radius at each waypoint of a run of moves ``(n, 3)``, before the choice of which to blend."""
     pen, motion = config.pen, config.motion
     if pen.smooth:
         return corner_blends(points, pen.curve_tolerance_m / 2, motion.blend_radius_m)
@@ -259,61 +259,6 @@ def _corner_radii(points: np.ndarray, config: BoardConfig) -> np.ndarray:
     if len(points) > 2:
         radius[1:-1] = np.minimum(motion.blend_radius_m, BLEND_FRACTION * np.minimum(length[:-1], length[1:]))
     return radius
-
-
-def pen_down_seconds(uv: np.ndarray, config: BoardConfig) -> float:
-    """Seconds of one pen-down run through board waypoints ``(n, 2)``, from rest to rest, blended
-    as :func:`build_program` blends it (every waypoint between the first and the last)."""
-    motion = config.motion
-    points = np.column_stack([uv, np.full(len(uv), -config.pen.depth_m)])
-    if len(points) < 2:
-        return 0.0
-    blend = _corner_radii(points, config)[1:]
-    blend[-1] = 0.0
-    n = len(blend)
-    return float(motion.calibration * run_segment_seconds(points, blend, np.full(n, motion.draw_speed), np.full(n, motion.draw_accel)).sum())
-
-
-def time_cost_matrix(strokes: list[np.ndarray], width: float, height: float, home: tuple[float, float],
-                     config: BoardConfig) -> np.ndarray:
-    """Seconds of every transition between stroke ends as :func:`build_program` makes it.
-
-    Points are ``[home, start 0, end 0, start 1, end 1, ...]`` (image pixels), as the planner
-    numbers them. A lifted transition costs what :func:`~robocodraw.robot.motion.transition_seconds`
-    gives (lift, travel, lower, blended). A pen-down join costs what it adds to the drawing: the
-    seconds of the two strokes drawn as one blended run less those of each drawn alone, so a
-    straight join costs less than a hairpin one (possibly less than nothing: the arm need not
-    stop). Runs of three or more joined strokes are priced pair by pair.
-
-    Returns
-    -------
-    ndarray (2K + 1, 2K + 1)
-        Symmetric; entries between the two ends of one stroke are meaningless.
-    """
-    px_to_m, _, _ = layout_transform(width, height, config.board, config.layout)
-    pen, motion = config.pen, config.motion
-    ends = [np.asarray(home, np.float64).reshape(1, 2)]
-    for stroke in strokes:
-        ends.append(np.asarray(stroke, np.float64)[[0, -1]])
-    points = np.vstack(ends)
-    n = len(points)
-    a, b = np.repeat(points, n, axis=0), np.tile(points, (n, 1))
-    blend = motion.blend_radius_m if pen.smooth else 0.0
-    cost = transition_seconds(a, b, None, motion, px_to_m, pen.lift_m, pen.depth_m, pen.lift_threshold_m, blend).reshape(n, n)
-    gap = np.linalg.norm(points[:, None] - points[None], axis=2) * px_to_m
-    owner = np.concatenate([[-1], np.repeat(np.arange(len(strokes)), 2)])
-    near = (gap <= pen.lift_threshold_m) & (owner[:, None] != owner[None]) & (owner[:, None] >= 0) & (owner[None] >= 0)
-    joined_strokes = np.unique(owner[np.nonzero(near)[0]])  # only these need their waypoints
-    waypoints = {s: board_waypoints(strokes[s], width, height, config) for s in joined_strokes.tolist()}
-    alone = {s: pen_down_seconds(uv, config) for s, uv in waypoints.items()}
-    for p, q in zip(*np.nonzero(np.triu(near))):
-        first = waypoints[owner[p]] if p % 2 == 0 else waypoints[owner[p]][::-1]  # drawn so that it ends at p
-        second = waypoints[owner[q]] if q % 2 == 1 else waypoints[owner[q]][::-1]  # drawn from q
-        if np.hypot(*(second[0] - first[-1])) <= 1e-12:
-            second = second[1:]
-        joined = pen_down_seconds(np.vstack([first, second]), config) - alone[owner[p]] - alone[owner[q]]
-        cost[p, q] = cost[q, p] = joined
-    return cost
 
 
 def _move(kind: MoveKind, stroke: int, uv: np.ndarray, z: float, speed: float, accel: float) -> Move:
@@ -333,7 +278,7 @@ def _set_blends(program: Program, config: BoardConfig) -> None:
     is_draw = np.array([kind is MoveKind.DRAW for kind in kinds])
     blended = np.zeros(n, dtype=bool)
     blended[:-1] = is_draw[:-1] & is_draw[1:]
-    radius = _corner_radii(points, config)[1:]
+    radius = corner_radii(points, config)[1:]
     if pen.smooth:
         for j in range(n - 2):  # lift, approach, lower: the two top corners
             if kinds[j] is MoveKind.LIFT and kinds[j + 1] is MoveKind.APPROACH and kinds[j + 2] is MoveKind.LOWER:
