@@ -231,3 +231,17 @@ def test_the_time_objective_joins_where_the_arm_runs_straight_on_and_is_no_slowe
     assert by_time.objective == "time" and seconds(by_time) <= seconds(by_length) + 1e-9
     position = {stroke: i for i, stroke in enumerate(by_time.order)}
     assert abs(position[0] - position[2]) == 1  # the first line runs straight on into the third
+
+
+def test_the_time_objective_keeps_each_layer_together_and_in_order() -> None:
+    from robocodraw.drawing import Drawing
+    from robocodraw.planning import plan_for_time
+
+    rng = np.random.default_rng(4)
+    drawing = Drawing(256, 256)
+    for layer in (2, 1, 2, 1, 2, 1):
+        start = rng.uniform(30, 220, 2)
+        drawing.strokes.append(np.vstack([start, start + rng.uniform(-20, 20, 2)]))
+        drawing.layers.append(layer)
+    plan = plan_for_time(drawing, layer_order=[2, 1])
+    assert [drawing.layers[s] for s in plan.order] == [2, 2, 2, 1, 1, 1] and sorted(plan.order) == list(range(6))

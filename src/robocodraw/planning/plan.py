@@ -204,7 +204,7 @@ def time_transition_cost(width: int, height: int) -> TransitionCost:
 
 
 def plan_for_time(drawing: Drawing, solver: Solver = DEFAULT_SOLVER, *, config: PlanConfig | None = None,
-                  layer_order=None, progress: Progress | None = None) -> Plan:
+                  layer_order: list[int] | None = None, progress: Progress | None = None) -> Plan:
     """Plan for the fewest robot seconds on the default board (the ``time`` objective).
 
     The solver prices each transition with :func:`time_transition_cost` (lift, travel and lower
@@ -226,8 +226,9 @@ def plan_for_time(drawing: Drawing, solver: Solver = DEFAULT_SOLVER, *, config: 
     -------
     Plan
         ``cost`` in seconds of transitions (joins: what they add to the drawing time);
-        ``seconds`` includes the refinement. Without a ``config.time_limit`` the solver gets the
-        default limit less the seconds spent pricing the joins (at least half of it).
+        ``seconds`` includes the refinement. Without a ``config.time_limit``, the default engine on
+        a drawing of one layer gets its default limit less the seconds spent pricing the joins (at
+        least half of it).
     """
     from dataclasses import replace
 
@@ -242,7 +243,8 @@ def plan_for_time(drawing: Drawing, solver: Solver = DEFAULT_SOLVER, *, config: 
     if refine:
         home = config.home if config.home is not None else (0.0, float(drawing.height))
         cost = time_cost_matrix(drawing.strokes, drawing.width, drawing.height, home, default_board())
-        if config.time_limit is None:  # the solver and the refinement share the default time budget
+        one_sparse_solve = Solver(solver) in (Solver.AUTO, Solver.SPARSE) and len(drawing.layer_ids()) <= 1
+        if config.time_limit is None and one_sparse_solve:  # the solver and the refinement share the default budget
             budget = default_time_limit(len(drawing) + 1) - (time.perf_counter() - t0)
             config = replace(config, time_limit=max(budget, 0.5 * default_time_limit(len(drawing) + 1)))
     matrix_seconds = time.perf_counter() - t0
