@@ -130,8 +130,3 @@ def identity_ranks(probes: list[np.ndarray], probe_people: list[str], gallery: d
         own = procrustes_distance(gallery[person], marks)
         ranks.append(sum(procrustes_distance(entry, marks) < own for name, entry in gallery.items() if name != person))
     return np.asarray(ranks, dtype=int)
-
-
-def identity_top1(probes: list[np.ndarray], probe_people: list[str], gallery: dict[str, np.ndarray]) -> float:
-    """Share of probes whose nearest gallery entry (by :func:`procrustes_distance`) is their own person."""
-    return float(np.mean(identity_ranks(probes, probe_people, gallery) == 0)) if probes else 0.0

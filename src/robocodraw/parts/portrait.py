@@ -333,7 +333,7 @@ def _hairline(avatar: np.ndarray, person: np.ndarray, mesh: FaceMesh, drawn: lis
     hair = cv2.morphologyEx(((avatar < config.hair_level) & inside_person).astype(np.uint8), cv2.MORPH_OPEN,
                             np.ones((3, 3), np.uint8))
     skin = (avatar >= config.hair_level) & inside_person
-    brow_top = float(xy[list(fm.BROW_IMAGE_LEFT) + list(fm.BROW_IMAGE_RIGHT), 1].min())
+    brow_top = _brow_top(mesh)
     left, right = sorted(float(xy[i, 0]) for i in TEMPLES)
     near_drawn = _distance_to(drawn, avatar.shape) if drawn else None
     contours, _ = cv2.findContours(hair, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
@@ -389,12 +389,16 @@ def _strands(avatar: np.ndarray, lines: np.ndarray, person: np.ndarray, mesh: Fa
     return [(smooth_polyline(strand, 1.5), 1.0, "strand") for strand in longest]
 
 
+def _brow_top(mesh: FaceMesh) -> float:
+    """Image row of the highest point of either brow."""
+    return float(mesh.points[list(fm.BROW_IMAGE_LEFT) + list(fm.BROW_IMAGE_RIGHT), 1].min())
+
+
 def _face_below_brows(mesh: FaceMesh, shape: tuple[int, ...]) -> np.ndarray:
     """The face oval below the top of the brows (cheeks, nose, mouth, chin), as a boolean mask."""
-    xy = mesh.points[:, :2]
     face = np.zeros(shape[:2], np.uint8)
     cv2.fillPoly(face, [np.round(mesh.part(fm.FACE_OVAL)).astype(np.int32)], 1)
-    brow_top = float(xy[list(fm.BROW_IMAGE_LEFT) + list(fm.BROW_IMAGE_RIGHT), 1].min())
+    brow_top = _brow_top(mesh)
     face[: int(np.clip(np.floor(brow_top), 0, shape[0]))] = 0
     return face.astype(bool)
 

@@ -191,14 +191,12 @@ def time_transition_cost(width: int, height: int) -> TransitionCost:
     """Robot seconds per transition (lift, travel, lower) from :mod:`robocodraw.robot.motion` with the
     default board, layout and pen (smooth motion: blended lifts)."""
     from robocodraw.robot.board import default_board
-    from robocodraw.robot.motion import transition_seconds
+    from robocodraw.robot.time_prices import transition_prices
 
     board = default_board()
-    px_to_m = board.layout.size_m / max(width, height)
 
     def cost(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-        return transition_seconds(a, b, None, board.motion, px_to_m, board.pen.lift_m, board.pen.depth_m,
-                                  board.pen.lift_threshold_m, board.motion.blend_radius_m if board.pen.smooth else 0.0)
+        return transition_prices(a, b, width, height, board)
 
     return cost
 

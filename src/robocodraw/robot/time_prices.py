@@ -27,13 +27,23 @@ def pen_down_seconds(uv: np.ndarray, config: BoardConfig) -> float:
     return float(motion.calibration * run_segment_seconds(points, blend, np.full(n, motion.draw_speed), np.full(n, motion.draw_accel)).sum())
 
 
+def transition_prices(from_px: np.ndarray, to_px: np.ndarray, width: float, height: float, config: BoardConfig) -> np.ndarray:
+    """Seconds from each stroke end ``(n, 2)`` to each next stroke start (image pixels) by the pen-up
+    distance alone: :func:`~robocodraw.robot.motion.transition_seconds` with the board's pen and motion
+    (blended lifts with smooth motion; a join priced as one rest-to-rest move)."""
+    px_to_m, _, _ = layout_transform(width, height, config.board, config.layout)
+    pen, motion = config.pen, config.motion
+    blend = motion.blend_radius_m if pen.smooth else 0.0
+    return transition_seconds(from_px, to_px, None, motion, px_to_m, pen.lift_m, pen.depth_m, pen.lift_threshold_m, blend)
+
+
 def time_cost_matrix(strokes: list[np.ndarray], width: float, height: float, home: tuple[float, float],
                      config: BoardConfig) -> np.ndarray:
     """Seconds of every transition between stroke ends as :func:`build_program` makes it.
 
     Points are ``[home, start 0, end 0, start 1, end 1, ...]`` (image pixels), as the planner
-    numbers them. A lifted transition costs what :func:`~robocodraw.robot.motion.transition_seconds`
-    gives (lift, travel, lower, blended). A pen-down join costs what it adds to the drawing: the
+    numbers them. A lifted transition costs what :func:`transition_prices` gives (lift, travel,
+    lower, blended). A pen-down join costs what it adds to the drawing: the
     seconds of the two strokes drawn as one blended run less those of each drawn alone, so a
     straight join costs less than a hairpin one (possibly less than nothing: the arm need not
     stop). Runs of three or more joined strokes are priced pair by pair.
@@ -44,15 +54,13 @@ def time_cost_matrix(strokes: list[np.ndarray], width: float, height: float, hom
         Symmetric; entries between the two ends of one stroke are meaningless.
     """
     px_to_m, _, _ = layout_transform(width, height, config.board, config.layout)
-    pen, motion = config.pen, config.motion
+    pen = config.pen
     ends = [np.asarray(home, np.float64).reshape(1, 2)]
     for stroke in strokes:
         ends.append(np.asarray(stroke, np.float64)[[0, -1]])
     points = np.vstack(ends)
     n = len(points)
-    a, b = np.repeat(points, n, axis=0), np.tile(points, (n, 1))
-    blend = motion.blend_radius_m if pen.smooth else 0.0
-    cost = transition_seconds(a, b, None, motion, px_to_m, pen.lift_m, pen.depth_m, pen.lift_threshold_m, blend).reshape(n, n)
+    cost = transition_prices(np.repeat(points, n, axis=0), np.tile(points, (n, 1)), width, height, config).reshape(n, n)
     gap = np.linalg.norm(points[:, None] - points[None], axis=2) * px_to_m
     owner = np.concatenate([[-1], np.repeat(np.arange(len(strokes)), 2)])
     near = (gap <= pen.lift_threshold_m) & (owner[:, None] != owner[None]) & (owner[:, None] >= 0) & (owner[None] >= 0)
