@@ -22,9 +22,11 @@ ROBOT_HELP = ("sim (simulated, default), urscript:FILE (write a URScript program
 @click.option("--out", "out_dir", required=True, type=click.Path(path_type=Path), help="Run folder for every intermediate and the result.")
 @click.option("--robot", "robot", default="sim", show_default=True, help=ROBOT_HELP)
 @click.option("--solver", default=None, help="Path planner (see 'robocodraw plan --help'); default: the best.")
-@click.option("--shading/--no-shading", default=False, show_default=True, help="Hatch dark filled regions (hair).")
+@click.option("--shading/--no-shading", default=False, show_default=True,
+              help="Also hatch the photo's dark regions (dark clothes, a dark background), as a layer of their own; the hair's own strokes are always drawn.")
 @click.option("--no-align", is_flag=True, help="Use the whole photo instead of detecting and aligning the face (implies --paper-lines).")
 @click.option("--paper-lines", is_flag=True, help="The paper's line stage: the avatar's traced contours as they are, not the part-aware portrait.")
+@click.option("--avatar", "use_avatar", is_flag=True, help="Make the AvatarGAN avatar and let it shape the parts (default: the photo's own lines, no avatar).")
 @click.option("--camera", type=WholeNumber(0, 99), default=None, help="Take the photo from webcam N (with a countdown) instead of a file.")
 @click.option("--seed", type=SEED, default=0, show_default=True, help="Planner seed.")
 @click.option("--time-limit", type=SECONDS, default=None, help="Planner time limit in seconds.")
@@ -38,16 +40,19 @@ ROBOT_HELP = ("sim (simulated, default), urscript:FILE (write a URScript program
               help="Also estimate the time on this pen plotter (A4) in summary.json; grbl by default with --robot grbl:PORT.")
 @raise_limit_option
 def draw(photo: Path | None, out_dir: Path, robot: str, solver: str | None, shading: bool, no_align: bool, paper_lines: bool,
-         camera: int | None,
+         use_avatar: bool, camera: int | None,
          seed: int, time_limit: float | None, board_file: Path | None, speed: float, gif: bool, model: Path | None, resume: bool,
          yes: bool, plotter: str | None, raise_limit: tuple[tuple[str, float], ...]) -> None:
-    """Photo -> aligned face -> avatar -> contours -> strokes -> plan -> drawing.
+    """Photo -> aligned face -> lines -> strokes -> plan -> drawing.
 
-    By default the drawing is made part by part (jaw, eyes, brows, nose, mouth, hair, neck)
-    from the face's landmarks and the avatar's own lines; --paper-lines draws the avatar's
+    By default the drawing is made part by part (jaw, eyes, brows, nose, mouth, hair outline,
+    neck) from the face's landmarks, and the photo's own lines add what makes it the person's: the
+    hair and its flow, a beard, glasses, clothes, an open mouth's teeth, within a drawing-time
+    budget. --avatar lets the AvatarGAN avatar shape the parts; --paper-lines draws the avatar's
     contours as the paper does.
 
-    Writes into DIR: photo.png, face.png, face.json (landmarks), person.png (silhouette), avatar.png, contours.png, strokes.json, sketch.svg,
+    Writes into DIR: photo.png, face.png, face.json (landmarks), person.png (silhouette), avatar.png (with --avatar or
+    --paper-lines), contours.png, strokes.json, sketch.svg,
     preview.png, plan.json, plan.svg, program.urscript, job.json, drawing.png (simulator; drawing.gif with --gif),
     report.png (the whole pipeline in one picture) and summary.json (time of each stage, strokes,
     lifts, estimated drawing time for greedy and for the chosen solver).
@@ -71,7 +76,7 @@ def draw(photo: Path | None, out_dir: Path, robot: str, solver: str | None, shad
         from robocodraw.images import load_rgb
 
         image = load_rgb(photo)
-    config = DrawConfig(robot=robot, solver=solver, shading=shading, align=not no_align, parts=not paper_lines, seed=seed,
+    config = DrawConfig(robot=robot, solver=solver, shading=shading, align=not no_align, parts=not paper_lines, avatar=use_avatar, seed=seed,
                         time_limit=time_limit,
                         board=board_file, speed=speed, gif=gif, yes=yes, model=model, plotter=plotter, limits=limits)
     result = draw_photo(image, out_dir, config=config, resume=resume, say=info, execute=execute_job)

@@ -1,11 +1,20 @@
-"""The part-aware drawing: a portrait made of facial parts, each one or two clean strokes.
+"""The part-aware drawing: a portrait made of facial parts, each one or two clean strokes, and what makes it the person's.
 
-The face mesh (:mod:`robocodraw.face`) says where each part is; the avatar's own lines near it
-decide its shape (:func:`~robocodraw.parts.snap.snap_to_lines`); where the avatar lost a part the
-mesh draws it. Everything that belongs to no part is left out.
+The face mesh (:mod:`robocodraw.face`) says where each part is; the nearby lines of the photo (or
+of an avatar) decide its shape (:func:`~robocodraw.parts.snap.snap_to_lines`). The photo's own
+lines, sorted by zone (:mod:`robocodraw.parts.zones`), add the hair and its flow, a beard, glasses,
+clothes and expression within a drawing-time budget (:mod:`robocodraw.parts.likeness`).
 """
 
+from robocodraw.parts.flow import FlowConfig, flow_strokes
+from robocodraw.parts.likeness import Likeness, LikenessConfig, beard_score, glasses_score, likeness_strokes
 from robocodraw.parts.portrait import PartsConfig, PortraitParts, draw_parts
 from robocodraw.parts.snap import snap_to_lines
+from robocodraw.parts.zones import FaceZones, face_zones
 
-__all__ = ["PartsConfig", "PortraitParts", "draw_parts", "snap_to_lines"]
+#: The part settings of the likeness drawing: no lid creases (the photo's lines draw the lids
+#: where they are strong; the time goes to the hair, a beard, glasses and clothes).
+LIKENESS_PARTS = PartsConfig(creases=False)
+
+__all__ = ["LIKENESS_PARTS", "FaceZones", "FlowConfig", "Likeness", "LikenessConfig", "PartsConfig", "PortraitParts",
+           "beard_score", "draw_parts", "face_zones", "flow_strokes", "glasses_score", "likeness_strokes", "snap_to_lines"]

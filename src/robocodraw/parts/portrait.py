@@ -181,16 +181,19 @@ def _silhouette(person: np.ndarray) -> np.ndarray | None:
     return smooth_polyline(resample_polyline(closed, 1.0), 2.0)[:-1]
 
 
-def draw_parts(avatar: np.ndarray, lines: np.ndarray, face: AlignedFace, config: PartsConfig = PartsConfig()) -> PortraitParts:
-    """Draw a portrait part by part from the avatar, its lines and the face structure.
+def draw_parts(avatar: np.ndarray | None, lines: np.ndarray, face: AlignedFace, config: PartsConfig = PartsConfig()) -> PortraitParts:
+    """Draw a portrait part by part from the face structure and the nearby lines of an avatar or of the photo.
 
     Parameters
     ----------
-    avatar : ndarray of uint8, shape (S, S)
-        The avatar (AvatarGAN) in the aligned frame.
+    avatar : ndarray of uint8, shape (S, S), or None
+        The avatar (AvatarGAN) in the aligned frame; its dark hair gives the hairline and the
+        strands. None: no hairline and no strands (the photo's own lines draw the hair,
+        :mod:`robocodraw.parts.likeness`).
     lines : ndarray of bool, shape (S, S)
-        The avatar's cleaned contour lines (:func:`~robocodraw.pipeline.sketch.line_layers`); the
-        hair strands are traced from them.
+        The cleaned contour lines the parts snap onto: the avatar's
+        (:func:`~robocodraw.pipeline.sketch.line_layers`; the strands are traced from them) or the
+        photo's.
     face : AlignedFace
         The aligned photo the avatar was made from: its face mesh and person silhouette in the
         frame, and where the frame shows the photo; pupils go where its iris is darkest.
@@ -206,7 +209,9 @@ def draw_parts(avatar: np.ndarray, lines: np.ndarray, face: AlignedFace, config:
         Inputs of different sizes, or a mesh outside the frame.
     """
     mesh, person, photo, inside = face.mesh, face.person, face.image, face.inside
-    size = avatar.shape
+    size = lines.shape
+    if avatar is not None and avatar.shape != size:
+        raise RobocodrawError(f"the avatar ({avatar.shape}) and its lines ({size}) must share one size")
     if lines.shape != size or person.shape != size or photo.shape != size or inside.shape != size:
         raise RobocodrawError(f"the avatar, its lines, the silhouette and the photo must share one size, got {size}, "
                               f"{lines.shape}, {person.shape}, {photo.shape}, {inside.shape}")
@@ -217,13 +222,14 @@ def draw_parts(avatar: np.ndarray, lines: np.ndarray, face: AlignedFace, config:
     distance = line_distance(lines)
     pieces = _face_parts(mesh, photo, distance, config)
     jaw = pieces[0][0]
-    allowed = _drawable(inside, int(round(config.border)))
+    allowed = drawable_area(inside, int(round(config.border)))
     pieces += _outline_parts(person, mesh, jaw, allowed, distance, config)
     drawn = [stroke for stroke, _, part in pieces if part in ("hair", "jaw", "ear")]
-    hairline = _hairline(avatar, person, mesh, drawn, allowed, distance, config) if config.hairline else []
-    pieces += hairline
-    drawn += [stroke for stroke, _, _ in hairline]
-    pieces += _strands(avatar, lines, person, mesh, drawn, allowed, config)
+    if avatar is not None:
+        hairline = _hairline(avatar, person, mesh, drawn, allowed, distance, config) if config.hairline else []
+        pieces += hairline
+        drawn += [stroke for stroke, _, _ in hairline]
+        pieces += _strands(avatar, lines, person, mesh, drawn, allowed, config)
     out = PortraitParts(Drawing(width, height))
     for points, share, part in pieces:
         stroke = points if part == "pupil" else _finish(points, config)
@@ -275,7 +281,7 @@ def _face_parts(mesh: FaceMesh, photo: np.ndarray, distance: np.ndarray, config:
     return pieces
 
 
-def _drawable(inside: np.ndarray, border: int) -> np.ndarray:
+def drawable_area(inside: np.ndarray, border: int) -> np.ndarray:
     """Where strokes may go: at least ``border`` pixels from the frame's edge and from the photo's padding."""
     allowed = cv2.erode(inside.astype(np.uint8), np.ones((2 * border + 1, 2 * border + 1), np.uint8)).astype(bool)
     if border > 0:

@@ -41,8 +41,13 @@ class DrawConfig:
         Detect and align the face; False uses the whole photo (``--no-align``; then the
         drawing is the paper's line stage, with no face structure to draw parts from).
     parts : bool
-        Draw the portrait part by part (face mesh, silhouette and the avatar's lines:
-        :mod:`robocodraw.parts`); False: the paper's pipeline, the avatar's traced contours as they are.
+        Draw the portrait part by part, with the photo's own lines for the hair, a beard, glasses,
+        clothes and expression (:mod:`robocodraw.parts`); False: the paper's pipeline, the
+        avatar's traced contours as they are.
+    avatar : bool
+        With ``parts``: make the AvatarGAN avatar too and let it shape the parts (they snap onto
+        its lines; its dark hair gives a hairline and strands). False (the default): the photo's
+        lines alone; no avatar is made.
     seed : int
         Planner seed.
     time_limit : float or None
@@ -71,6 +76,7 @@ class DrawConfig:
     shading: bool = False
     align: bool = True
     parts: bool = True
+    avatar: bool = False
     seed: int = 0
     time_limit: float | None = None
     board: Path | None = None
@@ -80,6 +86,10 @@ class DrawConfig:
     model: Path | None = None
     plotter: str | None = None
     limits: SafetyLimits = UR5_LIMITS
+
+    def needs_avatar(self) -> bool:
+        """Whether the run makes an avatar: the paper's line stage, or the parts shaped by it."""
+        return not (self.parts and self.align) or self.avatar
 
     def plotter_preset(self) -> str | None:
         """The plotter whose estimate goes into ``summary.json`` (None: no plotter)."""

@@ -185,6 +185,66 @@ def sketch_portrait(avatar, face=None, *, shading: bool = False, parts_config=No
     return lines, portrait
 
 
+def sketch_likeness(face, avatar=None, *, shading: bool = False, parts_config=None, likeness_config=None,
+                    timings: dict | None = None):
+    """The line stage of ``draw``: the part-aware drawing, then the photo's own lines that make it the person's.
+
+    The photo's lines (FDoG of the aligned photo, traced as :func:`sketch_image` traces them)
+    give the parts their shape and, selected by zone within a drawing-time budget, the hair,
+    facial hair, glasses, clothes and expression (:func:`~robocodraw.parts.likeness.likeness_strokes`).
+
+    Parameters
+    ----------
+    face : AlignedFace
+        The aligned photo, its face mesh and silhouette.
+    avatar : ndarray of uint8, shape (S, S), optional
+        An AvatarGAN avatar of it: the parts then snap onto the avatar's lines, and its dark hair
+        gives the hairline and a few strands (the paper's cartoon deciding the features). None: the
+        photo's lines alone.
+    shading : bool
+        Also hatch the photo's dark regions, as a layer of their own (:attr:`Layer.SHADING`).
+    parts_config : PartsConfig, optional
+        Defaults to :data:`~robocodraw.parts.likeness.LIKENESS_PARTS` (no lid creases: the photo's
+        own lines draw the lids where they are strong).
+    likeness_config : LikenessConfig, optional
+    timings : dict, optional
+        Filled with the seconds of ``"contours"`` and ``"strokes"``.
+
+    Returns
+    -------
+    (lines, drawing, likeness)
+        The photo's line image, the :class:`~robocodraw.drawing.Drawing` (part-aware strokes, then
+        the likeness strokes) and the :class:`~robocodraw.parts.likeness.Likeness` found.
+    """
+    from robocodraw.drawing import Drawing, Layer
+    from robocodraw.parts import LIKENESS_PARTS, LikenessConfig, draw_parts, likeness_strokes
+    from robocodraw.parts.portrait import drawable_area
+    from robocodraw.strokes import strokes_from_clean
+
+    parts_config = parts_config or LIKENESS_PARTS
+    start = time.perf_counter()
+    own = {}
+    lines, photo = sketch_image(face.image, source="the aligned photo", timings=own)
+    if avatar is not None:
+        avatar_lines = dict(line_layers(avatar, fdog_config=avatar_fdog_config()))[Layer.CONTOURS]
+        parts = draw_parts(avatar, avatar_lines, face, parts_config)
+    else:
+        parts = draw_parts(None, lines, face, parts_config)
+    likeness = likeness_strokes(face, lines, photo.strokes, parts.drawing.strokes, likeness_config or LikenessConfig(),
+                                allowed=drawable_area(face.inside, int(round(parts_config.border))))
+    strokes = parts.drawing.strokes + likeness.strokes
+    layers = parts.drawing.layers + [int(Layer.CONTOURS)] * len(likeness.strokes)
+    if shading:
+        from robocodraw.contours import hatch_shading
+
+        hatching = strokes_from_clean(hatch_shading(face.image)).strokes
+        strokes, layers = strokes + hatching, layers + [int(Layer.SHADING)] * len(hatching)
+    drawing = Drawing(face.image.shape[1], face.image.shape[0], strokes, layers)
+    if timings is not None:
+        timings.update(contours=own.get("contours", 0.0), strokes=time.perf_counter() - start - own.get("contours", 0.0))
+    return lines, drawing, likeness
+
+
 def write_sketch_outputs(out_dir, gray, lines, drawing) -> dict[str, Path]:
     """Write ``contours.png``, ``strokes.json``, ``sketch.svg`` and ``preview.png`` into ``out_dir``.
 

@@ -171,6 +171,8 @@ def _load_align(work: Work, out: Path) -> bool:
 
 
 def _avatar_stage(work: Work) -> list[Done]:
+    if not work.config.needs_avatar():
+        return []  # the photo's own lines draw it; the stage is not listed
     work.avatar = _avatar(work.face, work.config)
     return [Done("avatar", "avatar")]
 
@@ -178,6 +180,8 @@ def _avatar_stage(work: Work) -> list[Done]:
 def _save_avatar(work: Work, out: Path) -> str:
     from robocodraw.images import save_gray
 
+    if work.avatar is None:
+        return ""
     save_gray(out / "avatar.png", work.avatar)
     return "avatar.png"
 
@@ -185,6 +189,8 @@ def _save_avatar(work: Work, out: Path) -> str:
 def _load_avatar(work: Work, out: Path) -> bool:
     from robocodraw.images import load_gray
 
+    if not work.config.needs_avatar():
+        return True
     if not (out / "avatar.png").exists():
         return False
     work.avatar = load_gray(out / "avatar.png")
@@ -192,10 +198,15 @@ def _load_avatar(work: Work, out: Path) -> bool:
 
 
 def _strokes_stage(work: Work) -> list[Done]:
-    from robocodraw.pipeline.sketch import sketch_portrait
+    from robocodraw.pipeline.sketch import sketch_likeness, sketch_portrait
 
-    face = work.aligned if work.config.parts and work.config.align else None
-    work.lines, work.drawing = sketch_portrait(work.avatar, face, shading=work.config.shading, timings=work.timings)
+    if work.config.parts and work.config.align:
+        work.lines, work.drawing, likeness = sketch_likeness(work.aligned, work.avatar, shading=work.config.shading,
+                                                             timings=work.timings)
+        work.summary["likeness"] = {"beard": likeness.beard, "glasses": likeness.glasses,
+                                    "strokes": {part: likeness.parts.count(part) for part in sorted(set(likeness.parts))}}
+    else:
+        work.lines, work.drawing = sketch_portrait(work.avatar, None, shading=work.config.shading, timings=work.timings)
     work.summary["strokes"] = len(work.drawing)
     return [Done("contours", f"{int(work.lines.sum())} line pixels", work.timings["contours"]), Done("strokes", f"{len(work.drawing)} strokes")]
 
@@ -203,7 +214,7 @@ def _strokes_stage(work: Work) -> list[Done]:
 def _save_strokes(work: Work, out: Path) -> str:
     from robocodraw.pipeline.sketch import write_sketch_outputs
 
-    write_sketch_outputs(out, work.avatar, work.lines, work.drawing)
+    write_sketch_outputs(out, work.avatar if work.avatar is not None else work.face, work.lines, work.drawing)
     return "contours.png, strokes.json, sketch.svg, preview.png"
 
 

@@ -33,11 +33,14 @@ class PreviewSettings:
         Frames of the animation at most (spread evenly over the run's time).
     fps : float
         Frames per second of the animation.
+    travel : bool
+        Also draw the pen-up moves, faintly (off by default: a visitor sees only the ink).
     """
 
     size_px: int = 480
     max_frames: int = 120
     fps: float = 12.0
+    travel: bool = False
 
 
 def _canvas(board: Board, size_px: int) -> tuple[Image.Image, float]:
@@ -111,7 +114,7 @@ def write_drawing_preview(
     colours = [ink(k) for k in (trace.strokes if len(trace.strokes) == len(times) else [-1] * len(times))]
     if not animated:
         for j in range(len(times) - 1):
-            _segment(draw, points[j], points[j + 1], scale, height, colours[j + 1])
+            _segment(draw, points[j], points[j + 1], scale, height, colours[j + 1], settings.travel)
         base.save(out_dir / "drawing.png")
         return [out_dir / "drawing.png"]
     frames = _frames(draw, base, times, points, colours, scale, settings) if len(times) > 1 else [base.copy()]
@@ -135,14 +138,14 @@ def _frames(draw: ImageDraw.ImageDraw, base: Image.Image, times: np.ndarray, poi
     j = 0
     for t in np.linspace(times[0], times[-1], n_frames):
         while j + 1 < len(times) and times[j + 1] <= t:
-            _segment(draw, points[j], points[j + 1], scale, height, colours[j + 1])
+            _segment(draw, points[j], points[j + 1], scale, height, colours[j + 1], settings.travel)
             j += 1
         pen = points[j]
         frame = base.copy()
         if j + 1 < len(times) and times[j + 1] > times[j]:
             f = (t - times[j]) / (times[j + 1] - times[j])
             pen = points[j] + f * (points[j + 1] - points[j])
-            _segment(ImageDraw.Draw(frame), points[j], pen, scale, height, colours[j + 1])
+            _segment(ImageDraw.Draw(frame), points[j], pen, scale, height, colours[j + 1], settings.travel)
         x, y = _px(pen, scale, height)
         r = 3 if pen[2] <= 0 else 5
         ImageDraw.Draw(frame).ellipse([x - r, y - r, x + r, y + r], outline=PEN, width=2)
@@ -150,8 +153,11 @@ def _frames(draw: ImageDraw.ImageDraw, base: Image.Image, times: np.ndarray, poi
     return frames
 
 
-def _segment(draw: ImageDraw.ImageDraw, a: np.ndarray, b: np.ndarray, scale: float, height: int, ink=INK) -> None:
+def _segment(draw: ImageDraw.ImageDraw, a: np.ndarray, b: np.ndarray, scale: float, height: int, ink=INK,
+             travel: bool = False) -> None:
     down = a[2] <= 1e-9 and b[2] <= 1e-9
+    if not (down or travel):
+        return
     draw.line([_px(a, scale, height), _px(b, scale, height)], fill=ink if down else TRAVEL, width=2 if down else 1)
 
 

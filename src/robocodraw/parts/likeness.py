@@ -1,0 +1,380 @@
+"""What makes a portrait the person's own: the hair's flow and texture, a beard, glasses, clothes, expression lines.
+
+The part-aware drawing (:func:`~robocodraw.parts.draw_parts`) gives every face the same clean
+features. Here the photo's own lines (FDoG of the aligned photo, traced as ``robocodraw sketch``
+traces them) are sorted by the zone they lie in (:func:`~robocodraw.parts.zones.face_zones`) and
+kept where they say who the person is: curls, a fringe or a parting inside the hair, a beard or a
+moustache, the frames of glasses, a collar, a neckline or a tie, the teeth of an open mouth, deep
+smile lines. Dark hair (and a dark beard) is also filled with strokes along its own flow
+(:func:`~robocodraw.parts.flow.flow_strokes`). Everything is spent within a drawing-time budget,
+the most telling strokes first.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+
+import cv2
+import numpy as np
+
+from robocodraw.contours.etf import ETFConfig, TangentField, edge_tangent_flow
+from robocodraw.parts.flow import FlowConfig, flow_strokes
+from robocodraw.parts.zones import FaceZones, face_zones
+from robocodraw.strokes.extract import polyline_length, resample_polyline
+
+
+@dataclass(frozen=True)
+class LikenessConfig:
+    """Which of the photo's own lines join the drawing, and how much time they may take.
+
+    Attributes
+    ----------
+    hair_lines : bool
+        The photo's lines inside the hair (curls, a fringe, a parting, waves).
+    hair_flow : bool
+        Strokes along the flow of dark hair, denser the darker it is.
+    hair_dark : float
+        A hair pixel for the flow strokes is darker than this share of the skin's median grey.
+    facial_hair : bool
+        A beard, moustache or goatee, when the photo has one: its lines and strokes along it.
+    beard_contrast : float
+        The face is taken as bearded when its :func:`beard_score` is above this.
+    glasses : bool
+        Frames of glasses, when the photo has them (:func:`glasses_score` at least 1).
+    clothes : int
+        Most lines drawn below the chin (a collar, a neckline, lapels, a tie, straps).
+    details : bool
+        Lines near the features that the template lacks (the teeth of an open mouth, a lower lid,
+        a deep smile line), and strong lines on the skin (wrinkles only where strong).
+    min_length : float
+        Shortest photo line kept (pixels; features and the mouth: half of it).
+    duplicate : float
+        A photo line that runs within this distance of a stroke already drawn is left out.
+    budget_s : float
+        Estimated drawing time that the whole portrait may take (seconds; the part-aware
+        strokes come first and count against it).
+    beard_s, glasses_s : float
+        Seconds added to the budget for a beard and for glasses (more to draw).
+    start_s, stroke_s, pixel_s, turn_s : float
+        The budget's price model, fitted to the UR5 time estimate (default board and motion) of 40
+        portraits of 20 training people at two budgets (within 1.4 s of it, 0.5 s rms):
+        ``start_s`` once, ``stroke_s`` per stroke (lift, travel, lowering), ``pixel_s`` per pixel of
+        pen-down line (about 1 mm on the default board) and ``turn_s`` per radian the line turns
+        (the arm slows in curves).
+    flow : FlowConfig
+        The spacing of the hair's flow strokes (the darkest hair; lighter hair gets wider spacing).
+    """
+
+    hair_lines: bool = True
+    hair_flow: bool = True
+    hair_dark: float = 0.7
+    facial_hair: bool = True
+    beard_contrast: float = 2.4
+    glasses: bool = True
+    clothes: int = 5
+    details: bool = True
+    min_length: float = 10.0
+    duplicate: float = 2.5
+    budget_s: float = 28.5
+    beard_s: float = 3.5
+    glasses_s: float = 3.0
+    start_s: float = 1.15
+    stroke_s: float = 0.41
+    pixel_s: float = 0.0052
+    turn_s: float = 0.054
+    flow: FlowConfig = field(default_factory=FlowConfig)
+
+
+@dataclass
+class Likeness:
+    """The extra strokes and what was found on the photo.
+
+    Attributes
+    ----------
+    strokes : list of ndarray
+        The extra strokes, in the frame's pixels.
+    parts : list of str
+        The part of each stroke: ``hair``, ``hair-flow``, ``beard``, ``glasses``, ``clothes``,
+        ``detail``.
+    beard : float
+        :func:`beard_score` of the photo.
+    glasses : int
+        :func:`glasses_score` of the photo.
+    estimate_s : float
+        The budget model's estimate of the whole portrait's drawing time.
+    """
+
+    strokes: list[np.ndarray] = field(default_factory=list)
+    parts: list[str] = field(default_factory=list)
+    beard: float = 0.0
+    glasses: int = 0
+    estimate_s: float = 0.0
+
+
+def _samples(stroke: np.ndarray) -> np.ndarray:
+    return resample_polyline(np.asarray(stroke, np.float64), 1.0)
+
+
+def _at(mask: np.ndarray, points: np.ndarray) -> np.ndarray:
+    h, w = mask.shape
+    cols = np.clip(np.round(points[:, 0]).astype(int), 0, w - 1)
+    rows = np.clip(np.round(points[:, 1]).astype(int), 0, h - 1)
+    return mask[rows, cols]
+
+
+
+def _median(gray: np.ndarray, zone: np.ndarray, default: float = 160.0) -> float:
+    return float(np.median(gray[zone])) if zone.any() else default
+
+
+#: Where a beard grows, as pairs of mesh points and how far from the first to the second: the
+#: upper lip (moustache), the chin and the lower cheeks beside the mouth.
+BEARD_PATCHES = {"lip": ((2, 0, 0.5), (98, 39, 0.5), (327, 269, 0.5)),
+                 "chin": ((17, 152, 0.5), (84, 148, 0.5), (314, 377, 0.5)),
+                 "jaw": ((61, 172, 0.5), (291, 397, 0.5), (61, 136, 0.5), (291, 365, 0.5))}
+#: Mesh points on the upper cheeks, whose skin the beard patches are compared with.
+CHEEK_PATCHES = (118, 347, 101, 330)
+
+
+def _patch_mean(image: np.ndarray, point: np.ndarray, radius: int = 3) -> float:
+    x, y = np.clip(np.round(point).astype(int), 0, np.array(image.shape[::-1]) - 1)
+    return float(image[max(0, y - radius) : y + radius + 1, max(0, x - radius) : x + radius + 1].mean())
+
+
+def beard_score(gray: np.ndarray, mesh) -> float:
+    """How bearded a face looks: the fine texture where a beard grows against the upper cheeks', and
+    the upper lip's darkness.
+
+    The mean, over the upper lip, the chin and the lower cheeks, of the ratio of their fine texture
+    (mean absolute difference from a Gaussian blur of σ 1.5 px) to the cheeks', plus how much darker
+    than the cheeks the upper lip is (a share). A shaven face scores about 1.5 to 2.3, a beard,
+    moustache, goatee or heavy stubble 2.3 to 5 (on 96 labelled training photos, AUC 0.98).
+
+    Parameters
+    ----------
+    gray : ndarray of uint8, shape (S, S)
+        The aligned photo.
+    mesh : FaceMesh
+        Its landmarks in the frame.
+
+    Returns
+    -------
+    float
+    """
+    image = gray.astype(np.float32)
+    texture = np.abs(image - cv2.GaussianBlur(image, (0, 0), 1.5))
+    xy = mesh.points[:, :2]
+
+    def where(a: int, b: int, t: float) -> np.ndarray:
+        return xy[a] * (1 - t) + xy[b] * t
+
+    cheek_grey = float(np.median([_patch_mean(image, xy[i]) for i in CHEEK_PATCHES]))
+    cheek_texture = max(float(np.median([_patch_mean(texture, xy[i]) for i in CHEEK_PATCHES])), 0.5)
+    ratios = [np.mean([_patch_mean(texture, where(*p)) for p in patches]) / cheek_texture for patches in BEARD_PATCHES.values()]
+    lip_dark = 1.0 - np.mean([_patch_mean(image, where(*p)) for p in BEARD_PATCHES["lip"]]) / max(cheek_grey, 1.0)
+    return round(float(np.mean(ratios) + lip_dark), 3)
+
+
+def glasses_score(lines: np.ndarray, mesh) -> int:
+    """How many eyes (0, 1 or 2) are shut in by the photo's lines just below the lower lid, as a frame shuts them in.
+
+    The upper cheek under each eye is flood-filled within the photo's line image (lines widened
+    by a pixel), inside a box of 1.3 eye widths beside the eye; without glasses the fill runs out of
+    the box down the cheek, with a frame round the eye it stays inside. On 39 training photos
+    (none with glasses) no eye was shut in; with a pair of thin frames drawn on the same photos,
+    25 of 39 had at least one (tests/test_likeness.py draws such frames).
+
+    Parameters
+    ----------
+    lines : ndarray of bool, shape (S, S)
+        The aligned photo's line image.
+    mesh : FaceMesh
+
+    Returns
+    -------
+    int
+    """
+    from robocodraw.face import mesh as fm
+
+    xy = mesh.points[:, :2]
+    walls = cv2.dilate(lines.astype(np.uint8), np.ones((3, 3), np.uint8))
+    h, w = lines.shape
+    count = 0
+    for eye, lower in ((fm.EYE_IMAGE_LEFT, 145), (fm.EYE_IMAGE_RIGHT, 374)):
+        points = mesh.part(eye)
+        width, centre = float(np.ptp(points[:, 0])), points.mean(axis=0)
+        seed = xy[lower] + np.array([0.0, 0.18 * width])
+        x0, x1 = int(max(0, centre[0] - 1.3 * width)), int(min(w, centre[0] + 1.3 * width))
+        y0, y1 = int(max(0, centre[1] - 1.0 * width)), int(min(h, centre[1] + 1.1 * width))
+        box = walls[y0:y1, x0:x1].copy()
+        sx, sy = int(round(seed[0])) - x0, int(round(seed[1])) - y0
+        if not (0 <= sx < box.shape[1] and 0 <= sy < box.shape[0]) or box[sy, sx]:
+            continue
+        fill = np.zeros((box.shape[0] + 2, box.shape[1] + 2), np.uint8)
+        cv2.floodFill(box, fill, (sx, sy), 2, flags=4)
+        filled = fill[1:-1, 1:-1].astype(bool)
+        count += not (filled[0].any() or filled[-1].any() or filled[:, 0].any() or filled[:, -1].any())
+    return count
+
+
+def _hair_flow_region(gray: np.ndarray, zones: FaceZones, config: LikenessConfig) -> tuple[np.ndarray, float]:
+    """Dark hair pixels (inside the hair zone, away from the silhouette's edge) and their spacing."""
+    skin = _median(gray, zones.skin)
+    dark = (gray < config.hair_dark * skin) & zones.hair
+    dark = cv2.morphologyEx(dark.astype(np.uint8), cv2.MORPH_OPEN, np.ones((5, 5), np.uint8))
+    dark = cv2.erode(dark, np.ones((3, 3), np.uint8)).astype(bool)
+    count, labels, stats, _ = cv2.connectedComponentsWithStats(dark.astype(np.uint8), connectivity=8)
+    big = np.flatnonzero(stats[:, cv2.CC_STAT_AREA] >= 150)
+    dark = np.isin(labels, big[big > 0])
+    if not dark.any():
+        return dark, 0.0
+    level = float(np.median(gray[dark])) / max(skin, 1.0)  # 0 black hair .. hair_dark
+    spacing = config.flow.spacing * (1.0 + 1.2 * level / config.hair_dark)
+    return dark, spacing
+
+
+@dataclass
+class _Candidate:
+    points: np.ndarray
+    part: str
+    score: float
+
+
+#: How much a pixel of each part's line says about the person (the selection's weights).
+WEIGHTS = {"glasses": 6.0, "beard": 3.0, "detail-mouth": 3.0, "hair": 2.0, "hair-flow": 2.0, "clothes": 1.5, "detail": 1.0}
+#: A stroke end shared by this many stroke ends (within 2.5 px) is a hub where the tracer split a
+#: tangle (curly hair) into rays; short rays from it are left out.
+HUB_ENDS = 4
+
+
+def _hub_rays(strokes: list[np.ndarray], max_length: float = 25.0) -> set[int]:
+    """Indices of short strokes that start or end at a hub of many stroke ends (a star of rays)."""
+    ends = np.array([p for s in strokes for p in (s[0], s[-1])], np.float64).reshape(-1, 2)
+    if len(ends) == 0:
+        return set()
+    near = np.linalg.norm(ends[:, None] - ends[None, :], axis=2) <= 2.5
+    crowded = near.sum(axis=1) >= HUB_ENDS
+    return {i // 2 for i in np.flatnonzero(crowded) if polyline_length(strokes[i // 2]) < max_length}
+
+
+def _photo_candidates(photo_strokes: list[np.ndarray], zones: FaceZones, drawn: np.ndarray, allowed: np.ndarray,
+                      beard: bool, glasses: bool, mouth_open: bool, config: LikenessConfig) -> list[_Candidate]:
+    """The photo's lines that say something about the person, each with its part and a score."""
+    near_drawn = cv2.distanceTransform((~drawn).astype(np.uint8), cv2.DIST_L2, 3)
+    rays = _hub_rays(photo_strokes)
+    out = []
+    for index, stroke in enumerate(photo_strokes):
+        samples = _samples(stroke)
+        length = polyline_length(samples)
+        if length < 0.5 * config.min_length or index in rays:
+            continue
+        fresh = _at(near_drawn, samples) > config.duplicate
+        if fresh.mean() < 0.5 or _at(zones.person, samples).mean() < 0.6 or _at(allowed, samples).mean() < 0.9:
+            continue
+        shares = {name: float(_at(getattr(zones, name), samples).mean())
+                  for name in ("hair", "beard", "eyes", "mouth", "clothes", "skin")}
+        part = None
+        if config.glasses and glasses and shares["eyes"] >= 0.5:
+            part = "glasses"
+        elif config.hair_lines and shares["hair"] >= 0.6 and length >= config.min_length:
+            part = "hair"
+        elif config.facial_hair and beard and shares["beard"] >= 0.6:
+            part = "beard"
+        elif config.details and mouth_open and shares["mouth"] >= 0.6:
+            part = "detail-mouth"
+        elif config.clothes and shares["clothes"] >= 0.6 and length >= 1.5 * config.min_length:
+            part = "clothes"
+        elif config.details and shares["skin"] + shares["beard"] >= 0.7 and length >= 2.5 * config.min_length:
+            part = "detail"  # a deep smile line, a strong wrinkle
+        if part is not None:
+            out.append(_Candidate(stroke, part, WEIGHTS[part] * length))
+    clothes = sorted((c for c in out if c.part == "clothes"), key=lambda c: c.score, reverse=True)[: config.clothes]
+    return [c for c in out if c.part != "clothes"] + clothes
+
+
+def _turning(stroke: np.ndarray) -> float:
+    """Total absolute turn (radians) along a polyline."""
+    steps = np.diff(np.asarray(stroke, np.float64), axis=0)
+    steps = steps[np.hypot(steps[:, 0], steps[:, 1]) > 1e-9]
+    if len(steps) < 2:
+        return 0.0
+    angles = np.arctan2(steps[:, 1], steps[:, 0])
+    return float(np.abs((np.diff(angles) + np.pi) % (2 * np.pi) - np.pi).sum())
+
+
+def _price(strokes: list[np.ndarray], config: LikenessConfig) -> float:
+    """Estimated seconds of drawing some strokes (the budget's price model, without ``start_s``)."""
+    return sum(config.stroke_s + config.pixel_s * polyline_length(s) + config.turn_s * _turning(s) for s in strokes)
+
+
+def _flow_candidates(gray: np.ndarray, zones: FaceZones, avoid: np.ndarray, beard: bool, field_: TangentField,
+                     config: LikenessConfig) -> list[_Candidate]:
+    """Strokes along the flow of dark hair and of a beard."""
+    out = []
+    if config.hair_flow:
+        region, spacing = _hair_flow_region(gray, zones, config)
+        if spacing > 0:
+            flow = replace(config.flow, spacing=spacing, separation=0.65 * spacing)
+            out += [_Candidate(s, "hair-flow", WEIGHTS["hair-flow"] * polyline_length(s)) for s in flow_strokes(field_, region, flow, avoid)]
+    if beard:
+        region = zones.beard & (gray < 0.8 * _median(gray, zones.cheeks))
+        region = cv2.morphologyEx(region.astype(np.uint8), cv2.MORPH_OPEN, np.ones((3, 3), np.uint8)).astype(bool)
+        flow = replace(config.flow, min_length=8.0, max_length=30.0)
+        out += [_Candidate(s, "beard", WEIGHTS["beard"] * polyline_length(s)) for s in flow_strokes(field_, region, flow, avoid)]
+    return out
+
+
+def likeness_strokes(face, photo_lines: np.ndarray, photo_strokes: list[np.ndarray], drawn: list[np.ndarray],
+                     config: LikenessConfig = LikenessConfig(), allowed: np.ndarray | None = None) -> Likeness:
+    """The strokes that make a part-aware drawing the person's: hair, beard, glasses, clothes, details.
+
+    Parameters
+    ----------
+    face : AlignedFace
+        The aligned photo, its face mesh and silhouette.
+    photo_lines : ndarray of bool, shape (S, S)
+        The photo's line image (FDoG, cleaned).
+    photo_strokes : list of ndarray
+        The photo's strokes traced from it.
+    drawn : list of ndarray
+        The strokes already drawn (the part-aware drawing): photo lines along them are left out,
+        and they count against the budget.
+    config : LikenessConfig
+    allowed : ndarray of bool, shape (S, S), optional
+        Where strokes may go (away from the frame's edge and the photo's padding; everywhere when None).
+
+    Returns
+    -------
+    Likeness
+        The strokes chosen, most telling per second first, within ``config.budget_s`` (plus
+        ``beard_s`` and ``glasses_s`` when the photo has them).
+    """
+    from robocodraw.face import mesh as fm
+
+    gray, mesh = face.image, face.mesh
+    zones = face_zones(mesh, face.person)
+    allowed = np.ones(gray.shape, bool) if allowed is None else allowed
+    drawn_mask = np.zeros(gray.shape, np.uint8)
+    for stroke in drawn:
+        cv2.polylines(drawn_mask, [np.round(stroke).astype(np.int32)], False, 1, 1)
+    beard, glasses = beard_score(gray, mesh), glasses_score(photo_lines, mesh)
+    has_beard = config.facial_hair and beard >= config.beard_contrast
+    has_glasses = config.glasses and glasses >= 1
+    upper, lower = mesh.part(fm.LIPS_INNER_UPPER), mesh.part(fm.LIPS_INNER_LOWER)
+    mouth_open = bool(np.linalg.norm(upper - lower, axis=1).max() > 3.0)
+    candidates = _photo_candidates(photo_strokes, zones, drawn_mask.astype(bool), allowed, has_beard, has_glasses,
+                                   mouth_open, config)
+    if config.hair_flow or has_beard:
+        field_ = edge_tangent_flow(gray, ETFConfig(radius=7))
+        candidates += _flow_candidates(gray, zones, drawn_mask.astype(bool) | ~allowed, has_beard, field_, config)
+    total = config.budget_s + config.beard_s * has_beard + config.glasses_s * has_glasses
+    budget = total - config.start_s - _price(drawn, config)
+    chosen: list[_Candidate] = []
+    for candidate in sorted(candidates, key=lambda c: c.score / _price([c.points], config), reverse=True):
+        cost = _price([candidate.points], config)
+        if cost <= budget:
+            chosen.append(candidate)
+            budget -= cost
+    return Likeness(strokes=[np.asarray(c.points, np.float64) for c in chosen],
+                    parts=[c.part.split("-mouth")[0] for c in chosen], beard=beard, glasses=glasses,
+                    estimate_s=round(total - budget, 2))

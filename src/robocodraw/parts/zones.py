@@ -1,0 +1,126 @@
+"""Where each part of a portrait lies in the aligned frame: masks made from the face mesh and the silhouette.
+
+The masks say which of the photo's own lines belong to the hair, the beard, the glasses, the
+features or the clothes (:mod:`robocodraw.parts.likeness`), and where the photo's skin is
+measured against them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from robocodraw.face import mesh as fm
+from robocodraw.face.mesh import FaceMesh
+
+#: Mesh points under each eye, on the upper cheek: the skin the beard zone is compared with.
+CHEEK_POINTS = ((117, 118, 101, 36, 205, 187, 123), (346, 347, 330, 266, 425, 411, 352))
+#: Mesh points bounding the beard zone: from the nose wings down the face oval below them.
+NOSE_WINGS = (129, 358)
+#: Inner eye corners: the bridge of a pair of glasses lies between them.
+INNER_EYE_CORNERS = (133, 362)
+
+
+@dataclass(frozen=True)
+class FaceZones:
+    """Boolean masks of one aligned face (all of the frame's shape).
+
+    Attributes
+    ----------
+    person : the person's silhouette.
+    face : the face oval.
+    skin : the face oval below the top of the brows, without the eyes, brows, nose and mouth.
+    features : the eyes, brows, nose and lips, slightly widened.
+    hair : the silhouette above the chin, outside the face below the brows (a fringe on the
+        forehead included).
+    beard : the face oval below the nose wings, without the lips.
+    cheeks : the upper cheeks under the eyes (the skin the beard is compared with).
+    eyes : a ring round each eye, from the brow to the upper cheek, and the bridge between the eyes
+        (where glasses are).
+    bridge : between the inner eye corners, at the height of the eyes.
+    mouth : the lips.
+    clothes : the silhouette below the chin and the jaw.
+    chin_y, brow_y : float
+        Image rows of the chin and of the top of the brows.
+    """
+
+    person: np.ndarray
+    face: np.ndarray
+    skin: np.ndarray
+    features: np.ndarray
+    hair: np.ndarray
+    beard: np.ndarray
+    cheeks: np.ndarray
+    eyes: np.ndarray
+    bridge: np.ndarray
+    mouth: np.ndarray
+    clothes: np.ndarray
+    chin_y: float
+    brow_y: float
+
+
+def _fill(shape: tuple[int, int], *polygons: np.ndarray) -> np.ndarray:
+    mask = np.zeros(shape, np.uint8)
+    for polygon in polygons:
+        cv2.fillPoly(mask, [np.round(polygon).astype(np.int32)], 1)
+    return mask.astype(bool)
+
+
+def _grow(mask: np.ndarray, pixels: int) -> np.ndarray:
+    if pixels <= 0:
+        return mask
+    kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * pixels + 1, 2 * pixels + 1))
+    return cv2.dilate(mask.astype(np.uint8), kernel).astype(bool)
+
+
+def face_zones(mesh: FaceMesh, person: np.ndarray) -> FaceZones:
+    """The zones of one face in the aligned frame.
+
+    Parameters
+    ----------
+    mesh : FaceMesh
+        The 468 landmarks in the frame.
+    person : ndarray of float, shape (S, S)
+        The person's probability at each pixel.
+
+    Returns
+    -------
+    FaceZones
+    """
+    shape = person.shape[:2]
+    xy = mesh.points[:, :2]
+    rows = np.arange(shape[0])[:, None] * np.ones((1, shape[1]))
+    eye_distance = float(np.linalg.norm(xy[33] - xy[263]))
+    unit = max(2, int(round(0.08 * eye_distance)))  # about 5 px at the default alignment
+    silhouette = person > 0.5
+    face = _fill(shape, mesh.part(fm.FACE_OVAL))
+    brow_y = float(xy[list(fm.BROW_IMAGE_LEFT) + list(fm.BROW_IMAGE_RIGHT), 1].min())
+    chin_y = float(xy[152, 1])
+    eyes_only = _fill(shape, mesh.part(fm.EYE_IMAGE_LEFT), mesh.part(fm.EYE_IMAGE_RIGHT))
+    brows = _fill(shape, mesh.part(fm.BROW_IMAGE_LEFT), mesh.part(fm.BROW_IMAGE_RIGHT))
+    lips = _fill(shape, mesh.part(fm.LIPS_OUTER))
+    nose = _fill(shape, mesh.part(fm.NOSE_BASE + fm.NOSE_SIDE_IMAGE_RIGHT[::-1] + fm.NOSE_SIDE_IMAGE_LEFT))
+    features = _grow(eyes_only | brows | lips | nose, unit)
+    below_brows = face & (rows >= brow_y)
+    skin = below_brows & ~features
+    hair = silhouette & (rows < chin_y) & ~below_brows
+    wing_y = float(xy[list(NOSE_WINGS), 1].mean())
+    beard = face & (rows > wing_y) & ~_grow(lips, max(1, unit // 2))
+    cheeks = _fill(shape, *(xy[list(points)] for points in CHEEK_POINTS))
+    rings = []
+    for eye, brow in ((fm.EYE_IMAGE_LEFT, fm.BROW_IMAGE_LEFT), (fm.EYE_IMAGE_RIGHT, fm.BROW_IMAGE_RIGHT)):
+        points = np.vstack([mesh.part(eye), mesh.part(brow)])
+        centre = points.mean(axis=0)
+        rings.append(centre + 1.45 * (points - centre))  # out past the brow and onto the cheek
+    ring = _fill(shape, *(cv2.convexHull(np.round(r).astype(np.int32)).reshape(-1, 2) for r in rings))
+    left, right = sorted(float(xy[i, 0]) for i in INNER_EYE_CORNERS)
+    eye_y = float(xy[[159, 386, 145, 374], 1].mean())
+    cols = np.arange(shape[1])[None, :] * np.ones((shape[0], 1))
+    bridge = (cols > left + 1) & (cols < right - 1) & (np.abs(rows - eye_y) < 1.6 * unit + 0.15 * eye_distance)
+    eyes = (ring | bridge) & ~_grow(eyes_only, 1) & ~brows
+    clothes = silhouette & (rows > chin_y) & ~_grow(face, unit)
+    return FaceZones(person=silhouette, face=face, skin=skin, features=features, hair=hair, beard=beard,
+                     cheeks=cheeks & ~features, eyes=eyes, bridge=bridge, mouth=lips, clothes=clothes,
+                     chin_y=chin_y, brow_y=brow_y)
