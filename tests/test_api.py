@@ -109,7 +109,7 @@ def test_readme_python_example_runs(tmp_path, monkeypatch):
     assert isinstance(namespace["plan"], rcd.Plan)
     result = namespace["result"]
     assert result.out_dir is None and result.plan is not None
-    assert set(result.summary["finished"]) == {"align", "avatar", "contours", "strokes", "plan", "program"}
+    assert set(result.summary["finished"]) == {"align", "contours", "strokes", "plan", "program"}  # no avatar by default
     assert 5 < result.summary["estimated_drawing_s"]["chosen"] < 120  # the number the README prints
     assert sorted(p.name for p in tmp_path.iterdir()) == ["photo.jpg", "plan.svg"]
 

@@ -122,7 +122,7 @@ def test_a_photo_is_drawn_to_an_ordinary_run_folder_with_downloads(client):
     assert response.status_code == 201
     visit_id = response.json()["id"]
     visit = _wait(lambda: (v := _state(client, visit_id))["state"] in ("done", "failed") and v, what="the drawing")
-    assert visit["state"] == "done" and visit["stages"] == ["align", "avatar", "contours", "strokes", "plan"]
+    assert visit["state"] == "done" and visit["stages"] == ["align", "contours", "strokes", "plan"]
     assert visit["strokes_done"] == visit["strokes_total"] > 10
     run = client.booth.visit(visit_id).dir
     summary = read_json(run / "summary.json")

@@ -15,7 +15,7 @@ from robocodraw.pipeline.draw import DrawConfig, draw_photo
 from robocodraw.robot.backends import FaultKind, SimBackend, SimFault
 from robocodraw.robot.job import load_job, run_job
 
-OUTPUTS = ("photo.png", "face.png", "avatar.png", "contours.png", "strokes.json", "sketch.svg", "preview.png",
+OUTPUTS = ("photo.png", "face.png", "contours.png", "strokes.json", "sketch.svg", "preview.png",
            "plan.json", "plan.svg", "program.urscript", "job.json", "drawing.png", "drawing.gif", "report.png",
            "summary.json")
 
@@ -31,7 +31,8 @@ def test_draw_writes_every_intermediate_and_a_consistent_summary(tmp_path, photo
     for name in OUTPUTS:
         assert (out / name).exists(), name
     summary = json.loads((out / "summary.json").read_text())
-    assert set(summary["finished"]) >= {"align", "avatar", "contours", "strokes", "plan", "program", "robot", "report"}
+    assert set(summary["finished"]) >= {"align", "contours", "strokes", "plan", "program", "robot", "report"}
+    assert not (out / "avatar.png").exists()  # the default drawing makes no avatar
     assert all(v >= 0 for v in summary["seconds"].values())
     strokes = json.loads((out / "strokes.json").read_text())["strokes"]
     assert summary["strokes"] == len(strokes) and 5 <= len(strokes) <= 400

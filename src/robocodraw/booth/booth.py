@@ -47,7 +47,7 @@ log = logging.getLogger("robocodraw.booth")
 #: Run folders (and visit ids): made by the server, never taken from a request.
 RUN_ID = re.compile(r"^\d{8}-\d{6}-[0-9a-f]{12}$")
 #: The stages a visitor sees, in order.
-SHOWN_STAGES = ("align", "avatar", "contours", "strokes", "plan")
+SHOWN_STAGES = ("align", "contours", "strokes", "plan")  # the default drawing makes no avatar
 NO_FACE = "We could not find a face in this photo. Look straight at the camera, come a little closer, and try again."
 PAUSED = "paused by the operator"
 #: The queue, kept in the runs folder for a restart.

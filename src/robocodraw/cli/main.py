@@ -119,9 +119,9 @@ def _robot_commands() -> list[click.Command]:
 
 
 def _portrait_commands() -> list[click.Command]:
-    from robocodraw.cli.portrait import eval_portrait_command
+    from robocodraw.cli.portrait import eval_portrait_command, score_sheet_command
 
-    return [eval_portrait_command]
+    return [eval_portrait_command, score_sheet_command]
 
 
 def _plan_commands() -> list[click.Command]:
@@ -168,6 +168,7 @@ LAZY_COMMANDS = {
     "calibrate": _robot_commands,
     "export": _robot_commands,
     "eval-portrait": _portrait_commands,
+    "score-sheet": _portrait_commands,
     "plan": _plan_commands,
     "gtsp": _gtsp_commands,
     "draw": _draw_commands,

@@ -32,3 +32,18 @@ def eval_portrait_command(faces: Path, model: Path | None, avatars: Path | None,
                                     soft_side=soft_side, progress=update)
     info(format_report(report))
     info(f"wrote {out / 'portrait.json'} and {out / 'portrait.png'}")
+
+
+@click.command("score-sheet")
+@click.argument("key", type=click.Path(path_type=Path))
+@click.argument("answers", type=click.Path(path_type=Path))
+def score_sheet_command(key: Path, answers: Path) -> None:
+    """Score a blind matching sheet: ANSWERS (one 'NUMBER LETTER' per line) against its KEY (NAME-key.json).
+
+    The sheets (drawings numbered, their photos lettered in a shuffled order) are written by
+    benchmarks/likeness.py (robocodraw.evaluation.matching), the paper's user study as a tool.
+    """
+    from robocodraw.evaluation.matching import score_answers
+
+    correct, total = score_answers(key, answers)
+    info(f"{correct} of {total} matched ({correct / total:.0%})")

@@ -204,11 +204,12 @@ def avatar_style(avatar: np.ndarray) -> AvatarStyle:
 
 
 def portrait_drawings(aligned, avatar: np.ndarray) -> dict[str, Drawing]:
-    """The three drawings of :data:`DRAWINGS` for an aligned photo and its avatar."""
-    from robocodraw.pipeline.sketch import sketch_image, sketch_portrait
+    """The three drawings of :data:`DRAWINGS` for an aligned photo and its avatar (``drawing``: ``draw``'s default,
+    which makes no avatar)."""
+    from robocodraw.pipeline.sketch import sketch_image, sketch_likeness, sketch_portrait
 
     return {
-        "drawing": sketch_portrait(avatar, aligned)[1],
+        "drawing": sketch_likeness(aligned)[1],
         "paper": sketch_portrait(avatar, None)[1],
         "sketch": sketch_image(aligned.image, source="the aligned photo")[1],
     }

@@ -4,7 +4,7 @@
 "use strict";
 
 const $ = (id) => document.getElementById(id);
-const STAGE_FILES = { align: "face", avatar: "avatar", contours: "contours", strokes: "strokes", plan: "plan" };
+const STAGE_FILES = { align: "face", contours: "contours", strokes: "strokes", plan: "plan" };
 
 const page = {
   visitId: localStorage.getItem("booth.visit"),
@@ -239,10 +239,10 @@ function renderVisitor(snap) {
   }
   const others = v.ahead === 1 ? "1 visitor is" : `${v.ahead} visitors are`;
   const texts = {
-    computing: ["Making your avatar…", `Visitor ${v.number}`],
-    waiting: v.ahead > 0 ? ["Your avatar is ready!", `${others} before you at the robot`]
-      : snap.robot.needs_start ? ["Your avatar is ready!", "The robot starts as soon as the operator says go"]
-      : ["Your avatar is ready!", "The robot is about to start"],
+    computing: ["Making your portrait…", `Visitor ${v.number}`],
+    waiting: v.ahead > 0 ? ["Your portrait is ready!", `${others} before you at the robot`]
+      : snap.robot.needs_start ? ["Your portrait is ready!", "The robot starts as soon as the operator says go"]
+      : ["Your portrait is ready!", "The robot is about to start"],
     drawing: ["The robot is drawing you", `Visitor ${v.number}`],
     paused: ["The robot is taking a short break", "It will go on in a moment"],
     stopped: ["The drawing was stopped", "Please ask the operator"],
@@ -391,7 +391,7 @@ async function operatorAction(action) {
 function cell(row, text) { const td = document.createElement("td"); td.textContent = text; row.appendChild(td); return td; }
 
 function progressText(v) {
-  if (v.state === "computing") return `${v.stages.length} of 5 stages`;
+  if (v.state === "computing") return `${v.stages.length} of 4 stages`;
   if (v.strokes_total === 0) return "";
   return `${v.strokes_done} / ${v.strokes_total} strokes · ${fmtSeconds(v.remaining_s)} left`;
 }

@@ -1,0 +1,185 @@
+"""Portraits people recognise: beards, hair, glasses and drawing time of ``draw`` against ``sketch`` and the template.
+
+On photos whose attributes were labelled by eye (benchmarks/labels/*.csv: the shipped model's
+held-out people and the training people), each aligned photo is drawn three ways: ``draw``'s
+default (the part-aware strokes plus the photo's own lines by zone, no avatar), the part-aware
+template of before 2026-12-22 (snapped onto the avatar, hairline and strands from it) and a plain
+``sketch`` of the aligned photo. It reports:
+
+- beards: the AUC of the ink in the beard zone (the face oval below the nose wings, without the
+  lips), bearded against clean-shaven photos;
+- hair: the ink inside the hair zone against the sketch's, and the share of hair strokes under 10 px;
+- glasses: none of the photos has any, so thin frames are drawn onto each aligned photo (as
+  tests/test_likeness.py draws them): frames detected and drawn with them, and without them;
+- time: the UR5 estimate of each drawing (default board and motion), mean and worst, and the
+  warm photo -> strokes time;
+- blind matching sheets of 10 held-out people (``draw`` and ``sketch``, keys apart) in --sheets,
+  and a figure of held-out people with beards, curls, a bald head and drawn-on glasses
+  (docs/images/likeness.png).
+
+Run: ``.venv/bin/python benchmarks/likeness.py [--sheets DIR] [--no-write]``; writes the
+``likeness`` section of docs/benchmarks.md.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import os
+import sys
+import time
+from pathlib import Path
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+import cv2  # noqa: E402
+import numpy as np  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _report import git_revision, machine, publish, table  # noqa: E402
+
+from robocodraw.evaluation.attributes import auc, ink_in, with_glasses  # noqa: E402
+
+HERE = Path(__file__).resolve().parent
+FACES = HERE.parent.parent / "shared/data/faces"
+FIGURE = HERE.parent / "docs/images/likeness.png"
+LABELS = {"held-out": HERE / "labels/held-out-attributes.csv", "training": HERE / "labels/training-attributes.csv"}
+FIGURE_PEOPLE = ("london/neutral/096_03", "london/neutral/143_03", "canada/020f", "london/neutral/013_03",
+                 "london/neutral/061_03", "london/neutral/017_03")
+
+
+def read_labels(path: Path) -> list[dict]:
+    with open(path, encoding="utf-8") as handle:
+        return list(csv.DictReader(line for line in handle if not line.startswith("#")))
+
+
+def photo_path(faces: Path, name: str) -> Path:
+    return faces / f"{name}.jpg"
+
+
+def estimate_s(drawing) -> float:
+    from robocodraw.planning import DEFAULT_SOLVER, PlanConfig
+    from robocodraw.planning.layers import plan_layers
+    from robocodraw.robot.board import default_board
+    from robocodraw.robot.plan import PlanStrokes
+    from robocodraw.robot.program import build_program, estimate_time
+
+    board = default_board()
+    plan = plan_layers(drawing, DEFAULT_SOLVER, config=PlanConfig())
+    return estimate_time(build_program(PlanStrokes.from_plan(plan), board), board.motion).total_s
+
+
+def render(strokes: list[np.ndarray], size: int = 256, scale: int = 2) -> np.ndarray:
+    canvas = np.full((size * scale, size * scale), 255, np.uint8)
+    for stroke in strokes:
+        cv2.polylines(canvas, [np.round(np.asarray(stroke) * scale * 16).astype(np.int32)], False, 0, 2, cv2.LINE_AA, shift=4)
+    return canvas
+
+
+def measure(name: str, faces: Path, model) -> dict:
+    """One labelled photo's three drawings and their measures."""
+    from robocodraw.images import load_rgb
+    from robocodraw.parts import face_zones
+    from robocodraw.pipeline.sketch import sketch_image, sketch_likeness, sketch_portrait
+    from robocodraw.strokes.extract import polyline_length
+    from robocodraw.style import align_face, photo_to_avatar
+
+    face = align_face(load_rgb(photo_path(faces, name)))
+    zones = face_zones(face.mesh, face.person)
+    start = time.perf_counter()
+    _, drawing, likeness = sketch_likeness(face)
+    seconds = time.perf_counter() - start
+    template = sketch_portrait(photo_to_avatar(face.image, model), face)[1]
+    sketch = sketch_image(face.image, source=name)[1]
+    hair = [s for s, p in zip(likeness.strokes, likeness.parts) if p.startswith("hair")]
+    return {
+        "name": name, "face": face, "drawing": drawing, "sketch": sketch, "likeness": likeness, "strokes_s": seconds,
+        "beard_ink": {k: ink_in(d.strokes, zones.beard) for k, d in (("draw", drawing), ("template", template), ("sketch", sketch))},
+        "hair_ink": {k: ink_in(d.strokes, zones.hair) for k, d in (("draw", drawing), ("template", template), ("sketch", sketch))},
+        "hair_short": sum(polyline_length(s) < 10 for s in hair), "hair_strokes": len(hair),
+        "estimate_s": estimate_s(drawing),
+    }
+
+
+def glasses_check(face) -> tuple[bool, bool]:
+    """(frames found and drawn on the photo with drawn-on glasses, anything taken for glasses without them)."""
+    from dataclasses import replace
+
+    from robocodraw.pipeline.sketch import sketch_likeness
+
+    plain = sketch_likeness(face)[2]
+    worn = sketch_likeness(replace(face, image=with_glasses(face.image, face.mesh)))[2]
+    return worn.glasses >= 1 and "glasses" in worn.parts, plain.glasses >= 1 or "glasses" in plain.parts
+
+
+def figure(rows: list[dict]) -> np.ndarray:
+    from robocodraw.evaluation.matching import _cell
+
+    cells = []
+    for r in rows:
+        photo = np.asarray(_cell(r["face"].image, 256))
+        cells.append(np.hstack([photo, np.asarray(_cell(render(r["drawing"].strokes), 256)),
+                                np.asarray(_cell(render(r["sketch"].strokes), 256))]))
+    return np.vstack(cells)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--faces", type=Path, default=FACES)
+    parser.add_argument("--sheets", type=Path, default=Path("out/likeness-sheets"))
+    parser.add_argument("--no-write", action="store_true")
+    args = parser.parse_args()
+    from PIL import Image
+
+    from robocodraw.evaluation.matching import write_matching_sheet
+    from robocodraw.style.inference import load_default_model
+
+    started = time.time()
+    model = load_default_model()
+    results: dict[str, list[dict]] = {}
+    for group, path in LABELS.items():
+        results[group] = []
+        for row in read_labels(path):
+            r = measure(row["photo"], args.faces, model)
+            r["beard"] = row["beard"]
+            r["hair_label"] = row["hair"]
+            results[group].append(r)
+            print(f"{group} {row['photo']}: beard {r['likeness'].beard:.2f}, {len(r['drawing'])} strokes, {r['estimate_s']:.1f} s",
+                  flush=True)
+    lines = [f"Machine: {machine()}; git {git_revision()}; {time.time() - started:.0f} s. Photos: the Face Research Lab "
+             "London Set and Young Adult White Faces (see the README's Attribution), labelled by eye "
+             "(benchmarks/labels/).", ""]
+    rows = []
+    for group, rs in results.items():
+        labelled = [r for r in rs if r["beard"] in ("0", "1")]
+        y = [int(r["beard"]) for r in labelled]
+        aucs = {k: auc(y, [r["beard_ink"][k] for r in labelled]) for k in ("draw", "template", "sketch")}
+        hair = np.mean([r["hair_ink"]["draw"] for r in rs]) / max(np.mean([r["hair_ink"]["sketch"] for r in rs]), 1e-9)
+        hair_template = np.mean([r["hair_ink"]["template"] for r in rs]) / max(np.mean([r["hair_ink"]["sketch"] for r in rs]), 1e-9)
+        short = sum(r["hair_short"] for r in rs) / max(1, sum(r["hair_strokes"] for r in rs))
+        times = [r["estimate_s"] for r in rs]
+        rows.append(f"| {group} ({len(rs)} photos, {sum(y)} bearded of {len(y)} labelled) | {aucs['draw']:.2f} | "
+                    f"{aucs['template']:.2f} | {aucs['sketch']:.2f} | {hair:.2f}× ({hair_template:.2f}×) | {short:.1%} | "
+                    f"{np.mean(times):.1f} / {max(times):.1f} s | {np.median([r['strokes_s'] for r in rs]) * 1000:.0f} ms |")
+    lines += table(["photos", "beard AUC, `draw`", "beard AUC, template (before)", "beard AUC, `sketch`",
+                    "hair ink vs the sketch's (template)", "hair strokes < 10 px", "estimated drawing, mean / worst",
+                    "lines + likeness strokes, median (warm)"], rows)
+    held = results["held-out"]
+    found = [glasses_check(r["face"]) for r in held]
+    lines += ["", f"Glasses (thin frames drawn onto the {len(held)} held-out aligned photos): frames drawn on "
+              f"{sum(f for f, _ in found)} of {len(held)}; taken for glasses without them: {sum(w for _, w in found)} of {len(held)}."]
+    people = [r for r in held][:10]
+    for kind in ("drawing", "sketch"):
+        write_matching_sheet(args.sheets, f"sheet-{kind}", [render(r[kind].strokes) for r in people],
+                             [r["face"].image for r in people], [r["name"] for r in people], seed=7 if kind == "drawing" else 8)
+    lines += ["", f"Blind matching sheets of the first 10 held-out people: {args.sheets}/sheet-drawing.png and "
+              "sheet-sketch.png, keys in *-key.json (score an answer file with `robocodraw score-sheet KEY ANSWERS`)."]
+    chosen = [next(r for r in held if r["name"] == name) for name in FIGURE_PEOPLE if any(r["name"] == name for r in held)]
+    if not args.no_write:
+        FIGURE.parent.mkdir(parents=True, exist_ok=True)
+        Image.fromarray(figure(chosen)).save(FIGURE)
+    publish("likeness", ["## Portraits people recognise (`benchmarks/likeness.py`)", "", *lines], not args.no_write)
+
+
+if __name__ == "__main__":
+    main()

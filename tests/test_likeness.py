@@ -1,0 +1,175 @@
+"""The likeness strokes: hair along its flow, a beard only on a bearded face, glasses only when worn, within the budget."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+
+from robocodraw.contours.etf import TangentField
+from robocodraw.errors import RobocodrawError
+from robocodraw.evaluation.attributes import auc, with_glasses
+from robocodraw.parts import FlowConfig, LikenessConfig, face_zones, flow_strokes
+from robocodraw.parts.likeness import _price
+from robocodraw.strokes.extract import polyline_length
+
+EXAMPLE = Path(__file__).resolve().parent.parent / "src/robocodraw/data/examples/photo.jpg"
+
+
+@pytest.fixture(scope="module")
+def face():
+    from robocodraw.images import load_rgb
+    from robocodraw.style import align_face
+
+    return align_face(load_rgb(EXAMPLE))
+
+
+def _likeness(face, config=LikenessConfig()):
+    from robocodraw.pipeline.sketch import sketch_likeness
+
+    return sketch_likeness(face, likeness_config=config)
+
+
+def _inside(strokes, zone, share=0.8):
+    from robocodraw.parts.likeness import _at, _samples
+
+    return all(_at(zone, _samples(s)).mean() >= share for s in strokes)
+
+
+def test_streamlines_follow_the_field_evenly_spaced():
+    height, width = 60, 120
+    angle = np.full((height, width), np.radians(20.0), np.float32)  # a straight flow at 20 degrees
+    field = TangentField(np.cos(angle), np.sin(angle), np.ones((height, width), np.float32))
+    region = np.zeros((height, width), bool)
+    region[5:55, 5:115] = True
+    strokes = flow_strokes(field, region, FlowConfig(spacing=6.0, separation=4.0))
+    assert len(strokes) >= 5
+    for stroke in strokes:
+        direction = stroke[-1] - stroke[0]
+        assert abs(np.degrees(np.arctan2(direction[1], direction[0])) % 180 - 20.0) < 3.0
+        assert region[np.round(stroke[:, 1]).astype(int), np.round(stroke[:, 0]).astype(int)].all()
+        assert polyline_length(stroke) >= 14.0
+    lengths = [polyline_length(s) for s in strokes]
+    assert lengths[0] == max(lengths)  # longest first
+    # neighbours keep their distance: no point of one lies within 3 px of another stroke
+    for i, a in enumerate(strokes):
+        for b in strokes[i + 1 :]:
+            gaps = np.linalg.norm(a[:, None] - b[None, :], axis=2)
+            assert gaps.min() >= 3.0
+
+
+def test_dark_hair_gets_strokes_along_it_and_a_bald_head_none(face):
+    zones = face_zones(face.mesh, face.person)
+    _, _, likeness = _likeness(face)
+    hair = [s for s, p in zip(likeness.strokes, likeness.parts) if p in ("hair", "hair-flow")]
+    assert len(hair) >= 4 and "hair-flow" in likeness.parts
+    assert _inside(hair, cv2.dilate(zones.hair.astype(np.uint8), np.ones((5, 5), np.uint8)).astype(bool), 0.6)
+    # The same photo with its hair painted the colour of the forehead: a bald head, no hair strokes.
+    skin = float(np.median(face.image[zones.skin]))
+    bald = face.image.copy()
+    bald[zones.hair] = int(skin)
+    _, _, bald_likeness = _likeness(replace(face, image=bald))
+    assert "hair-flow" not in bald_likeness.parts
+    assert bald_likeness.parts.count("hair") <= 1
+
+
+def test_no_beard_on_a_shaven_face_and_a_beard_where_one_grows(face):
+    zones = face_zones(face.mesh, face.person)
+    _, _, shaven = _likeness(face)
+    assert shaven.beard < LikenessConfig().beard_contrast and "beard" not in shaven.parts
+    rng = np.random.default_rng(0)
+    bearded = face.image.astype(np.float32)
+    grow = zones.beard & ~zones.mouth
+    bearded[grow] = bearded[grow] * 0.55 + rng.normal(0, 28, grow.sum())  # dark, coarse hair below the nose
+    _, _, likeness = _likeness(replace(face, image=np.clip(bearded, 0, 255).astype(np.uint8)))
+    assert likeness.beard >= LikenessConfig().beard_contrast
+    beard = [s for s, p in zip(likeness.strokes, likeness.parts) if p == "beard"]
+    assert len(beard) >= 3
+    assert _inside(beard, cv2.dilate(zones.beard.astype(np.uint8), np.ones((5, 5), np.uint8)).astype(bool), 0.6)
+
+
+def test_glasses_are_drawn_only_when_worn(face):
+    zones = face_zones(face.mesh, face.person)
+    _, _, plain = _likeness(face)
+    assert plain.glasses == 0 and "glasses" not in plain.parts
+    _, _, worn = _likeness(replace(face, image=with_glasses(face.image, face.mesh)))
+    frames = [s for s, p in zip(worn.strokes, worn.parts) if p == "glasses"]
+    assert worn.glasses >= 1 and len(frames) >= 2
+    assert _inside(frames, cv2.dilate(zones.eyes.astype(np.uint8), np.ones((5, 5), np.uint8)).astype(bool), 0.5)
+
+
+def test_the_drawing_keeps_its_time_budget(face):
+    from robocodraw.drawing import Drawing
+    from robocodraw.pipeline.sketch import sketch_likeness
+
+    for budget in (24.0, 32.0):
+        config = LikenessConfig(budget_s=budget)
+        _, drawing, likeness = sketch_likeness(face, likeness_config=config)
+        priced = config.start_s + _price(drawing.strokes, config)
+        assert priced <= budget + 1e-6
+        assert likeness.estimate_s == pytest.approx(priced, abs=0.05)
+    small = sketch_likeness(face, likeness_config=LikenessConfig(budget_s=24.0))[1]
+    large = sketch_likeness(face, likeness_config=LikenessConfig(budget_s=32.0))[1]
+    assert len(large) > len(small)
+    assert isinstance(large, Drawing)
+
+
+def test_the_budget_model_follows_the_robot_estimate(face):
+    from robocodraw.pipeline.sketch import sketch_likeness
+    from robocodraw.planning import DEFAULT_SOLVER, PlanConfig
+    from robocodraw.planning.layers import plan_layers
+    from robocodraw.robot.board import default_board
+    from robocodraw.robot.plan import PlanStrokes
+    from robocodraw.robot.program import build_program, estimate_time
+
+    _, drawing, likeness = sketch_likeness(face)
+    board = default_board()
+    plan = plan_layers(drawing, DEFAULT_SOLVER, config=PlanConfig())
+    seconds = estimate_time(build_program(PlanStrokes.from_plan(plan), board), board.motion).total_s
+    assert abs(seconds - likeness.estimate_s) < 3.0
+    assert seconds <= 40.0
+
+
+def test_a_matching_sheet_hides_its_key_and_scores_answers(tmp_path):
+    from robocodraw.evaluation.matching import score_answers, write_matching_sheet
+
+    drawings = [np.full((32, 32), 40 * i, np.uint8) for i in range(4)]
+    photos = [np.full((32, 32), 40 * i + 5, np.uint8) for i in range(4)]
+    sheet, key_path = write_matching_sheet(tmp_path, "sheet", drawings, photos, ["a", "b", "c", "d"], seed=3)
+    assert sheet.exists() and key_path.exists()
+    import json
+
+    key = json.loads(key_path.read_text())["key"]
+    assert sorted(key.values()) == ["A", "B", "C", "D"] and list(key) == ["1", "2", "3", "4"]
+    answers = tmp_path / "answers.txt"
+    answers.write_text("".join(f"{n} {letter.lower()}\n" for n, letter in key.items()))
+    assert score_answers(key_path, answers) == (4, 4)
+    wrong = {n: ("A" if letter != "A" else "B") for n, letter in key.items()}
+    answers.write_text("".join(f"{n} {letter}\n" for n, letter in wrong.items()))
+    assert score_answers(key_path, answers)[0] < 4
+    (tmp_path / "bad.json").write_text("[1, 2]")
+    with pytest.raises(RobocodrawError, match="not a matching sheet"):
+        score_answers(tmp_path / "bad.json", answers)
+
+
+def test_draw_makes_no_avatar_unless_asked(tmp_path):
+    import robocodraw as rcd
+    from robocodraw.images import load_rgb
+    from robocodraw.pipeline.draw import DrawConfig
+
+    photo = load_rgb(EXAMPLE)
+    plain = rcd.draw(photo, config=DrawConfig())
+    assert "avatar" not in plain.summary["finished"] and plain.avatar is None
+    assert plain.summary["likeness"]["strokes"]
+    shaped = rcd.draw(photo, config=DrawConfig(avatar=True))
+    assert "avatar" in shaped.summary["finished"] and shaped.avatar is not None
+
+
+def test_auc_orders_the_attribute():
+    assert auc([1, 1, 0, 0], [3.0, 2.0, 1.0, 0.0]) == 1.0
+    assert auc([1, 1, 0, 0], [0.0, 1.0, 2.0, 3.0]) == 0.0
+    assert auc([1, 0], [1.0, 1.0]) == 0.5
+    assert np.isnan(auc([1, 1], [1.0, 2.0]))
