@@ -168,12 +168,13 @@ def main() -> None:
     found = [glasses_check(r["face"]) for r in held]
     lines += ["", f"Glasses (thin frames drawn onto the {len(held)} held-out aligned photos): frames drawn on "
               f"{sum(f for f, _ in found)} of {len(held)}; taken for glasses without them: {sum(w for _, w in found)} of {len(held)}."]
-    people = [r for r in held][:10]
-    for kind in ("drawing", "sketch"):
-        write_matching_sheet(args.sheets, f"sheet-{kind}", [render(r[kind].strokes) for r in people],
-                             [r["face"].image for r in people], [r["name"] for r in people], seed=7 if kind == "drawing" else 8)
-    lines += ["", f"Blind matching sheets of the first 10 held-out people: {args.sheets}/sheet-drawing.png and "
-              "sheet-sketch.png, keys in *-key.json (score an answer file with `robocodraw score-sheet KEY ANSWERS`)."]
+    for group, people in (("a", held[:10]), ("b", held[10:20])):
+        for kind in ("drawing", "sketch"):
+            write_matching_sheet(args.sheets, f"sheet-{group}-{kind}", [render(r[kind].strokes) for r in people],
+                                 [r["face"].image for r in people], [r["name"] for r in people],
+                                 seed=sum(map(ord, group + kind)))
+    lines += ["", f"Blind matching sheets of held-out people (a: the first 10, b: the next 10), `draw` and `sketch`: "
+              f"{args.sheets}/sheet-*.png, keys in *-key.json (score an answer file with `robocodraw score-sheet KEY ANSWERS`)."]
     chosen = [next(r for r in held if r["name"] == name) for name in FIGURE_PEOPLE if any(r["name"] == name for r in held)]
     if not args.no_write:
         FIGURE.parent.mkdir(parents=True, exist_ok=True)

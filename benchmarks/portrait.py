@@ -85,7 +85,7 @@ def timings(photos: list[Path]) -> dict[str, float]:
     cv2.setNumThreads(1)
     from robocodraw.face import find_face, person_mask
     from robocodraw.images import load_rgb
-    from robocodraw.pipeline.sketch import sketch_portrait
+    from robocodraw.pipeline.sketch import sketch_likeness
     from robocodraw.style import align_face, load_default_model, photo_to_avatar
 
     try:
@@ -104,12 +104,12 @@ def timings(photos: list[Path]) -> dict[str, float]:
         t1 = time.perf_counter()
         aligned = align_face(rgb)
         t2 = time.perf_counter()
-        avatar = photo_to_avatar(aligned.image, model)
+        photo_to_avatar(aligned.image, model)  # timed, though the default drawing no longer makes one
         t3 = time.perf_counter()
-        sketch_portrait(avatar, aligned)
+        sketch_likeness(aligned)
         t4 = time.perf_counter()
         for key, value in (("face structure", t1 - t0), ("align", t2 - t1), ("avatar", t3 - t2), ("lines and parts", t4 - t3),
-                           ("photo -> strokes", t4 - t1)):
+                           ("photo -> strokes", (t2 - t1) + (t4 - t3))):
             stages[key].append(1000 * value)
     return {k: float(np.median(v[1:])) for k, v in stages.items()}
 
@@ -180,7 +180,7 @@ def main() -> None:
         *table(["stage", "ms"], [f"| {k} | {v:.0f} |" for k, v in speed.items()]),
         "",
         "*face structure* = MediaPipe's detector and face mesh (one pass, on the detector's crop) on the "
-        "photo, and the selfie segmentation at 256²; *photo -> strokes* = align + avatar + lines and parts.",
+        "photo, and the selfie segmentation at 256²; *photo -> strokes* = align + lines and parts (the default drawing makes no avatar since 2026-12-22).",
     ]
     publish("portrait", lines, not args.no_write)
 

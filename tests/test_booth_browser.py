@@ -180,14 +180,14 @@ def test_photo_taken_stages_drawing_reload_pause_resume_gallery(new_page, server
     page.click("#btn-approve")
 
     expect(page.locator("#screen-progress")).to_be_visible()
-    expect(page.locator("#stages li.done")).to_have_count(5)
+    expect(page.locator("#stages li.done")).to_have_count(4)
     expect(page.locator("#status-title")).to_have_text("The robot is drawing you")
     expect(page.locator("#progress-text")).to_have_text(STARTED)
     shot(page, "drawing")
 
     page.reload()  # mid-drawing: the page comes back where it was
     expect(page.locator("#screen-progress")).to_be_visible()
-    expect(page.locator("#stages li.done")).to_have_count(5)
+    expect(page.locator("#stages li.done")).to_have_count(4)
     expect(page.locator("#progress-text")).to_have_text(STARTED)
 
     operator = new_page(f"#operator={TOKEN}")

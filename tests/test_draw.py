@@ -112,7 +112,8 @@ def test_draw_is_part_aware_by_default_and_the_paper_lines_one_option_away(tmp_p
 
     parts = draw_photo(photo, config=DrawConfig(solver="greedy"))
     paper = draw_photo(photo, config=DrawConfig(solver="greedy", parts=False))
-    assert np.array_equal(parts.avatar, paper.avatar)
+    shaped = draw_photo(photo, config=DrawConfig(solver="greedy", avatar=True))
+    assert parts.avatar is None and np.array_equal(shaped.avatar, paper.avatar)  # the default makes no avatar
     expected = sketch_avatar(paper.avatar)[1]
     assert len(paper.drawing) == len(expected) and all(np.allclose(a, b) for a, b in zip(paper.drawing.strokes, expected.strokes))
     assert len(parts.drawing) <= 50 and parts.drawing.length() <= 2400 and len(parts.drawing) < len(paper.drawing)

@@ -173,3 +173,21 @@ def test_auc_orders_the_attribute():
     assert auc([1, 1, 0, 0], [0.0, 1.0, 2.0, 3.0]) == 0.0
     assert auc([1, 0], [1.0, 1.0]) == 0.5
     assert np.isnan(auc([1, 1], [1.0, 2.0]))
+
+
+def test_shading_hatches_dark_clothes_and_nothing_else(face):
+    from robocodraw.drawing import Layer
+    from robocodraw.pipeline.sketch import sketch_likeness
+
+    zones = face_zones(face.mesh, face.person)
+    dark = face.image.copy()
+    dark[zones.clothes] = 40  # a dark jumper
+    dressed = replace(face, image=dark)
+    _, plain, _ = sketch_likeness(dressed)
+    _, shaded, _ = sketch_likeness(dressed, shading=True)
+    hatching = [s for s, layer in zip(shaded.strokes, shaded.layers) if layer == int(Layer.SHADING)]
+    assert int(Layer.SHADING) not in plain.layers
+    assert len(hatching) >= 5
+    assert _inside(hatching, cv2.dilate(zones.clothes.astype(np.uint8), np.ones((3, 3), np.uint8)).astype(bool), 0.95)
+    _, light, _ = sketch_likeness(face, shading=True)  # the photo's own white top: nothing to hatch
+    assert int(Layer.SHADING) not in light.layers

@@ -23,8 +23,7 @@ ROBOT_HELP = ("sim (simulated, default), urscript:FILE (write a URScript program
 @click.option("--robot", "robot", default="sim", show_default=True, help=ROBOT_HELP)
 @click.option("--solver", default=None, help="Path planner (see 'robocodraw plan --help'); default: the best.")
 @click.option("--shading/--no-shading", default=False, show_default=True,
-              help="Also hatch the photo's dark regions (dark clothes, a dark background), as a layer of their own; "
-                   "the hair's own strokes are always drawn.")
+              help="Also hatch dark clothes, as a layer of their own (the hair is always drawn along its own flow).")
 @click.option("--no-align", is_flag=True, help="Use the whole photo instead of detecting and aligning the face (implies --paper-lines).")
 @click.option("--paper-lines", is_flag=True, help="The paper's line stage: the avatar's traced contours as they are, not the part-aware portrait.")
 @click.option("--avatar", "use_avatar", is_flag=True,

@@ -242,6 +242,9 @@ class _Candidate:
 
 #: How much a pixel of each part's line says about the person (the selection's weights).
 WEIGHTS = {"glasses": 6.0, "beard": 3.0, "detail-mouth": 3.0, "hair": 2.0, "hair-flow": 2.0, "clothes": 1.5, "detail": 1.0}
+#: Strokes of each part chosen first (the best by score per second), before the rest compete for
+#: the budget: a hood, a collar or a beard is not crowded out by long hair.
+QUOTAS = {"glasses": 4, "beard": 4, "clothes": 3, "hair": 3, "hair-flow": 3, "detail-mouth": 2}
 #: A stroke end shared by this many stroke ends (within 2.5 px) is a hub where the tracer split a
 #: tangle (curly hair) into rays; short rays from it are left out.
 HUB_ENDS = 4
@@ -261,6 +264,11 @@ def _photo_candidates(photo_strokes: list[np.ndarray], zones: FaceZones, drawn: 
                       beard: bool, glasses: bool, mouth_open: bool, config: LikenessConfig) -> list[_Candidate]:
     """The photo's lines that say something about the person, each with its part and a score."""
     near_drawn = cv2.distanceTransform((~drawn).astype(np.uint8), cv2.DIST_L2, 3)
+    names = ("hair", "beard", "eyes", "mouth", "clothes", "skin", "person")
+    bits = np.zeros(drawn.shape, np.uint16)  # one bit per zone, and one for "fresh and allowed"
+    for bit, name in enumerate(names):
+        bits |= getattr(zones, name).astype(np.uint16) << bit
+    bits |= ((near_drawn > config.duplicate).astype(np.uint16) << len(names)) | (allowed.astype(np.uint16) << (len(names) + 1))
     rays = _hub_rays(photo_strokes)
     out = []
     for index, stroke in enumerate(photo_strokes):
@@ -268,11 +276,11 @@ def _photo_candidates(photo_strokes: list[np.ndarray], zones: FaceZones, drawn: 
         length = polyline_length(samples)
         if length < 0.5 * config.min_length or index in rays:
             continue
-        fresh = _at(near_drawn, samples) > config.duplicate
-        if fresh.mean() < 0.5 or _at(zones.person, samples).mean() < 0.6 or _at(allowed, samples).mean() < 0.9:
+        at = _at(bits, samples)
+        share = {name: float(((at >> bit) & 1).mean()) for bit, name in enumerate(names + ("fresh", "allowed"))}
+        if share["fresh"] < 0.5 or share["person"] < 0.6 or share["allowed"] < 0.9:
             continue
-        shares = {name: float(_at(getattr(zones, name), samples).mean())
-                  for name in ("hair", "beard", "eyes", "mouth", "clothes", "skin")}
+        shares = share
         part = None
         if config.glasses and glasses and shares["eyes"] >= 0.5:
             part = "glasses"
@@ -365,14 +373,21 @@ def likeness_strokes(face, photo_lines: np.ndarray, photo_strokes: list[np.ndarr
     candidates = _photo_candidates(photo_strokes, zones, drawn_mask.astype(bool), allowed, has_beard, has_glasses,
                                    mouth_open, config)
     if config.hair_flow or has_beard:
-        field_ = edge_tangent_flow(gray, ETFConfig(radius=7))
+        field_ = edge_tangent_flow(gray, ETFConfig(radius=5, passes=2))
         candidates += _flow_candidates(gray, zones, drawn_mask.astype(bool) | ~allowed, has_beard, field_, config)
     total = config.budget_s + config.beard_s * has_beard + config.glasses_s * has_glasses
     budget = total - config.start_s - _price(drawn, config)
     chosen: list[_Candidate] = []
-    for candidate in sorted(candidates, key=lambda c: c.score / _price([c.points], config), reverse=True):
+    ranked = sorted(candidates, key=lambda c: c.score / _price([c.points], config), reverse=True)
+    for part, count in QUOTAS.items():  # the best few of each part first, so that no part is crowded out
+        for candidate in [c for c in ranked if c.part == part][:count]:
+            cost = _price([candidate.points], config)
+            if cost <= budget:
+                chosen.append(candidate)
+                budget -= cost
+    for candidate in ranked:
         cost = _price([candidate.points], config)
-        if cost <= budget:
+        if cost <= budget and not any(candidate is c for c in chosen):
             chosen.append(candidate)
             budget -= cost
     return Likeness(strokes=[np.asarray(c.points, np.float64) for c in chosen],

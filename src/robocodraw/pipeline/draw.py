@@ -36,7 +36,8 @@ class DrawConfig:
     solver : str
         Planning solver (a :class:`robocodraw.planning.Solver` value); None for the default.
     shading : bool
-        Hatch dark regions (hair).
+        Hatch dark clothes as a layer of their own (the paper's line stage: the avatar's dark
+        regions); the hair is always drawn along its own flow.
     align : bool
         Detect and align the face; False uses the whole photo (``--no-align``; then the
         drawing is the paper's line stage, with no face structure to draw parts from).
@@ -260,6 +261,7 @@ def checked_options(config: DrawConfig):
     return board, {
         "align": config.align,
         "parts": config.parts and config.align,
+        "avatar": config.needs_avatar(),
         "model": str(config.model) if config.model else None,
         "shading": config.shading,
         "solver": solver.value,

@@ -202,7 +202,8 @@ def sketch_likeness(face, avatar=None, *, shading: bool = False, parts_config=No
         gives the hairline and a few strands (the paper's cartoon deciding the features). None: the
         photo's lines alone.
     shading : bool
-        Also hatch the photo's dark regions, as a layer of their own (:attr:`Layer.SHADING`).
+        Also hatch dark clothes, as a layer of their own (:attr:`Layer.SHADING`); the hair is
+        always drawn with strokes along its own flow.
     parts_config : PartsConfig, optional
         Defaults to :data:`~robocodraw.parts.likeness.LIKENESS_PARTS` (no lid creases: the photo's
         own lines draw the lids where they are strong).
@@ -234,10 +235,11 @@ def sketch_likeness(face, avatar=None, *, shading: bool = False, parts_config=No
                                 allowed=drawable_area(face.inside, int(round(parts_config.border))))
     strokes = parts.drawing.strokes + likeness.strokes
     layers = parts.drawing.layers + [int(Layer.CONTOURS)] * len(likeness.strokes)
-    if shading:
+    if shading:  # dark clothes hatched; the hair has its own strokes along its flow
         from robocodraw.contours import hatch_shading
+        from robocodraw.parts import face_zones
 
-        hatching = strokes_from_clean(hatch_shading(face.image)).strokes
+        hatching = strokes_from_clean(hatch_shading(face.image) & face_zones(face.mesh, face.person).clothes).strokes
         strokes, layers = strokes + hatching, layers + [int(Layer.SHADING)] * len(hatching)
     drawing = Drawing(face.image.shape[1], face.image.shape[0], strokes, layers)
     if timings is not None:
