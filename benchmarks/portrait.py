@@ -180,7 +180,8 @@ def main() -> None:
         *table(["stage", "ms"], [f"| {k} | {v:.0f} |" for k, v in speed.items()]),
         "",
         "*face structure* = MediaPipe's detector and face mesh (one pass, on the detector's crop) on the "
-        "photo, and the selfie segmentation at 256²; *photo -> strokes* = align + lines and parts (the default drawing makes no avatar since 2026-12-22).",
+        "photo, and the selfie segmentation at 256²; *photo -> strokes* = align + lines and parts (the default "
+        "drawing makes no avatar since 2026-12-22; the avatar row times it all the same).",
     ]
     publish("portrait", lines, not args.no_write)
 

@@ -65,7 +65,7 @@ def test_dark_hair_gets_strokes_along_it_and_a_bald_head_none(face):
     zones = face_zones(face.mesh, face.person)
     _, _, likeness = _likeness(face)
     hair = [s for s, p in zip(likeness.strokes, likeness.parts) if p in ("hair", "hair-flow")]
-    assert len(hair) >= 4 and "hair-flow" in likeness.parts
+    assert len(hair) >= 3 and sum(polyline_length(s) for s in hair) >= 400
     assert _inside(hair, cv2.dilate(zones.hair.astype(np.uint8), np.ones((5, 5), np.uint8)).astype(bool), 0.6)
     # The same photo with its hair painted the colour of the forehead: a bald head, no hair strokes.
     skin = float(np.median(face.image[zones.skin]))
@@ -191,3 +191,19 @@ def test_shading_hatches_dark_clothes_and_nothing_else(face):
     assert _inside(hatching, cv2.dilate(zones.clothes.astype(np.uint8), np.ones((3, 3), np.uint8)).astype(bool), 0.95)
     _, light, _ = sketch_likeness(face, shading=True)  # the photo's own white top: nothing to hatch
     assert int(Layer.SHADING) not in light.layers
+
+
+def test_hair_strokes_join_pen_down_only_across_the_hair():
+    from robocodraw.parts.likeness import _Candidate, _chained
+
+    a = _Candidate(np.array([[10.0, 10.0], [40.0, 10.0]]), "hair", 60.0)
+    b = _Candidate(np.array([[45.0, 12.0], [80.0, 12.0]]), "hair-flow", 70.0)
+    hair = np.zeros((30, 100), bool)
+    hair[5:20, 5:95] = True
+    joined = _chained([a, b], hair, reach=8.0)
+    assert len(joined) == 1 and joined[0].part == "hair-flow" and joined[0].score == 130.0
+    assert polyline_length(joined[0].points) == pytest.approx(30 + np.hypot(5, 2) + 35)
+    gap = hair.copy()
+    gap[:, 41:45] = False  # skin between them: no pen-down join across it
+    assert len(_chained([a, b], gap, reach=8.0)) == 2
+    assert len(_chained([a, b], hair, reach=3.0)) == 2

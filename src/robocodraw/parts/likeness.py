@@ -61,6 +61,9 @@ class LikenessConfig:
         ``start_s`` once, ``stroke_s`` per stroke (lift, travel, lowering), ``pixel_s`` per pixel of
         pen-down line (about 1 mm on the default board) and ``turn_s`` per radian the line turns
         (the arm slows in curves).
+    chain : float
+        Hair (and beard) strokes whose ends lie this near (pixels) are drawn as one, pen down,
+        where the join runs inside the hair (0: never).
     flow : FlowConfig
         The spacing of the hair's flow strokes (the darkest hair; lighter hair gets wider spacing).
     """
@@ -82,6 +85,7 @@ class LikenessConfig:
     stroke_s: float = 0.41
     pixel_s: float = 0.0052
     turn_s: float = 0.054
+    chain: float = 8.0
     flow: FlowConfig = field(default_factory=FlowConfig)
 
 
@@ -300,6 +304,42 @@ def _photo_candidates(photo_strokes: list[np.ndarray], zones: FaceZones, drawn: 
     return [c for c in out if c.part != "clothes"] + clothes
 
 
+def _chained(candidates: list[_Candidate], zone: np.ndarray, reach: float) -> list[_Candidate]:
+    """Candidates joined end to end, pen down, where an end lies within ``reach`` of another's and the
+    straight join runs inside ``zone`` (the hair, the beard): one stroke where there were several.
+
+    Longest first, each chain grows at its tail, then at its head, by the nearest free end; a chain
+    keeps its first stroke's part.
+    """
+    pool = sorted(candidates, key=lambda c: polyline_length(c.points), reverse=True)
+    free = [True] * len(pool)
+    ends = np.array([[c.points[0], c.points[-1]] for c in pool], np.float64).reshape(-1, 2, 2)
+    out = []
+    for i, seed in enumerate(pool):
+        if not free[i]:
+            continue
+        free[i] = False
+        chain, score = np.asarray(seed.points, np.float64), seed.score
+        for _ in range(2):  # the tail, then (reversed) the head
+            while True:
+                gaps = np.linalg.norm(ends - chain[-1], axis=2)
+                gaps[~np.array(free)] = np.inf
+                j, side = np.unravel_index(int(np.argmin(gaps)), gaps.shape)
+                if not np.isfinite(gaps[j, side]) or gaps[j, side] > reach:
+                    break
+                nxt = np.asarray(pool[j].points, np.float64)
+                nxt = nxt if side == 0 else nxt[::-1]
+                bridge = np.linspace(chain[-1], nxt[0], max(2, int(np.ceil(gaps[j, side])) + 1))
+                if not _at(zone, bridge).all():
+                    gaps[j, side] = np.inf
+                    break
+                chain, score = np.vstack([chain, nxt]), score + pool[j].score
+                free[j] = False
+            chain = chain[::-1]
+        out.append(_Candidate(chain, seed.part, score))
+    return out
+
+
 def _turning(stroke: np.ndarray) -> float:
     """Total absolute turn (radians) along a polyline."""
     steps = np.diff(np.asarray(stroke, np.float64), axis=0)
@@ -375,6 +415,12 @@ def likeness_strokes(face, photo_lines: np.ndarray, photo_strokes: list[np.ndarr
     if config.hair_flow or has_beard:
         field_ = edge_tangent_flow(gray, ETFConfig(radius=5, passes=2))
         candidates += _flow_candidates(gray, zones, drawn_mask.astype(bool) | ~allowed, has_beard, field_, config)
+    if config.chain > 0:  # hair and beard strokes joined pen-down across the hair: fewer lifts, more hair
+        hair_zone = cv2.dilate(zones.hair.astype(np.uint8), np.ones((3, 3), np.uint8)).astype(bool) & allowed
+        beard_zone = zones.beard & ~zones.mouth
+        candidates = ([c for c in candidates if c.part not in ("hair", "hair-flow", "beard")]
+                      + _chained([c for c in candidates if c.part in ("hair", "hair-flow")], hair_zone, config.chain)
+                      + _chained([c for c in candidates if c.part == "beard"], beard_zone, config.chain))
     total = config.budget_s + config.beard_s * has_beard + config.glasses_s * has_glasses
     budget = total - config.start_s - _price(drawn, config)
     chosen: list[_Candidate] = []
