@@ -6,16 +6,17 @@ The pipeline in a few names, each over the small data types of the stages::
 
     photo = rcd.load_photo("photo.jpg")              # ndarray (H, W, 3) uint8
     aligned = rcd.align_face(photo)                  # AlignedFace: gray frame, 468 landmarks, silhouette
+    lines, drawing, found = rcd.sketch_likeness(aligned)  # the portrait that draw makes (found: beard, glasses)
     avatar = rcd.photo_to_avatar(aligned.image)      # AvatarGAN, the shipped model
-    lines, drawing = rcd.sketch_portrait(avatar, aligned)  # the part-aware drawing that draw makes
-    lines, drawing = rcd.sketch(avatar)              # or the paper's: FDoG contours traced as they are
+    lines, drawing = rcd.sketch(avatar)              # or the paper's: the avatar's FDoG contours traced as they are
     plan = rcd.plan(drawing)                         # Plan: order and direction of every stroke
     svg = rcd.plan_to_svg(plan)                      # str
     result = rcd.draw(photo)                         # every stage in memory (or in a run folder)
 
 ``load_photo`` is :func:`robocodraw.images.load_rgb`, ``align_face`` and ``photo_to_avatar``
 come from :mod:`robocodraw.style`, ``sketch`` is :func:`robocodraw.pipeline.sketch.sketch_image`,
-``sketch_portrait`` is :func:`robocodraw.pipeline.sketch.sketch_portrait` (:mod:`robocodraw.parts`),
+``sketch_likeness`` is :func:`robocodraw.pipeline.sketch.sketch_likeness` (:mod:`robocodraw.parts`),
+``sketch_portrait`` (the part-aware template shaped by an avatar) :func:`robocodraw.pipeline.sketch.sketch_portrait`,
 ``plan`` is :func:`robocodraw.planning.layers.plan_layers` (:func:`robocodraw.planning.plan_drawing` per layer) and ``draw`` is
 :func:`robocodraw.pipeline.draw.draw_photo`. Heavy modules (torch, numba, OpenCV) and the package
 metadata behind ``__version__`` load on first use of a name that needs them. The command line
@@ -37,6 +38,7 @@ _LAZY = {
     "photo_to_avatar": ("robocodraw.style", "photo_to_avatar"),
     "sketch": ("robocodraw.pipeline.sketch", "sketch_image"),
     "sketch_portrait": ("robocodraw.pipeline.sketch", "sketch_portrait"),
+    "sketch_likeness": ("robocodraw.pipeline.sketch", "sketch_likeness"),
     "plan": ("robocodraw.planning.layers", "plan_layers"),
     "draw": ("robocodraw.pipeline.draw", "draw_photo"),
     "DrawConfig": ("robocodraw.pipeline.draw", "DrawConfig"),
@@ -51,7 +53,7 @@ if TYPE_CHECKING:
     from robocodraw.pipeline.draw import DrawConfig, DrawResult
     from robocodraw.pipeline.draw import draw_photo as draw
     from robocodraw.pipeline.sketch import sketch_image as sketch
-    from robocodraw.pipeline.sketch import sketch_portrait
+    from robocodraw.pipeline.sketch import sketch_likeness, sketch_portrait
     from robocodraw.planning import PlanConfig, Solver
     from robocodraw.planning.layers import plan_layers as plan
     from robocodraw.style import align_face, photo_to_avatar

@@ -88,7 +88,7 @@ def write_report(out: Path, summary: dict[str, Any]) -> Path:
         ("photo", "photo.png", load_rgb),
         ("aligned face", "face.png", load_gray),
         ("avatar (AvatarGAN)", "avatar.png", load_gray),
-        ("contours (FDoG)", "contours.png", load_gray),
+        ("lines (FDoG)", "contours.png", load_gray),
         ("strokes", "preview.png", strokes_panel),
         ("drawing", "drawing.png", load_rgb),
     ):

@@ -214,13 +214,14 @@ def sketch_likeness(face, avatar=None, *, shading: bool = False, parts_config=No
     Returns
     -------
     (lines, drawing, likeness)
-        The photo's line image, the :class:`~robocodraw.drawing.Drawing` (part-aware strokes, then
+        The photo's line image thinned to 1 px centre lines (what ``contours.png`` shows), the :class:`~robocodraw.drawing.Drawing` (part-aware strokes, then
         the likeness strokes) and the :class:`~robocodraw.parts.likeness.Likeness` found.
     """
     from robocodraw.drawing import Drawing, Layer
     from robocodraw.parts import LIKENESS_PARTS, LikenessConfig, draw_parts, likeness_strokes
     from robocodraw.parts.portrait import drawable_area
     from robocodraw.strokes import strokes_from_clean
+    from robocodraw.strokes.thinning import medial_thin
 
     parts_config = parts_config or LIKENESS_PARTS
     start = time.perf_counter()
@@ -244,7 +245,7 @@ def sketch_likeness(face, avatar=None, *, shading: bool = False, parts_config=No
     drawing = Drawing(face.image.shape[1], face.image.shape[0], strokes, layers)
     if timings is not None:
         timings.update(contours=own.get("contours", 0.0), strokes=time.perf_counter() - start - own.get("contours", 0.0))
-    return lines, drawing, likeness
+    return medial_thin(lines), drawing, likeness
 
 
 def write_sketch_outputs(out_dir, gray, lines, drawing) -> dict[str, Path]:
