@@ -32,7 +32,7 @@ from _report import git_revision, machine, publish, table  # noqa: E402
 
 FACES = Path(__file__).resolve().parent.parent.parent / "shared/data/faces"
 FIGURE = Path(__file__).resolve().parent.parent / "docs/images/portraits.png"
-NAMES = {"drawing": "`draw` (part-aware)", "paper": "the paper's lines (before)", "sketch": "`sketch` of the aligned photo"}
+NAMES = {"drawing": "`draw` (parts + likeness)", "paper": "the paper's lines (before)", "sketch": "`sketch` of the aligned photo"}
 
 
 def readability_rows(read: dict) -> list[str]:

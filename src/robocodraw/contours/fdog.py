@@ -57,7 +57,7 @@ class FDoGConfig:
             raise RobocodrawError("FDoG needs 0 < rho <= 1, 0 < tau < 1, intensity_scale > 0, iterations >= 1")
 
 
-def fdog(gray: np.ndarray, config: FDoGConfig = FDoGConfig()) -> np.ndarray:
+def fdog(gray: np.ndarray, config: FDoGConfig = FDoGConfig(), flow: TangentField | None = None) -> np.ndarray:
     """Line drawing of a grayscale image with the (iterated) FDoG filter.
 
     Parameters
@@ -66,6 +66,8 @@ def fdog(gray: np.ndarray, config: FDoGConfig = FDoGConfig()) -> np.ndarray:
         uint8 (0–255) or float (0–1) image, dark lines on light background or any photo.
     config : FDoGConfig
         Filter parameters.
+    flow : TangentField, optional
+        The image's edge tangent flow, when the caller has it (else made with ``config.etf``).
 
     Returns
     -------
@@ -73,7 +75,7 @@ def fdog(gray: np.ndarray, config: FDoGConfig = FDoGConfig()) -> np.ndarray:
         True where a line pixel is.
     """
     img = _as_unit_float(gray)
-    flow = edge_tangent_flow(img, config.etf)
+    flow = flow if flow is not None else edge_tangent_flow(img, config.etf)
     return fdog_with_flow(img, flow, config)
 
 

@@ -27,6 +27,7 @@ def line_image(
     xdog_config: XDoGConfig = XDoGConfig(),
     hatch_config: HatchConfig = HatchConfig(),
     centre_config: CentreLineConfig = CentreLineConfig(),
+    flow=None,
 ) -> np.ndarray:
     """Binary line image of a grayscale picture.
 
@@ -43,13 +44,15 @@ def line_image(
     centre_config : CentreLineConfig
         Thin dark features (a brow, a closed mouth, a pen line) become one line along their
         centre instead of an outline on each side (``max_width=0`` turns this off).
+    flow : TangentField, optional
+        The image's edge tangent flow for FDoG, when the caller has it.
 
     Returns
     -------
     ndarray of bool, shape (H, W)
         True on line pixels.
     """
-    lines = fdog(gray, fdog_config) if EdgeMethod(edges) is EdgeMethod.FDOG else xdog(gray, xdog_config)
+    lines = fdog(gray, fdog_config, flow) if EdgeMethod(edges) is EdgeMethod.FDOG else xdog(gray, xdog_config)
     lines = with_centre_lines(lines, gray, centre_config)
     if shading:
         lines = lines | hatch_shading(gray, hatch_config)

@@ -373,7 +373,8 @@ def _flow_candidates(gray: np.ndarray, zones: FaceZones, avoid: np.ndarray, bear
 
 
 def likeness_strokes(face, photo_lines: np.ndarray, photo_strokes: list[np.ndarray], drawn: list[np.ndarray],
-                     config: LikenessConfig = LikenessConfig(), allowed: np.ndarray | None = None) -> Likeness:
+                     config: LikenessConfig = LikenessConfig(), allowed: np.ndarray | None = None,
+                     flow: TangentField | None = None) -> Likeness:
     """The strokes that make a part-aware drawing the person's: hair, beard, glasses, clothes, details.
 
     Parameters
@@ -390,6 +391,8 @@ def likeness_strokes(face, photo_lines: np.ndarray, photo_strokes: list[np.ndarr
     config : LikenessConfig
     allowed : ndarray of bool, shape (S, S), optional
         Where strokes may go (away from the frame's edge and the photo's padding; everywhere when None).
+    flow : TangentField, optional
+        The photo's edge tangent flow, which the hair's and the beard's strokes follow (made when None).
 
     Returns
     -------
@@ -413,7 +416,7 @@ def likeness_strokes(face, photo_lines: np.ndarray, photo_strokes: list[np.ndarr
     candidates = _photo_candidates(photo_strokes, zones, drawn_mask.astype(bool), allowed, has_beard, has_glasses,
                                    mouth_open, config)
     if config.hair_flow or has_beard:
-        field_ = edge_tangent_flow(gray, ETFConfig(radius=5, passes=2))
+        field_ = flow if flow is not None else edge_tangent_flow(gray, ETFConfig())
         candidates += _flow_candidates(gray, zones, drawn_mask.astype(bool) | ~allowed, has_beard, field_, config)
     if config.chain > 0:  # hair and beard strokes joined pen-down across the hair: fewer lifts, more hair
         hair_zone = cv2.dilate(zones.hair.astype(np.uint8), np.ones((3, 3), np.uint8)).astype(bool) & allowed

@@ -35,7 +35,7 @@ def avatar_short_stroke_config():
 
 def sketch_image(gray, *, edges="fdog", shading: bool = False, fdog_config=None, xdog_config=None,
                  hatch_config=None, stroke_config=None, centre_config=None, short_config=None,
-                 source: str = "image", timings: dict | None = None):
+                 source: str = "image", timings: dict | None = None, flow=None):
     """Contours and strokes of a grayscale image.
 
     Parameters
@@ -57,6 +57,8 @@ def sketch_image(gray, *, edges="fdog", shading: bool = False, fdog_config=None,
         Name of the image, for the error message.
     timings : dict, optional
         Filled with the seconds spent in ``"contours"`` and ``"strokes"``.
+    flow : TangentField, optional
+        The image's edge tangent flow for FDoG, when the caller has it (made from ``fdog_config`` otherwise).
 
     Returns
     -------
@@ -79,7 +81,7 @@ def sketch_image(gray, *, edges="fdog", shading: bool = False, fdog_config=None,
     stroke_config = stroke_config or StrokeConfig()
     start = time.perf_counter()
     cleaned = line_layers(gray, edges=edges, shading=shading, fdog_config=fdog_config, xdog_config=xdog_config,
-                          hatch_config=hatch_config, stroke_config=stroke_config, centre_config=centre_config)
+                          hatch_config=hatch_config, stroke_config=stroke_config, centre_config=centre_config, flow=flow)
     lines = np.logical_or.reduce([ink for _, ink in cleaned])
     middle = time.perf_counter()
     from robocodraw.contours import CentreLineConfig
@@ -113,7 +115,7 @@ def sketch_image(gray, *, edges="fdog", shading: bool = False, fdog_config=None,
 
 
 def line_layers(gray, *, edges="fdog", shading: bool = False, fdog_config=None, xdog_config=None, hatch_config=None,
-                stroke_config=None, centre_config=None):
+                stroke_config=None, centre_config=None, flow=None):
     """The cleaned line images of :func:`sketch_image`, one per layer, before tracing.
 
     Returns
@@ -127,7 +129,7 @@ def line_layers(gray, *, edges="fdog", shading: bool = False, fdog_config=None, 
 
     stroke_config = stroke_config or StrokeConfig()
     raw = line_image(gray, EdgeMethod(edges), False, fdog_config or FDoGConfig(), xdog_config or XDoGConfig(),
-                     centre_config=centre_config or CentreLineConfig())
+                     centre_config=centre_config or CentreLineConfig(), flow=flow)
     layers = [(Layer.CONTOURS, raw)] + ([(Layer.SHADING, hatch_shading(gray, hatch_config or HatchConfig()))] if shading else [])
     return [(layer, clean_lines(ink, stroke_config.speck_area, stroke_config.hole_area, stroke_config.blob_width))
             for layer, ink in layers]
@@ -214,9 +216,11 @@ def sketch_likeness(face, avatar=None, *, shading: bool = False, parts_config=No
     Returns
     -------
     (lines, drawing, likeness)
-        The photo's line image thinned to 1 px centre lines (what ``contours.png`` shows), the :class:`~robocodraw.drawing.Drawing` (part-aware strokes, then
-        the likeness strokes) and the :class:`~robocodraw.parts.likeness.Likeness` found.
+        The photo's line image thinned to 1 px centre lines (what ``contours.png`` shows), the
+        :class:`~robocodraw.drawing.Drawing` (part-aware strokes, then the likeness strokes) and the
+        :class:`~robocodraw.parts.likeness.Likeness` found.
     """
+    from robocodraw.contours import FDoGConfig, edge_tangent_flow
     from robocodraw.drawing import Drawing, Layer
     from robocodraw.parts import LIKENESS_PARTS, LikenessConfig, draw_parts, likeness_strokes
     from robocodraw.parts.portrait import drawable_area
@@ -226,14 +230,15 @@ def sketch_likeness(face, avatar=None, *, shading: bool = False, parts_config=No
     parts_config = parts_config or LIKENESS_PARTS
     start = time.perf_counter()
     own = {}
-    lines, photo = sketch_image(face.image, source="the aligned photo", timings=own)
+    flow = edge_tangent_flow(face.image, FDoGConfig().etf)  # one flow for the lines and the hair's strokes
+    lines, photo = sketch_image(face.image, source="the aligned photo", timings=own, flow=flow)
     if avatar is not None:
         avatar_lines = dict(line_layers(avatar, fdog_config=avatar_fdog_config()))[Layer.CONTOURS]
         parts = draw_parts(avatar, avatar_lines, face, parts_config)
     else:
         parts = draw_parts(None, lines, face, parts_config)
     likeness = likeness_strokes(face, lines, photo.strokes, parts.drawing.strokes, likeness_config or LikenessConfig(),
-                                allowed=drawable_area(face.inside, int(round(parts_config.border))))
+                                allowed=drawable_area(face.inside, int(round(parts_config.border))), flow=flow)
     strokes = parts.drawing.strokes + likeness.strokes
     layers = parts.drawing.layers + [int(Layer.CONTOURS)] * len(likeness.strokes)
     if shading:  # dark clothes hatched; the hair has its own strokes along its flow

@@ -153,28 +153,32 @@ def merge_fragments(strokes: list[np.ndarray], max_length: float, distance: floa
     if max_length <= 0:
         return strokes
     strokes = [np.asarray(s, np.float64) for s in strokes]
-    is_closed = [len(s) > 3 and bool(np.allclose(s[0], s[-1])) for s in strokes]
+    closed = np.array([len(s) > 3 and same_point(s[0], s[-1]) for s in strokes], bool)
     order = sorted(range(len(strokes)), key=lambda i: polyline_length(strokes[i]))
-    alive = [True] * len(strokes)
+    alive = np.ones(len(strokes), bool)
+    # Every stroke's two ends and length, kept up to date as fragments are appended.
+    firsts = np.array([s[0] for s in strokes], np.float64).reshape(-1, 2)
+    lasts = np.array([s[-1] for s in strokes], np.float64).reshape(-1, 2)
+    lengths = np.array([polyline_length(s) for s in strokes])
     for i in order:
         fragment = strokes[i]
-        if is_closed[i] or polyline_length(fragment) >= max_length:
+        if closed[i] or lengths[i] >= max_length:
             continue
-        best, best_length, how = -1, -1.0, None
-        for j, other in enumerate(strokes):
-            if j == i or not alive[j] or is_closed[j]:
-                continue
-            for end_self, end_other in ((0, 0), (0, -1), (-1, 0), (-1, -1)):
-                if np.hypot(*(fragment[end_self] - other[end_other])) <= distance:
-                    length = polyline_length(other)
-                    if length > best_length:
-                        best, best_length, how = j, length, (end_self, end_other)
+        free = alive & ~closed
+        free[i] = False
+        # (self end, other end) pairs in the order (0, 0), (0, -1), (-1, 0), (-1, -1)
+        touch = np.stack([np.hypot(*(fragment[0] - firsts).T), np.hypot(*(fragment[0] - lasts).T),
+                          np.hypot(*(fragment[-1] - firsts).T), np.hypot(*(fragment[-1] - lasts).T)]) <= distance
+        touch &= free
         alive[i] = False
-        if best >= 0:
-            end_self, end_other = how
+        near = np.flatnonzero(touch.any(axis=0))
+        if len(near):
+            best = int(near[np.argmax(lengths[near])])  # the longest; the first of equals
+            end_self, end_other = ((0, 0), (0, -1), (-1, 0), (-1, -1))[int(np.argmax(touch[:, best]))]
             piece = fragment if end_self == 0 else fragment[::-1]  # starts at the touching end
             other = strokes[best]
             strokes[best] = np.vstack([other, piece]) if end_other == -1 else np.vstack([piece[::-1], other])
+            firsts[best], lasts[best], lengths[best] = strokes[best][0], strokes[best][-1], polyline_length(strokes[best])
             continue
         others = [s for j, s in enumerate(strokes) if alive[j]]
         if others:
@@ -186,6 +190,11 @@ def merge_fragments(strokes: list[np.ndarray], max_length: float, distance: floa
                 continue  # a short spur off another stroke's side, free at its other end: dropped
         alive[i] = True
     return [s for s, keep in zip(strokes, alive) if keep]
+
+
+def same_point(a: np.ndarray, b: np.ndarray) -> bool:
+    """``np.allclose(a, b)`` for two 2-D points, without its overhead (called for every stroke)."""
+    return abs(a[0] - b[0]) <= 1e-8 + 1e-5 * abs(b[0]) and abs(a[1] - b[1]) <= 1e-8 + 1e-5 * abs(b[1])
 
 
 #: Up to this many points, :func:`close_pairs` compares every pair (no k-d tree, no SciPy import).
@@ -233,7 +242,7 @@ def smooth_polyline(points: np.ndarray, sigma: float) -> np.ndarray:
     half = max(1, int(np.ceil(3 * sigma)))
     kernel = np.exp(-0.5 * (np.arange(-half, half + 1) / sigma) ** 2)
     kernel /= kernel.sum()
-    closed = n > 3 and np.allclose(points[0], points[-1])
+    closed = n > 3 and same_point(points[0], points[-1])
     if closed:
         ring = points[:-1]
         if len(ring) <= half:
@@ -261,7 +270,7 @@ def simplify(points: np.ndarray, tolerance: float) -> np.ndarray:
     """
     if tolerance <= 0 or len(points) < 3:
         return points
-    closed = len(points) > 3 and np.allclose(points[0], points[-1])
+    closed = len(points) > 3 and same_point(points[0], points[-1])
     if closed:
         far = int(np.argmax(((points - points[0]) ** 2).sum(axis=1)))
         first, second = _rdp(points[: far + 1], tolerance), _rdp(points[far:], tolerance)
@@ -436,7 +445,7 @@ def _assemble(branches: list[Branch], centres: np.ndarray, links: dict) -> list[
         while True:
             visited[i] = True
             pts = polylines[i] if side == 0 else polylines[i][::-1]
-            if parts and np.allclose(parts[-1][-1], pts[0]):
+            if parts and same_point(parts[-1][-1], pts[0]):
                 pts = pts[1:]
             parts.append(pts)
             nxt = links.get((i, 1 - side))
@@ -458,7 +467,7 @@ def _assemble(branches: list[Branch], centres: np.ndarray, links: dict) -> list[
     for i, branch in enumerate(branches):
         if not visited[i]:
             pts, closed = walk(i, 0)
-            if (closed or branch.closed) and not np.allclose(pts[0], pts[-1]):
+            if (closed or branch.closed) and not same_point(pts[0], pts[-1]):
                 pts = np.vstack([pts, pts[:1]])
             out.append(pts)
     return out
