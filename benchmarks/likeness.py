@@ -13,7 +13,9 @@ template of before 2026-12-22 (snapped onto the avatar, hairline and strands fro
   tests/test_likeness.py draws them): frames detected and drawn with them, and without them;
 - time: the UR5 estimate of each drawing (default board and motion), mean and worst, and the
   warm photo -> strokes time;
-- blind matching sheets of 10 held-out people (``draw`` and ``sketch``, keys apart) in --sheets,
+- face recognition: dlib's ResNet descriptor (``pip install face_recognition_models``) picks each
+  held-out London person from their other photo, given the drawing, the sketch or the photo;
+- blind matching sheets of 2 × 10 held-out people (``draw`` and ``sketch``, keys apart) in --sheets,
   and a figure of held-out people with beards, curls, a bald head and drawn-on glasses
   (docs/images/likeness.png).
 
@@ -46,6 +48,8 @@ FIGURE = HERE.parent / "docs/images/likeness.png"
 LABELS = {"held-out": HERE / "labels/held-out-attributes.csv", "training": HERE / "labels/training-attributes.csv"}
 FIGURE_PEOPLE = ("london/neutral/096_03", "london/neutral/143_03", "canada/020f", "london/neutral/013_03",
                  "london/neutral/061_03", "london/neutral/017_03")
+#: The held-out person shown with drawn-on glasses (none of the photos has a pair).
+GLASSES_PERSON = "london/neutral/063_03"
 
 
 def read_labels(path: Path) -> list[dict]:
@@ -101,15 +105,32 @@ def measure(name: str, faces: Path, model) -> dict:
     }
 
 
-def glasses_check(face) -> tuple[bool, bool]:
-    """(frames found and drawn on the photo with drawn-on glasses, anything taken for glasses without them)."""
+def glasses_check(face) -> tuple[float, bool]:
+    """(the share of the drawn-on frames within 2 px of a glasses stroke, anything taken for glasses without them)."""
     from dataclasses import replace
 
     from robocodraw.pipeline.sketch import sketch_likeness
 
     plain = sketch_likeness(face)[2]
-    worn = sketch_likeness(replace(face, image=with_glasses(face.image, face.mesh)))[2]
-    return worn.glasses >= 1 and "glasses" in worn.parts, plain.glasses >= 1 or "glasses" in plain.parts
+    image = with_glasses(face.image, face.mesh)
+    worn = sketch_likeness(replace(face, image=image))[2]
+    frames = np.abs(image.astype(int) - face.image.astype(int)) > 20
+    canvas = np.full(frames.shape, 255, np.uint8)
+    for stroke, part in zip(worn.strokes, worn.parts):
+        if part == "glasses":
+            cv2.polylines(canvas, [np.round(stroke).astype(np.int32)], False, 0, 1)
+    near = cv2.distanceTransform(canvas, cv2.DIST_L2, 3) <= 2.0
+    return float((near & frames).sum() / max(1, frames.sum())), plain.glasses >= 1 or "glasses" in plain.parts
+
+
+def glasses_row(row: dict) -> dict:
+    """A figure row of a held-out person with thin frames drawn onto the aligned photo."""
+    from dataclasses import replace
+
+    from robocodraw.pipeline.sketch import sketch_image, sketch_likeness
+
+    face = replace(row["face"], image=with_glasses(row["face"].image, row["face"].mesh))
+    return {"face": face, "drawing": sketch_likeness(face)[1], "sketch": sketch_image(face.image)[1]}
 
 
 def figure(rows: list[dict]) -> np.ndarray:
@@ -121,6 +142,70 @@ def figure(rows: list[dict]) -> np.ndarray:
         cells.append(np.hstack([photo, np.asarray(_cell(render(r["drawing"].strokes), 256)),
                                 np.asarray(_cell(render(r["sketch"].strokes), 256))]))
     return np.vstack(cells)
+
+
+def _recognition_models():
+    """Dlib's 5-point shape model and ResNet face descriptor from the ``face_recognition_models`` package
+    (CC0; not a dependency: ``pip install face_recognition_models``), or None."""
+    import importlib.util
+
+    spec = importlib.util.find_spec("face_recognition_models")
+    if spec is None or not spec.submodule_search_locations:
+        return None
+    import dlib
+
+    models = Path(list(spec.submodule_search_locations)[0]) / "models"  # found without importing it (it needs pkg_resources)
+    return (dlib.shape_predictor(str(models / "shape_predictor_5_face_landmarks.dat")),
+            dlib.face_recognition_model_v1(str(models / "dlib_face_recognition_resnet_model_v1.dat")))
+
+
+def _descriptor(image: np.ndarray, box, models) -> np.ndarray | None:
+    """Dlib's 128-d face descriptor of a face in an image (RGB or gray), in ``box`` or the largest face HOG finds."""
+    import dlib
+
+    from robocodraw.evaluation.landmarks import dlib_faces
+
+    rgb = np.ascontiguousarray(np.dstack([image] * 3) if image.ndim == 2 else image)
+    if box is None:
+        faces = dlib_faces(cv2.cvtColor(rgb, cv2.COLOR_RGB2GRAY), 1)
+        if not faces:
+            return None
+        box = max(faces, key=lambda f: f[0][2] * f[0][3])[0]
+    x, y, w, h = (int(v) for v in box)
+    shape = models[0](rgb, dlib.rectangle(x, y, x + w, y + h))
+    return np.asarray(models[1].compute_face_descriptor(rgb, shape))
+
+
+def recognition(held: list[dict], faces: Path) -> dict[str, tuple[int, int]] | None:
+    """How often dlib's face-recognition model picks a held-out person from their *other* photo (the
+    smiling one of the London set), given the aligned photo, ``draw``'s drawing or the sketch of the
+    neutral one; each probe against the other photos of all these people. None without the models."""
+    from robocodraw.evaluation.readability import RENDER_SIZE, photo_reference, render_drawing
+    from robocodraw.images import load_rgb
+
+    models = _recognition_models()
+    if models is None:
+        return None
+    people = [r for r in held if r["name"].startswith("london/neutral/")
+              and (faces / r["name"].replace("neutral", "smiling").replace("_03", "_08")).with_suffix(".jpg").exists()]
+    gallery, probes = [], {"photo": [], "drawing": [], "sketch": []}
+    for r in people:
+        other = load_rgb((faces / r["name"].replace("neutral", "smiling").replace("_03", "_08")).with_suffix(".jpg"))
+        reference = photo_reference(r["face"].image)
+        if reference is None:
+            continue
+        found = _descriptor(other, None, models)
+        if found is None:
+            continue
+        gallery.append(found)
+        probes["photo"].append(_descriptor(cv2.resize(r["face"].image, (RENDER_SIZE, RENDER_SIZE)), reference[0], models))
+        for kind in ("drawing", "sketch"):
+            probes[kind].append(_descriptor(render_drawing(r[kind]), reference[0], models))
+    if not gallery:
+        return None
+    bank = np.array(gallery)
+    return {kind: (sum(int(np.argmin(np.linalg.norm(bank - d, axis=1)) == i) for i, d in enumerate(ds)), len(ds))
+            for kind, ds in probes.items()}
 
 
 def main() -> None:
@@ -166,8 +251,17 @@ def main() -> None:
                     "lines + likeness strokes, median (warm)"], rows)
     held = results["held-out"]
     found = [glasses_check(r["face"]) for r in held]
-    lines += ["", f"Glasses (thin frames drawn onto the {len(held)} held-out aligned photos): frames drawn on "
-              f"{sum(f for f, _ in found)} of {len(held)}; taken for glasses without them: {sum(w for _, w in found)} of {len(held)}."]
+    lines += ["", f"Glasses (thin frames drawn onto the {len(held)} held-out aligned photos): at least half of the frames drawn "
+              f"on {sum(f >= 0.5 for f, _ in found)} of {len(held)} (mean share of the frames drawn {np.mean([f for f, _ in found]):.0%}); "
+              f"taken for glasses without them: {sum(w for _, w in found)} of {len(held)}."]
+    named = recognition(held, args.faces)
+    if named is None:
+        lines += ["", "Face recognition: skipped (`pip install face_recognition_models` for dlib's ResNet descriptor)."]
+    else:
+        lines += ["", "Face recognition (dlib's ResNet descriptor, which the pipeline never uses): the person picked from "
+                  f"their other (smiling) photo among {named['photo'][1]} held-out people of the London set, given "
+                  + ", ".join(f"{k} {c} of {n} ({c / n:.0%})" for k, (c, n) in named.items())
+                  + f" (chance {1 / named['photo'][1]:.0%})."]
     for group, people in (("a", held[:10]), ("b", held[10:20])):
         for kind in ("drawing", "sketch"):
             write_matching_sheet(args.sheets, f"sheet-{group}-{kind}", [render(r[kind].strokes) for r in people],
@@ -176,6 +270,7 @@ def main() -> None:
     lines += ["", f"Blind matching sheets of held-out people (a: the first 10, b: the next 10), `draw` and `sketch`: "
               f"{args.sheets}/sheet-*.png, keys in *-key.json (score an answer file with `robocodraw score-sheet KEY ANSWERS`)."]
     chosen = [next(r for r in held if r["name"] == name) for name in FIGURE_PEOPLE if any(r["name"] == name for r in held)]
+    chosen.append(glasses_row(next(r for r in held if r["name"] == GLASSES_PERSON)))
     if not args.no_write:
         FIGURE.parent.mkdir(parents=True, exist_ok=True)
         Image.fromarray(figure(chosen)).save(FIGURE)

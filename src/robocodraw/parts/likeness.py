@@ -151,8 +151,8 @@ def beard_score(gray: np.ndarray, mesh) -> float:
 
     The mean, over the upper lip, the chin and the lower cheeks, of the ratio of their fine texture
     (mean absolute difference from a Gaussian blur of σ 1.5 px) to the cheeks', plus how much darker
-    than the cheeks the upper lip is (a share). A shaven face scores about 1.5 to 2.3, a beard,
-    moustache, goatee or heavy stubble 2.3 to 5 (on 96 labelled training photos, AUC 0.98).
+    than the cheeks the upper lip is (a share). A shaven face scores about 1.0 to 2.4, a beard,
+    moustache, goatee or heavy stubble 1.7 to 4.5 (93 labelled training photos: AUC 0.98).
 
     Parameters
     ----------
@@ -182,11 +182,12 @@ def beard_score(gray: np.ndarray, mesh) -> float:
 def glasses_score(lines: np.ndarray, mesh) -> int:
     """How many eyes (0, 1 or 2) are shut in by the photo's lines just below the lower lid, as a frame shuts them in.
 
-    The upper cheek under each eye is flood-filled within the photo's line image (lines widened
-    by a pixel), inside a box of 1.3 eye widths beside the eye; without glasses the fill runs out of
-    the box down the cheek, with a frame round the eye it stays inside. On 39 training photos
-    (none with glasses) no eye was shut in; with a pair of thin frames drawn on the same photos,
-    25 of 39 had at least one (tests/test_likeness.py draws such frames).
+    The upper cheek a quarter of an eye width under each lower lid is flood-filled within the
+    photo's line image (lines widened by a pixel), inside a box of 1.3 eye widths beside the eye;
+    without glasses the fill runs out of the box down the cheek, with a frame round the eye it
+    stays inside. On 59 training photos (none with glasses) no eye was shut in; with thin frames
+    drawn onto them (:func:`robocodraw.evaluation.attributes.with_glasses`) nearly all had one
+    (a seed 0.18 eye widths under the lid found 57 % of them, 0.25 nearly all, with no false one).
 
     Parameters
     ----------
@@ -207,7 +208,7 @@ def glasses_score(lines: np.ndarray, mesh) -> int:
     for eye, lower in ((fm.EYE_IMAGE_LEFT, 145), (fm.EYE_IMAGE_RIGHT, 374)):
         points = mesh.part(eye)
         width, centre = float(np.ptp(points[:, 0])), points.mean(axis=0)
-        seed = xy[lower] + np.array([0.0, 0.18 * width])
+        seed = xy[lower] + np.array([0.0, 0.25 * width])  # a quarter of the eye width under the lower lid
         x0, x1 = int(max(0, centre[0] - 1.3 * width)), int(min(w, centre[0] + 1.3 * width))
         y0, y1 = int(max(0, centre[1] - 1.0 * width)), int(min(h, centre[1] + 1.1 * width))
         box = walls[y0:y1, x0:x1].copy()

@@ -37,8 +37,8 @@ class FaceZones:
         forehead included).
     beard : the face oval below the nose wings, without the lips.
     cheeks : the upper cheeks under the eyes (the skin the beard is compared with).
-    eyes : a ring round each eye, from the brow to the upper cheek, and the bridge between the eyes
-        (where glasses are).
+    eyes : an ellipse round each eye (1.25 eye widths across, 0.9 down), without the eye and the
+        brow, and the bridge between the eyes (where glasses are).
     bridge : between the inner eye corners, at the height of the eyes.
     mouth : the lips.
     clothes : the silhouette below the chin and the jaw.
@@ -109,12 +109,13 @@ def face_zones(mesh: FaceMesh, person: np.ndarray) -> FaceZones:
     wing_y = float(xy[list(NOSE_WINGS), 1].mean())
     beard = face & (rows > wing_y) & ~_grow(lips, max(1, unit // 2))
     cheeks = _fill(shape, *(xy[list(points)] for points in CHEEK_POINTS))
-    rings = []
-    for eye, brow in ((fm.EYE_IMAGE_LEFT, fm.BROW_IMAGE_LEFT), (fm.EYE_IMAGE_RIGHT, fm.BROW_IMAGE_RIGHT)):
-        points = np.vstack([mesh.part(eye), mesh.part(brow)])
-        centre = points.mean(axis=0)
-        rings.append(centre + 1.45 * (points - centre))  # out past the brow and onto the cheek
-    ring = _fill(shape, *(cv2.convexHull(np.round(r).astype(np.int32)).reshape(-1, 2) for r in rings))
+    ring = np.zeros(shape, np.uint8)
+    for eye in (fm.EYE_IMAGE_LEFT, fm.EYE_IMAGE_RIGHT):  # where a frame goes: 1.25 eye widths across, 0.9 down
+        points = mesh.part(eye)
+        centre, width = points.mean(axis=0), float(np.ptp(points[:, 0]))
+        cv2.ellipse(ring, (int(round(centre[0])), int(round(centre[1]))), (int(round(1.25 * width)), int(round(0.9 * width))),
+                    0, 0, 360, 1, -1)
+    ring = ring.astype(bool)
     left, right = sorted(float(xy[i, 0]) for i in INNER_EYE_CORNERS)
     eye_y = float(xy[[159, 386, 145, 374], 1].mean())
     cols = np.arange(shape[1])[None, :] * np.ones((shape[0], 1))
