@@ -36,6 +36,7 @@ test: $(STAMP) lint
 
 lint: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks tools
+	$(BIN)/bandit -q -r src
 
 demo: $(BASE)
 	$(BIN)/robocodraw draw src/robocodraw/data/examples/photo.jpg --out out/demo --gif

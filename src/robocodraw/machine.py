@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import os
 import platform
-import subprocess
+import subprocess  # one fixed git command, no shell  # nosec B404
 import time
 from pathlib import Path
 
@@ -34,7 +34,8 @@ def machine() -> str:
 def git_revision() -> str:
     """Short git revision of the checkout holding this package (or the working folder), or 'unknown'."""
     try:
-        out = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True, check=True,
+        out = subprocess.run(["git", "rev-parse", "--short", "HEAD"],  # fixed arguments, git from PATH  # nosec B603 B607
+                             capture_output=True, text=True, check=True,
                              cwd=Path(__file__).resolve().parent)
         return out.stdout.strip()
     except (OSError, subprocess.CalledProcessError):

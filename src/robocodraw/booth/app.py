@@ -9,6 +9,7 @@ Routes
 ``GET /api/visits/{id}/plan``               the strokes in drawing order and their estimated end times
 ``GET /api/operator/events``                server-sent events with every visit and the gallery (token)
 ``POST /api/operator/{action}``             start, pause, resume, stop (token)
+``GET /api/openapi.json``                   this API's OpenAPI schema (token), for fuzzing it (schemathesis)
 
 Operator requests carry ``Authorization: Bearer TOKEN``. Visits are addressed by the ids the
 server made; a request names files only through :class:`Download`, never by a path.
@@ -177,7 +178,8 @@ def create_app(booth: Booth, token: str, allowed_hosts: list[str] | None = None)
 
     app.mount("/static", StaticFiles(directory=str(STATIC)), name="static")
 
-    @app.post("/api/visits", status_code=201)
+    @app.post("/api/visits", status_code=201, openapi_extra={"requestBody": {"required": True, "content": {
+        kind: {"schema": {"type": "string", "format": "binary"}} for kind in PHOTO_TYPES}}})
     async def upload(request: Request) -> dict[str, Any]:
         from robocodraw.images import decode_rgb
 
@@ -242,5 +244,9 @@ def create_app(booth: Booth, token: str, allowed_hosts: list[str] | None = None)
     async def operator_action(action: OperatorAction) -> dict[str, Any]:
         await run_in_threadpool(booth.act, action)
         return booth.snapshot(operator=True)
+
+    @app.get("/api/openapi.json", dependencies=[Depends(operator)], include_in_schema=False)
+    async def openapi_schema() -> dict[str, Any]:
+        return app.openapi()
 
     return app

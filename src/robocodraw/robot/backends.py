@@ -330,7 +330,7 @@ class URBackend:
             pose = np.asarray(self.recv.getActualTCPPose(), dtype=float)
             pose[:3] += self.board.rotation[:, 2] * self.lift_m
             self.ctrl.moveL(list(pose), 0.05, 0.5)
-        except Exception:  # noqa: BLE001 - best effort after a fault; the job file records progress
+        except Exception:  # noqa: BLE001 - best effort after a fault; the job file records progress  # nosec B110
             pass
 
     def close(self) -> None:

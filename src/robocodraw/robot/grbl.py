@@ -183,7 +183,7 @@ class GrblBackend:
             if not self._state().startswith("Alarm"):
                 for line in self._pen_up:
                     self._command(line, 3.0)
-        except Exception:  # noqa: BLE001 - best effort after a fault; the job file records progress
+        except Exception:  # noqa: BLE001 - best effort after a fault; the job file records progress  # nosec B110
             pass
 
     # --- protocol -----------------------------------------------------------------------------

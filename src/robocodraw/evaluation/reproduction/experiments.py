@@ -7,7 +7,7 @@ import itertools
 import math
 import os
 import statistics
-import subprocess
+import subprocess  # runs this package's own command line with fixed arguments, no shell  # nosec B404
 import sys
 import tempfile
 import time
@@ -475,7 +475,8 @@ def timings(photos: Sequence[Path], model: Path | None, cold_runs: int, work: Pa
         out = work / f"cold-{i}"
         start = time.perf_counter()
         args = [str(photos[0]), "--out", str(out), "--robot", config(out).robot] + (["--model", str(model)] if model else [])
-        done = subprocess.run([sys.executable, "-m", "robocodraw", "-q", "draw", *args], capture_output=True, text=True)
+        done = subprocess.run([sys.executable, "-m", "robocodraw", "-q", "draw", *args],  # no shell, our own program  # nosec B603
+                              capture_output=True, text=True)
         cold_wall.append(time.perf_counter() - start)
         if done.returncode != 0:
             last = (done.stderr.strip().splitlines() or ["no output"])[-1]
