@@ -193,21 +193,21 @@ def test_photo_taken_stages_drawing_reload_pause_resume_gallery(new_page, server
     operator = new_page(f"#operator={TOKEN}")
     expect(operator.locator("#op-panel")).to_be_visible()
     assert "#operator" in operator.url and TOKEN not in operator.url
-    expect(operator.locator("#op-state")).to_have_text("drawing")
-    operator.click("#op-pause")
-    expect(operator.locator("#op-state")).to_have_text("paused")
+    expect(operator.locator("#op-robot-0 .robot-state")).to_have_text("drawing")
+    operator.click("#op-robot-0 [data-action=pause]")
+    expect(operator.locator("#op-robot-0 .robot-state")).to_have_text("paused")
     expect(page.locator("#status-title")).to_have_text("The robot is taking a short break")
     job = read_json(_visit_dir(page, runs) / "job.json")
     assert job["status"] == "interrupted" and job["strokes_done"] < job["strokes_total"]
     shot(operator, "operator")
-    operator.click("#op-resume")
+    operator.click("#op-robot-0 [data-action=resume]")
     expect(page.locator("#status-title")).to_have_text("Done! Here is your drawing")
     expect(page.locator("#meter")).to_have_attribute("style", re.compile("width: 100"))
     shot(page, "done")
 
     card = operator.locator("#op-gallery .card").first
     expect(card).to_be_visible()
-    expect(operator.locator("#op-state")).to_have_text("idle")
+    expect(operator.locator("#op-robot-0 .robot-state")).to_have_text("idle")
     shot(operator, "gallery")
     expected = {"png": b"\x89PNG", "svg": b"<svg", "gcode": b"G1"}
     for kind, start in expected.items():
@@ -233,20 +233,64 @@ def test_two_visitors_queue_and_stop(new_page, slow_server):
     expect(operator.locator("#op-queue tr")).to_have_count(2)
     # stop only once a stroke is finished, so that the stopped drawing has something to resume
     expect(first.locator("#progress-text")).to_have_text(STARTED, timeout=60_000)
-    operator.click("#op-stop")
+    operator.click("#op-robot-0 [data-action=stop]")
     expect(first.locator("#status-title")).to_have_text("The drawing was stopped")
-    expect(operator.locator("#op-state")).to_have_text("stopped")
+    expect(operator.locator("#op-robot-0 .robot-state")).to_have_text("stopped")
     run = _visit_dir(first, runs)
     job = read_json(run / "job.json")
     assert job["status"] == "interrupted" and "stopped by the operator" in job["reason"]
     expect(second.locator("#status-sub")).to_have_text("1 visitor is before you at the robot")  # the stop holds the queue
 
-    operator.click("#op-start")  # the operator moves on to the next visitor
+    operator.click("#op-robot-0 [data-action=start]")  # the operator moves on to the next visitor
     expect(second.locator("#status-title")).to_have_text("The robot is drawing you")
-    operator.click("#op-stop")
+    operator.click("#op-robot-0 [data-action=stop]")
     expect(second.locator("#status-title")).to_have_text("The drawing was stopped")
 
     job = load_job(run)  # `robocodraw resume RUN` continues the stopped drawing
     assert 0 < job.strokes_done < len(job.plan.strokes)
     execute_job(job, "sim", speed=0, preview=False)
     assert read_json(run / "job.json")["status"] == "done"
+
+
+def test_two_plotters_one_stopped_by_a_pulled_cable(browser, tmp_path):
+    """The operator's view with two robots: robot 0's cable pulled mid-drawing (stopped at stroke N,
+    one sentence), robot 1 drawing the next visitor (``booth-robots.png``)."""
+    import httpx
+
+    from grbl_sim import GrblSimulator
+
+    broken, sound = GrblSimulator(unplug_in_stroke=3), GrblSimulator(time_scale=4.0)
+    booth = Booth(BoothConfig(runs=tmp_path / "runs", robots=(f"grbl:{broken.path}", f"grbl:{sound.path}"), speed=0, warm_up=False))
+    app = create_app(booth, TOKEN, allowed_hosts=["127.0.0.1"])
+    server = uvicorn.Server(uvicorn.Config(app, host="127.0.0.1", port=0, log_level="warning", timeout_graceful_shutdown=1))
+    thread = threading.Thread(target=server.run, daemon=True)
+    thread.start()
+    try:
+        end = time.monotonic() + 30
+        while not server.started:
+            assert time.monotonic() < end and thread.is_alive(), "the booth's server did not start"
+            time.sleep(0.05)
+        url = f"http://127.0.0.1:{server.servers[0].sockets[0].getsockname()[1]}"
+        auth = {"Authorization": f"Bearer {TOKEN}"}
+        for _ in range(2):
+            assert httpx.post(f"{url}/api/visits", content=SAMPLE.read_bytes(), headers={"content-type": "image/jpeg"}).status_code == 201
+        context = browser.new_context(viewport=VIEWPORT)
+        context.set_default_timeout(90_000)
+        operator = context.new_page()
+        operator.goto(f"{url}/#operator={TOKEN}")
+        expect(operator.locator("#op-robots .robot-panel")).to_have_count(2)
+        expect(operator.locator("#op-robot-0 .robot-state")).to_have_text("ready")
+        operator.click("#op-robot-0 [data-action=start]")
+        expect(operator.locator("#op-robot-0 .robot-state")).to_have_text("stopped")
+        expect(operator.locator("#op-robot-0 .robot-fault")).to_have_text(re.compile(r"^Robot 0 \(grbl:.*\) stopped at stroke 4: "))
+        httpx.post(f"{url}/api/operator/start?robot=1", headers=auth).raise_for_status()
+        expect(operator.locator("#op-robot-1 .robot-state")).to_have_text("drawing")
+        expect(operator.locator("#op-robot-1 .robot-current")).to_have_text(re.compile(r"^Visitor 2: [1-9]\d* / \d+ strokes"))
+        shot(operator, "robots")
+        expect(operator.locator("#op-robot-1 .robot-state")).to_have_text("idle", timeout=120_000)
+        context.close()
+    finally:
+        server.should_exit = True
+        thread.join(15)
+        broken.close()
+        sound.close()

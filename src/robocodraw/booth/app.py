@@ -8,7 +8,7 @@ Routes
 ``GET /api/visits/{id}/files/{name}``       a stage's picture or a download (:class:`Download`)
 ``GET /api/visits/{id}/plan``               the strokes in drawing order and their estimated end times
 ``GET /api/operator/events``                server-sent events with every visit and the gallery (token)
-``POST /api/operator/{action}``             start, pause, resume, stop (token)
+``POST /api/operator/{action}?robot=N``     start, pause, resume, stop robot N (default 0) (token)
 ``GET /api/openapi.json``                   this API's OpenAPI schema (token), for fuzzing it (schemathesis)
 
 Operator requests carry ``Authorization: Bearer TOKEN``. Visits are addressed by the ids the
@@ -241,8 +241,8 @@ def create_app(booth: Booth, token: str, allowed_hosts: list[str] | None = None)
         return booth.snapshot(operator=True)
 
     @app.post("/api/operator/{action}", dependencies=[Depends(operator)])
-    async def operator_action(action: OperatorAction) -> dict[str, Any]:
-        await run_in_threadpool(booth.act, action)
+    async def operator_action(action: OperatorAction, robot: int = 0) -> dict[str, Any]:
+        await run_in_threadpool(booth.act, action, robot)
         return booth.snapshot(operator=True)
 
     @app.get("/api/openapi.json", dependencies=[Depends(operator)], include_in_schema=False)

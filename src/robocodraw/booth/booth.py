@@ -1,16 +1,19 @@
-# Over 450 lines: the queue, its two workers and the operator's controls share one lock and one state; apart they would share private state.
-"""The booth's queue: photos are computed one at a time, drawn one at a time, under the operator's control.
+# Over 450 lines: the queue, its workers and the operator's controls share one lock and one state; apart they would share private state.
+"""The booth's queue: photos are computed one at a time and drawn by the next free robot, under the operator's control.
 
-Two worker threads do the work. The compute worker runs every stage of
-:func:`robocodraw.pipeline.draw.draw_photo` up to the robot program for each approved photo, in
-arrival order, so the next visitor's avatar is ready while the robot draws. The robot worker
-then draws the visits in the same order, one at a time, by calling ``draw_photo`` again with
-``resume=True`` on the same run folder: every visit is an ordinary run folder, and
+One compute worker runs every stage of :func:`robocodraw.pipeline.draw.draw_photo` up to the
+robot program for each approved photo, in arrival order, so the next visitor's drawing is ready
+while the robots draw. Each robot (a :class:`Station`: a simulator, a UR arm, a GRBL plotter) has
+its own worker, which takes the first visit waiting and draws it by calling ``draw_photo`` again
+with ``resume=True`` on the same run folder: every visit is an ordinary run folder, and
 ``robocodraw resume RUN`` or ``robocodraw draw --resume`` continue it after an interruption.
 
-Pause ends the drawing after the current stroke, stop ends it at once (the arm stops and the pen
-lifts, as Ctrl-C does in ``robocodraw run``); resume continues either from its first unfinished
-stroke. State changes bump :attr:`Booth.changes`, which the event streams of the web page wait on.
+Pause ends a robot's drawing after the current stroke, stop ends it at once (the arm stops and
+the pen lifts, as Ctrl-C does in ``robocodraw run``); resume continues either from its first
+unfinished stroke. A robot that fails (its connection lost, an alarm, a protective stop) leaves
+its drawing *stopped at stroke N* with the fault in one sentence, resumable from there, and the
+other robots go on drawing. State changes bump :attr:`Booth.changes`, which the event streams of
+the web page wait on.
 
 The queue is kept in ``RUNS/queue.json`` at every change, so a restarted booth (a crash, a power
 cut, a new version) takes its visitors back: photos being computed are computed again, computed
@@ -103,10 +106,12 @@ class BoothConfig:
     ----------
     runs : Path
         Folder of the run folders, one per visitor.
-    robot : str
-        Backend: ``sim``, ``urscript:FILE`` or ``ur:IP``.
+    robots : tuple of str
+        The robots' backends (``sim``, ``urscript:FILE``, ``ur:IP``, or ``grbl:PORT`` plotters), one
+        :class:`Station` each; arms and simulators may be mixed, plotters only with plotters (a
+        drawing is planned once, for one board or page).
     board : Path or None
-        Board TOML file (None: the built-in board).
+        Board TOML file of every robot (None: the built-in board).
     speed : float
         Simulator speed (1 real time).
     hold : bool
@@ -126,7 +131,7 @@ class BoothConfig:
     """
 
     runs: Path = Path("booth-runs")
-    robot: str = "sim"
+    robots: tuple[str, ...] = ("sim",)
     board: Path | None = None
     speed: float = 1.0
     hold: bool = False
@@ -137,21 +142,19 @@ class BoothConfig:
     warm_up: bool = True
     limits: SafetyLimits = UR5_LIMITS
 
-    @property
-    def needs_start(self) -> bool:
-        """Whether the operator starts each drawing (``hold``, or a real robot)."""
-        return self.hold or self.robot.startswith("ur:")
+    def needs_start(self, robot: str) -> bool:
+        """Whether the operator starts each drawing on ``robot`` (``hold``, or a real robot)."""
+        return self.hold or not (robot == "sim" or robot.startswith("urscript:"))
 
-    @property
-    def seconds_per_model_second(self) -> float:
-        """Wall-clock seconds per second of the motion model (0: the simulator runs as fast as it can, or a file is written)."""
-        if self.robot == "sim":
+    def seconds_per_model_second(self, robot: str) -> float:
+        """Wall-clock seconds per second of the motion model on ``robot`` (0: a simulator as fast as it can, or a file)."""
+        if robot == "sim":
             return 1.0 / self.speed if self.speed > 0 else 0.0
-        return 1.0 if self.robot.startswith("ur:") else 0.0
+        return 0.0 if robot.startswith("urscript:") else 1.0
 
-    def draw_config(self) -> DrawConfig:
-        """The pipeline options of every visit (the operator's start is the robot's confirmation)."""
-        return DrawConfig(robot=self.robot, board=self.board, speed=self.speed, yes=True, limits=self.limits)
+    def draw_config(self, robot: str | None = None) -> DrawConfig:
+        """The pipeline options of a visit on ``robot`` (the first robot by default; the operator's start is the robot's confirmation)."""
+        return DrawConfig(robot=robot or self.robots[0], board=self.board, speed=self.speed, yes=True, limits=self.limits)
 
 
 @dataclass
@@ -177,6 +180,8 @@ class Visit:
         Wall-clock seconds from the drawing's start to the end of each stroke (estimated).
     updated : float
         ``time.time()`` of the last progress.
+    robot : int or None
+        The robot (:attr:`Station.index`) that draws or drew it.
     """
 
     id: str
@@ -190,6 +195,7 @@ class Visit:
     stroke_ends_s: list[float] = field(default_factory=list, repr=False)
     updated: float = field(default_factory=time.time)
     photo: np.ndarray | None = field(default=None, repr=False)
+    robot: int | None = None
 
     def remaining_s(self) -> float:
         """Estimated seconds of drawing left."""
@@ -211,10 +217,44 @@ class Visit:
             "drawing_s": round(self.stroke_ends_s[-1], 2) if self.stroke_ends_s else 0.0,
             "remaining_s": round(self.remaining_s(), 2),
             "updated": self.updated,
+            "robot": self.robot,
         }
 
 
-def _stroke_ends_s(run: Path, config: BoothConfig) -> list[float]:
+@dataclass
+class Station:
+    """One robot of the booth and the drawing at it.
+
+    Attributes
+    ----------
+    index : int
+        Its number (0, 1, ...), as the operator's actions name it.
+    robot : str
+        Its backend spec.
+    current : Visit or None
+        The visit at this robot (drawing, paused or stopped).
+    start, resume, pause : bool
+        The operator's requests, not yet carried out.
+    pausing : bool
+        The pause has been raised in the robot job; the drawing is ending.
+    halt : threading.Event
+        Set to stop this robot's drawing now.
+    fault : str
+        The last fault, one sentence (empty once a drawing goes on).
+    """
+
+    index: int
+    robot: str
+    current: Visit | None = None
+    start: bool = False
+    resume: bool = False
+    pause: bool = False
+    pausing: bool = False
+    halt: threading.Event = field(default_factory=threading.Event, repr=False)
+    fault: str = ""
+
+
+def _stroke_ends_s(run: Path, config: BoothConfig, robot: str | None = None) -> list[float]:
     """Estimated wall-clock seconds from the start of the drawing to the end of each stroke of ``run/plan.json``."""
     from robocodraw.robot import build_program, load_board
     from robocodraw.robot.plan import load_plan_strokes
@@ -223,7 +263,7 @@ def _stroke_ends_s(run: Path, config: BoothConfig) -> list[float]:
     board = load_board(config.board, config.limits)
     plan = load_plan_strokes(run / "plan.json")
     ends = stroke_end_seconds(build_program(plan, board, limits=config.limits), board.motion)
-    scale, last, out = config.seconds_per_model_second, 0.0, []
+    scale, last, out = config.seconds_per_model_second(robot or config.robots[0]), 0.0, []
     for k in range(len(plan.strokes)):
         last = ends.get(k, last)
         out.append(round(last * scale, 3))
@@ -231,7 +271,7 @@ def _stroke_ends_s(run: Path, config: BoothConfig) -> list[float]:
 
 
 class Booth:
-    """The visitors, the queue, the two workers and the operator's actions.
+    """The visitors, the queue, the robots (:class:`Station`), the workers and the operator's actions.
 
     Parameters
     ----------
@@ -240,16 +280,25 @@ class Booth:
     Raises
     ------
     RobocodrawError
-        A bad robot spec or board file, or a runs folder that cannot be made.
+        A bad robot spec or board file, plotters mixed with arms, one device named twice, or a
+        runs folder that cannot be made.
     """
 
     def __init__(self, config: BoothConfig) -> None:
         from robocodraw.robot import MotionModel, load_board
-        from robocodraw.robot.backends import parse_robot
+        from robocodraw.robot.backends import parse_robot, robot_kind
 
         if config.speed < 0:
             raise RobocodrawError("`speed` must be 0 (as fast as possible) or positive")
-        parse_robot(config.robot, MotionModel())
+        if not config.robots:
+            raise RobocodrawError("the booth needs at least one robot")
+        for robot in config.robots:
+            parse_robot(robot, MotionModel())
+        if len({robot_kind(r)[0].is_plotter for r in config.robots}) > 1:
+            raise RobocodrawError("give only plotters (grbl:PORT) or only arms and simulators: a drawing is planned once, for one board")
+        devices = [r for r in config.robots if r != "sim"]
+        if len(devices) != len(set(devices)):
+            raise RobocodrawError(f"a robot is named twice: {', '.join(sorted({r for r in devices if devices.count(r) > 1}))}")
         load_board(config.board, config.limits)
         if config.runs.exists() and not config.runs.is_dir():
             raise RobocodrawError(f"the runs folder {config.runs} is a file, expected a folder")
@@ -259,10 +308,8 @@ class Booth:
         self._lock = threading.Condition()
         self._visits: dict[str, Visit] = {}  # arrival order
         self._to_compute: list[Visit] = []
-        self._current: Visit | None = None  # the visit at the robot
-        self._start = self._resume = self._pause = self._closing = False
-        self._pausing = False  # the pause has been raised in the robot job; the drawing is ending
-        self._halt = threading.Event()
+        self.stations = [Station(i, robot) for i, robot in enumerate(config.robots)]
+        self._closing = False
         self._threads: list[threading.Thread] = []
         self._load_finished_runs()
         self._load_queue()
@@ -270,17 +317,20 @@ class Booth:
     # ------------------------------------------------------------------ lifecycle
 
     def start(self) -> None:
-        """Start the compute and robot workers."""
-        for target in (self._compute_loop, self._robot_loop):
-            thread = threading.Thread(target=target, name=f"booth-{target.__name__.strip('_')}", daemon=True)
+        """Start the compute worker and one worker per robot."""
+        workers = [("booth-compute", self._compute_loop, ())] + [
+            (f"booth-robot-{s.index}", self._robot_loop, (s,)) for s in self.stations]
+        for name, target, args in workers:
+            thread = threading.Thread(target=target, args=args, name=name, daemon=True)
             thread.start()
             self._threads.append(thread)
 
     def close(self, timeout: float = 10.0) -> None:
-        """Stop the workers; a drawing in progress is stopped (arm stopped, pen lifted) and stays resumable."""
+        """Stop the workers; drawings in progress are stopped (arms stopped, pens lifted) and stay resumable."""
         with self._lock:
             self._closing = True
-            self._halt.set()
+            for station in self.stations:
+                station.halt.set()
             self._lock.notify_all()
         for thread in self._threads:
             thread.join(timeout)
@@ -319,16 +369,29 @@ class Booth:
 
     # ------------------------------------------------------------------ operator
 
-    def act(self, action: OperatorAction) -> None:
-        """Carry out an operator's action.
+    def station(self, robot: int) -> Station:
+        """The robot numbered ``robot``.
 
         Raises
         ------
         BoothRefusal
-            The action does not apply now (status 409), e.g. pause while nothing is drawn.
+            No such robot (status 404).
         """
+        if not 0 <= robot < len(self.stations):
+            raise BoothRefusal(f"there is no robot {robot}: the booth has robots 0 to {len(self.stations) - 1}", 404)
+        return self.stations[robot]
+
+    def act(self, action: OperatorAction, robot: int = 0) -> None:
+        """Carry out an operator's action on one robot.
+
+        Raises
+        ------
+        BoothRefusal
+            No such robot (404), or the action does not apply now (409), e.g. pause while it is not drawing.
+        """
+        station = self.station(robot)
         with self._lock:
-            current = self._current
+            current = station.current
             drawing = current is not None and current.state is VisitState.DRAWING
             if action is OperatorAction.START:
                 if drawing:
@@ -338,22 +401,22 @@ class Booth:
                 if current is not None:  # a paused or stopped drawing is left as it is, resumable from the command line
                     current.state = VisitState.STOPPED
                     current.message = current.message or "stopped by the operator"
-                    self._current = None
-                self._start = True
+                    station.current = None
+                station.start = True
             elif action is OperatorAction.PAUSE:
-                if not drawing or self._pause:
+                if not drawing or station.pause:
                     raise BoothRefusal("nothing to pause: the robot is not drawing")
-                self._pause = True
+                station.pause = True
             elif action is OperatorAction.RESUME:
-                if drawing and self._pause and not self._pausing:  # not paused yet: carry on
-                    self._pause = False
-                elif (drawing and self._pausing) or (current is not None and current.state in (VisitState.PAUSED, VisitState.STOPPED)):
-                    self._resume = True
+                if drawing and station.pause and not station.pausing:  # not paused yet: carry on
+                    station.pause = False
+                elif (drawing and station.pausing) or (current is not None and current.state in (VisitState.PAUSED, VisitState.STOPPED)):
+                    station.resume = True
                 else:
                     raise BoothRefusal("nothing to resume: no drawing is paused or stopped")
             elif action is OperatorAction.STOP:
                 if drawing:
-                    self._halt.set()
+                    station.halt.set()
                 elif current is not None and current.state is VisitState.PAUSED:
                     current.state, current.message = VisitState.STOPPED, "stopped by the operator"
                 else:
@@ -364,50 +427,60 @@ class Booth:
 
     # ------------------------------------------------------------------ snapshots
 
-    def robot_state(self) -> RobotState:
-        """What the robot is doing now."""
+    def robot_state(self, robot: int = 0) -> RobotState:
+        """What a robot is doing now."""
+        station = self.station(robot)
         with self._lock:
-            current = self._current
+            current = station.current
             if current is None:
-                return RobotState.READY if self.config.needs_start and self._next_waiting() else RobotState.IDLE
+                return RobotState.READY if self.config.needs_start(station.robot) and self._next_waiting() else RobotState.IDLE
             if current.state is VisitState.DRAWING:
-                return RobotState.PAUSING if self._pause else RobotState.DRAWING
+                return RobotState.PAUSING if station.pause else RobotState.DRAWING
             return RobotState.PAUSED if current.state is VisitState.PAUSED else RobotState.STOPPED
 
+    def _robot_public(self, station: Station) -> dict[str, Any]:
+        return {"index": station.index, "state": self.robot_state(station.index).value,
+                "needs_start": self.config.needs_start(station.robot), "robot": station.robot.partition(":")[0],
+                "drawing": station.current.number if station.current else None, "fault": station.fault}
+
     def snapshot(self, visit_id: str | None = None, operator: bool = False) -> dict[str, Any]:
-        """The state a page shows: the robot, the queue, the visitor's own visit; with ``operator`` every visit and the gallery."""
-        robot = self.robot_state()
+        """The state a page shows: the robots, the queue, the visitor's own visit (``robot``: the robot that
+        draws it, else the first); with ``operator`` every visit and the gallery."""
         with self._lock:
-            line = [v for v in self._visits.values() if v is self._current or v.state in (VisitState.COMPUTING, VisitState.WAITING)]
-            line.sort(key=lambda v: (v is not self._current, v.number))
+            robots = [self._robot_public(s) for s in self.stations]
+            at_robots = [s.current for s in self.stations if s.current is not None]
+            line = [v for v in self._visits.values() if v in at_robots or v.state in (VisitState.COMPUTING, VisitState.WAITING)]
+            line.sort(key=lambda v: (v not in at_robots, v.number))
+            mine = self._visits.get(visit_id) if visit_id else None
             state: dict[str, Any] = {
-                "robot": {"state": robot.value, "needs_start": self.config.needs_start, "robot": self.config.robot.partition(":")[0],
-                          "drawing": self._current.number if self._current else None},
+                "robot": robots[mine.robot if mine is not None and mine.robot is not None else 0],
+                "robots": robots,
                 "queue": [{"number": v.number, "state": v.state.value} for v in line],
                 "visit": None,
             }
-            mine = self._visits.get(visit_id) if visit_id else None
-            if mine is not None:
-                state["visit"] = mine.public() | {"ahead": line.index(mine) if mine in line else 0}
+            if mine is not None:  # ahead: the drawings at the robots and the visitors waiting before this one
+                state["visit"] = mine.public() | {"ahead": line.index(mine) if mine in line and mine not in at_robots else 0}
             if operator:
                 state["visits"] = [v.public() for v in line]
                 state["gallery"] = [v.public() for v in reversed(self._visits.values()) if v.state is VisitState.DONE]
                 state["stopped"] = [v.public() for v in reversed(self._visits.values())
-                                    if v.state in (VisitState.STOPPED, VisitState.FAILED) and v is not self._current]
+                                    if v.state in (VisitState.STOPPED, VisitState.FAILED) and v not in at_robots]
             return state
 
     # ------------------------------------------------------------------ workers
 
     def _next_waiting(self) -> Visit | None:
-        return next((v for v in self._visits.values() if v.state is VisitState.WAITING and v is not self._current), None)
+        taken = [s.current for s in self.stations]
+        return next((v for v in self._visits.values() if v.state is VisitState.WAITING and v not in taken), None)
 
     def _set(self, visit: Visit, state: VisitState, message: str = "") -> None:
         with self._lock:
             visit.state, visit.message, visit.updated = state, message, time.time()
             if state in (VisitState.DONE, VisitState.FAILED):
                 visit.photo = None
-                if visit is self._current:
-                    self._current = None
+                for station in self.stations:
+                    if visit is station.current:
+                        station.current = None
             self._save_queue()
             self._lock.notify_all()
         self.changes.bump()
@@ -463,56 +536,66 @@ class Booth:
             visit.strokes_total, visit.stroke_ends_s = len(ends), ends
         self._set(visit, VisitState.WAITING)
 
-    def _robot_loop(self) -> None:
+    def _robot_loop(self, station: Station) -> None:
         while True:
             with self._lock:
-                visit = self._next_turn()
+                visit = self._next_turn(station)
             if visit is None:
                 return
-            self._draw(visit)
+            self._draw(station, visit)
 
-    def _next_turn(self) -> Visit | None:
-        """Wait (lock held) for the next drawing to start or resume; None when closing."""
+    def _next_turn(self, station: Station) -> Visit | None:
+        """Wait (lock held) for this robot's next drawing to start or resume; None when closing."""
         while not self._closing:
-            current = self._current
-            if current is not None and self._resume:
-                return self._begin(current)
+            current = station.current
+            if current is not None and station.resume:
+                return self._begin(station, current)
             if current is None:
                 waiting = self._next_waiting()
-                if waiting is not None and (self._start or not self.config.needs_start):
-                    self._current = waiting
-                    return self._begin(waiting)
+                if waiting is not None and (station.start or not self.config.needs_start(station.robot)):
+                    station.current = waiting
+                    return self._begin(station, waiting)
             self._lock.wait()
         return None
 
-    def _begin(self, visit: Visit) -> Visit:
-        self._start = self._resume = self._pause = self._pausing = False
-        self._halt.clear()
-        visit.state, visit.message, visit.updated = VisitState.DRAWING, "", time.time()
+    def _begin(self, station: Station, visit: Visit) -> Visit:
+        station.start = station.resume = station.pause = station.pausing = False
+        station.halt.clear()
+        station.fault = ""
+        visit.state, visit.message, visit.updated, visit.robot = VisitState.DRAWING, "", time.time(), station.index
         self._save_queue()
         self.changes.bump()
         return visit
 
-    def _draw(self, visit: Visit) -> None:
+    def _draw(self, station: Station, visit: Visit) -> None:
         def execute(job, spec: str, speed: float, yes: bool, preview) -> None:
             from robocodraw.robot.job import execute_job
 
             with self._lock:
                 visit.strokes_done, visit.strokes_total, visit.updated = job.strokes_done, len(job.plan.strokes), time.time()
             self.changes.bump()
-            execute_job(job, spec, speed, yes, preview, progress=self._progress(visit), halt=self._halt)
+            execute_job(job, spec, speed, yes, preview, progress=self._progress(station, visit), halt=station.halt)
 
         try:
-            draw_photo(visit.photo, visit.dir, config=self.config.draw_config(), resume=True, execute=execute)
+            if station.robot != self.config.robots[0]:  # this robot's own pace on the page
+                ends = _stroke_ends_s(visit.dir, self.config, station.robot)
+                with self._lock:
+                    visit.stroke_ends_s = ends
+            draw_photo(visit.photo, visit.dir, config=self.config.draw_config(station.robot), resume=True, execute=execute)
         except RobocodrawError as exc:
             with self._lock:
-                paused = self._pausing and not self._halt.is_set()
+                paused = station.pausing and not station.halt.is_set()
             if paused:
                 self._set(visit, VisitState.PAUSED, PAUSED)
-            elif self._halt.is_set():
+            elif station.halt.is_set():
                 self._set(visit, VisitState.STOPPED, "stopped by the operator")
-            else:
-                self._set(visit, VisitState.FAILED, f"The drawing stopped: {exc}")
+            else:  # the robot failed: the drawing stays at it, resumable from the stroke it stopped at
+                reason = str(exc).split("; ")[0].rstrip(".")  # the fault itself, not the advice for the command line
+                fault = f"Robot {station.index} ({station.robot}) stopped at stroke {visit.strokes_done + 1}: {reason}."
+                log.warning("%s", fault)
+                with self._lock:
+                    station.fault = fault
+                self._set(visit, VisitState.STOPPED, fault)
             return
         except Exception:  # noqa: BLE001 - the robot stage failed; the run folder says where it stopped
             log.exception("drawing %s failed", visit.id)
@@ -520,7 +603,7 @@ class Booth:
             return
         self._set(visit, VisitState.DONE)
 
-    def _progress(self, visit: Visit) -> Callable[[str, int], Any]:
+    def _progress(self, station: Station, visit: Visit) -> Callable[[str, int], Any]:
         """A :data:`robocodraw.robot.job.Progress` that publishes each stroke and pauses when asked."""
         from robocodraw.robot.backends import RobotFault
 
@@ -531,8 +614,8 @@ class Booth:
             def update(done: int, total_: int = total) -> None:
                 with self._lock:
                     visit.strokes_done, visit.updated = done, time.time()
-                    pause = self._pause and not first[0] and done < total_
-                    self._pausing = self._pausing or pause
+                    pause = station.pause and not first[0] and done < total_
+                    station.pausing = station.pausing or pause
                 first[0] = False
                 self.changes.bump()
                 if pause:
@@ -558,7 +641,7 @@ class Booth:
         """Write the visits not yet drawn to the end to ``RUNS/queue.json`` (lock held)."""
         visits = [{"id": v.id, "number": v.number, "state": v.state.value, "message": v.message}
                   for v in self._visits.values() if v.state is not VisitState.DONE]
-        record = {"visits": visits, "at_robot": self._current.id if self._current else None}
+        record = {"visits": visits, "at_robots": {str(s.index): s.current.id for s in self.stations if s.current is not None}}
         try:
             write_json(self.config.runs / QUEUE_FILE, record)
         except (OSError, RobocodrawError) as exc:  # the booth goes on; only a restart would lose the queue
@@ -571,9 +654,11 @@ class Booth:
             return
         try:
             record = read_json(path, "booth queue")
-            entries, at_robot = record["visits"], record["at_robot"]
-        except (RobocodrawError, KeyError, TypeError):
-            entries, at_robot = None, None
+            entries = record["visits"]
+            at_robots = record.get("at_robots", {"0": record.get("at_robot")})  # one robot before 2026-12-22
+            at_robots = {str(v): int(k) for k, v in at_robots.items() if v is not None}
+        except (RobocodrawError, KeyError, TypeError, ValueError, AttributeError):
+            entries, at_robots = None, {}
         if not isinstance(entries, list):
             log.error("ignoring %s: not a booth queue", path)
             return
@@ -590,14 +675,14 @@ class Booth:
             visit = Visit(visit_id, number, run, state, message)
             if state is not VisitState.FAILED:
                 try:
-                    self._restore(visit, visit_id == at_robot)
+                    self._restore(visit, at_robots.get(visit_id))
                 except (OSError, RobocodrawError) as exc:
                     visit.state, visit.message, visit.photo = VisitState.FAILED, f"This photo cannot be drawn after the restart: {exc}", None
             self._visits[visit_id] = visit
             taken += 1
         log.info("took back %d visits from %s", taken, path)
 
-    def _restore(self, visit: Visit, was_at_robot: bool) -> None:
+    def _restore(self, visit: Visit, at_robot: int | None) -> None:
         """Bring back a visit that had not failed: its photo; for a computed one, its drawing's
         progress, and a drawing that was at the robot as stopped (at the robot again if it was there)."""
         from robocodraw.images import load_rgb
@@ -617,5 +702,8 @@ class Booth:
         if visit.state in (VisitState.DRAWING, VisitState.PAUSED):
             visit.message = RESTARTED
         visit.state = VisitState.STOPPED
-        if was_at_robot and self._current is None:
-            self._current = visit
+        if at_robot is not None:  # back at the same robot, or the first free one if the booth has fewer now
+            free = [s for s in self.stations if s.current is None]
+            station = next((s for s in free if s.index == at_robot), free[0] if free else None)
+            if station is not None:
+                station.current, visit.robot = visit, station.index

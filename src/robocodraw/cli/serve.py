@@ -16,7 +16,9 @@ LOCAL_HOSTS = ("127.0.0.1", "localhost")
 
 
 @click.command("serve")
-@click.option("--robot", default="sim", show_default=True, help="sim (simulated), urscript:FILE or ur:IP (a real UR robot).")
+@click.option("--robot", "robots", multiple=True, default=("sim",), show_default=True,
+              help="sim (simulated), urscript:FILE, ur:IP (a real UR robot) or grbl:PORT (a plotter); give it once per robot "
+                   "(visitors go to the next free one; plotters only with plotters).")
 @click.option("--board", "board_file", type=click.Path(path_type=Path), default=None, help="Board TOML file (default: built-in board).")
 @click.option("--host", default="127.0.0.1", show_default=True, help="Address to listen on; another than this machine needs --token.")
 @click.option("--port", default=8000, show_default=True, type=WholeNumber(1, 65535), help="Port to listen on.")
@@ -30,7 +32,7 @@ LOCAL_HOSTS = ("127.0.0.1", "localhost")
               help="PEM certificate: serve HTTPS (a camera on another machine needs it); with --tls-key.")
 @click.option("--tls-key", type=click.Path(path_type=Path), default=None, help="PEM private key of --tls-cert.")
 @raise_limit_option
-def serve(robot: str, board_file: Path | None, host: str, port: int, runs_dir: Path, token: str | None, speed: float,
+def serve(robots: tuple[str, ...], board_file: Path | None, host: str, port: int, runs_dir: Path, token: str | None, speed: float,
           hold: bool, max_upload_mb: float, tls_cert: Path | None, tls_key: Path | None,
           raise_limit: tuple[tuple[str, float], ...]) -> None:
     """Serve the booth: visitors take their photo in the browser and watch the robot draw it."""
@@ -46,15 +48,15 @@ def serve(robot: str, board_file: Path | None, host: str, port: int, runs_dir: P
     if token is not None and len(token) < 12:
         raise RobocodrawError("--token must have 12 characters or more")
     tls = tls_files(tls_cert, tls_key)
-    limits = safety_limits(raise_limit, robot_kind(robot)[0].is_plotter)
-    config = BoothConfig(runs=runs_dir, robot=robot, board=board_file, speed=speed, hold=hold,
+    limits = safety_limits(raise_limit, robot_kind(robots[0])[0].is_plotter)
+    config = BoothConfig(runs=runs_dir, robots=tuple(robots), board=board_file, speed=speed, hold=hold,
                          max_upload_bytes=int(max_upload_mb * 2**20), limits=limits)
     booth = Booth(config)
     given = token is not None
     token = token or secrets.token_urlsafe(18)
     app = create_app(booth, token, allowed_hosts=list(LOCAL_HOSTS) if local else None)
     where = f"{'https' if tls else 'http'}://{host}:{port}/"
-    info(f"booth: {where} (robot {robot}, runs in {runs_dir})")
+    info(f"booth: {where} ({'robot' if len(robots) == 1 else 'robots'} {', '.join(robots)}, runs in {runs_dir})")
     info(f"operator: {where}#operator" + ("" if given else f"={token}   (operator token {token})"))
     if not local and not tls:
         info("note: browsers on other machines allow the camera over HTTPS only (--tls-cert, --tls-key); "

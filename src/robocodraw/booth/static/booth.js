@@ -375,17 +375,52 @@ function showTokenForm(error) {
   $("token-error").textContent = error;
 }
 
-async function operatorAction(action) {
-  $("op-error").textContent = "";
+async function operatorAction(action, robot) {
+  const error = $(`op-robot-${robot}`).querySelector(".robot-error");
+  error.textContent = "";
   try {
-    const response = await fetch(`/api/operator/${action}`, { method: "POST", headers: operatorHeaders() });
+    const response = await fetch(`/api/operator/${action}?robot=${robot}`, { method: "POST", headers: operatorHeaders() });
     if (!response.ok) {
       const body = await response.json().catch(() => ({ error: response.statusText }));
-      $("op-error").textContent = upperFirst(body.error);
+      error.textContent = upperFirst(body.error);
     }
   } catch (err) {
-    $("op-error").textContent = "The booth's server cannot be reached.";
+    error.textContent = "The booth's server cannot be reached.";
   }
+}
+
+// One panel per robot, made from #robot-template the first time the booth's robots are known.
+function robotPanels(count) {
+  const box = $("op-robots");
+  if (box.children.length === count) return box.children;
+  box.replaceChildren();
+  for (let i = 0; i < count; i++) {
+    const panel = $("robot-template").content.firstElementChild.cloneNode(true);
+    panel.id = `op-robot-${i}`;
+    panel.dataset.robot = String(i);
+    panel.querySelectorAll("button").forEach((b) => b.addEventListener("click", () => operatorAction(b.dataset.action, i)));
+    box.appendChild(panel);
+  }
+  box.classList.toggle("several", count > 1);
+  return box.children;
+}
+
+function renderRobotPanel(panel, robot, snap, title) {
+  const state = robot.state;
+  panel.dataset.state = state;
+  panel.querySelector(".robot-title").textContent = title;
+  panel.querySelector(".robot-state").textContent = state;
+  const current = snap.visits.find((v) => v.number === robot.drawing);
+  panel.querySelector(".robot-current").textContent = current ? `Visitor ${current.number}: ${progressText(current)}` : "\u00a0";
+  const fraction = current && current.strokes_total ? current.strokes_done / current.strokes_total : 0;
+  panel.querySelector(".meter-fill").style.width = `${(100 * fraction).toFixed(1)}%`;
+  panel.querySelector(".robot-fault").textContent = robot.fault || "";
+  const waiting = snap.visits.some((v) => v.state === "waiting");
+  const button = (action) => panel.querySelector(`[data-action="${action}"]`);
+  button("start").disabled = !(["idle", "ready", "paused", "stopped"].includes(state) && (waiting || state === "paused" || state === "stopped"));
+  button("pause").disabled = state !== "drawing";
+  button("resume").disabled = !["pausing", "paused", "stopped"].includes(state);
+  button("stop").disabled = !["drawing", "pausing", "paused"].includes(state);
 }
 
 function cell(row, text) { const td = document.createElement("td"); td.textContent = text; row.appendChild(td); return td; }
@@ -398,17 +433,11 @@ function progressText(v) {
 
 function renderOperator(snap) {
   renderRobotPill(snap.robot);
-  const robot = snap.robot.state;
-  $("op-state").textContent = robot;
-  const current = snap.visits.find((v) => v.number === snap.robot.drawing);
-  $("op-current").textContent = current ? `Visitor ${current.number}: ${progressText(current)}` : "\u00a0";
-  const fraction = current && current.strokes_total ? current.strokes_done / current.strokes_total : 0;
-  $("op-meter").style.width = `${(100 * fraction).toFixed(1)}%`;
-  const waiting = snap.visits.some((v) => v.state === "waiting");
-  $("op-start").disabled = !(["idle", "ready", "paused", "stopped"].includes(robot) && (waiting || robot === "paused" || robot === "stopped"));
-  $("op-pause").disabled = robot !== "drawing";
-  $("op-resume").disabled = !["pausing", "paused", "stopped"].includes(robot);
-  $("op-stop").disabled = !["drawing", "pausing", "paused"].includes(robot);
+  const panels = robotPanels(snap.robots.length);
+  snap.robots.forEach((robot, i) => {
+    const title = snap.robots.length > 1 ? `Robot ${i} · ${robot.robot}` : "Robot";
+    renderRobotPanel(panels[i], robot, snap, title);
+  });
 
   $("op-queue").parentElement.hidden = snap.visits.length === 0;
   const tbody = $("op-queue");
@@ -494,7 +523,6 @@ document.addEventListener("DOMContentLoaded", () => {
     $("token").value = "";
     startOperator();
   });
-  document.querySelectorAll(".op-buttons button").forEach((b) => b.addEventListener("click", () => operatorAction(b.dataset.action)));
   window.addEventListener("hashchange", route);
   route();
   requestAnimationFrame(animate);
