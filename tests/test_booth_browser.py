@@ -256,7 +256,6 @@ def test_two_plotters_one_stopped_by_a_pulled_cable(browser, tmp_path):
     """The operator's view with two robots: robot 0's cable pulled mid-drawing (stopped at stroke N,
     one sentence), robot 1 drawing the next visitor (``booth-robots.png``)."""
     import httpx
-
     from grbl_sim import GrblSimulator
 
     broken, sound = GrblSimulator(unplug_in_stroke=3), GrblSimulator(time_scale=4.0)
