@@ -30,6 +30,7 @@ NEEDS_THE_READERS = {
     "robocodraw draw photo.jpg --out run/ --robot ur:192.168.1.10 --board board.toml": "error: board file not found: board.toml",
     "robocodraw draw --camera 0 --out run/": "error: cannot open camera 0",
     "robocodraw serve --robot ur:192.168.1.10 --board board.toml --runs booth-runs/": "error: board file not found: board.toml",
+    "robocodraw serve --robot ur:192.168.1.10 --robot ur:192.168.1.11 --board board.toml": "error: board file not found: board.toml",
     "robocodraw calibrate --robot ur:IP --out board.toml": "error: a question needs an answer and the input is not a terminal",
     "robocodraw run run/ --robot ur:IP --board board.toml --out job/ --dry-run": "error: board file not found: board.toml",
     "robocodraw resume job/": "error: job file not found: job/job.json",
