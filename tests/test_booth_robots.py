@@ -115,3 +115,35 @@ def test_a_restarted_booth_puts_a_stopped_drawing_back_at_its_robot(tmp_path):
     again = Booth(config)
     assert again.stations[1].current is not None and again.stations[1].current.id == visit.id
     assert again.stations[0].current is None and again.robot_state(1) is RobotState.STOPPED
+
+
+def test_a_full_disk_refuses_new_visitors_and_recovers(tmp_path):
+    from dataclasses import replace
+
+    booth = Booth(BoothConfig(runs=tmp_path, warm_up=False, min_free_bytes=0))
+    photo = load_rgb(SAMPLE)
+    accepted = booth.add_photo(photo)
+    booth.config = replace(booth.config, min_free_bytes=2**62)  # no disk has that much free
+    with pytest.raises(BoothRefusal, match="disk is full") as refused:
+        booth.add_photo(photo)
+    assert refused.value.status == 507 and len(list(tmp_path.glob("2*"))) == 1  # nothing half-made
+    assert booth.visit(accepted.id) is accepted  # the one accepted is kept
+    booth.config = replace(booth.config, min_free_bytes=0)  # space returns
+    assert booth.add_photo(photo).number == 2
+
+
+def test_a_disk_that_fills_while_the_photo_is_written_leaves_nothing_behind(tmp_path):
+    import os
+    import subprocess
+
+    mount = tmp_path / "small"
+    mount.mkdir()
+    if os.geteuid() != 0 or subprocess.run(["mount", "-t", "tmpfs", "-o", "size=256k", "tmpfs", str(mount)]).returncode != 0:
+        pytest.skip("mounting a small tmpfs needs root")
+    try:
+        booth = Booth(BoothConfig(runs=mount, warm_up=False, min_free_bytes=0))
+        with pytest.raises(BoothRefusal, match="disk is full"):
+            booth.add_photo(load_rgb(SAMPLE))  # its PNG is larger than the disk
+        assert [p.name for p in mount.iterdir() if p.is_dir()] == []
+    finally:
+        subprocess.run(["umount", str(mount)])

@@ -26,6 +26,7 @@ from __future__ import annotations
 import logging
 import re
 import secrets
+import shutil
 import threading
 import time
 from collections.abc import Callable, Iterator
@@ -56,6 +57,7 @@ PAUSED = "paused by the operator"
 #: The queue, kept in the runs folder for a restart.
 QUEUE_FILE = "queue.json"
 RESTARTED = "the booth was restarted during this drawing"
+DISK_FULL = "the booth's disk is full, so it takes no new visitors for now (those waiting are still drawn); please try again later"
 
 
 class BoothRefusal(RobocodrawError):
@@ -128,6 +130,10 @@ class BoothConfig:
         Load the models and compile the planner at start, so the first visitor does not wait for it.
     limits : SafetyLimits
         The UR's absolute limits of every visit's board and program (default the UR5's).
+    min_free_bytes : int
+        Free space the runs folder's disk must have for a new visitor (a visit takes about 1 MB);
+        below it uploads are refused with a sentence, the visitors accepted are still drawn, and
+        uploads are taken again once space returns.
     """
 
     runs: Path = Path("booth-runs")
@@ -141,6 +147,7 @@ class BoothConfig:
     max_waiting: int = 10
     warm_up: bool = True
     limits: SafetyLimits = UR5_LIMITS
+    min_free_bytes: int = 50 * 2**20
 
     def needs_start(self, robot: str) -> bool:
         """Whether the operator starts each drawing on ``robot`` (``hold``, or a real robot)."""
@@ -344,17 +351,24 @@ class Booth:
         Raises
         ------
         BoothRefusal
-            The queue is full (status 503).
+            The queue is full (status 503), or the disk is (507).
         """
         with self._lock:
             waiting = sum(v.state in (VisitState.COMPUTING, VisitState.WAITING) for v in self._visits.values())
             if waiting >= self.config.max_waiting:
                 raise BoothRefusal(f"the queue is full ({waiting} visitors are waiting); please try again in a few minutes", 503)
+            if shutil.disk_usage(self.config.runs).free < self.config.min_free_bytes:
+                raise BoothRefusal(DISK_FULL, 507)
             visit_id = f"{time.strftime('%Y%m%d-%H%M%S')}-{secrets.token_hex(6)}"
             number = max((v.number for v in self._visits.values()), default=0) + 1
             visit = Visit(visit_id, number, self.config.runs / visit_id, photo=photo)
-            visit.dir.mkdir()
-            Image.fromarray(photo).save(visit.dir / "photo.png")  # kept for a restart (draw_photo writes the same)
+            try:
+                visit.dir.mkdir()
+                Image.fromarray(photo).save(visit.dir / "photo.png")  # kept for a restart (draw_photo writes the same)
+            except OSError as exc:  # the disk filled up under us: nothing half-made is kept
+                shutil.rmtree(visit.dir, ignore_errors=True)
+                log.error("cannot keep a new visitor's photo in %s: %s", visit.dir, exc)
+                raise BoothRefusal(DISK_FULL, 507) from None
             self._visits[visit_id] = visit
             self._to_compute.append(visit)
             self._save_queue()
