@@ -208,10 +208,70 @@ def recognition(held: list[dict], faces: Path) -> dict[str, tuple[int, int]] | N
             for kind, ds in probes.items()}
 
 
+def wild(folder: Path, out: Path) -> list[str]:
+    """Press photos of public figures (``folder/PERSON/*.jpg``): drawn or refused, located by dlib on the strokes
+    alone, beards and glasses found, drawing time, and dlib's face recognition of each person from their first
+    photo given the drawing or the sketch of another; a figure in ``out`` (not in docs: the photos' rights vary)."""
+    from PIL import Image
+
+    from robocodraw.errors import RobocodrawError
+    from robocodraw.evaluation.readability import photo_reference, readability, render_drawing
+    from robocodraw.images import load_rgb
+    from robocodraw.pipeline.sketch import sketch_image, sketch_likeness
+    from robocodraw.style import align_face
+
+    models = _recognition_models()
+    rows, refused, cells = [], [], []
+    for path in sorted(p for p in folder.glob("*/*") if p.suffix.lower() in (".jpg", ".jpeg", ".png")):
+        try:
+            face = align_face(load_rgb(path))
+        except RobocodrawError as exc:
+            refused.append(f"{path.parent.name}/{path.name}: {exc}")
+            continue
+        _, drawing, found = sketch_likeness(face)
+        sketch = sketch_image(face.image)[1]
+        reference = photo_reference(face.image)
+        row = {"person": path.parent.name, "photo": load_rgb(path), "beard": found.beard, "glasses": found.glasses,
+               "estimate_s": estimate_s(drawing), "drawing": drawing, "sketch": sketch, "reference": reference}
+        for kind, d in (("drawing", drawing), ("sketch", sketch)):
+            row[f"{kind}_located"] = reference is not None and readability(d, reference).located
+            if models is not None and reference is not None:
+                row[f"{kind}_descriptor"] = _descriptor(render_drawing(d), reference[0], models)
+        rows.append(row)
+        cells.append(np.hstack([np.asarray(Image.fromarray(face.image).convert("RGB").resize((256, 256))),
+                                np.dstack([render(drawing.strokes)[::2, ::2]] * 3), np.dstack([render(sketch.strokes)[::2, ::2]] * 3)]))
+    if cells:
+        out.mkdir(parents=True, exist_ok=True)
+        Image.fromarray(np.vstack(cells)).save(out / "wild.png")
+    judged = [r for r in rows if r["reference"] is not None]
+    times = [r["estimate_s"] for r in rows]
+    lines = [f"Press photos (`--wild {folder}`, {len(rows) + len(refused)} photos of {len({r['person'] for r in rows})} people): "
+             f"drawn {len(rows)}, refused {len(refused)}" + (f" ({'; '.join(refused)})" if refused else "") + "; "
+             f"located by dlib on the strokes alone: `draw` {sum(r['drawing_located'] for r in judged)} of {len(judged)}, "
+             f"`sketch` {sum(r['sketch_located'] for r in judged)} of {len(judged)} (the others dlib does not find on the photo); "
+             f"beard found on {', '.join(sorted({r['person'] for r in rows if r['beard'] >= 2.4})) or 'none'}; "
+             f"glasses on {sum(r['glasses'] >= 1 for r in rows)}; estimated drawing {np.mean(times):.1f} s mean, {max(times):.1f} s worst."]
+    if models is not None:
+        first: dict[str, int] = {}  # each person's first photo is the gallery, the others are probes
+        for i, r in enumerate(judged):
+            first.setdefault(r["person"], i)
+        gallery = {p: _descriptor(np.asarray(judged[i]["photo"]), None, models) for p, i in first.items()}
+        people = [p for p, d in gallery.items() if d is not None]
+        bank = np.array([gallery[p] for p in people])
+        for kind in ("drawing", "sketch"):
+            probes = [r for i, r in enumerate(judged)
+                      if r["person"] in people and i != first[r["person"]] and r.get(f"{kind}_descriptor") is not None]
+            hits = sum(people[int(np.argmin(np.linalg.norm(bank - r[f"{kind}_descriptor"], axis=1)))] == r["person"] for r in probes)
+            lines[-1] += f" Face recognition from each person's first photo, `{kind}` of another: {hits} of {len(probes)}."
+        lines[-1] += f" (chance 1 in {len(people)})."
+    return lines
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--faces", type=Path, default=FACES)
     parser.add_argument("--sheets", type=Path, default=Path("out/likeness-sheets"))
+    parser.add_argument("--wild", type=Path, default=None, help="A folder of press photos, one subfolder per person.")
     parser.add_argument("--no-write", action="store_true")
     args = parser.parse_args()
     from PIL import Image
@@ -269,6 +329,8 @@ def main() -> None:
                                  seed=sum(map(ord, group + kind)))
     lines += ["", f"Blind matching sheets of held-out people (a: the first 10, b: the next 10), `draw` and `sketch`: "
               f"{args.sheets}/sheet-*.png, keys in *-key.json (score an answer file with `robocodraw score-sheet KEY ANSWERS`)."]
+    if args.wild is not None:
+        lines += ["", *wild(args.wild, args.sheets)]
     chosen = [next(r for r in held if r["name"] == name) for name in FIGURE_PEOPLE if any(r["name"] == name for r in held)]
     chosen.append(glasses_row(next(r for r in held if r["name"] == GLASSES_PERSON)))
     if not args.no_write:

@@ -282,6 +282,7 @@ def test_two_plotters_one_stopped_by_a_pulled_cable(browser, tmp_path):
         operator.click("#op-robot-0 [data-action=start]")
         expect(operator.locator("#op-robot-0 .robot-state")).to_have_text("stopped")
         expect(operator.locator("#op-robot-0 .robot-fault")).to_have_text(re.compile(r"^Robot 0 \(grbl:.*\) stopped at stroke 4: "))
+        expect(operator.locator("#op-robot-1 .robot-state")).to_have_text("ready")  # the second drawing is computed
         httpx.post(f"{url}/api/operator/start?robot=1", headers=auth).raise_for_status()
         expect(operator.locator("#op-robot-1 .robot-state")).to_have_text("drawing")
         expect(operator.locator("#op-robot-1 .robot-current")).to_have_text(re.compile(r"^Visitor 2: [1-9]\d* / \d+ strokes"))

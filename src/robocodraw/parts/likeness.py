@@ -37,8 +37,9 @@ class LikenessConfig:
         A hair pixel for the flow strokes is darker than this share of the skin's median grey.
     facial_hair : bool
         A beard, moustache or goatee, when the photo has one: its lines and strokes along it.
-    beard_contrast : float
-        The face is taken as bearded when its :func:`beard_score` is above this.
+    beard_contrast, beard_open_contrast : float
+        The face is taken as bearded when its :func:`beard_score` is above the first, or above the
+        second when the mouth is open (a smile's teeth and folds look like texture below the nose).
     glasses : bool
         Frames of glasses, when the photo has them (:func:`glasses_score` at least 1).
     clothes : int
@@ -72,7 +73,8 @@ class LikenessConfig:
     hair_flow: bool = True
     hair_dark: float = 0.7
     facial_hair: bool = True
-    beard_contrast: float = 2.4
+    beard_contrast: float = 2.5
+    beard_open_contrast: float = 3.5
     glasses: bool = True
     clothes: int = 5
     details: bool = True
@@ -138,6 +140,8 @@ BEARD_PATCHES = {"lip": ((2, 0, 0.5), (98, 39, 0.5), (327, 269, 0.5)),
                  "jaw": ((61, 172, 0.5), (291, 397, 0.5), (61, 136, 0.5), (291, 365, 0.5))}
 #: Mesh points on the upper cheeks, whose skin the beard patches are compared with.
 CHEEK_PATCHES = (118, 347, 101, 330)
+#: Least cheek texture (grey levels) that the beard's is divided by.
+CHEEK_TEXTURE_FLOOR = 3.0
 
 
 def _patch_mean(image: np.ndarray, point: np.ndarray, radius: int = 3) -> float:
@@ -151,8 +155,10 @@ def beard_score(gray: np.ndarray, mesh) -> float:
 
     The mean, over the upper lip, the chin and the lower cheeks, of the ratio of their fine texture
     (mean absolute difference from a Gaussian blur of σ 1.5 px) to the cheeks', plus how much darker
-    than the cheeks the upper lip is (a share). A shaven face scores about 1.0 to 2.4, a beard,
-    moustache, goatee or heavy stubble 1.7 to 4.5 (93 labelled training photos: AUC 0.98).
+    than the cheeks the upper lip is (a share). On 93 labelled training photos (neutral) a shaven
+    face scores 1.0 to 2.4, a beard, moustache, goatee or heavy stubble 1.7 to 4.5 (AUC 0.98); on the
+    same people smiling (77 photos) AUC 0.95, a shaven face up to 2.7, and 3.4 with the mouth open
+    (press photos of people speaking showed it: :class:`LikenessConfig` asks more then).
 
     Parameters
     ----------
@@ -173,7 +179,9 @@ def beard_score(gray: np.ndarray, mesh) -> float:
         return xy[a] * (1 - t) + xy[b] * t
 
     cheek_grey = float(np.median([_patch_mean(image, xy[i]) for i in CHEEK_PATCHES]))
-    cheek_texture = max(float(np.median([_patch_mean(texture, xy[i]) for i in CHEEK_PATCHES])), 0.5)
+    # floored near the 5th percentile of 93 training photos' cheeks (2.7): a made-up, very smooth cheek
+    # would otherwise make any texture below the nose look like a beard
+    cheek_texture = max(float(np.median([_patch_mean(texture, xy[i]) for i in CHEEK_PATCHES])), CHEEK_TEXTURE_FLOOR)
     ratios = [np.mean([_patch_mean(texture, where(*p)) for p in patches]) / cheek_texture for patches in BEARD_PATCHES.values()]
     lip_dark = 1.0 - np.mean([_patch_mean(image, where(*p)) for p in BEARD_PATCHES["lip"]]) / max(cheek_grey, 1.0)
     return round(float(np.mean(ratios) + lip_dark), 3)
@@ -410,10 +418,10 @@ def likeness_strokes(face, photo_lines: np.ndarray, photo_strokes: list[np.ndarr
     for stroke in drawn:
         cv2.polylines(drawn_mask, [np.round(stroke).astype(np.int32)], False, 1, 1)
     beard, glasses = beard_score(gray, mesh), glasses_score(photo_lines, mesh)
-    has_beard = config.facial_hair and beard >= config.beard_contrast
-    has_glasses = config.glasses and glasses >= 1
     upper, lower = mesh.part(fm.LIPS_INNER_UPPER), mesh.part(fm.LIPS_INNER_LOWER)
     mouth_open = bool(np.linalg.norm(upper - lower, axis=1).max() > 3.0)
+    has_beard = config.facial_hair and beard >= (config.beard_open_contrast if mouth_open else config.beard_contrast)
+    has_glasses = config.glasses and glasses >= 1
     candidates = _photo_candidates(photo_strokes, zones, drawn_mask.astype(bool), allowed, has_beard, has_glasses,
                                    mouth_open, config)
     if config.hair_flow or has_beard:
