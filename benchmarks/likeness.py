@@ -231,7 +231,8 @@ def wild(folder: Path, out: Path) -> list[str]:
         _, drawing, found = sketch_likeness(face)
         sketch = sketch_image(face.image)[1]
         reference = photo_reference(face.image)
-        row = {"person": path.parent.name, "photo": load_rgb(path), "beard": found.beard, "glasses": found.glasses,
+        row = {"name": path.name, "person": path.parent.name, "photo": load_rgb(path),
+               "beard": "beard" in found.parts, "glasses": "glasses" in found.parts,
                "estimate_s": estimate_s(drawing), "drawing": drawing, "sketch": sketch, "reference": reference}
         for kind, d in (("drawing", drawing), ("sketch", sketch)):
             row[f"{kind}_located"] = reference is not None and readability(d, reference).located
@@ -245,12 +246,14 @@ def wild(folder: Path, out: Path) -> list[str]:
         Image.fromarray(np.vstack(cells)).save(out / "wild.png")
     judged = [r for r in rows if r["reference"] is not None]
     times = [r["estimate_s"] for r in rows]
+    bearded = ", ".join(f"{r['person']}/{r['name']}" for r in rows if r["beard"])
     lines = [f"Press photos (`--wild {folder}`, {len(rows) + len(refused)} photos of {len({r['person'] for r in rows})} people): "
              f"drawn {len(rows)}, refused {len(refused)}" + (f" ({'; '.join(refused)})" if refused else "") + "; "
              f"located by dlib on the strokes alone: `draw` {sum(r['drawing_located'] for r in judged)} of {len(judged)}, "
-             f"`sketch` {sum(r['sketch_located'] for r in judged)} of {len(judged)} (the others dlib does not find on the photo); "
-             f"beard found on {', '.join(sorted({r['person'] for r in rows if r['beard'] >= 2.4})) or 'none'}; "
-             f"glasses on {sum(r['glasses'] >= 1 for r in rows)}; estimated drawing {np.mean(times):.1f} s mean, {max(times):.1f} s worst."]
+             f"`sketch` {sum(r['sketch_located'] for r in judged)} of {len(judged)}"
+             + (f" ({len(rows) - len(judged)} photos on which dlib finds no face are not judged)" if len(rows) > len(judged) else "") + "; "
+             f"beard strokes drawn on {bearded or 'none'}; "
+             f"glasses on {sum(r['glasses'] for r in rows)}; estimated drawing {np.mean(times):.1f} s mean, {max(times):.1f} s worst."]
     if models is not None:
         first: dict[str, int] = {}  # each person's first photo is the gallery, the others are probes
         for i, r in enumerate(judged):

@@ -87,7 +87,7 @@ def test_no_beard_on_a_shaven_face_and_a_beard_where_one_grows(face):
     _, _, likeness = _likeness(replace(face, image=np.clip(bearded, 0, 255).astype(np.uint8)))
     assert likeness.beard >= LikenessConfig().beard_contrast
     beard = [s for s, p in zip(likeness.strokes, likeness.parts) if p == "beard"]
-    assert len(beard) >= 3
+    assert sum(polyline_length(s) for s in beard) >= 100  # a beard's worth of line, not a dash
     assert _inside(beard, cv2.dilate(zones.beard.astype(np.uint8), np.ones((5, 5), np.uint8)).astype(bool), 0.6)
 
 

@@ -255,8 +255,9 @@ class _Candidate:
 
 #: How much a pixel of each part's line says about the person (the selection's weights).
 WEIGHTS = {"glasses": 6.0, "beard": 3.0, "detail-mouth": 3.0, "hair": 2.0, "hair-flow": 2.0, "clothes": 1.5, "detail": 1.0}
-#: Strokes of each part chosen first (the best by score per second), before the rest compete for
-#: the budget: a hood, a collar or a beard is not crowded out by long hair.
+#: Strokes of each part chosen first (the best by score per second, one part after the other in
+#: turn), before the rest compete for the budget: a hood, a collar, a beard or the hair is not
+#: crowded out by another part's long strokes.
 QUOTAS = {"glasses": 4, "beard": 4, "clothes": 3, "hair": 3, "hair-flow": 3, "detail-mouth": 2}
 #: A stroke end shared by this many stroke ends (within 2.5 px) is a hub where the tracer split a
 #: tangle (curly hair) into rays; short rays from it are left out.
@@ -437,12 +438,15 @@ def likeness_strokes(face, photo_lines: np.ndarray, photo_strokes: list[np.ndarr
     budget = total - config.start_s - _price(drawn, config)
     chosen: list[_Candidate] = []
     ranked = sorted(candidates, key=lambda c: c.score / _price([c.points], config), reverse=True)
-    for part, count in QUOTAS.items():  # the best few of each part first, so that no part is crowded out
-        for candidate in [c for c in ranked if c.part == part][:count]:
-            cost = _price([candidate.points], config)
-            if cost <= budget:
-                chosen.append(candidate)
-                budget -= cost
+    by_part = {part: [c for c in ranked if c.part == part][:count] for part, count in QUOTAS.items()}
+    for turn in range(max(QUOTAS.values())):  # the best of each part in turn, then the second best...: none crowded out
+        for part in QUOTAS:
+            if turn < len(by_part[part]):
+                candidate = by_part[part][turn]
+                cost = _price([candidate.points], config)
+                if cost <= budget:
+                    chosen.append(candidate)
+                    budget -= cost
     for candidate in ranked:
         cost = _price([candidate.points], config)
         if cost <= budget and not any(candidate is c for c in chosen):
