@@ -102,5 +102,11 @@ def test_eval_portrait_command(tmp_path, shared_dir):
     assert set(read) == {"drawing", "paper", "sketch"} and read["drawing"]["located"] == 1.0
     assert read["drawing"]["strokes"] < read["sketch"]["strokes"]
     assert (out / "portrait.png").stat().st_size > 10_000
+    key = json.loads((out / "sheets" / "sheet-drawing-key.json").read_text())  # the blind matching sheet and its key
+    assert (out / "sheets" / "sheet-drawing.png").exists() and sorted(key["key"].values()) == ["A", "B"]
+    answers = tmp_path / "answers.txt"
+    answers.write_text("".join(f"{n} {letter}\n" for n, letter in key["key"].items()))
+    scored = run_cli("score-sheet", out / "sheets" / "sheet-drawing-key.json", answers)
+    assert scored.returncode == 0 and "2 of 2 matched" in scored.stdout + scored.stderr
     bad = run_cli("eval-portrait", "--faces", tmp_path / "nowhere", "--out", out)
     assert bad.returncode == 2 and bad.stderr.strip().startswith("error:") and len(bad.stderr.strip().splitlines()) == 1

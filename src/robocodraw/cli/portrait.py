@@ -31,7 +31,8 @@ def eval_portrait_command(faces: Path, model: Path | None, avatars: Path | None,
         report = evaluate_portraits(faces, out, model=model, avatars=avatars, all_people=all_people, rows=rows,
                                     soft_side=soft_side, progress=update)
     info(format_report(report))
-    info(f"wrote {out / 'portrait.json'} and {out / 'portrait.png'}")
+    info(f"wrote {out / 'portrait.json'}, {out / 'portrait.png'} and blind matching sheets in {out / 'sheets'} "
+         "(keys apart; score answers with `robocodraw score-sheet KEY ANSWERS`)")
 
 
 @click.command("score-sheet")
@@ -41,7 +42,7 @@ def score_sheet_command(key: Path, answers: Path) -> None:
     """Score a blind matching sheet: ANSWERS (one 'NUMBER LETTER' per line) against its KEY (NAME-key.json).
 
     The sheets (drawings numbered, their photos lettered in a shuffled order) are written by
-    benchmarks/likeness.py (robocodraw.evaluation.matching), the paper's user study as a tool.
+    eval-portrait and benchmarks/likeness.py, the paper's user study as a tool.
     """
     from robocodraw.evaluation.matching import score_answers
 

@@ -257,7 +257,23 @@ def evaluate_portraits(
     write_json(out / "portrait.json", report)
     picked = np.linspace(0, len(scores) - 1, min(rows, len(scores))).round().astype(int)
     save_gray(out / "portrait.png", figure([scores[i] for i in picked]))
+    write_sheets(scores, out / "sheets")
     return report
+
+
+def write_sheets(scores: list[PortraitScore], out: Path, people: int = 10) -> list[Path]:
+    """Blind matching sheets (the paper's user study) of up to ``people`` people, one photo each:
+    ``sheet-drawing.png`` and ``sheet-sketch.png`` in ``out``, each with its key apart
+    (:func:`robocodraw.evaluation.matching.write_matching_sheet`; score answers with ``robocodraw score-sheet``)."""
+    from robocodraw.evaluation.matching import write_matching_sheet
+    from robocodraw.evaluation.readability import render_drawing
+
+    firsts = list({s.person or s.photo: s for s in reversed(scores)}.values())[::-1][:people]
+    if len(firsts) < 2:
+        return []
+    return [write_matching_sheet(out, f"sheet-{kind}", [render_drawing(s.drawings[kind]) for s in firsts],
+                                 [s.images["photo"] for s in firsts], [s.photo for s in firsts], seed=len(kind))[0]
+            for kind in ("drawing", "sketch")]
 
 
 def format_report(report: dict) -> str:
