@@ -82,12 +82,18 @@ def test_a_robot_that_fails_leaves_its_drawing_stopped_at_its_stroke_and_the_oth
             _wait(lambda: other.state is VisitState.DONE, what="the other robot's drawing")
             assert other.robot == 1 and lost.state is VisitState.STOPPED  # robot 0 keeps its stopped drawing
             assert booth.robot_state(0) is RobotState.STOPPED
+            booth.act(OperatorAction.RESUME, 1)  # the free robot takes over the drawing the fault stopped
+            _wait(lambda: lost.state is VisitState.DONE, what="the stopped drawing finished on robot 1")
+            assert lost.robot == 1 and booth.robot_state(0) is RobotState.IDLE
+            runs = read_json(lost.dir / "job.json")["runs"]
+            assert runs[-1]["first_stroke"] == 3  # from the stroke it stopped at: none drawn twice
         finally:
             booth.close()
     finally:
         broken.close()
         sound.close()
-    assert len(sound.polylines) == read_json(other.dir / "job.json")["strokes_total"]
+    total = read_json(other.dir / "job.json")["strokes_total"] + read_json(lost.dir / "job.json")["strokes_total"] - 3
+    assert len(sound.polylines) == total  # robot 1 drew the other drawing and the rest of the stopped one
 
 
 def test_the_booth_refuses_plotters_mixed_with_arms_and_a_robot_named_twice(tmp_path):

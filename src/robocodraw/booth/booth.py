@@ -96,7 +96,7 @@ class OperatorAction(str, Enum):
 
     START = "start"  # draw the next visitor (abandoning a paused or stopped drawing)
     PAUSE = "pause"  # after the current stroke
-    RESUME = "resume"  # a paused or stopped drawing, from its first unfinished stroke
+    RESUME = "resume"  # a paused or stopped drawing, from its first unfinished stroke (on a free robot: one a fault stopped on another)
     STOP = "stop"  # now: the arm stops and the pen lifts
 
 
@@ -426,6 +426,9 @@ class Booth:
                     station.pause = False
                 elif (drawing and station.pausing) or (current is not None and current.state in (VisitState.PAUSED, VisitState.STOPPED)):
                     station.resume = True
+                elif current is None and (faulted := self._faulted_elsewhere(station)) is not None:
+                    faulted.current.robot, station.current, faulted.current = station.index, faulted.current, None
+                    station.resume = True  # a drawing stopped by another robot's fault goes on here
                 else:
                     raise BoothRefusal("nothing to resume: no drawing is paused or stopped")
             elif action is OperatorAction.STOP:
@@ -482,6 +485,14 @@ class Booth:
             return state
 
     # ------------------------------------------------------------------ workers
+
+    def _faulted_elsewhere(self, station: Station) -> Station | None:
+        """Another robot of the same kind whose drawing a fault stopped (lock held), or None."""
+        from robocodraw.robot.backends import robot_kind
+
+        kind = robot_kind(station.robot)[0]
+        return next((s for s in self.stations if s is not station and s.fault and s.current is not None
+                     and s.current.state is VisitState.STOPPED and robot_kind(s.robot)[0] is kind), None)
 
     def _next_waiting(self) -> Visit | None:
         taken = [s.current for s in self.stations]
