@@ -168,7 +168,7 @@ def visitor(server: Server, day: Day, rng: random.Random) -> None:
                 httpx.get(server.base + "/", timeout=10)
             except httpx.HTTPError:
                 pass
-        time.sleep(0.1)
+        time.sleep(0.25 if record["first_stroke"] is None else 1.0)  # a page gets pushed events; this polls gently
 
 
 def stream(server: Server, day: Day) -> None:
