@@ -1,13 +1,14 @@
-"""Shared by the benchmark scripts: machine description and a section of docs/benchmarks.md."""
+"""Shared by the benchmark scripts: machine description, a section of docs/benchmarks.md, a free local port."""
 
 from __future__ import annotations
 
 import re
+import socket
 from pathlib import Path
 
 from robocodraw.machine import git_revision, machine
 
-__all__ = ["REPORT", "git_revision", "machine", "write_section"]
+__all__ = ["REPORT", "free_port", "git_revision", "machine", "write_section"]
 
 REPORT = Path(__file__).resolve().parent.parent / "docs" / "benchmarks.md"
 HEADER = "# Benchmarks\n\nEach section is written by the script named in it; rerun the script to refresh it.\n"
@@ -38,3 +39,10 @@ def publish(name: str, lines: list[str], write: bool) -> None:
 def table(columns: list[str], rows: list[str]) -> list[str]:
     """A markdown table: the header of ``columns``, its rule, then the ``rows`` (already formatted)."""
     return ["| " + " | ".join(columns) + " |", "|" + "---|" * len(columns), *rows]
+
+
+def free_port() -> int:
+    """A TCP port on 127.0.0.1 that is free now (for a benchmark's own server)."""
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]

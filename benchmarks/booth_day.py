@@ -20,7 +20,6 @@ from __future__ import annotations
 import argparse
 import os
 import random
-import socket
 import subprocess
 import sys
 import tempfile
@@ -33,7 +32,7 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "benchmarks"))
-from _report import git_revision, machine, publish  # noqa: E402
+from _report import free_port, git_revision, machine, publish  # noqa: E402
 
 from robocodraw.files import read_json  # noqa: E402
 
@@ -45,12 +44,6 @@ SPEED = 60.0
 STREAMS = 50
 KILLS = 10
 DISK_MB = 192
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 def rss_mb(pid: int) -> float:

@@ -11,7 +11,6 @@ Run: ``.venv/bin/python benchmarks/booth_load.py``.
 from __future__ import annotations
 
 import os
-import socket
 import subprocess
 import sys
 import tempfile
@@ -25,7 +24,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
-from _report import git_revision, machine, write_section  # noqa: E402
+from _report import free_port, git_revision, machine, write_section  # noqa: E402
 
 from robocodraw.files import read_json  # noqa: E402
 
@@ -34,12 +33,6 @@ TOKEN = "benchmark-operator-token"
 N_UPLOADS = 20
 MAX_WAITING = 10
 SPEED = 20.0
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 def upload(client: httpx.Client) -> httpx.Response:
