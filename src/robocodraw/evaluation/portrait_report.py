@@ -255,8 +255,7 @@ def evaluate_portraits(
     }
     out.mkdir(parents=True, exist_ok=True)
     write_json(out / "portrait.json", report)
-    picked = np.linspace(0, len(scores) - 1, min(rows, len(scores))).round().astype(int)
-    save_gray(out / "portrait.png", figure([scores[i] for i in picked]))
+    save_gray(out / "portrait.png", figure([scores[i] for i in np.linspace(0, len(scores) - 1, min(rows, len(scores))).round().astype(int)]))
     write_sheets(scores, out / "sheets")
     return report
 

@@ -6,8 +6,9 @@ lines, sorted by zone (:mod:`robocodraw.parts.zones`), add the hair and its flow
 clothes and expression within a drawing-time budget (:mod:`robocodraw.parts.likeness`).
 """
 
+from robocodraw.parts.attributes import beard_score, glasses_score
 from robocodraw.parts.flow import FlowConfig, flow_strokes
-from robocodraw.parts.likeness import Likeness, LikenessConfig, beard_score, glasses_score, likeness_strokes
+from robocodraw.parts.likeness import Likeness, LikenessConfig, likeness_strokes
 from robocodraw.parts.portrait import PartsConfig, PortraitParts, draw_parts
 from robocodraw.parts.snap import snap_to_lines
 from robocodraw.parts.zones import FaceZones, face_zones

@@ -18,6 +18,7 @@ import cv2
 import numpy as np
 
 from robocodraw.contours.etf import ETFConfig, TangentField, edge_tangent_flow
+from robocodraw.parts.attributes import beard_score, glasses_score
 from robocodraw.parts.flow import FlowConfig, flow_strokes
 from robocodraw.parts.zones import FaceZones, face_zones
 from robocodraw.strokes.extract import polyline_length, resample_polyline
@@ -38,10 +39,10 @@ class LikenessConfig:
     facial_hair : bool
         A beard, moustache or goatee, when the photo has one: its lines and strokes along it.
     beard_contrast, beard_open_contrast : float
-        The face is taken as bearded when its :func:`beard_score` is above the first, or above the
+        The face is taken as bearded when its :func:`~robocodraw.parts.attributes.beard_score` is above the first, or above the
         second when the mouth is open (a smile's teeth and folds look like texture below the nose).
     glasses : bool
-        Frames of glasses, when the photo has them (:func:`glasses_score` at least 1).
+        Frames of glasses, when the photo has them (:func:`~robocodraw.parts.attributes.glasses_score` at least 1).
     clothes : int
         Most lines drawn below the chin (a collar, a neckline, lapels, a tie, straps).
     details : bool
@@ -103,9 +104,9 @@ class Likeness:
         The part of each stroke: ``hair``, ``hair-flow``, ``beard``, ``glasses``, ``clothes``,
         ``detail``.
     beard : float
-        :func:`beard_score` of the photo.
+        :func:`~robocodraw.parts.attributes.beard_score` of the photo.
     glasses : int
-        :func:`glasses_score` of the photo.
+        :func:`~robocodraw.parts.attributes.glasses_score` of the photo.
     estimate_s : float
         The budget model's estimate of the whole portrait's drawing time.
     """
@@ -131,103 +132,6 @@ def _at(mask: np.ndarray, points: np.ndarray) -> np.ndarray:
 
 def _median(gray: np.ndarray, zone: np.ndarray, default: float = 160.0) -> float:
     return float(np.median(gray[zone])) if zone.any() else default
-
-
-#: Where a beard grows, as pairs of mesh points and how far from the first to the second: the
-#: upper lip (moustache), the chin and the lower cheeks beside the mouth.
-BEARD_PATCHES = {"lip": ((2, 0, 0.5), (98, 39, 0.5), (327, 269, 0.5)),
-                 "chin": ((17, 152, 0.5), (84, 148, 0.5), (314, 377, 0.5)),
-                 "jaw": ((61, 172, 0.5), (291, 397, 0.5), (61, 136, 0.5), (291, 365, 0.5))}
-#: Mesh points on the upper cheeks, whose skin the beard patches are compared with.
-CHEEK_PATCHES = (118, 347, 101, 330)
-#: Least cheek texture (grey levels) that the beard's is divided by.
-CHEEK_TEXTURE_FLOOR = 3.0
-
-
-def _patch_mean(image: np.ndarray, point: np.ndarray, radius: int = 3) -> float:
-    x, y = np.clip(np.round(point).astype(int), 0, np.array(image.shape[::-1]) - 1)
-    return float(image[max(0, y - radius) : y + radius + 1, max(0, x - radius) : x + radius + 1].mean())
-
-
-def beard_score(gray: np.ndarray, mesh) -> float:
-    """How bearded a face looks: the fine texture where a beard grows against the upper cheeks', and
-    the upper lip's darkness.
-
-    The mean, over the upper lip, the chin and the lower cheeks, of the ratio of their fine texture
-    (mean absolute difference from a Gaussian blur of σ 1.5 px) to the cheeks', plus how much darker
-    than the cheeks the upper lip is (a share). On 93 labelled training photos (neutral) a shaven
-    face scores 1.0 to 2.4, a beard, moustache, goatee or heavy stubble 1.7 to 4.5 (AUC 0.98); on the
-    same people smiling (77 photos) AUC 0.95, a shaven face up to 2.7, and 3.4 with the mouth open
-    (press photos of people speaking showed it: :class:`LikenessConfig` asks more then).
-
-    Parameters
-    ----------
-    gray : ndarray of uint8, shape (S, S)
-        The aligned photo.
-    mesh : FaceMesh
-        Its landmarks in the frame.
-
-    Returns
-    -------
-    float
-    """
-    image = gray.astype(np.float32)
-    texture = np.abs(image - cv2.GaussianBlur(image, (0, 0), 1.5))
-    xy = mesh.points[:, :2]
-
-    def where(a: int, b: int, t: float) -> np.ndarray:
-        return xy[a] * (1 - t) + xy[b] * t
-
-    cheek_grey = float(np.median([_patch_mean(image, xy[i]) for i in CHEEK_PATCHES]))
-    # floored near the 5th percentile of 93 training photos' cheeks (2.7): a made-up, very smooth cheek
-    # would otherwise make any texture below the nose look like a beard
-    cheek_texture = max(float(np.median([_patch_mean(texture, xy[i]) for i in CHEEK_PATCHES])), CHEEK_TEXTURE_FLOOR)
-    ratios = [np.mean([_patch_mean(texture, where(*p)) for p in patches]) / cheek_texture for patches in BEARD_PATCHES.values()]
-    lip_dark = 1.0 - np.mean([_patch_mean(image, where(*p)) for p in BEARD_PATCHES["lip"]]) / max(cheek_grey, 1.0)
-    return round(float(np.mean(ratios) + lip_dark), 3)
-
-
-def glasses_score(lines: np.ndarray, mesh) -> int:
-    """How many eyes (0, 1 or 2) are shut in by the photo's lines just below the lower lid, as a frame shuts them in.
-
-    The upper cheek a quarter of an eye width under each lower lid is flood-filled within the
-    photo's line image (lines widened by a pixel), inside a box of 1.3 eye widths beside the eye;
-    without glasses the fill runs out of the box down the cheek, with a frame round the eye it
-    stays inside. On 59 training photos (none with glasses) no eye was shut in; with thin frames
-    drawn onto them (:func:`robocodraw.evaluation.attributes.with_glasses`) nearly all had one
-    (a seed 0.18 eye widths under the lid found 57 % of them, 0.25 nearly all, with no false one).
-
-    Parameters
-    ----------
-    lines : ndarray of bool, shape (S, S)
-        The aligned photo's line image.
-    mesh : FaceMesh
-
-    Returns
-    -------
-    int
-    """
-    from robocodraw.face import mesh as fm
-
-    xy = mesh.points[:, :2]
-    walls = cv2.dilate(lines.astype(np.uint8), np.ones((3, 3), np.uint8))
-    h, w = lines.shape
-    count = 0
-    for eye, lower in ((fm.EYE_IMAGE_LEFT, 145), (fm.EYE_IMAGE_RIGHT, 374)):
-        points = mesh.part(eye)
-        width, centre = float(np.ptp(points[:, 0])), points.mean(axis=0)
-        seed = xy[lower] + np.array([0.0, 0.25 * width])  # a quarter of the eye width under the lower lid
-        x0, x1 = int(max(0, centre[0] - 1.3 * width)), int(min(w, centre[0] + 1.3 * width))
-        y0, y1 = int(max(0, centre[1] - 1.0 * width)), int(min(h, centre[1] + 1.1 * width))
-        box = walls[y0:y1, x0:x1].copy()
-        sx, sy = int(round(seed[0])) - x0, int(round(seed[1])) - y0
-        if not (0 <= sx < box.shape[1] and 0 <= sy < box.shape[0]) or box[sy, sx]:
-            continue
-        fill = np.zeros((box.shape[0] + 2, box.shape[1] + 2), np.uint8)
-        cv2.floodFill(box, fill, (sx, sy), 2, flags=4)
-        filled = fill[1:-1, 1:-1].astype(bool)
-        count += not (filled[0].any() or filled[-1].any() or filled[:, 0].any() or filled[:, -1].any())
-    return count
 
 
 def _hair_flow_region(gray: np.ndarray, zones: FaceZones, config: LikenessConfig) -> tuple[np.ndarray, float]:
