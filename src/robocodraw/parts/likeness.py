@@ -195,7 +195,8 @@ def _photo_candidates(photo_strokes: list[np.ndarray], zones: FaceZones, drawn: 
         if length < 0.5 * config.min_length or index in rays:
             continue
         at = _at(bits, samples)
-        share = {name: float(((at >> bit) & 1).mean()) for bit, name in enumerate(names + ("fresh", "allowed"))}
+        every = names + ("fresh", "allowed")
+        share = dict(zip(every, ((at[:, None] >> np.arange(len(every))) & 1).mean(axis=0).tolist()))
         if share["fresh"] < 0.5 or share["person"] < 0.6 or share["allowed"] < 0.9:
             continue
         shares = share
@@ -341,18 +342,19 @@ def likeness_strokes(face, photo_lines: np.ndarray, photo_strokes: list[np.ndarr
     total = config.budget_s + config.beard_s * has_beard + config.glasses_s * has_glasses
     budget = total - config.start_s - _price(drawn, config)
     chosen: list[_Candidate] = []
-    ranked = sorted(candidates, key=lambda c: c.score / _price([c.points], config), reverse=True)
+    costs = {id(c): _price([c.points], config) for c in candidates}  # priced once
+    ranked = sorted(candidates, key=lambda c: c.score / costs[id(c)], reverse=True)
     by_part = {part: [c for c in ranked if c.part == part][:count] for part, count in QUOTAS.items()}
     for turn in range(max(QUOTAS.values())):  # the best of each part in turn, then the second best...: none crowded out
         for part in QUOTAS:
             if turn < len(by_part[part]):
                 candidate = by_part[part][turn]
-                cost = _price([candidate.points], config)
+                cost = costs[id(candidate)]
                 if cost <= budget:
                     chosen.append(candidate)
                     budget -= cost
     for candidate in ranked:
-        cost = _price([candidate.points], config)
+        cost = costs[id(candidate)]
         if cost <= budget and not any(candidate is c for c in chosen):
             chosen.append(candidate)
             budget -= cost
