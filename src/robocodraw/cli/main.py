@@ -96,7 +96,7 @@ def _show_version(ctx: click.Context, param: click.Parameter, value: bool) -> No
 @click.option("-v", "--verbose", is_flag=True, help="Print details of each stage.")
 @click.option("-q", "--quiet", is_flag=True, help="Print nothing but errors.")
 def cli(verbose: bool, quiet: bool) -> None:
-    """Turn a face photo into a cartoon avatar and draw it with a robot arm or pen plotter."""
+    """Turn a face photo into a portrait (or the paper's cartoon avatar) and draw it with a robot arm or pen plotter."""
     VERBOSITY.level = 0 if quiet else 2 if verbose else 1
 
 
