@@ -61,11 +61,11 @@ function subscribe(url, headers, onData, onRefused) {
   return controller;
 }
 
-function renderRobotPill(robot) {
+function renderRobotPill(robot, several) {
   const pill = $("robot-pill");
   pill.dataset.state = robot.state;
   const who = robot.drawing ? ` · visitor ${robot.drawing}` : "";
-  $("robot-text").textContent = `robot ${robot.state}${who}`;
+  $("robot-text").textContent = `robot ${several ? `${robot.index} ` : ""}${robot.state}${who}`;
 }
 
 function fmtSeconds(s) {
@@ -227,7 +227,7 @@ function followVisit() {
 
 function renderVisitor(snap) {
   page.snapshot = snap;
-  renderRobotPill(snap.robot);
+  renderRobotPill(snap.robot, (snap.robots || []).length > 1);
   if (!page.visitId) return;
   const v = snap.visit;
   if (!v) { newVisitor(); return; }            // the server does not know this visit (restarted)
@@ -243,7 +243,7 @@ function renderVisitor(snap) {
     waiting: v.ahead > 0 ? ["Your portrait is ready!", `${others} before you at the robot`]
       : snap.robot.needs_start ? ["Your portrait is ready!", "The robot starts as soon as the operator says go"]
       : ["Your portrait is ready!", "The robot is about to start"],
-    drawing: ["The robot is drawing you", `Visitor ${v.number}`],
+    drawing: ["The robot is drawing you", (snap.robots || []).length > 1 ? `Visitor ${v.number} · robot ${v.robot}` : `Visitor ${v.number}`],
     paused: ["The robot is taking a short break", "It will go on in a moment"],
     stopped: ["The drawing was stopped", "Please ask the operator"],
     done: ["Done! Here is your drawing", `Visitor ${v.number} · thank you for visiting`],
@@ -432,7 +432,7 @@ function progressText(v) {
 }
 
 function renderOperator(snap) {
-  renderRobotPill(snap.robot);
+  renderRobotPill(snap.robot, (snap.robots || []).length > 1);
   const panels = robotPanels(snap.robots.length);
   snap.robots.forEach((robot, i) => {
     const title = snap.robots.length > 1 ? `Robot ${i} · ${robot.robot}` : "Robot";
