@@ -16,6 +16,7 @@ import cv2
 import numpy as np
 
 from robocodraw.contours.etf import TangentField
+from robocodraw.parts.zones import pixels
 from robocodraw.strokes.extract import polyline_length
 
 
@@ -49,9 +50,7 @@ class FlowConfig:
 
 def _unit_at(field: TangentField, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The tangent (unit vectors) and gradient strength at points (nearest pixel)."""
-    h, w = field.tx.shape
-    cols = np.clip(np.round(points[:, 0]).astype(int), 0, w - 1)
-    rows = np.clip(np.round(points[:, 1]).astype(int), 0, h - 1)
+    rows, cols = pixels(points, field.tx.shape)
     return np.column_stack([field.tx[rows, cols], field.ty[rows, cols]]), field.magnitude[rows, cols]
 
 
@@ -130,11 +129,8 @@ def flow_strokes(field: TangentField, region: np.ndarray, config: FlowConfig = F
         blocked = cv2.dilate(blocked, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (3, 3)))
     thickness = max(1, int(round(2 * config.separation)))
     kept: list[np.ndarray] = []
-    h, w = region.shape
     for line in candidates:
-        cols = np.clip(np.round(line[:, 0]).astype(int), 0, w - 1)
-        rows = np.clip(np.round(line[:, 1]).astype(int), 0, h - 1)
-        free = blocked[rows, cols] == 0
+        free = blocked[pixels(line, blocked.shape)] == 0
         best = _longest_run(free)
         if best is None:
             continue

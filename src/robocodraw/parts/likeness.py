@@ -20,7 +20,7 @@ import numpy as np
 from robocodraw.contours.etf import ETFConfig, TangentField, edge_tangent_flow
 from robocodraw.parts.attributes import beard_score, glasses_score
 from robocodraw.parts.flow import FlowConfig, flow_strokes
-from robocodraw.parts.zones import FaceZones, face_zones
+from robocodraw.parts.zones import FaceZones, face_zones, mouth_is_open, pixels
 from robocodraw.strokes.extract import polyline_length, resample_polyline
 
 
@@ -123,11 +123,7 @@ def _samples(stroke: np.ndarray) -> np.ndarray:
 
 
 def _at(mask: np.ndarray, points: np.ndarray) -> np.ndarray:
-    h, w = mask.shape
-    cols = np.clip(np.round(points[:, 0]).astype(int), 0, w - 1)
-    rows = np.clip(np.round(points[:, 1]).astype(int), 0, h - 1)
-    return mask[rows, cols]
-
+    return mask[pixels(points, mask.shape)]
 
 
 def _median(gray: np.ndarray, zone: np.ndarray, default: float = 160.0) -> float:
@@ -187,6 +183,7 @@ def _photo_candidates(photo_strokes: list[np.ndarray], zones: FaceZones, drawn: 
     for bit, name in enumerate(names):
         bits |= getattr(zones, name).astype(np.uint16) << bit
     bits |= ((near_drawn > config.duplicate).astype(np.uint16) << len(names)) | (allowed.astype(np.uint16) << (len(names) + 1))
+    every = names + ("fresh", "allowed")
     rays = _hub_rays(photo_strokes)
     out = []
     for index, stroke in enumerate(photo_strokes):
@@ -195,11 +192,9 @@ def _photo_candidates(photo_strokes: list[np.ndarray], zones: FaceZones, drawn: 
         if length < 0.5 * config.min_length or index in rays:
             continue
         at = _at(bits, samples)
-        every = names + ("fresh", "allowed")
-        share = dict(zip(every, ((at[:, None] >> np.arange(len(every))) & 1).mean(axis=0).tolist()))
-        if share["fresh"] < 0.5 or share["person"] < 0.6 or share["allowed"] < 0.9:
+        shares = dict(zip(every, ((at[:, None] >> np.arange(len(every))) & 1).mean(axis=0).tolist()))
+        if shares["fresh"] < 0.5 or shares["person"] < 0.6 or shares["allowed"] < 0.9:
             continue
-        shares = share
         part = None
         if config.glasses and glasses and shares["eyes"] >= 0.5:
             part = "glasses"
@@ -246,7 +241,6 @@ def _chained(candidates: list[_Candidate], zone: np.ndarray, reach: float) -> li
                 nxt = nxt if side == 0 else nxt[::-1]
                 bridge = np.linspace(chain[-1], nxt[0], max(2, int(np.ceil(gaps[j, side])) + 1))
                 if not _at(zone, bridge).all():
-                    gaps[j, side] = np.inf
                     break
                 chain, score = np.vstack([chain, nxt]), score + pool[j].score
                 free[j] = False
@@ -315,24 +309,22 @@ def likeness_strokes(face, photo_lines: np.ndarray, photo_strokes: list[np.ndarr
         The strokes chosen, most telling per second first, within ``config.budget_s`` (plus
         ``beard_s`` and ``glasses_s`` when the photo has them).
     """
-    from robocodraw.face import mesh as fm
-
     gray, mesh = face.image, face.mesh
     zones = face_zones(mesh, face.person)
     allowed = np.ones(gray.shape, bool) if allowed is None else allowed
     drawn_mask = np.zeros(gray.shape, np.uint8)
     for stroke in drawn:
         cv2.polylines(drawn_mask, [np.round(stroke).astype(np.int32)], False, 1, 1)
+    drawn_mask = drawn_mask.astype(bool)
     beard, glasses = beard_score(gray, mesh), glasses_score(photo_lines, mesh)
-    upper, lower = mesh.part(fm.LIPS_INNER_UPPER), mesh.part(fm.LIPS_INNER_LOWER)
-    mouth_open = bool(np.linalg.norm(upper - lower, axis=1).max() > 3.0)
+    mouth_open = mouth_is_open(mesh)
     has_beard = config.facial_hair and beard >= (config.beard_open_contrast if mouth_open else config.beard_contrast)
     has_glasses = config.glasses and glasses >= 1
-    candidates = _photo_candidates(photo_strokes, zones, drawn_mask.astype(bool), allowed, has_beard, has_glasses,
+    candidates = _photo_candidates(photo_strokes, zones, drawn_mask, allowed, has_beard, has_glasses,
                                    mouth_open, config)
     if config.hair_flow or has_beard:
         field_ = flow if flow is not None else edge_tangent_flow(gray, ETFConfig())
-        candidates += _flow_candidates(gray, zones, drawn_mask.astype(bool) | ~allowed, has_beard, field_, config)
+        candidates += _flow_candidates(gray, zones, drawn_mask | ~allowed, has_beard, field_, config)
     if config.chain > 0:  # hair and beard strokes joined pen-down across the hair: fewer lifts, more hair
         hair_zone = cv2.dilate(zones.hair.astype(np.uint8), np.ones((3, 3), np.uint8)).astype(bool) & allowed
         beard_zone = zones.beard & ~zones.mouth

@@ -20,6 +20,7 @@ from robocodraw.errors import RobocodrawError
 from robocodraw.face import mesh as fm
 from robocodraw.face.mesh import FaceMesh
 from robocodraw.parts.snap import line_distance, snap_to_lines
+from robocodraw.parts.zones import mouth_is_open, pixels
 from robocodraw.strokes.extract import polyline_length, resample_polyline, simplify, smooth_polyline
 from robocodraw.style.align import AlignedFace
 
@@ -163,7 +164,7 @@ def _distance_to(curves: list[np.ndarray], shape: tuple[int, ...]) -> np.ndarray
 
 def _near(points: np.ndarray, distance_map: np.ndarray, distance: float) -> np.ndarray:
     """Which points lie within ``distance`` of the curves of a :func:`_distance_to` map (outside the image: not near)."""
-    rows, cols = _pixels(points, distance_map.shape)
+    rows, cols = pixels(points, distance_map.shape)
     inside = (points[:, 0] >= 0) & (points[:, 1] >= 0) & (points[:, 0] <= distance_map.shape[1] - 1) & (points[:, 1] <= distance_map.shape[0] - 1)
     return inside & (distance_map[rows, cols] <= distance)
 
@@ -274,7 +275,7 @@ def _face_parts(mesh: FaceMesh, photo: np.ndarray, distance: np.ndarray, config:
     pieces += [snapped(side, "nose") for side in sides[: config.nose_sides]]
     pieces.append(snapped(mesh.part(fm.LIPS_OUTER), "mouth", closed=True))
     upper, lower = mesh.part(fm.LIPS_INNER_UPPER), mesh.part(fm.LIPS_INNER_LOWER)
-    if np.linalg.norm(upper - lower, axis=1).max() > 3.0:  # an open mouth: the inner contour
+    if mouth_is_open(mesh):  # the inner contour
         pieces.append(snapped(np.vstack([upper, lower[-2:0:-1]]), "mouth", closed=True))
     else:
         pieces.append(snapped((upper + lower) / 2, "mouth"))
@@ -290,12 +291,6 @@ def drawable_area(inside: np.ndarray, border: int) -> np.ndarray:
     return allowed
 
 
-def _pixels(points: np.ndarray, shape: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray]:
-    """Row and column indices of points, clipped to an image."""
-    ix = np.clip(np.round(points).astype(int), 0, [shape[1] - 1, shape[0] - 1])
-    return ix[:, 1], ix[:, 0]
-
-
 def _outline_parts(person: np.ndarray, mesh: FaceMesh, jaw: np.ndarray, allowed: np.ndarray, distance: np.ndarray,
                    config: PartsConfig) -> list[Piece]:
     """The silhouette: hair and ears above the chin, neck and shoulders below; never over the jaw or the padding."""
@@ -305,7 +300,7 @@ def _outline_parts(person: np.ndarray, mesh: FaceMesh, jaw: np.ndarray, allowed:
     xy = mesh.points[:, :2]
     chin_y = float(xy[152, 1])
     ear_y = float(xy[[234, 454], 1].mean())
-    keep = allowed[_pixels(outline, allowed.shape)] & ~_near(outline, _distance_to([jaw], allowed.shape), 4.0)
+    keep = allowed[pixels(outline, allowed.shape)] & ~_near(outline, _distance_to([jaw], allowed.shape), 4.0)
     pieces: list[Piece] = []
     for run in _runs(keep):
         piece = outline[run]
@@ -346,8 +341,8 @@ def _hairline(avatar: np.ndarray, person: np.ndarray, mesh: FaceMesh, drawn: lis
     pieces: list[Piece] = []
     for contour in contours:
         edge = contour.reshape(-1, 2).astype(np.float64)
-        rows, cols = _pixels(edge + [0.0, 3.0], avatar.shape)
-        keep = (skin[rows, cols] & allowed[_pixels(edge, allowed.shape)] & (edge[:, 0] > left + 4) & (edge[:, 0] < right - 4)
+        rows, cols = pixels(edge + [0.0, 3.0], avatar.shape)
+        keep = (skin[rows, cols] & allowed[pixels(edge, allowed.shape)] & (edge[:, 0] > left + 4) & (edge[:, 0] < right - 4)
                 & (edge[:, 1] < brow_top - 4))
         if near_drawn is not None:
             keep &= ~_near(edge, near_drawn, 6.0)
@@ -384,7 +379,7 @@ def _strands(avatar: np.ndarray, lines: np.ndarray, person: np.ndarray, mesh: Fa
     candidates = []
     for stroke in strokes_from_clean(ink).strokes:
         samples = resample_polyline(stroke, 1.0)
-        in_hair = zone[_pixels(samples, avatar.shape)]
+        in_hair = zone[pixels(samples, avatar.shape)]
         if near_drawn is not None:
             in_hair &= ~_near(samples, near_drawn, 4.0)
         length = polyline_length(samples)

@@ -21,6 +21,20 @@ CHEEK_POINTS = ((117, 118, 101, 36, 205, 187, 123), (346, 347, 330, 266, 425, 41
 NOSE_WINGS = (129, 358)
 #: Inner eye corners: the bridge of a pair of glasses lies between them.
 INNER_EYE_CORNERS = (133, 362)
+#: Lips this far apart (pixels of the aligned frame, at their widest) are an open mouth.
+MOUTH_OPEN_PX = 3.0
+
+
+def pixels(points: np.ndarray, shape: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray]:
+    """Row and column indices of (x, y) points, rounded and clipped to an image of ``shape``."""
+    ix = np.clip(np.round(points).astype(int), 0, [shape[1] - 1, shape[0] - 1])
+    return ix[:, 1], ix[:, 0]
+
+
+def mouth_is_open(mesh: FaceMesh) -> bool:
+    """Whether the inner lips are more than :data:`MOUTH_OPEN_PX` apart somewhere."""
+    upper, lower = mesh.part(fm.LIPS_INNER_UPPER), mesh.part(fm.LIPS_INNER_LOWER)
+    return bool(np.linalg.norm(upper - lower, axis=1).max() > MOUTH_OPEN_PX)
 
 
 @dataclass(frozen=True)
