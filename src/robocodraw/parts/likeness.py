@@ -21,6 +21,7 @@ from robocodraw.contours.etf import ETFConfig, TangentField, edge_tangent_flow
 from robocodraw.parts.attributes import beard_score, glasses_score
 from robocodraw.parts.flow import FlowConfig, flow_strokes
 from robocodraw.parts.zones import FaceZones, face_zones, mouth_is_open, pixels
+from robocodraw.robot.curves import segments, turn_cosines
 from robocodraw.strokes.extract import polyline_length, resample_polyline
 
 
@@ -250,13 +251,9 @@ def _chained(candidates: list[_Candidate], zone: np.ndarray, reach: float) -> li
 
 
 def _turning(stroke: np.ndarray) -> float:
-    """Total absolute turn (radians) along a polyline."""
-    steps = np.diff(np.asarray(stroke, np.float64), axis=0)
-    steps = steps[np.hypot(steps[:, 0], steps[:, 1]) > 1e-9]
-    if len(steps) < 2:
-        return 0.0
-    angles = np.arctan2(steps[:, 1], steps[:, 0])
-    return float(np.abs((np.diff(angles) + np.pi) % (2 * np.pi) - np.pi).sum())
+    """Total absolute turn (radians) along a polyline (its zero-length steps skipped)."""
+    length, unit = segments(np.asarray(stroke, np.float64))
+    return float(np.arccos(turn_cosines(unit[length > 1e-9])).sum())
 
 
 def _price(strokes: list[np.ndarray], config: LikenessConfig) -> float:
