@@ -41,6 +41,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _report import git_revision, machine, publish, table  # noqa: E402
 
 from robocodraw.evaluation.attributes import auc, ink_in, with_glasses  # noqa: E402
+from robocodraw.evaluation.readability import render_drawing  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 FACES = HERE.parent.parent / "shared/data/faces"
@@ -71,13 +72,6 @@ def estimate_s(drawing) -> float:
     board = default_board()
     plan = plan_layers(drawing, DEFAULT_SOLVER, config=PlanConfig())
     return estimate_time(build_program(PlanStrokes.from_plan(plan), board), board.motion).total_s
-
-
-def render(strokes: list[np.ndarray], size: int = 256, scale: int = 2) -> np.ndarray:
-    canvas = np.full((size * scale, size * scale), 255, np.uint8)
-    for stroke in strokes:
-        cv2.polylines(canvas, [np.round(np.asarray(stroke) * scale * 16).astype(np.int32)], False, 0, 2, cv2.LINE_AA, shift=4)
-    return canvas
 
 
 def measure(name: str, faces: Path, model) -> dict:
@@ -139,8 +133,8 @@ def figure(rows: list[dict]) -> np.ndarray:
     cells = []
     for r in rows:
         photo = np.asarray(_cell(r["face"].image, 256))
-        cells.append(np.hstack([photo, np.asarray(_cell(render(r["drawing"].strokes), 256)),
-                                np.asarray(_cell(render(r["sketch"].strokes), 256))]))
+        cells.append(np.hstack([photo, np.asarray(_cell(render_drawing(r["drawing"]), 256)),
+                                np.asarray(_cell(render_drawing(r["sketch"]), 256))]))
     return np.vstack(cells)
 
 
@@ -180,7 +174,7 @@ def recognition(held: list[dict], faces: Path) -> dict[str, tuple[int, int]] | N
     """How often dlib's face-recognition model picks a held-out person from their *other* photo (the
     smiling one of the London set), given the aligned photo, ``draw``'s drawing or the sketch of the
     neutral one; each probe against the other photos of all these people. None without the models."""
-    from robocodraw.evaluation.readability import RENDER_SIZE, photo_reference, render_drawing
+    from robocodraw.evaluation.readability import RENDER_SIZE, photo_reference
     from robocodraw.images import load_rgb
 
     models = _recognition_models()
@@ -215,7 +209,7 @@ def wild(folder: Path, out: Path) -> list[str]:
     from PIL import Image
 
     from robocodraw.errors import RobocodrawError
-    from robocodraw.evaluation.readability import photo_reference, readability, render_drawing
+    from robocodraw.evaluation.readability import photo_reference, readability
     from robocodraw.images import load_rgb
     from robocodraw.pipeline.sketch import sketch_image, sketch_likeness
     from robocodraw.style import align_face
@@ -240,7 +234,7 @@ def wild(folder: Path, out: Path) -> list[str]:
                 row[f"{kind}_descriptor"] = _descriptor(render_drawing(d), reference[0], models)
         rows.append(row)
         cells.append(np.hstack([np.asarray(Image.fromarray(face.image).convert("RGB").resize((256, 256))),
-                                np.dstack([render(drawing.strokes)[::2, ::2]] * 3), np.dstack([render(sketch.strokes)[::2, ::2]] * 3)]))
+                                np.dstack([render_drawing(drawing)[::2, ::2]] * 3), np.dstack([render_drawing(sketch)[::2, ::2]] * 3)]))
     if cells:
         out.mkdir(parents=True, exist_ok=True)
         Image.fromarray(np.vstack(cells)).save(out / "wild.png")
@@ -327,7 +321,7 @@ def main() -> None:
                   + f" (chance {1 / named['photo'][1]:.0%})."]
     for group, people in (("a", held[:10]), ("b", held[10:20])):
         for kind in ("drawing", "sketch"):
-            write_matching_sheet(args.sheets, f"sheet-{group}-{kind}", [render(r[kind].strokes) for r in people],
+            write_matching_sheet(args.sheets, f"sheet-{group}-{kind}", [render_drawing(r[kind]) for r in people],
                                  [r["face"].image for r in people], [r["name"] for r in people],
                                  seed=sum(map(ord, group + kind)))
     lines += ["", f"Blind matching sheets of held-out people (a: the first 10, b: the next 10), `draw` and `sketch`: "
