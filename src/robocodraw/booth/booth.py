@@ -602,7 +602,8 @@ class Booth:
             execute_job(job, spec, speed, yes, preview, progress=self._progress(station, visit), halt=station.halt)
 
         try:
-            if station.robot != self.config.robots[0]:  # this robot's own pace on the page
+            pace = self.config.seconds_per_model_second
+            if pace(station.robot) != pace(self.config.robots[0]):  # computed at the first robot's pace: this one's instead
                 ends = _stroke_ends_s(visit.dir, self.config, station.robot)
                 with self._lock:
                     visit.stroke_ends_s = ends
