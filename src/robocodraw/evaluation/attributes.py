@@ -43,10 +43,9 @@ def with_glasses(gray: np.ndarray, mesh, shade: int = 35) -> np.ndarray:
 
 def ink_in(strokes: list[np.ndarray], zone: np.ndarray) -> float:
     """Pixels of the strokes, drawn 1 px wide, inside a zone (bool mask)."""
-    canvas = np.zeros(zone.shape, np.uint8)
-    for stroke in strokes:
-        cv2.polylines(canvas, [np.round(stroke).astype(np.int32)], False, 1, 1)
-    return float((canvas.astype(bool) & zone).sum())
+    from robocodraw.strokes.render import stroke_mask
+
+    return float((stroke_mask(strokes, zone.shape) & zone).sum())
 
 
 def auc(labels: list[int], values: list[float]) -> float:

@@ -23,6 +23,7 @@ from robocodraw.parts.flow import FlowConfig, flow_strokes
 from robocodraw.parts.zones import FaceZones, face_zones, mouth_is_open, pixels
 from robocodraw.robot.curves import segments, turn_cosines
 from robocodraw.strokes.extract import polyline_length, resample_polyline
+from robocodraw.strokes.render import stroke_mask
 
 
 @dataclass(frozen=True)
@@ -309,10 +310,7 @@ def likeness_strokes(face, photo_lines: np.ndarray, photo_strokes: list[np.ndarr
     gray, mesh = face.image, face.mesh
     zones = face_zones(mesh, face.person)
     allowed = np.ones(gray.shape, bool) if allowed is None else allowed
-    drawn_mask = np.zeros(gray.shape, np.uint8)
-    for stroke in drawn:
-        cv2.polylines(drawn_mask, [np.round(stroke).astype(np.int32)], False, 1, 1)
-    drawn_mask = drawn_mask.astype(bool)
+    drawn_mask = stroke_mask(drawn, gray.shape)
     beard, glasses = beard_score(gray, mesh), glasses_score(photo_lines, mesh)
     mouth_open = mouth_is_open(mesh)
     has_beard = config.facial_hair and beard >= (config.beard_open_contrast if mouth_open else config.beard_contrast)

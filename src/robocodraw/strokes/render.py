@@ -73,6 +73,14 @@ def draw_strokes(canvas: np.ndarray, drawing: Drawing, scale: float = 1.0, thick
     return canvas
 
 
+def stroke_mask(strokes: list[np.ndarray], shape: tuple[int, ...]) -> np.ndarray:
+    """The strokes drawn 1 px wide (points rounded to pixels, not anti-aliased) as a bool mask of ``shape``."""
+    canvas = np.zeros(shape[:2], np.uint8)
+    for stroke in strokes:
+        cv2.polylines(canvas, [np.round(stroke).astype(np.int32)], False, 1, 1)
+    return canvas.astype(bool)
+
+
 #: Width of the divider between the two panels of :func:`render_preview`, pixels.
 PREVIEW_GAP_PX = 4
 
