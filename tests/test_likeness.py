@@ -153,6 +153,9 @@ def test_a_matching_sheet_hides_its_key_and_scores_answers(tmp_path):
     (tmp_path / "bad.json").write_text("[1, 2]")
     with pytest.raises(RobocodrawError, match="not a matching sheet"):
         score_answers(tmp_path / "bad.json", answers)
+    (tmp_path / "empty.json").write_text('{"key": {}}')
+    with pytest.raises(RobocodrawError, match="no drawings in it"):
+        score_answers(tmp_path / "empty.json", answers)
 
 
 def test_draw_makes_no_avatar_unless_asked(tmp_path):

@@ -89,6 +89,8 @@ def score_answers(key_file: str | os.PathLike, answers_file: str | os.PathLike) 
     key = read_json(Path(key_file), "matching key")
     if not isinstance(key, dict) or not isinstance(key.get("key"), dict):
         raise RobocodrawError(f"{key_file} is not a matching sheet's key (no 'key' object)")
+    if not key["key"]:
+        raise RobocodrawError(f"{key_file} is a matching sheet's key with no drawings in it")
     try:
         lines = Path(answers_file).read_text(encoding="utf-8").splitlines()
     except OSError as exc:
