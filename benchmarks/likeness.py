@@ -271,6 +271,8 @@ def main() -> None:
     parser.add_argument("--wild", type=Path, default=None, help="A folder of press photos, one subfolder per person.")
     parser.add_argument("--no-write", action="store_true")
     args = parser.parse_args()
+    if args.wild is not None and not any(args.wild.glob("*/*")):
+        parser.error(f"--wild {args.wild}: no photos in it (one subfolder per person, with that person's photos)")
     from PIL import Image
 
     from robocodraw.evaluation.matching import write_matching_sheet
