@@ -85,7 +85,7 @@ def test_no_beard_on_a_shaven_face_and_a_beard_where_one_grows(face):
     grow = zones.beard & ~zones.mouth
     bearded[grow] = bearded[grow] * 0.55 + rng.normal(0, 28, grow.sum())  # dark, coarse hair below the nose
     _, _, likeness = _likeness(replace(face, image=np.clip(bearded, 0, 255).astype(np.uint8)))
-    assert likeness.beard >= LikenessConfig().beard_contrast
+    assert likeness.beard_strength == 1.0  # a full beard
     beard = [s for s, p in zip(likeness.strokes, likeness.parts) if p == "beard"]
     assert sum(polyline_length(s) for s in beard) >= 100  # a beard's worth of line, not a dash
     assert _inside(beard, cv2.dilate(zones.beard.astype(np.uint8), np.ones((5, 5), np.uint8)).astype(bool), 0.6)
@@ -210,3 +210,17 @@ def test_hair_strokes_join_pen_down_only_across_the_hair():
     gap[:, 41:45] = False  # skin between them: no pen-down join across it
     assert len(_chained([a, b], gap, reach=8.0)) == 2
     assert len(_chained([a, b], hair, reach=3.0)) == 2
+
+
+def test_beard_strength_grows_from_stubble_to_a_full_beard():
+    from robocodraw.parts.likeness import beard_strength
+
+    config = LikenessConfig()
+    scores = np.linspace(1.0, 4.5, 15)
+    strengths = [beard_strength(s, False, config) for s in scores]
+    assert strengths[0] == 0.0 and strengths[-1] == 1.0 and np.all(np.diff(strengths) >= 0)
+    assert beard_strength(config.beard_contrast, False, config) == 0.0
+    assert 0 < beard_strength(config.beard_contrast + 0.3, False, config) < 1
+    # an open mouth asks for more texture before a beard is drawn
+    assert beard_strength(config.beard_contrast + 0.3, True, config) == 0.0
+    assert beard_strength(4.0, False, LikenessConfig(facial_hair=False)) == 0.0

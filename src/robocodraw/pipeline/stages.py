@@ -203,7 +203,8 @@ def _strokes_stage(work: Work) -> list[Done]:
     if work.config.parts and work.config.align:
         work.lines, work.drawing, likeness = sketch_likeness(work.aligned, work.avatar, shading=work.config.shading,
                                                              timings=work.timings)
-        work.summary["likeness"] = {"beard": likeness.beard, "glasses": likeness.glasses,
+        work.summary["likeness"] = {"beard": likeness.beard, "beard_strength": likeness.beard_strength,
+                                    "glasses": likeness.glasses,
                                     "strokes": {part: likeness.parts.count(part) for part in sorted(set(likeness.parts))}}
     else:
         work.lines, work.drawing = sketch_portrait(work.avatar, None, shading=work.config.shading, timings=work.timings)
