@@ -5,7 +5,7 @@ motion model: 0.25 m/s, 1.2 m/s²), once as ``draw`` makes it (part-aware) and o
 ``DrawConfig(parts=False)`` (the paper's line stage). Each plan is then timed with the stop-and-go
 motion of earlier versions (waypoints every 2 mm, blends ≤ 1 mm, three stops per 15 mm lift) and
 with the smooth motion (fitted curves within 0.3 mm, blended 5 mm lifts); the same strokes are also
-planned with the time objective (:func:`robocodraw.planning.plan_for_time`: seconds of the smooth
+planned with the time objective (:func:`robocodraw.robot.time_plan.plan_for_time`: seconds of the smooth
 motion per transition, pen-down joins priced by their corners) instead of the default length
 objective, and with that objective's transition prices alone (as before 2026-12-22). The drawn
 line is measured on the simulated pen path: its Hausdorff distance from the planned strokes and how
@@ -36,11 +36,12 @@ def measure(photo, parts: bool) -> dict[str, float]:
     import robocodraw as rcd
     from robocodraw.evaluation.motion import motion_fidelity
     from robocodraw.pipeline.draw import DrawConfig
-    from robocodraw.planning import DEFAULT_SOLVER, PlanConfig, plan_for_time, time_transition_cost
+    from robocodraw.planning import DEFAULT_SOLVER, PlanConfig
     from robocodraw.planning.layers import plan_layers
     from robocodraw.robot.board import default_board
     from robocodraw.robot.plan import PlanStrokes
     from robocodraw.robot.program import build_program, estimate_time, stop_and_go_config
+    from robocodraw.robot.time_plan import plan_for_time, time_transition_cost
 
     result = rcd.draw(photo, config=DrawConfig(parts=parts))
     drawing, config = result.plan.drawing, default_board()

@@ -58,10 +58,15 @@ def test_stage_packages_do_not_import_orchestration_evaluation_or_the_booth():
     assert offenders == []
 
 
-def test_robot_stage_does_not_import_the_planner():
+def test_robot_stage_imports_the_planner_only_for_the_time_objective():
+    """The robot's programs, backends and exports need no planner; only ``robot/time_plan.py`` drives
+    it, with the board's prices. The planner knows no robot (it is given prices)."""
     offenders = [str(p.relative_to(REPO)) for p in sorted((PACKAGE / "robot").rglob("*.py"))
-                 if any(m.startswith("robocodraw.planning") for m in _imported_modules(p))]
+                 if p.name != "time_plan.py" and any(m.startswith("robocodraw.planning") for m in _imported_modules(p))]
     assert offenders == []
+    planner = [str(p.relative_to(REPO)) for p in sorted((PACKAGE / "planning").rglob("*.py"))
+               if any(m.startswith("robocodraw.robot") for m in _imported_modules(p))]
+    assert planner == []
 
 
 def test_import_robocodraw_is_light():

@@ -15,8 +15,9 @@ from test_planning import brute_force, random_strokes, recompute_cost
 
 from robocodraw.drawing import Drawing
 from robocodraw.errors import RobocodrawError
-from robocodraw.planning import DEFAULT_SOLVER, PlanConfig, Solver, plan_drawing, time_transition_cost
+from robocodraw.planning import DEFAULT_SOLVER, PlanConfig, Solver, plan_drawing
 from robocodraw.planning.sparse import RadialCost, candidate_lists, radial_cost
+from robocodraw.robot.time_plan import time_transition_cost
 
 
 def dense_drawing(k: int, seed: int) -> Drawing:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -213,7 +214,8 @@ def test_the_time_objective_joins_where_the_arm_runs_straight_on_and_is_no_slowe
     """Two strokes can continue a line pen-down, one straight on and one turning back: the time
     objective takes the straight join and its program is no slower than the length objective's."""
     from robocodraw.drawing import Drawing
-    from robocodraw.planning import PlanConfig, plan_drawing, plan_for_time
+    from robocodraw.planning import PlanConfig, plan_drawing
+    from robocodraw.robot.time_plan import plan_for_time
 
     config = default_board()
     drawing = Drawing(256, 256)
@@ -235,7 +237,7 @@ def test_the_time_objective_joins_where_the_arm_runs_straight_on_and_is_no_slowe
 
 def test_the_time_objective_keeps_each_layer_together_and_in_order() -> None:
     from robocodraw.drawing import Drawing
-    from robocodraw.planning import plan_for_time
+    from robocodraw.robot.time_plan import plan_for_time
 
     rng = np.random.default_rng(4)
     drawing = Drawing(256, 256)
@@ -245,3 +247,39 @@ def test_the_time_objective_keeps_each_layer_together_and_in_order() -> None:
         drawing.layers.append(layer)
     plan = plan_for_time(drawing, layer_order=[2, 1])
     assert [drawing.layers[s] for s in plan.order] == [2, 2, 2, 1, 1, 1] and sorted(plan.order) == list(range(6))
+
+
+def test_the_time_objective_prices_the_board_it_is_given(tmp_path) -> None:
+    """A slower, larger board makes every transition dearer: the plan's seconds follow the board,
+    and ``plan --objective time --board`` reads it."""
+    from dataclasses import replace
+
+    from click.testing import CliRunner
+
+    from robocodraw.cli.main import cli
+    from robocodraw.drawing import Drawing
+    from robocodraw.robot.board import save_board
+    from robocodraw.robot.time_plan import plan_for_time
+
+    rng = np.random.default_rng(7)
+    drawing = Drawing(256, 256)
+    for _ in range(12):
+        start = rng.uniform(30, 220, 2)
+        drawing.strokes.append(np.vstack([start, start + rng.uniform(-25, 25, 2)]))
+        drawing.layers.append(1)
+    board = default_board()
+    slow = replace(board, motion=replace(board.motion, travel_speed=0.08, z_speed=0.08))
+    fast_plan, slow_plan = plan_for_time(drawing, board=board), plan_for_time(drawing, board=slow)
+    assert slow_plan.cost > 1.5 * fast_plan.cost
+    strokes, board_file = tmp_path / "strokes.json", tmp_path / "board.toml"
+    drawing.save(strokes)
+    save_board(slow, board_file)
+    costs = []
+    for extra in ([], ["--board", str(board_file)]):
+        out = tmp_path / f"plan{len(extra)}"
+        result = CliRunner().invoke(cli, ["plan", str(strokes), "--objective", "time", *extra, "--out", str(out)])
+        assert result.exit_code == 0, result.output
+        costs.append(json.loads((out / "plan.json").read_text())["cost"])
+    assert costs[1] > 1.5 * costs[0]
+    refused = CliRunner().invoke(cli, ["plan", str(strokes), "--board", str(board_file), "--out", str(tmp_path / "p")])
+    assert refused.exit_code == 2 and "--objective time" in refused.output

@@ -51,10 +51,13 @@ def parse_home(text: str | None) -> tuple[float, float] | None:
               help="pixels: travel + lift cost (the paper); time: robot seconds from the motion model.")
 @click.option("--plotter", type=click.Choice(("grbl", "axidraw")), default=None,
               help="With --objective time: seconds on this pen plotter (drawing fitted to an A4 page) instead of the UR arm.")
+@click.option("--board", "board_file", type=click.Path(path_type=Path), default=None,
+              help="With --objective time: the UR arm's board.toml (default: the built-in board).")
 @click.option("--layer-order", default=None, help="Layers in drawing order, e.g. 2,1 (default ascending: contours, then shading).")
 @click.option("--out", "out_dir", required=True, type=click.Path(path_type=Path), help="Folder for plan.json and plan.svg.")
 def plan(strokes_file: Path, solver: str, seed: int, time_limit: float | None, lift_cost: float,
-         lift_threshold: float, home: str | None, objective: str, plotter: str | None, layer_order: str | None, out_dir: Path) -> None:
+         lift_threshold: float, home: str | None, objective: str, plotter: str | None, board_file: Path | None,
+         layer_order: str | None, out_dir: Path) -> None:
     """Plan the drawing order and direction of every stroke of STROKES_FILE (strokes.json).
 
     Each layer (contours, shading) is planned on its own and the layers are drawn one after
@@ -62,25 +65,24 @@ def plan(strokes_file: Path, solver: str, seed: int, time_limit: float | None, l
     strokes) and DIR/plan.svg (strokes in layer colours, with pen-up travel dashed and numbered).
     """
     from robocodraw.drawing import Drawing
-    from robocodraw.planning import PlanConfig, Solver, plan_for_time, save_plan
-    from robocodraw.planning.layers import parse_layer_order, plan_layers
+    from robocodraw.planning import PlanConfig, Solver, save_plan
+    from robocodraw.planning.layers import parse_layer_order
+    from robocodraw.robot.board import load_board
+    from robocodraw.robot.time_plan import plan_for_objective
 
+    if objective != "time" and (plotter is not None or board_file is not None):
+        raise RobocodrawError("--plotter and --board price the robot's seconds: add --objective time")
+    if plotter is not None and board_file is not None:
+        raise RobocodrawError("--board is the UR arm's, --plotter a pen plotter's: give one of them")
     drawing = Drawing.load(strokes_file)
+    board = load_board(board_file) if board_file is not None else None
     config = PlanConfig(lift_cost=lift_cost, lift_threshold=lift_threshold, home=parse_home(home), seed=seed,
                         time_limit=time_limit, objective=objective)
-    cost_fn = None
-    if objective == "time" and plotter is not None:
-        from robocodraw.robot.export import PageLayout
-        from robocodraw.robot.plotter import PlotterModel, plotter_transition_cost
-
-        cost_fn = plotter_transition_cost(PlotterModel.preset(plotter), PageLayout().scale(drawing.width, drawing.height))
     debug(f"planning {len(drawing)} strokes with {solver}")
     with progress_bar("planning (% of the time limit)", 100) as update:
-        options = dict(config=config, layer_order=parse_layer_order(layer_order), progress=lambda used, cost: update(int(100 * used), 100))
-        if objective == "time" and plotter is None:  # the robot's seconds, joins priced by their corners
-            result = plan_for_time(drawing, Solver(solver), **options)
-        else:
-            result = plan_layers(drawing, Solver(solver), transition_cost=cost_fn, **options)
+        result = plan_for_objective(drawing, Solver(solver), config, board=board, plotter=plotter,
+                                    layer_order=parse_layer_order(layer_order),
+                                    progress=lambda used, cost: update(int(100 * used), 100))
     path = save_plan(result, out_dir)
     unit = "s" if objective == "time" else "px"
     if result.solver != solver and solver != "auto":

@@ -12,7 +12,7 @@ import numpy as np
 
 from robocodraw.planning._jit import njit
 from robocodraw.planning._kernels import local_search, tour_cost
-from robocodraw.planning.rkga import LK_BREADTH, LK_DEPTH
+from robocodraw.planning.problem import LK_BREADTH, LK_DEPTH
 
 
 @njit(cache=True)

@@ -57,8 +57,8 @@ def plan_layers(drawing: Drawing, solver=None, *, config=None, transition_cost=N
         If ``layer_order`` does not list each of the drawing's layers once, or ``drawing`` is
         neither a :class:`Drawing` nor a readable strokes file.
     """
-    from robocodraw.planning import DEFAULT_SOLVER, PlanConfig, plan_drawing
-    from robocodraw.planning.plan import measure_plan
+    from robocodraw.planning.plan import PlanConfig, measure_plan, plan_drawing
+    from robocodraw.planning.solvers import DEFAULT_SOLVER
 
     if isinstance(drawing, (str, os.PathLike)):
         drawing = Drawing.load(drawing)

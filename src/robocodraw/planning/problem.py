@@ -15,6 +15,12 @@ import numpy as np
 
 from robocodraw.errors import RobocodrawError
 
+#: Lin–Kernighan's reach in every solver's local search: the longest chain of moves, and the first
+#: moves tried from each edge. Here, beside the problem, so that the solvers and the numba kernels
+#: read them without importing each other (or numba).
+LK_DEPTH = 30
+LK_BREADTH = 5
+
 TransitionCost = Callable[[np.ndarray, np.ndarray], np.ndarray]
 """Vectorised cost of moving the pen up from points ``a`` to points ``b`` (both ``(M, 2)``) -> ``(M,)``."""
 

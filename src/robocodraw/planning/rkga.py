@@ -29,9 +29,6 @@ import numpy as np
 
 from robocodraw.planning.problem import Problem
 
-LK_DEPTH = 30  # Lin–Kernighan: longest chain of moves
-LK_BREADTH = 5  # first moves tried from each edge
-
 
 @dataclass
 class RKGAConfig:

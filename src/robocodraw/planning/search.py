@@ -8,8 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from robocodraw.planning.problem import Problem
-from robocodraw.planning.rkga import LK_BREADTH, LK_DEPTH
+from robocodraw.planning.problem import LK_BREADTH, LK_DEPTH, Problem
 
 
 def greedy(problem: Problem) -> np.ndarray:

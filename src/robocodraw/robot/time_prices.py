@@ -2,7 +2,7 @@
 
 :func:`time_cost_matrix` gives the seconds of every transition between stroke ends as
 :func:`~robocodraw.robot.program.build_program` makes it, pen-down joins included (priced by the
-corner the arm runs through there); :func:`robocodraw.planning.plan_for_time` refines its plans with it.
+corner the arm runs through there); :func:`robocodraw.robot.time_plan.plan_for_time` refines its plans with it.
 """
 
 from __future__ import annotations
