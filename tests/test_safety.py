@@ -260,7 +260,8 @@ def test_huge_image_header_fails_fast(tmp_path) -> None:
     ({"size": 130, "ngf": 32, "n_blocks": 4}, "multiple of 4"),
 ])
 def test_absurd_model_sizes_are_refused_before_building(tmp_path, config, expected) -> None:
-    from robocodraw.style.inference import MODEL_FORMAT, load_generator
+    from robocodraw.style.inference import load_generator
+    from robocodraw.style.model_files import MODEL_FORMAT
 
     (tmp_path / "m").mkdir()
     (tmp_path / "m" / "model.json").write_text(json.dumps({"format": MODEL_FORMAT, "config": config}))

@@ -282,9 +282,9 @@ def test_the_python_chain_walk_orders_skeletons_as_scipy_does(monkeypatch):
 
 
 def test_close_pairs_brute_force_and_k_d_tree_agree(monkeypatch):
-    from robocodraw.strokes import extract
+    from robocodraw.strokes import geometry
 
     points = np.random.default_rng(2).uniform(0, 100, (400, 2))
-    brute = extract.close_pairs(points, 6.0)
-    monkeypatch.setattr(extract, "BRUTE_FORCE_PAIRS", 0)
-    assert len(brute) > 100 and np.array_equal(brute, extract.close_pairs(points, 6.0))
+    brute = geometry.close_pairs(points, 6.0)
+    monkeypatch.setattr(geometry, "BRUTE_FORCE_PAIRS", 0)
+    assert len(brute) > 100 and np.array_equal(brute, geometry.close_pairs(points, 6.0))

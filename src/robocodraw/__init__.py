@@ -47,7 +47,7 @@ _LAZY = {
     "Solver": ("robocodraw.planning", "Solver"),
 }
 
-if TYPE_CHECKING:
+if TYPE_CHECKING:  # the lazy names, for editors and type checkers; at run time __getattr__ imports them
     __version__: str
     from robocodraw.images import load_rgb as load_photo
     from robocodraw.pipeline.draw import DrawConfig, DrawResult

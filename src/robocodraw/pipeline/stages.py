@@ -19,7 +19,7 @@ from robocodraw.drawing import Drawing, Plan
 from robocodraw.files import write_json
 from robocodraw.robot.limits import UR5_LIMITS, SafetyLimits
 
-if TYPE_CHECKING:
+if TYPE_CHECKING:  # draw.py imports this module to run the stages; the stages only name its DrawConfig in hints
     from robocodraw.pipeline.draw import DrawConfig
 
 SUMMARY = "summary.json"

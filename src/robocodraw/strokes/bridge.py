@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from robocodraw.strokes.geometry import close_pairs, end_direction, polyline_length
+
 
 def bridge_gaps(strokes: list[np.ndarray], distance: float, max_angle: float = 35.0) -> list[np.ndarray]:
     """Join open strokes whose free ends face each other across a small gap.
@@ -28,7 +30,6 @@ def bridge_gaps(strokes: list[np.ndarray], distance: float, max_angle: float = 3
     """
     if distance <= 0 or len(strokes) == 0:
         return strokes
-    from robocodraw.strokes.extract import _end_direction, close_pairs, polyline_length  # extract calls this module
 
     strokes = [np.asarray(s, np.float64) for s in strokes]
     closed = [len(s) > 3 and bool(np.allclose(s[0], s[-1])) for s in strokes]
@@ -36,7 +37,7 @@ def bridge_gaps(strokes: list[np.ndarray], distance: float, max_angle: float = 3
     if len(ends) < 2:
         return strokes
     points = np.array([strokes[i][0] if start else strokes[i][-1] for i, start in ends])
-    tangents = np.array([_end_direction(strokes[i], start, 6) for i, start in ends])
+    tangents = np.array([end_direction(strokes[i], start, 6) for i, start in ends])
     cos_max = np.cos(np.radians(max_angle))
     candidates = []
     for a, b in close_pairs(points, distance):

@@ -12,6 +12,7 @@ from robocodraw.drawing import Drawing
 from robocodraw.errors import RobocodrawError
 from robocodraw.strokes.bridge import bridge_gaps
 from robocodraw.strokes.clean import _as_mask, clean_lines
+from robocodraw.strokes.geometry import close_pairs, end_direction, polyline_length
 from robocodraw.strokes.graph import Branch, merge_close_junctions, skeleton_graph
 from robocodraw.strokes.thinning import medial_thin
 
@@ -197,28 +198,6 @@ def same_point(a: np.ndarray, b: np.ndarray) -> bool:
     return abs(a[0] - b[0]) <= 1e-8 + 1e-5 * abs(b[0]) and abs(a[1] - b[1]) <= 1e-8 + 1e-5 * abs(b[1])
 
 
-#: Up to this many points, :func:`close_pairs` compares every pair (no k-d tree, no SciPy import).
-BRUTE_FORCE_PAIRS = 3000
-
-
-def close_pairs(points: np.ndarray, distance: float) -> np.ndarray:
-    """Index pairs ``(i, j)``, ``i < j``, of points at most ``distance`` apart, as an ``(n, 2)`` array sorted by ``(i, j)``."""
-    points = np.asarray(points, np.float64).reshape(-1, 2)
-    if len(points) > BRUTE_FORCE_PAIRS:
-        from scipy.spatial import cKDTree
-
-        pairs = cKDTree(points).query_pairs(distance, output_type="ndarray")
-        return pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))] if len(pairs) else pairs.reshape(0, 2)
-    d2 = ((points[:, None, :] - points[None, :, :]) ** 2).sum(axis=2)
-    i, j = np.nonzero(np.triu(d2 <= distance * distance, k=1))
-    return np.column_stack([i, j]).astype(np.int64)
-
-
-def polyline_length(points: np.ndarray) -> float:
-    """Length of a polyline in pixels."""
-    return float(np.linalg.norm(np.diff(points, axis=0), axis=1).sum()) if len(points) > 1 else 0.0
-
-
 def resample_polyline(points: np.ndarray, step: float = 1.0) -> np.ndarray:
     """Points every ``step`` pixels along a polyline (evenly spaced, its ends kept)."""
     points = np.asarray(points, np.float64).reshape(-1, 2)
@@ -313,15 +292,6 @@ def _prune_spurs(branches: list[Branch], spur_length: int) -> list[Branch]:
         alive = [b for b in alive if id(b) not in doomed]
 
 
-def _end_direction(points: np.ndarray, at_start: bool, span: int) -> np.ndarray:
-    """Unit vector pointing out of the chain at one of its ends."""
-    pts = points if at_start else points[::-1]
-    k = min(span, len(pts) - 1)
-    vec = pts[0] - pts[k]
-    norm = np.hypot(*vec)
-    return vec / norm if norm > 0 else vec
-
-
 _STEPS = [(-1, -1), (0, -1), (1, -1), (-1, 0), (1, 0), (-1, 1), (0, 1), (1, 1)]
 
 
@@ -334,7 +304,7 @@ def _extend_free_ends(branch: Branch, ink: np.ndarray, config: StrokeConfig) -> 
         if branch.ends[side] >= 0:
             continue
         end = branch.points[0] if side == 0 else branch.points[-1]
-        direction = _end_direction(branch.points, side == 0, config.tangent_length)
+        direction = end_direction(branch.points, side == 0, config.tangent_length)
         grown = []
         here = np.rint(end).astype(int)
         for _ in range(config.extend_length):

@@ -18,7 +18,7 @@ import torch
 from robocodraw.errors import RobocodrawError
 from robocodraw.files import write_json
 from robocodraw.style import checkpoints as ckpt
-from robocodraw.style.inference import MODEL_FORMAT, ONNX_FILES, WEIGHT_FILES, AvatarModel, model_info, network_config
+from robocodraw.style.model_files import MODEL_FORMAT, ONNX_FILES, WEIGHT_FILES, AvatarModel, model_info, network_config
 from robocodraw.style.networks import ResnetGenerator
 
 

@@ -1,0 +1,35 @@
+"""Small measures of polylines and point sets shared by the tracer and the gap bridging."""
+
+from __future__ import annotations
+
+import numpy as np
+
+#: Up to this many points, :func:`close_pairs` compares every pair (no k-d tree, no SciPy import).
+BRUTE_FORCE_PAIRS = 3000
+
+
+def close_pairs(points: np.ndarray, distance: float) -> np.ndarray:
+    """Index pairs ``(i, j)``, ``i < j``, of points at most ``distance`` apart, as an ``(n, 2)`` array sorted by ``(i, j)``."""
+    points = np.asarray(points, np.float64).reshape(-1, 2)
+    if len(points) > BRUTE_FORCE_PAIRS:
+        from scipy.spatial import cKDTree
+
+        pairs = cKDTree(points).query_pairs(distance, output_type="ndarray")
+        return pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))] if len(pairs) else pairs.reshape(0, 2)
+    d2 = ((points[:, None, :] - points[None, :, :]) ** 2).sum(axis=2)
+    i, j = np.nonzero(np.triu(d2 <= distance * distance, k=1))
+    return np.column_stack([i, j]).astype(np.int64)
+
+
+def polyline_length(points: np.ndarray) -> float:
+    """Length of a polyline in pixels."""
+    return float(np.linalg.norm(np.diff(points, axis=0), axis=1).sum()) if len(points) > 1 else 0.0
+
+
+def end_direction(points: np.ndarray, at_start: bool, span: int) -> np.ndarray:
+    """Unit vector pointing out of the chain at one of its ends."""
+    pts = points if at_start else points[::-1]
+    k = min(span, len(pts) - 1)
+    vec = pts[0] - pts[k]
+    norm = np.hypot(*vec)
+    return vec / norm if norm > 0 else vec
