@@ -20,13 +20,15 @@ $(BASE): $(BIN)/python pyproject.toml src/robocodraw/planning/_sparse_engine.c
 	touch $(BASE)
 
 # Everything (make test): torch's CPU build first, named explicitly, so that no extra pulls a CUDA build;
-# then [dev]. Chromium from Debian for the booth's browser tests, where apt-get may run (as root);
-# without it those tests are skipped with one line.
+# then [dev]. Chromium from Debian for the booth's browser tests, and OSMesa/EGL for the twin's offscreen
+# video, where apt-get may run (as root); without them those tests are skipped with one line.
 $(STAMP): $(BASE)
 	$(BIN)/pip install -q --retries 1 --timeout 10 --index-url $(TORCH_CPU_INDEX) $(TORCH) || $(BIN)/pip install -q $(TORCH)
 	$(BIN)/pip install -q -e '.[dev]'
 	test -x /usr/bin/chromium || (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium) \
 		|| echo "note: chromium could not be installed (apt-get needs root): the booth's browser tests will be skipped"
+	ldconfig -p | grep -q libOSMesa || (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq \
+		libosmesa6 libegl1 libgl1-mesa-dri) || echo "note: the OpenGL libraries could not be installed: the twin's video test will be skipped"
 	touch $(STAMP)
 
 install: $(STAMP)

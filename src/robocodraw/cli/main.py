@@ -148,6 +148,12 @@ def _bench_commands() -> list[click.Command]:
     return [bench]
 
 
+def _twin_commands() -> list[click.Command]:
+    from robocodraw.cli.twin import COMMANDS
+
+    return list(COMMANDS)
+
+
 def _serve_commands() -> list[click.Command]:
     from robocodraw.cli.serve import serve
 
@@ -174,6 +180,7 @@ LAZY_COMMANDS = {
     "draw": _draw_commands,
     "bench": _bench_commands,
     "serve": _serve_commands,
+    "twin": _twin_commands,
 }
 
 

@@ -1,0 +1,51 @@
+"""``robocodraw twin``: the digital twin (a UR5 in MuJoCo) draws a run's program and reports."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+
+from robocodraw.cli.limits import raise_limit_option, safety_limits
+from robocodraw.cli.options import FiniteFloat
+from robocodraw.cli.output import debug, info
+from robocodraw.errors import RobocodrawError
+
+
+@click.command("twin")
+@click.argument("source", type=click.Path(path_type=Path))
+@click.option("--board", "board_file", type=click.Path(path_type=Path),
+              help="Board TOML file (default: the run's own board; for a plan, the built-in board).")
+@click.option("--tool-length", default=0.12, show_default=True, type=FiniteFloat(0.02, 0.5), help="Pen tip distance from the flange, m.")
+@click.option("--table-z", default=-0.005, show_default=True, type=FiniteFloat(-0.5, 0.5),
+              help="Height of the table top in the robot base frame, m.")
+@click.option("--video", type=click.Path(path_type=Path), default=None, help="Render the arm drawing to this .mp4 or .gif (offscreen).")
+@click.option("--workspace", type=click.Path(path_type=Path), default=None,
+              help="Write a map (PNG) of where on the table a board of this size can be drawn with every margin kept.")
+@raise_limit_option
+def twin(source: Path, board_file: Path | None, tool_length: float, table_z: float, video: Path | None, workspace: Path | None,
+         raise_limit: tuple[tuple[str, float], ...]) -> None:
+    """Let a simulated UR5 (MuJoCo) draw a run's program (a run folder, or a plan.json / strokes.json) and report.
+
+    Reports reach, joint limits and speeds, singularities, collisions with itself, the table and the
+    board, pen contact and the drawing time, one line each; writes them as 'twin' into the run's
+    summary.json and the pen's contact into twin_contact.png. Needs the twin extra:
+    pip install 'robocodraw[twin]'.
+    """
+    from robocodraw.twin.config import TwinConfig
+    from robocodraw.twin.run import TwinOptions, run_twin
+
+    options = TwinOptions(TwinConfig(tool_length_m=tool_length, table_top_m=table_z), board_file, video, workspace,
+                          safety_limits(raise_limit))
+    result = run_twin(source, options)
+    if result.preflight:
+        info(f"note: the program check would refuse this program ({result.preflight}); the twin ran it anyway")
+    for line in result.report.lines():
+        info(line)
+    debug("wrote " + ", ".join(str(f) for f in result.files))
+    if not result.report.ok:
+        raise RobocodrawError(f"the twin found {len(result.report.failures)} problem(s): do not draw this program on the arm as it is")
+    info(f"twin: the arm draws this program; results in {', '.join(str(f) for f in result.files)}")
+
+
+COMMANDS = (twin,)

@@ -1,0 +1,128 @@
+"""The digital twin (robocodraw twin): a UR5 in MuJoCo follows short programs and reports what it saw."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+pytest.importorskip("mujoco", reason="the digital twin needs the twin extra (pip install 'robocodraw[twin]')")
+
+from robocodraw.robot.board import Board, default_board  # noqa: E402
+from robocodraw.robot.kinematics import forward  # noqa: E402
+from robocodraw.robot.plan import PlanStrokes  # noqa: E402
+from robocodraw.robot.program import build_program  # noqa: E402
+from robocodraw.twin.config import TwinConfig  # noqa: E402
+from robocodraw.twin.model import build_scene  # noqa: E402
+from robocodraw.twin.picture import planned_image  # noqa: E402
+from robocodraw.twin.run import simulate, tip_on_board  # noqa: E402
+
+SQUARE = np.array([[64, 64], [192, 64], [192, 192], [64, 192], [64, 64]], dtype=float)
+
+
+def square_plan() -> PlanStrokes:
+    return PlanStrokes(256, 256, [SQUARE.copy()], [0], [False], (0.0, 256.0))
+
+
+def twin_of(config=None, twin=TwinConfig()):
+    config = config or default_board()
+    program = build_program(square_plan(), config)
+    return simulate(program, config, twin)
+
+
+@pytest.fixture(scope="module")
+def square():
+    return twin_of()
+
+
+def test_model_kinematics_match_the_dh_model():
+    import mujoco
+
+    scene = build_scene(default_board().board, TwinConfig(tool_length_m=0.15))
+    rng = np.random.default_rng(0)
+    for q in rng.uniform(-3, 3, (5, 6)):
+        scene.data.qpos[scene.arm_qpos] = q
+        mujoco.mj_kinematics(scene.model, scene.data)
+        assert np.allclose(scene.data.site_xpos[scene.tcp_site], forward(q, 0.15)[:3, 3], atol=1e-9)
+
+
+def test_square_is_drawn_on_the_board(square):
+    report = square.report
+    assert report.ok, report.failures
+    assert report.reached and report.worst_error_m < 0.001
+    assert report.collisions == []
+    assert report.contact_share >= 0.99 and report.clear_share == 1.0
+    assert abs(report.drawing_s / report.estimate_s - 1) < 0.1
+
+
+def test_contact_picture_matches_the_strokes(square):
+    from PIL import ImageFilter
+
+    from robocodraw.twin.picture import contact_image
+
+    drawn = contact_image(square.program.board, tip_on_board(square), square.trace.pen_contact)
+    planned = planned_image(square.program)
+    ink, plan_ink = np.asarray(drawn) < 128, np.asarray(planned) < 128
+    near_plan = np.asarray(planned.filter(ImageFilter.MinFilter(5))) < 128  # within 2 px (1 mm)
+    near_ink = np.asarray(drawn.filter(ImageFilter.MinFilter(5))) < 128
+    assert ink.sum() > 0.9 * plan_ink.sum()
+    assert (ink & ~near_plan).sum() <= 0.01 * ink.sum()  # no ink off the strokes
+    assert (plan_ink & ~near_ink).sum() <= 0.01 * plan_ink.sum()  # every stroke drawn
+
+
+def test_pose_out_of_reach_is_reported_not_drawn():
+    far = replace(default_board(), board=Board(origin=(-0.15, -0.95, 0.0)))
+    report = twin_of(far).report
+    assert not report.reached and not report.ok
+    assert report.contact_share < 0.5
+    assert "out of the UR5's reach" in report.failures[0] and "stroke 0" in report.failures[0] and "joint" in report.failures[0]
+
+
+def test_board_inside_the_table_is_a_collision():
+    sunk = replace(default_board(), board=Board(origin=(-0.15, -0.60, -0.03)))
+    report = twin_of(sunk).report
+    parts = [set(c["parts"]) for c in report.collisions]
+    assert {"board", "table"} in parts and any("table" in p and p & {"tip", "pen", "holder"} for p in parts)
+    assert any("inside the table" in f for f in report.failures)
+    assert report.contact_share == 0.0
+
+
+def test_cli_writes_twin_into_the_summary(tmp_path):
+    from click.testing import CliRunner
+
+    from robocodraw.cli.main import cli
+
+    (tmp_path / "plan.json").write_text(json.dumps(_plan_json()))
+    result = CliRunner().invoke(cli, ["twin", str(tmp_path)])
+    assert result.exit_code == 0, result.output
+    twin = json.loads((tmp_path / "summary.json").read_text())["twin"]
+    for key in ("reached", "worst_error_m", "collisions", "contact_share", "clear_share", "peak_joint_speed_ratio",
+                "drawing_s", "estimate_s", "joint_margins_rad", "singularity_distance"):
+        assert key in twin
+    assert twin["reached"] and twin["collisions"] == []
+    assert (tmp_path / "twin_contact.png").is_file()
+
+
+def test_cli_missing_source_is_one_line(tmp_path):
+    import subprocess
+    import sys
+
+
+    out = subprocess.run([sys.executable, "-c", "from robocodraw.cli.main import main; main()", "twin", str(tmp_path / "none")],
+                         capture_output=True, text=True)
+    assert out.returncode == 2 and out.stderr.strip().startswith("error:") and "Traceback" not in out.stderr
+
+
+def _plan_json() -> dict:
+    return {"solver": "given", "order": [0], "reversed": [False], "home": [0.0, 256.0], "width": 256, "height": 256,
+            "strokes": [SQUARE.tolist()]}
+
+
+def test_import_robocodraw_does_not_import_mujoco():
+    import subprocess
+    import sys
+
+    code = "import sys, robocodraw, robocodraw.twin, robocodraw.twin.run; print('mujoco' in sys.modules)"
+    assert subprocess.run([sys.executable, "-c", code], capture_output=True, text=True).stdout.strip() == "False"
