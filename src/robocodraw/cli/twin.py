@@ -20,10 +20,8 @@ from robocodraw.errors import RobocodrawError
 @click.option("--table-z", default=-0.005, show_default=True, type=FiniteFloat(-0.5, 0.5),
               help="Height of the table top in the robot base frame, m.")
 @click.option("--video", type=click.Path(path_type=Path), default=None, help="Render the arm drawing to this .mp4 or .gif (offscreen).")
-@click.option("--workspace", type=click.Path(path_type=Path), default=None,
-              help="Write a map (PNG) of where on the table a board of this size can be drawn with every margin kept.")
 @raise_limit_option
-def twin(source: Path, board_file: Path | None, tool_length: float, table_z: float, video: Path | None, workspace: Path | None,
+def twin(source: Path, board_file: Path | None, tool_length: float, table_z: float, video: Path | None,
          raise_limit: tuple[tuple[str, float], ...]) -> None:
     """Let a simulated UR5 (MuJoCo) draw a run's program (a run folder, or a plan.json / strokes.json) and report.
 
@@ -35,7 +33,7 @@ def twin(source: Path, board_file: Path | None, tool_length: float, table_z: flo
     from robocodraw.twin.config import TwinConfig
     from robocodraw.twin.run import TwinOptions, run_twin
 
-    options = TwinOptions(TwinConfig(tool_length_m=tool_length, table_top_m=table_z), board_file, video, workspace,
+    options = TwinOptions(TwinConfig(tool_length_m=tool_length, table_top_m=table_z), board_file, video,
                           safety_limits(raise_limit))
     result = run_twin(source, options)
     if result.preflight:

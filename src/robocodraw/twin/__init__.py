@@ -5,8 +5,7 @@ joint limits, a table, the board where the board file puts it and a spring-loade
 (:mod:`~robocodraw.twin.model`), drives it along the blended ``movel`` path at the program's speeds
 by inverse kinematics per control step (:mod:`~robocodraw.twin.follow`), and reports reach, joint
 margins and speeds, singularity distance, collisions and pen contact
-(:mod:`~robocodraw.twin.report`); :mod:`~robocodraw.twin.video` renders it offscreen and
-:mod:`~robocodraw.twin.workspace` maps where on the table a board can go.
+(:mod:`~robocodraw.twin.report`); :mod:`~robocodraw.twin.video` renders it offscreen.
 
 Nothing here imports MuJoCo until a twin is built: ``import robocodraw`` never does.
 """

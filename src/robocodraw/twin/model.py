@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 from importlib import resources
 from typing import Any
@@ -46,6 +47,8 @@ def import_mujoco() -> Any:
     RobocodrawError
         When it is not installed.
     """
+    if "MUJOCO_GL" not in os.environ and not os.environ.get("DISPLAY"):
+        os.environ["MUJOCO_GL"] = "egl"  # headless: offscreen rendering through EGL (Debian's libegl1, Mesa)
     try:
         import mujoco
     except ImportError:

@@ -39,8 +39,6 @@ class TwinOptions:
         Board file for a plan (a run folder has its own board).
     video : Path or None
         Write the arm drawing to this MP4 or GIF.
-    workspace : Path or None
-        Write the map of where on the table the board can go to this PNG.
     limits : SafetyLimits
         The absolute limits the program is built and checked under.
     """
@@ -48,7 +46,6 @@ class TwinOptions:
     config: TwinConfig = field(default_factory=TwinConfig)
     board_file: Path | None = None
     video: Path | None = None
-    workspace: Path | None = None
     limits: SafetyLimits = UR5_LIMITS
 
 
@@ -107,7 +104,7 @@ def simulate(program: Program, board: BoardConfig, config: TwinConfig) -> Simula
 
 def run_twin(source: str | os.PathLike, options: TwinOptions = TwinOptions()) -> TwinResult:
     """Simulate the program of a run or plan on the twin; write ``twin`` into its ``summary.json``, the contact picture,
-    and the video and workspace map when asked.
+    and the video when asked.
 
     The program is built as ``draw`` builds it; where :func:`~robocodraw.robot.program.check_program` would refuse
     it, the twin still runs it (and says so) so that the report shows what the arm would do.
@@ -130,10 +127,6 @@ def run_twin(source: str | os.PathLike, options: TwinOptions = TwinOptions()) ->
         from robocodraw.twin.video import write_video
 
         files.append(write_video(sim, options.video))
-    if options.workspace is not None:
-        from robocodraw.twin.workspace import write_workspace
-
-        files.append(write_workspace(board, options.config, options.workspace))
     files.append(_write_summary(out, sim.report, preflight))
     return TwinResult(sim.report, files, preflight)
 
