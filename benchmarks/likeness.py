@@ -76,11 +76,12 @@ def estimate_s(drawing) -> float:
 
 def measure(name: str, faces: Path, model) -> dict:
     """One labelled photo's three drawings and their measures."""
+    from robocodraw.face import align_face
     from robocodraw.images import load_rgb
     from robocodraw.parts import face_zones
     from robocodraw.pipeline.sketch import sketch_image, sketch_likeness, sketch_portrait
     from robocodraw.strokes.extract import polyline_length
-    from robocodraw.style import align_face, photo_to_avatar
+    from robocodraw.style import photo_to_avatar
 
     face = align_face(load_rgb(photo_path(faces, name)))
     zones = face_zones(face.mesh, face.person)
@@ -210,9 +211,9 @@ def wild(folder: Path, out: Path) -> list[str]:
 
     from robocodraw.errors import RobocodrawError
     from robocodraw.evaluation.readability import photo_reference, readability
+    from robocodraw.face import align_face
     from robocodraw.images import load_rgb
     from robocodraw.pipeline.sketch import sketch_image, sketch_likeness
-    from robocodraw.style import align_face
 
     models = _recognition_models()
     rows, refused, cells = [], [], []

@@ -83,10 +83,10 @@ def timings(photos: list[Path]) -> dict[str, float]:
     import cv2
 
     cv2.setNumThreads(1)
-    from robocodraw.face import find_face, person_mask
+    from robocodraw.face import align_face, find_face, person_mask
     from robocodraw.images import load_rgb
     from robocodraw.pipeline.sketch import sketch_likeness
-    from robocodraw.style import align_face, load_default_model, photo_to_avatar
+    from robocodraw.style import load_default_model, photo_to_avatar
 
     try:
         import torch

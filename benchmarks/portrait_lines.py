@@ -26,10 +26,10 @@ from robocodraw.contours import CentreLineConfig, FDoGConfig  # noqa: E402
 from robocodraw.evaluation import feature_curves as fc  # noqa: E402
 from robocodraw.evaluation import gan as ev  # noqa: E402
 from robocodraw.evaluation import portrait as pq  # noqa: E402
+from robocodraw.face import align_face  # noqa: E402
 from robocodraw.images import load_rgb  # noqa: E402
 from robocodraw.pipeline.sketch import avatar_fdog_config, avatar_short_stroke_config, sketch_image  # noqa: E402
 from robocodraw.strokes import ShortStrokeConfig, StrokeConfig  # noqa: E402
-from robocodraw.style import align_face  # noqa: E402
 from robocodraw.style.inference import AvatarPostProcessing, default_model_dir, load_generator, photo_to_avatar  # noqa: E402
 
 FACES = Path(__file__).resolve().parent.parent.parent / "shared/data/faces"

@@ -42,8 +42,9 @@ def tuning_photos() -> list[tuple[str, int, object, np.ndarray, tuple]]:
     """(person, photo index, aligned face, avatar, dlib's reference on the aligned photo) of the tuning people."""
     from robocodraw.evaluation.gan import photos_by_person
     from robocodraw.evaluation.readability import photo_reference
+    from robocodraw.face import align_face
     from robocodraw.images import load_rgb
-    from robocodraw.style import align_face, load_default_model, photo_to_avatar
+    from robocodraw.style import load_default_model, photo_to_avatar
 
     model = load_default_model()
     held_out = set(model.info["test_people"])

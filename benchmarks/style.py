@@ -18,8 +18,9 @@ import torch
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _report import git_revision, machine, write_section  # noqa: E402
 
+from robocodraw.face import AlignConfig, align_face  # noqa: E402
 from robocodraw.images import load_rgb  # noqa: E402
-from robocodraw.style import AlignConfig, AvatarPostProcessing, align_face, load_default_model, photo_to_avatar  # noqa: E402
+from robocodraw.style import AvatarPostProcessing, load_default_model, photo_to_avatar  # noqa: E402
 from robocodraw.style.inference import default_model_dir, model_summary  # noqa: E402
 from robocodraw.style.torch_generator import load_torch_generator, native_bfloat16  # noqa: E402
 from robocodraw.style.train import Domains, Preset, Trainer, build_models, preset_config  # noqa: E402

@@ -21,8 +21,8 @@ EXAMPLE = Path(__file__).resolve().parent.parent / "src/robocodraw/data/examples
 
 @pytest.fixture(scope="module")
 def face():
+    from robocodraw.face import align_face
     from robocodraw.images import load_rgb
-    from robocodraw.style import align_face
 
     return align_face(load_rgb(EXAMPLE))
 

@@ -13,11 +13,12 @@ from robocodraw.errors import RobocodrawError
 from robocodraw.evaluation import feature_curves as fc
 from robocodraw.evaluation import portrait as pq
 from robocodraw.evaluation.readability import photo_reference, procrustes_distance, readability, render_drawing
+from robocodraw.face import align_face
 from robocodraw.images import load_rgb
 from robocodraw.parts import PartsConfig, draw_parts, snap_to_lines
 from robocodraw.parts.snap import line_distance
 from robocodraw.pipeline.sketch import sketch_avatar, sketch_portrait
-from robocodraw.style import align_face, load_default_model, photo_to_avatar
+from robocodraw.style import load_default_model, photo_to_avatar
 
 NAME = "london/neutral/001_03.jpg"
 

@@ -240,9 +240,9 @@ def test_short_strokes_are_kept_only_as_clear_details_inside_the_detail_area():
 
 
 def test_avatar_sketch_has_no_short_stroke_outside_the_facial_area():
+    from robocodraw.face.align import FACE_AREA
     from robocodraw.pipeline.sketch import sketch_avatar, sketch_image
     from robocodraw.strokes import polyline_length
-    from robocodraw.style.align import FACE_AREA
 
     rng = np.random.default_rng(3)
     gray = np.full((256, 256), 235, np.uint8)

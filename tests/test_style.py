@@ -16,8 +16,9 @@ from conftest import run_cli
 
 from robocodraw.errors import RobocodrawError
 from robocodraw.evaluation.gan import likeness
+from robocodraw.face import AlignConfig, align_face, facial_crop
 from robocodraw.images import load_gray, load_rgb, save_gray
-from robocodraw.style import AlignConfig, AvatarPostProcessing, align_face, facial_crop, load_default_model, load_generator, photo_to_avatar
+from robocodraw.style import AvatarPostProcessing, load_default_model, load_generator, photo_to_avatar
 from robocodraw.style.avatars import make_avatars
 from robocodraw.style.data import person_id, split_people
 from robocodraw.style.torch_generator import export_model, load_torch_generator
@@ -67,7 +68,7 @@ def test_align_puts_eyes_and_nose_on_the_avatar_positions(shared_dir, name):
 
 
 def test_similarity_transform_recovers_a_known_one():
-    from robocodraw.style.align import similarity_transform
+    from robocodraw.face.align import similarity_transform
 
     rng = np.random.default_rng(0)
     source = rng.uniform(0, 500, (3, 2))
@@ -319,7 +320,7 @@ def test_sharp_upscaling_keeps_a_flat_cartoon_crisp():
 
 
 def test_facial_detail_changes_only_the_facial_area(shared_dir):
-    from robocodraw.style.align import FACE_AREA
+    from robocodraw.face.align import FACE_AREA
 
     frame = align_face(load_rgb(shared_dir / "data/faces/london/neutral/001_03.jpg")).image
     model = load_default_model()
@@ -405,7 +406,7 @@ def test_levels_keep_white_and_darken_the_darkest_tones():
 def test_flattening_smooths_texture_outside_the_face_and_keeps_the_face_and_edges():
     import cv2
 
-    from robocodraw.style.align import FACE_AREA
+    from robocodraw.face.align import FACE_AREA
     from robocodraw.style.inference import flatten_surroundings
 
     rng = np.random.default_rng(0)

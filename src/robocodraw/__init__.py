@@ -13,8 +13,8 @@ The pipeline in a few names, each over the small data types of the stages::
     svg = rcd.plan_to_svg(plan)                      # str
     result = rcd.draw(photo)                         # every stage in memory (or in a run folder)
 
-``load_photo`` is :func:`robocodraw.images.load_rgb`, ``align_face`` and ``photo_to_avatar``
-come from :mod:`robocodraw.style`, ``sketch`` is :func:`robocodraw.pipeline.sketch.sketch_image`,
+``load_photo`` is :func:`robocodraw.images.load_rgb`, ``align_face`` comes from :mod:`robocodraw.face`, ``photo_to_avatar``
+from :mod:`robocodraw.style`, ``sketch`` is :func:`robocodraw.pipeline.sketch.sketch_image`,
 ``sketch_likeness`` is :func:`robocodraw.pipeline.sketch.sketch_likeness` (:mod:`robocodraw.parts`),
 ``sketch_portrait`` (the part-aware template shaped by an avatar) :func:`robocodraw.pipeline.sketch.sketch_portrait`,
 ``plan`` is :func:`robocodraw.planning.layers.plan_layers` (:func:`robocodraw.planning.plan_drawing` per layer) and ``draw`` is
@@ -34,7 +34,7 @@ from robocodraw.errors import RobocodrawError
 #: Public name -> (module, name there), imported on first use.
 _LAZY = {
     "load_photo": ("robocodraw.images", "load_rgb"),
-    "align_face": ("robocodraw.style", "align_face"),
+    "align_face": ("robocodraw.face", "align_face"),
     "photo_to_avatar": ("robocodraw.style", "photo_to_avatar"),
     "sketch": ("robocodraw.pipeline.sketch", "sketch_image"),
     "sketch_portrait": ("robocodraw.pipeline.sketch", "sketch_portrait"),
@@ -49,6 +49,7 @@ _LAZY = {
 
 if TYPE_CHECKING:  # the lazy names, for editors and type checkers; at run time __getattr__ imports them
     __version__: str
+    from robocodraw.face import align_face
     from robocodraw.images import load_rgb as load_photo
     from robocodraw.pipeline.draw import DrawConfig, DrawResult
     from robocodraw.pipeline.draw import draw_photo as draw
@@ -56,7 +57,7 @@ if TYPE_CHECKING:  # the lazy names, for editors and type checkers; at run time 
     from robocodraw.pipeline.sketch import sketch_likeness, sketch_portrait
     from robocodraw.planning import PlanConfig, Solver
     from robocodraw.planning.layers import plan_layers as plan
-    from robocodraw.style import align_face, photo_to_avatar
+    from robocodraw.style import photo_to_avatar
 
 __all__ = ["Drawing", "Plan", "RobocodrawError", "__version__", "plan_to_svg", *_LAZY]
 

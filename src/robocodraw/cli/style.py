@@ -180,8 +180,9 @@ def eval_gan_command(model: Path | None, baseline: Path | None, faces: Path, ava
 @click.option("--aligned-out", type=click.Path(dir_okay=False, path_type=Path), default=None, help="Also save the aligned face.")
 def avatar_command(photo: Path, out: Path, model: Path | None, no_align: bool, aligned_out: Path | None) -> None:
     """Turn a face photo into a cartoon avatar (grayscale PNG)."""
+    from robocodraw.face import align_face, prepare_unaligned
     from robocodraw.images import load_rgb, save_gray
-    from robocodraw.style import align_face, load_default_model, load_generator, photo_to_avatar, prepare_unaligned
+    from robocodraw.style import load_default_model, load_generator, photo_to_avatar
 
     image = load_rgb(photo)
     net = load_generator(model) if model else load_default_model()

@@ -11,7 +11,7 @@ import numpy as np
 import torch
 
 from robocodraw.errors import RobocodrawError
-from robocodraw.style.align import AlignConfig, facial_crop
+from robocodraw.face.align import AlignConfig, facial_crop
 from robocodraw.style.data import align_photos, image_grid, list_images, person_id
 from robocodraw.style.inference import photo_to_avatar
 from robocodraw.style.model_files import AvatarModel

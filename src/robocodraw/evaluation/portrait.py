@@ -241,7 +241,7 @@ def score_portrait(
     RobocodrawError
         No face (for the pipeline's models, or for dlib's on the aligned photo).
     """
-    from robocodraw.style.align import align_face
+    from robocodraw.face.align import align_face
 
     aligned = align_face(photo)
     avatar = avatar_fn(aligned.image)

@@ -18,11 +18,11 @@ import numpy as np
 from robocodraw.drawing import Drawing
 from robocodraw.errors import RobocodrawError
 from robocodraw.face import mesh as fm
+from robocodraw.face.align import AlignedFace
 from robocodraw.face.mesh import FaceMesh
 from robocodraw.parts.snap import line_distance, snap_to_lines
 from robocodraw.parts.zones import mouth_is_open, pixels
 from robocodraw.strokes.extract import polyline_length, resample_polyline, simplify, smooth_polyline
-from robocodraw.style.align import AlignedFace
 
 
 @dataclass(frozen=True)

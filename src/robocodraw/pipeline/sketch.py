@@ -27,8 +27,8 @@ def avatar_short_stroke_config():
     """Short-stroke pruning for avatars (benchmarks/portrait_lines.py): strokes under 12 px are
     drawn only inside the facial area and on a clear contrast (a nostril, a pupil), not the stubs
     of hair and clothes texture."""
+    from robocodraw.face.align import FACE_AREA
     from robocodraw.strokes.prune import ShortStrokeConfig
-    from robocodraw.style.align import FACE_AREA
 
     return ShortStrokeConfig(min_length=12.0, detail_area=FACE_AREA, min_contrast=20.0)
 

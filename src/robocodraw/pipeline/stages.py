@@ -27,7 +27,7 @@ SUMMARY = "summary.json"
 
 def _align(photo: np.ndarray, config: DrawConfig):
     """The aligned face (an AlignedFace) with ``config.align``, else the whole photo's gray frame (an array)."""
-    from robocodraw.style import align_face, prepare_unaligned
+    from robocodraw.face import align_face, prepare_unaligned
 
     return align_face(photo) if config.align else prepare_unaligned(photo)
 
@@ -160,8 +160,8 @@ def _save_align(work: Work, out: Path) -> str:
 
 
 def _load_align(work: Work, out: Path) -> bool:
+    from robocodraw.face.align import AlignedFace
     from robocodraw.images import load_gray
-    from robocodraw.style.align import AlignedFace
 
     if not (out / "face.png").exists() or (work.config.align and not (out / "face.json").exists()):
         return False

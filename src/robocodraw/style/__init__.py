@@ -2,10 +2,9 @@
 
 Drawing needs no torch: the generator runs as an ONNX file on ONNX Runtime
 (:mod:`robocodraw.style.inference`); training, evaluation and export use PyTorch
-(:mod:`robocodraw.style.torch_generator`, ``robocodraw[train]``).
+(:mod:`robocodraw.style.torch_generator`, ``robocodraw[train]``). The aligned frame it works on is
+:func:`robocodraw.face.align_face`'s.
 """
-
-from robocodraw.style.align import AlignConfig, AlignedFace, align_face, facial_crop, prepare_unaligned
 
 
 def load_default_model():
@@ -40,13 +39,8 @@ def __getattr__(name: str):
 
 
 __all__ = [
-    "AlignConfig",
-    "AlignedFace",
     "AvatarPostProcessing",
-    "align_face",
-    "facial_crop",
     "load_default_model",
     "load_generator",
     "photo_to_avatar",
-    "prepare_unaligned",
 ]

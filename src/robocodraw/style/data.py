@@ -11,7 +11,7 @@ import cv2
 import numpy as np
 
 from robocodraw.errors import RobocodrawError
-from robocodraw.style.align import AlignConfig, align_face
+from robocodraw.face.align import AlignConfig, align_face
 
 IMAGE_SUFFIXES = {".jpg", ".jpeg", ".png", ".bmp", ".tif", ".tiff", ".webp"}
 

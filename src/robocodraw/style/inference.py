@@ -13,8 +13,8 @@ import cv2
 import numpy as np
 
 from robocodraw.errors import RobocodrawError
+from robocodraw.face.align import FACE_AREA
 from robocodraw.runtime import onnx_session, run_session
-from robocodraw.style.align import FACE_AREA
 from robocodraw.style.model_files import ONNX_FILES, WEIGHT_FILES, AvatarModel, model_info, network_config
 
 
@@ -145,7 +145,7 @@ def photo_to_avatar(
     Parameters
     ----------
     gray_aligned : ndarray of uint8, shape (S, S)
-        The frame of :func:`robocodraw.style.align_face` (or any square gray image).
+        The frame of :func:`robocodraw.face.align_face` (or any square gray image).
     model : AvatarModel, optional
         A generator from :func:`load_generator` (default: the shipped model).
     post : AvatarPostProcessing, optional

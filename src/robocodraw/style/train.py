@@ -27,8 +27,8 @@ import torch.nn.functional as nnf
 from torch import nn
 
 from robocodraw.errors import RobocodrawError
+from robocodraw.face.align import AlignConfig, facial_crop
 from robocodraw.style import checkpoints as ckpt
-from robocodraw.style.align import AlignConfig, facial_crop
 from robocodraw.style.data import align_photos, cached_frames, image_grid, list_images, load_frames, split_people
 from robocodraw.style.networks import GeneratorConfig, PatchDiscriminator, ResnetGenerator, Upsample, init_weights
 

@@ -135,7 +135,7 @@ def held_out(faces: str | Path, test_people: Sequence[str], max_people: int | No
     When none of ``test_people`` is in ``faces`` (or the model records none), every person is
     used and ``recorded`` is False.
     """
-    from robocodraw.style.align import AlignConfig
+    from robocodraw.face.align import AlignConfig
     from robocodraw.style.data import align_photos, list_images, person_id
 
     root = Path(faces)

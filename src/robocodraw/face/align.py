@@ -215,7 +215,7 @@ def detect_landmarks(image: np.ndarray, min_face: int = 48) -> FaceLandmarks:
     NoFaceError
         No face found, or the largest one is too small, turned to a profile or cut by the edge.
     """
-    from robocodraw.face import FaceCheck, find_face
+    from robocodraw.face.structure import FaceCheck, find_face
 
     detection, mesh, faces = find_face(as_rgb(image), FaceCheck(min_face=float(min_face)))
     x0, y0, x1, y1 = detection.box
@@ -347,7 +347,7 @@ def facial_crop(frame: np.ndarray) -> np.ndarray:
 
 def _person(frame: np.ndarray, inside: np.ndarray) -> np.ndarray:
     """The person's silhouette in the aligned frame: the segmentation's largest region, softened at its edge."""
-    from robocodraw.face import person_mask
+    from robocodraw.face.segmentation import person_mask
 
     fg = ((person_mask(frame) > 0.5) & inside).astype(np.uint8)
     count, labels, stats, _ = cv2.connectedComponentsWithStats(fg)
