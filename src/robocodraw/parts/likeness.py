@@ -47,7 +47,8 @@ class LikenessConfig:
         face scores 1.0 to 2.4 and a beard 1.7 to 4.5; the held-out beards, short ones, 2.05 to 2.34.
     beard_open : float
         Added to both when the mouth is open (a smile's teeth and folds look like texture below the nose:
-        shaven faces of press photos speaking scored up to 3.4).
+        shaven faces of press photos speaking scored up to 3.37, short beards speaking 3.13 to 3.17, so
+        those go undrawn).
     glasses : bool
         Frames of glasses, when the photo has them (:func:`~robocodraw.parts.attributes.glasses_score` at least 1).
     clothes : int
@@ -83,7 +84,7 @@ class LikenessConfig:
     facial_hair: bool = True
     beard_contrast: float = 2.0
     beard_full: float = 3.0
-    beard_open: float = 1.0
+    beard_open: float = 1.4
     glasses: bool = True
     clothes: int = 5
     details: bool = True
