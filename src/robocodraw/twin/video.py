@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import shutil
-import subprocess  # nosec B404: Debian's ffmpeg, a fixed program with fixed arguments
+import subprocess  # nosec B404
 import tempfile
 from pathlib import Path
 
