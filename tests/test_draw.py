@@ -38,8 +38,8 @@ def test_draw_writes_every_intermediate_and_a_consistent_summary(tmp_path, photo
     assert summary["strokes"] == len(strokes) and 5 <= len(strokes) <= 400
     plan = json.loads((out / "plan.json").read_text())
     assert sorted(plan["order"]) == list(range(len(strokes)))
-    # the optimised path is never worse than greedy, in pixels and in estimated seconds
-    assert summary["plan"]["cost"] <= summary["greedy"]["cost"] + 1e-6
+    assert summary["compared"] == [] and "greedy" not in summary  # no comparison unless asked
+    assert not (out / "greedy").exists()
     assert summary["estimated_drawing_s"]["chosen"] > 0
     job = json.loads((out / "job.json").read_text())
     assert job["status"] == "done" and job["strokes_done"] == len(strokes)
@@ -146,3 +146,26 @@ def test_cli_draw_two_faces_and_a_cut_face(tmp_path, shared_dir):
     Image.fromarray(np.ascontiguousarray(big[:, :380])).save(cut)
     bad = run_cli("draw", cut, "--out", tmp_path / "cut")
     assert bad.returncode == 2 and "cut off" in bad.stderr and len(bad.stderr.strip().splitlines()) == 1, bad.stderr
+
+
+def test_greedy_and_stop_and_go_only_when_asked_and_no_numba_by_default(tmp_path):
+    """The default draw plans once (no greedy, so no numba kernels); ``--compare`` adds greedy's
+    plan and the stop-and-go estimate, and the summary says which were made."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    import robocodraw
+
+    sample = Path(robocodraw.__file__).parent / "data" / "examples" / "photo.jpg"
+    code = ("import sys, robocodraw as rcd; rcd.draw(rcd.load_photo(sys.argv[1]));"
+            "print('numba' in sys.modules, 'robocodraw.planning._kernels' in sys.modules)")
+    done = subprocess.run([sys.executable, "-c", code, str(sample)], capture_output=True, text=True, check=True)
+    assert done.stdout.split() == ["False", "False"]
+    done = run_cli("draw", sample, "--out", tmp_path / "run", "--compare", "--solver", "greedy")
+    assert done.returncode == 0, done.stderr
+    summary = json.loads((tmp_path / "run" / "summary.json").read_text())
+    assert summary["compared"] == ["greedy", "stop_and_go"] and summary["options"]["compare"] is True
+    assert summary["plan"]["cost"] <= summary["greedy"]["cost"] + 1e-6
+    assert summary["estimated_drawing_s"]["stop_and_go"]["total"] > summary["estimated_drawing_s"]["chosen"]
+    assert (tmp_path / "run" / "greedy" / "plan.json").exists()

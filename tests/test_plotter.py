@@ -353,7 +353,8 @@ def test_draw_on_a_grbl_plotter_with_the_estimate_in_the_summary(tmp_path, sims)
 
     photo = load_rgb(REPO / "src" / "robocodraw" / "data" / "examples" / "photo.jpg")
     sim = sims()
-    result = draw_photo(photo, tmp_path / "run", config=DrawConfig(robot=f"grbl:{sim.path}", solver="greedy", shading=True, yes=True))
+    result = draw_photo(photo, tmp_path / "run", config=DrawConfig(robot=f"grbl:{sim.path}", solver="greedy", shading=True, yes=True,
+                                                                      compare=True))
     plotter = result.summary["estimated_plotter_s"]
     assert plotter["page"] == "a4" and 0 < plotter["chosen"] <= plotter["greedy"] * 1.5 and plotter["machine"]["accel"] == 500.0
     saved = json.loads((tmp_path / "run" / "summary.json").read_text())

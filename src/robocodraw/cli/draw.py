@@ -28,6 +28,8 @@ ROBOT_HELP = ("sim (simulated, default), urscript:FILE (write a URScript program
 @click.option("--paper-lines", is_flag=True, help="The paper's line stage: the avatar's traced contours as they are, not the part-aware portrait.")
 @click.option("--avatar", "use_avatar", is_flag=True,
               help="Make the AvatarGAN avatar and let it shape the parts (default: the photo's own lines, no avatar).")
+@click.option("--compare", is_flag=True,
+              help="Also plan with greedy and price the stop-and-go motion of earlier versions (summary.json: compared).")
 @click.option("--camera", type=WholeNumber(0, 99), default=None, help="Take the photo from webcam N (with a countdown) instead of a file.")
 @click.option("--seed", type=SEED, default=0, show_default=True, help="Planner seed.")
 @click.option("--time-limit", type=SECONDS, default=None, help="Planner time limit in seconds.")
@@ -41,7 +43,7 @@ ROBOT_HELP = ("sim (simulated, default), urscript:FILE (write a URScript program
               help="Also estimate the time on this pen plotter (A4) in summary.json; grbl by default with --robot grbl:PORT.")
 @raise_limit_option
 def draw(photo: Path | None, out_dir: Path, robot: str, solver: str | None, shading: bool, no_align: bool, paper_lines: bool,
-         use_avatar: bool, camera: int | None,
+         use_avatar: bool, compare: bool, camera: int | None,
          seed: int, time_limit: float | None, board_file: Path | None, speed: float, gif: bool, model: Path | None, resume: bool,
          yes: bool, plotter: str | None, raise_limit: tuple[tuple[str, float], ...]) -> None:
     """Photo -> aligned face -> lines -> strokes -> plan -> drawing.
@@ -77,8 +79,8 @@ def draw(photo: Path | None, out_dir: Path, robot: str, solver: str | None, shad
         from robocodraw.images import load_rgb
 
         image = load_rgb(photo)
-    config = DrawConfig(robot=robot, solver=solver, shading=shading, align=not no_align, parts=not paper_lines, avatar=use_avatar, seed=seed,
-                        time_limit=time_limit,
+    config = DrawConfig(robot=robot, solver=solver, shading=shading, align=not no_align, parts=not paper_lines, avatar=use_avatar, compare=compare,
+                        seed=seed, time_limit=time_limit,
                         board=board_file, speed=speed, gif=gif, yes=yes, model=model, plotter=plotter, limits=limits)
     result = draw_photo(image, out_dir, config=config, resume=resume, say=info, execute=execute_job)
     summary = result.summary

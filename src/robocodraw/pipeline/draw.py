@@ -49,6 +49,10 @@ class DrawConfig:
         With ``parts``: make the AvatarGAN avatar too and let it shape the parts (they snap onto
         its lines; its dark hair gives a hairline and strands). False (the default): the photo's
         lines alone; no avatar is made.
+    compare : bool
+        Also plan the strokes with greedy and price the stop-and-go motion of earlier versions, for
+        comparison (the benchmarks, ``draw --compare``); ``summary.json``'s ``compared`` lists what
+        was made. Off by default: neither is drawn, and greedy alone would load the numba kernels.
     seed : int
         Planner seed.
     time_limit : float or None
@@ -78,6 +82,7 @@ class DrawConfig:
     align: bool = True
     parts: bool = True
     avatar: bool = False
+    compare: bool = False
     seed: int = 0
     time_limit: float | None = None
     board: Path | None = None
@@ -262,6 +267,7 @@ def checked_options(config: DrawConfig):
         "align": config.align,
         "parts": config.parts and config.align,
         "avatar": config.needs_avatar(),
+        "compare": config.compare,
         "model": str(config.model) if config.model else None,
         "shading": config.shading,
         "solver": solver.value,

@@ -97,7 +97,7 @@ def write_report(out: Path, summary: dict[str, Any]) -> Path:
     estimate = summary.get("estimated_drawing_s", {})
     footer = (
         f"{summary.get('strokes', '?')} strokes, {summary.get('plan', {}).get('lifts', '?')} pen lifts; "
-        f"estimated drawing {estimate.get('chosen', '?')} s ({summary.get('plan', {}).get('solver', '?')}) "
-        f"vs {estimate.get('greedy', '?')} s (greedy)"
+        f"estimated drawing {estimate.get('chosen', '?')} s ({summary.get('plan', {}).get('solver', '?')})"
+        + (f" vs {estimate['greedy']} s (greedy)" if "greedy" in estimate else "")
     )
     return compose_report(panels, out / "report.png", footer)

@@ -46,23 +46,30 @@ def _avatar(face: np.ndarray, config: DrawConfig) -> np.ndarray:
     return photo_to_avatar(face, model)
 
 
-def _plans(drawing: Drawing, config: DrawConfig, summary: dict[str, Any]) -> tuple[Plan, Plan]:
-    """The plan with the configured solver and greedy's, for comparison, recorded in ``summary``."""
+def _plans(drawing: Drawing, config: DrawConfig, summary: dict[str, Any]) -> tuple[Plan, Plan | None]:
+    """The plan with the configured solver and, with ``config.compare``, greedy's, recorded in ``summary``."""
     from robocodraw.planning import DEFAULT_SOLVER, PlanConfig, Solver
     from robocodraw.planning.layers import plan_layers
 
     solver = Solver(config.solver) if config.solver else DEFAULT_SOLVER
     plan_config = PlanConfig(seed=config.seed, time_limit=config.time_limit)
     plan = plan_layers(drawing, solver, config=plan_config)
-    greedy = plan_layers(drawing, Solver.GREEDY, config=plan_config)
     summary["plan"] = {"solver": plan.solver, "cost": plan.cost, "lifts": plan.lifts, "travel_px": plan.travel_px}
+    summary["compared"] = ["greedy", "stop_and_go"] if config.compare else []
+    if not config.compare:
+        return plan, None
+    greedy = plan_layers(drawing, Solver.GREEDY, config=plan_config)
     summary["greedy"] = {"cost": greedy.cost, "lifts": greedy.lifts, "travel_px": greedy.travel_px}
     return plan, greedy
 
 
 def _estimates(plan, greedy, board, summary: dict[str, Any], plotter=None, limits: SafetyLimits = UR5_LIMITS):
-    """The robot program of ``plan`` (PlanStrokes), checked with ``limits``, its time estimate and greedy's (also in
-    ``summary``); with a plotter (a PlotterConfig) its estimates too, as ``summary["estimated_plotter_s"]``."""
+    """The robot program of ``plan`` (PlanStrokes), checked with ``limits``, and its time estimate, in ``summary``.
+
+    With ``greedy`` (a PlanStrokes, or None), greedy's estimate and the stop-and-go motion's too;
+    with a plotter (a PlotterConfig) its estimates, as ``summary["estimated_plotter_s"]``.
+    Returns ``(program, estimate, greedy_estimate or None)``.
+    """
     from robocodraw.robot import build_program, check_program, estimate_time
     from robocodraw.robot.plotter import estimate_plotter, plotter_strokes_mm
     from robocodraw.robot.program import stop_and_go_config
@@ -70,15 +77,19 @@ def _estimates(plan, greedy, board, summary: dict[str, Any], plotter=None, limit
     program = build_program(plan, board, limits=limits)
     check_program(program)
     estimate = estimate_time(program, board.motion)
-    greedy_estimate = estimate_time(build_program(greedy, board, limits=limits), board.motion)
-    before = stop_and_go_config(board)
-    summary["estimated_drawing_s"] = {"chosen": round(estimate.total_s, 2), "greedy": round(greedy_estimate.total_s, 2),
-                                      **{k: v for k, v in estimate.breakdown().items() if k != "total"},
-                                      "stop_and_go": estimate_time(build_program(plan, before, limits=limits), before.motion).breakdown()}
+    summary["estimated_drawing_s"] = {"chosen": round(estimate.total_s, 2),
+                                      **{k: v for k, v in estimate.breakdown().items() if k != "total"}}
+    greedy_estimate = None
+    if greedy is not None:
+        greedy_estimate = estimate_time(build_program(greedy, board, limits=limits), board.motion)
+        before = stop_and_go_config(board)
+        summary["estimated_drawing_s"].update(
+            greedy=round(greedy_estimate.total_s, 2),
+            stop_and_go=estimate_time(build_program(plan, before, limits=limits), before.motion).breakdown())
     if plotter is not None:
-        chosen, other = (estimate_plotter(plotter_strokes_mm(p, plotter), plotter.machine).total_s for p in (plan, greedy))
-        summary["estimated_plotter_s"] = {"page": plotter.layout.page, "chosen": round(chosen, 2), "greedy": round(other, 2),
-                                          "machine": plotter.machine.to_dict()}
+        seconds = {name: round(estimate_plotter(plotter_strokes_mm(p, plotter), plotter.machine).total_s, 2)
+                   for name, p in (("chosen", plan), ("greedy", greedy)) if p is not None}
+        summary["estimated_plotter_s"] = {"page": plotter.layout.page, **seconds, "machine": plotter.machine.to_dict()}
     return program, estimate, greedy_estimate
 
 
@@ -228,36 +239,41 @@ def _load_strokes(work: Work, out: Path) -> bool:
 
 def _plan_stage(work: Work) -> list[Done]:
     work.plan, work.greedy = _plans(work.drawing, work.config, work.summary)
-    return [Done("plan", f"{work.plan.solver}: cost {work.plan.cost:.0f} px, {work.plan.lifts} lifts (greedy {work.greedy.cost:.0f})")]
+    compared = f" (greedy {work.greedy.cost:.0f})" if work.greedy is not None else ""
+    return [Done("plan", f"{work.plan.solver}: cost {work.plan.cost:.0f} px, {work.plan.lifts} lifts{compared}")]
 
 
 def _save_plan(work: Work, out: Path) -> str:
     from robocodraw.planning import save_plan
 
     save_plan(work.plan, out)
-    save_plan(work.greedy, out / "greedy")
+    if work.greedy is not None:
+        save_plan(work.greedy, out / "greedy")
     return "plan.json, plan.svg"
 
 
 def _load_plan(work: Work, out: Path) -> bool:
     from robocodraw.planning import load_plan
 
-    if not ((out / "plan.json").exists() and (out / "greedy" / "plan.json").exists()):
+    greedy = out / "greedy" / "plan.json"
+    if not (out / "plan.json").exists() or (work.config.compare and not greedy.exists()):
         return False
-    work.plan, work.greedy = load_plan(out / "plan.json"), load_plan(out / "greedy" / "plan.json")
+    work.plan = load_plan(out / "plan.json")
+    work.greedy = load_plan(greedy) if work.config.compare else None
     return True
 
 
 def _program_stage(work: Work) -> list[Done]:
-    work.program, work.estimate, greedy_estimate = _estimates(work.plan_strokes(work.plan), work.plan_strokes(work.greedy, "greedy/plan.json"),
-                                                              work.board, work.summary, _plotter(work.config), work.config.limits)
-    ur = f"{work.estimate.total_s:.1f} s (greedy {greedy_estimate.total_s:.1f} s)"
+    greedy = work.plan_strokes(work.greedy, "greedy/plan.json") if work.greedy is not None else None
+    work.program, work.estimate, greedy_estimate = _estimates(work.plan_strokes(work.plan), greedy, work.board, work.summary,
+                                                              _plotter(work.config), work.config.limits)
+    ur = f"{work.estimate.total_s:.1f} s" + (f" (greedy {greedy_estimate.total_s:.1f} s)" if greedy_estimate else "")
     plotter = work.summary.get("estimated_plotter_s")
     if plotter is None:
         line = f"estimated drawing {ur}"
     else:
-        line = (f"estimated drawing on the {work.config.plotter_preset()} plotter {plotter['chosen']:.1f} s "
-                f"(greedy {plotter['greedy']:.1f} s), on the UR arm {ur}")
+        versus = f" (greedy {plotter['greedy']:.1f} s)" if "greedy" in plotter else ""
+        line = f"estimated drawing on the {work.config.plotter_preset()} plotter {plotter['chosen']:.1f} s{versus}, on the UR arm {ur}"
     return [Done("program", line)]
 
 
