@@ -461,7 +461,7 @@ def timings(photos: Sequence[Path], model: Path | None, cold_runs: int, work: Pa
     work.mkdir(parents=True, exist_ok=True)
 
     def config(out: Path) -> DrawConfig:
-        return DrawConfig(robot=f"urscript:{out / 'robot.urscript'}", model=model, avatar=True)  # the paper's GAN included
+        return DrawConfig(robot=f"urscript:{out / 'robot.urscript'}", model=model, avatar=True, compare=True)  # the paper's GAN included
 
     draw_photo(images[0], work / "warm-up", config=config(work / "warm-up"))
     summaries = []
