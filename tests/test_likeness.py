@@ -224,3 +224,41 @@ def test_beard_strength_grows_from_stubble_to_a_full_beard():
     # an open mouth asks for more texture before a beard is drawn
     assert beard_strength(config.beard_contrast + 0.3, True, config) == 0.0
     assert beard_strength(4.0, False, LikenessConfig(facial_hair=False)) == 0.0
+
+
+def test_curly_hair_gets_a_scalloped_outline_and_straight_hair_none(face):
+    from robocodraw.parts import LIKENESS_PARTS, draw_parts
+    from robocodraw.parts.attributes import CURLY_COHERENCE, hair_coherence
+    from robocodraw.parts.likeness import curl_hair_outline, scalloped
+    from robocodraw.pipeline.sketch import sketch_image
+    from robocodraw.strokes.render import stroke_mask
+
+    zones = face_zones(face.mesh, face.person)
+    assert hair_coherence(face.image, zones.hair) > CURLY_COHERENCE  # the sample's waves are combed one way at the top
+    _, _, wavy = _likeness(face)
+    # the same head with tight curls: small dark rings all over the hair
+    rng = np.random.default_rng(1)
+    curls = np.full(face.image.shape, 150, np.uint8)
+    for x, y in rng.uniform(0, face.image.shape[0], (900, 2)).astype(int):
+        cv2.circle(curls, (int(x), int(y)), int(rng.integers(2, 4)), 40, 1)
+    curly = face.image.copy()
+    curly[zones.hair] = curls[zones.hair]
+    _, _, likeness = _likeness(replace(face, image=curly))
+    assert wavy.hair_coherence > CURLY_COHERENCE > likeness.hair_coherence
+    parts = draw_parts(None, sketch_image(curly)[0], replace(face, image=curly), LIKENESS_PARTS)
+    curled, _ = curl_hair_outline(parts.drawing.strokes, parts.parts, replace(face, image=curly), zones.hair)
+    unchanged, _ = curl_hair_outline(parts.drawing.strokes, parts.parts, face, zones.hair)
+    assert unchanged is parts.drawing.strokes and "hair" in parts.parts  # not curly: the same strokes
+    turning = LikenessConfig(stroke_s=0, pixel_s=0, turn_s=1)  # prices radians of turning
+    for before, after, part in zip(parts.drawing.strokes, curled, parts.parts):
+        if part == "hair":
+            assert _price([after], turning) > _price([before], turning)  # bumps
+            near = cv2.distanceTransform(255 - stroke_mask([before], curly.shape).astype(np.uint8) * 255, cv2.DIST_L2, 3)
+            assert near[np.clip(np.round(after[:, 1]).astype(int), 0, 255), np.clip(np.round(after[:, 0]).astype(int), 0, 255)].max() <= 4.5
+        else:
+            assert after is before
+    # a row of bumps stays within its height of the line it redraws, bulging away from the centre
+    line = np.column_stack([np.linspace(50, 150, 30), np.full(30, 60.0)])
+    bumps = scalloped(line, np.array([100.0, 128.0]), 12.0, 3.0)
+    assert bumps[:, 1].min() >= 60.0 - 3.0 - 1e-9 and bumps[:, 1].max() <= 60.0 + 1e-9
+    assert np.allclose(bumps[0], line[0]) and np.allclose(bumps[-1], line[-1])

@@ -106,3 +106,41 @@ def glasses_score(lines: np.ndarray, mesh) -> int:
         filled = fill[1:-1, 1:-1].astype(bool)
         count += not (filled[0].any() or filled[-1].any() or filled[:, 0].any() or filled[:, -1].any())
     return count
+
+
+#: Gaussian scale (pixels of the 256² frame) over which the hair's local orientation is averaged.
+COHERENCE_SIGMA = 4.0
+#: Fewest hair-zone pixels worth measuring (a bald head's zone is a thin band: nothing to say).
+MIN_HAIR_PIXELS = 200
+#: Hair whose mean coherence is under this is curly. On the labelled photos curls scored 0.47 to
+#: 0.56 (training) and 0.47 to 0.62 (held-out), straight, wavy and cropped hair 0.55 to 0.9; a
+#: shaved head with dark stubble 0.53.
+CURLY_COHERENCE = 0.545
+
+
+def hair_coherence(gray: np.ndarray, hair: np.ndarray) -> float:
+    """How much the hair runs one way: the mean coherence of the photo's structure tensor in the hair zone.
+
+    Coherence is ``sqrt((Jxx - Jyy)² + 4 Jxy²) / (Jxx + Jyy)`` of the gradients' tensor averaged
+    over :data:`COHERENCE_SIGMA`: 1 where every gradient points one way (straight or wavy hair
+    combed in one direction), lower where the directions turn within a few pixels (curls, coils).
+
+    Parameters
+    ----------
+    gray : ndarray of uint8, shape (S, S)
+        The aligned photo.
+    hair : ndarray of bool, shape (S, S)
+        The hair zone (:attr:`~robocodraw.parts.zones.FaceZones.hair`).
+
+    Returns
+    -------
+    float
+        In [0, 1]; 1.0 when the hair zone has fewer than :data:`MIN_HAIR_PIXELS` pixels.
+    """
+    if int(hair.sum()) < MIN_HAIR_PIXELS:
+        return 1.0
+    image = gray.astype(np.float32)
+    gx, gy = cv2.Sobel(image, cv2.CV_32F, 1, 0), cv2.Sobel(image, cv2.CV_32F, 0, 1)
+    jxx, jyy, jxy = (cv2.GaussianBlur(a, (0, 0), COHERENCE_SIGMA) for a in (gx * gx, gy * gy, gx * gy))
+    coherence = np.sqrt((jxx - jyy) ** 2 + 4 * jxy**2) / (jxx + jyy + 1e-6)
+    return round(float(coherence[hair].mean()), 3)

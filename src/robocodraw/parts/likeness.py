@@ -18,7 +18,7 @@ import cv2
 import numpy as np
 
 from robocodraw.contours.etf import ETFConfig, TangentField, edge_tangent_flow
-from robocodraw.parts.attributes import beard_score, glasses_score
+from robocodraw.parts.attributes import CURLY_COHERENCE, beard_score, glasses_score, hair_coherence
 from robocodraw.parts.flow import FlowConfig, flow_strokes
 from robocodraw.parts.zones import FaceZones, face_zones, mouth_is_open, pixels
 from robocodraw.robot.curves import segments, turn_cosines
@@ -71,6 +71,13 @@ class LikenessConfig:
         ``start_s`` once, ``stroke_s`` per stroke (lift, travel, lowering), ``pixel_s`` per pixel of
         pen-down line (about 1 mm on the default board) and ``turn_s`` per radian the line turns
         (the arm slows in curves).
+    curls : bool
+        Curly hair (:func:`~robocodraw.parts.attributes.hair_coherence` under
+        :data:`~robocodraw.parts.attributes.CURLY_COHERENCE`) gets a scalloped outline above the
+        ears, as illustrators draw curls: bumps ``curl_width`` apart, ``curl_height`` high.
+    curl_width, curl_height : float
+        The bumps' spacing and height (pixels); a bump costs about 0.14 s of arm time (it turns
+        about 2.6 rad), so the crown of a head costs 2 to 3 s more.
     chain : float
         Hair (and beard) strokes whose ends lie this near (pixels) are drawn as one, pen down,
         where the join runs inside the hair (0: never).
@@ -97,6 +104,9 @@ class LikenessConfig:
     stroke_s: float = 0.41
     pixel_s: float = 0.0052
     turn_s: float = 0.054
+    curls: bool = True
+    curl_width: float = 12.0
+    curl_height: float = 3.0
     chain: float = 8.0
     flow: FlowConfig = field(default_factory=FlowConfig)
 
@@ -118,6 +128,9 @@ class Likeness:
         How much of a beard is drawn: 0 (none) to 1 (a full beard), from ``beard``.
     glasses : int
         :func:`~robocodraw.parts.attributes.glasses_score` of the photo.
+    hair_coherence : float
+        :func:`~robocodraw.parts.attributes.hair_coherence` of the photo (under
+        :data:`~robocodraw.parts.attributes.CURLY_COHERENCE`: curly, and its outline is scalloped).
     estimate_s : float
         The budget model's estimate of the whole portrait's drawing time.
     """
@@ -127,6 +140,7 @@ class Likeness:
     beard: float = 0.0
     beard_strength: float = 0.0
     glasses: int = 0
+    hair_coherence: float = 1.0
     estimate_s: float = 0.0
 
 
@@ -289,6 +303,81 @@ def _flow_candidates(gray: np.ndarray, zones: FaceZones, avoid: np.ndarray, bear
     return out
 
 
+def scalloped(points: np.ndarray, away_from: np.ndarray, width: float, height: float) -> np.ndarray:
+    """A polyline redrawn as a row of bumps bulging away from a point (a curly outline).
+
+    Parameters
+    ----------
+    points : ndarray, shape (n, 2)
+    away_from : ndarray, shape (2,)
+        The bumps bulge away from it (the face's centre).
+    width, height : float
+        Bump spacing along the line and height (pixels).
+
+    Returns
+    -------
+    ndarray, shape (m, 2)
+        The bumps, each a half sine wave from one point of the line to the next ``width`` along it;
+        the line itself when it is shorter than two bumps.
+    """
+    line = resample_polyline(np.asarray(points, np.float64), width)
+    if len(line) < 3:
+        return np.asarray(points, np.float64)
+    t = np.linspace(0.0, 1.0, 7)[:-1]
+    out = []
+    for a, b in zip(line[:-1], line[1:]):
+        step = b - a
+        normal = np.array([-step[1], step[0]]) / max(float(np.hypot(*step)), 1e-9)
+        if np.dot(normal, (a + b) / 2 - away_from) < 0:
+            normal = -normal
+        out.append(a + t[:, None] * step + height * np.sin(np.pi * t)[:, None] * normal)
+    return np.vstack(out + [line[-1:]])
+
+
+def curl_hair_outline(strokes: list[np.ndarray], parts: list[str], face, hair: np.ndarray,
+                      config: LikenessConfig = LikenessConfig()) -> tuple[list[np.ndarray], float]:
+    """The part-aware strokes with the hair's outline above the ears scalloped, when the hair is curly.
+
+    Parameters
+    ----------
+    strokes, parts : list
+        The part-aware drawing's strokes and their parts (:class:`~robocodraw.parts.PortraitParts`).
+    face : AlignedFace
+    hair : ndarray of bool
+        The hair zone.
+    config : LikenessConfig
+
+    Returns
+    -------
+    (strokes, coherence)
+        The strokes (the same list when the hair is not curly or ``config.curls`` is off) and the
+        hair's :func:`~robocodraw.parts.attributes.hair_coherence`.
+    """
+    coherence = hair_coherence(face.image, hair)
+    if not config.curls or coherence >= CURLY_COHERENCE:
+        return strokes, coherence
+    xy = face.mesh.points[:, :2]
+    centre, ear_y = xy.mean(axis=0), float(xy[list(EAR_POINTS), 1].mean())
+    out = []
+    for stroke, part in zip(strokes, parts):
+        if part != "hair":
+            out.append(stroke)
+            continue
+        above = stroke[:, 1] < ear_y
+        pieces, start = [], 0
+        for i in range(1, len(stroke) + 1):  # runs above and below the ears, sharing their end points
+            if i == len(stroke) or above[i] != above[start]:
+                run = stroke[start : min(i + 1, len(stroke))]
+                pieces.append(scalloped(run, centre, config.curl_width, config.curl_height) if above[start] else run)
+                start = i
+        out.append(np.vstack([pieces[0]] + [piece[1:] for piece in pieces[1:]]))
+    return out, coherence
+
+
+#: Mesh points beside the ears (the face oval's widest): the hair's outline is curled above them.
+EAR_POINTS = (234, 454)
+
+
 def beard_strength(score: float, mouth_open: bool, config: LikenessConfig = LikenessConfig()) -> float:
     """How much of a beard to draw (0: none, 1: a full beard) for a :func:`~robocodraw.parts.attributes.beard_score`.
 
@@ -314,7 +403,7 @@ def beard_strength(score: float, mouth_open: bool, config: LikenessConfig = Like
 
 def likeness_strokes(face, photo_lines: np.ndarray, photo_strokes: list[np.ndarray], drawn: list[np.ndarray],
                      config: LikenessConfig = LikenessConfig(), allowed: np.ndarray | None = None,
-                     flow: TangentField | None = None) -> Likeness:
+                     flow: TangentField | None = None, zones: FaceZones | None = None) -> Likeness:
     """The strokes that make a part-aware drawing the person's: hair, beard, glasses, clothes, details.
 
     Parameters
@@ -333,6 +422,8 @@ def likeness_strokes(face, photo_lines: np.ndarray, photo_strokes: list[np.ndarr
         Where strokes may go (away from the frame's edge and the photo's padding; everywhere when None).
     flow : TangentField, optional
         The photo's edge tangent flow, which the hair's and the beard's strokes follow (made when None).
+    zones : FaceZones, optional
+        The face's zones (:func:`~robocodraw.parts.zones.face_zones`; made when None).
 
     Returns
     -------
@@ -341,7 +432,7 @@ def likeness_strokes(face, photo_lines: np.ndarray, photo_strokes: list[np.ndarr
         ``beard_s`` and ``glasses_s`` when the photo has them).
     """
     gray, mesh = face.image, face.mesh
-    zones = face_zones(mesh, face.person)
+    zones = zones if zones is not None else face_zones(mesh, face.person)
     allowed = np.ones(gray.shape, bool) if allowed is None else allowed
     drawn_mask = stroke_mask(drawn, gray.shape)
     beard, glasses = beard_score(gray, mesh), glasses_score(photo_lines, mesh)

@@ -222,7 +222,8 @@ def sketch_likeness(face, avatar=None, *, shading: bool = False, parts_config=No
     """
     from robocodraw.contours import FDoGConfig, edge_tangent_flow
     from robocodraw.drawing import Drawing, Layer
-    from robocodraw.parts import LIKENESS_PARTS, LikenessConfig, draw_parts, likeness_strokes
+    from robocodraw.parts import LIKENESS_PARTS, LikenessConfig, draw_parts, face_zones, likeness_strokes
+    from robocodraw.parts.likeness import curl_hair_outline
     from robocodraw.parts.portrait import drawable_area
     from robocodraw.strokes import strokes_from_clean
     from robocodraw.strokes.thinning import medial_thin
@@ -237,15 +238,18 @@ def sketch_likeness(face, avatar=None, *, shading: bool = False, parts_config=No
         parts = draw_parts(avatar, avatar_lines, face, parts_config)
     else:
         parts = draw_parts(None, lines, face, parts_config)
-    likeness = likeness_strokes(face, lines, photo.strokes, parts.drawing.strokes, likeness_config or LikenessConfig(),
-                                allowed=drawable_area(face.inside, int(round(parts_config.border))), flow=flow)
-    strokes = parts.drawing.strokes + likeness.strokes
+    likeness_config = likeness_config or LikenessConfig()
+    zones = face_zones(face.mesh, face.person)
+    drawn, coherence = curl_hair_outline(parts.drawing.strokes, parts.parts, face, zones.hair, likeness_config)
+    likeness = likeness_strokes(face, lines, photo.strokes, drawn, likeness_config,
+                                allowed=drawable_area(face.inside, int(round(parts_config.border))), flow=flow, zones=zones)
+    likeness.hair_coherence = coherence
+    strokes = drawn + likeness.strokes
     layers = parts.drawing.layers + [int(Layer.CONTOURS)] * len(likeness.strokes)
     if shading:  # dark clothes hatched; the hair has its own strokes along its flow
         from robocodraw.contours import hatch_shading
-        from robocodraw.parts import face_zones
 
-        hatching = strokes_from_clean(hatch_shading(face.image) & face_zones(face.mesh, face.person).clothes).strokes
+        hatching = strokes_from_clean(hatch_shading(face.image) & zones.clothes).strokes
         strokes, layers = strokes + hatching, layers + [int(Layer.SHADING)] * len(hatching)
     drawing = Drawing(face.image.shape[1], face.image.shape[0], strokes, layers)
     if timings is not None:
