@@ -3,7 +3,10 @@
 Routes
 ------
 ``GET /``                                   the page (visitor view; ``/#operator`` the operator view)
-``POST /api/visits``                        an approved photo (the raw JPEG/PNG/WebP bytes) -> ``{id, number}``
+``POST /api/visits``                        an approved photo (the raw JPEG/PNG/WebP bytes) -> ``{id, number}``;
+                                            ``?approved=false``: a photo the visitor still looks at, computed at once
+``POST /api/visits/{id}/approve``           the visitor approves a proposed photo: it is drawn in turn
+``DELETE /api/visits/{id}``                 the visitor retakes a proposed photo: it is dropped
 ``GET /api/events?visit=ID``                server-sent events: the state a visitor's page shows
 ``GET /api/visits/{id}/files/{name}``       a stage's picture or a download (:class:`Download`)
 ``GET /api/visits/{id}/plan``               the strokes in drawing order and their estimated end times
@@ -17,8 +20,8 @@ server made; a request names files only through :class:`Download`, never by a pa
 
 from __future__ import annotations
 
+import asyncio
 import hmac
-import json
 from collections.abc import AsyncIterator, Callable
 from contextlib import asynccontextmanager
 from enum import Enum
@@ -28,7 +31,7 @@ from typing import Any
 
 from fastapi import Depends, FastAPI, Request
 from fastapi.exceptions import RequestValidationError
-from fastapi.responses import FileResponse, JSONResponse, StreamingResponse
+from fastapi.responses import FileResponse, JSONResponse, Response, StreamingResponse
 from fastapi.staticfiles import StaticFiles
 from starlette.concurrency import run_in_threadpool
 from starlette.exceptions import HTTPException as StarletteHTTPException
@@ -40,6 +43,8 @@ from robocodraw.errors import RobocodrawError
 PHOTO_TYPES = {"image/jpeg": "JPEG", "image/png": "PNG", "image/webp": "WEBP"}
 STATIC = files("robocodraw.booth").joinpath("static")
 KEEPALIVE_S = 15.0
+#: An event stream sends at most one state per this many seconds (a robot at high speed changes it far more often).
+EVENT_GAP_S = 0.1
 SECURITY_HEADERS = [
     (b"content-security-policy", b"default-src 'self'; img-src 'self' blob: data:; media-src 'self' blob:; "
                                  b"object-src 'none'; base-uri 'none'; frame-ancestors 'none'"),
@@ -158,14 +163,15 @@ def create_app(booth: Booth, token: str, allowed_hosts: list[str] | None = None)
             raise BoothRefusal("no such visit", 404)
         return visit
 
-    def events(snapshot: Callable[[], dict[str, Any]]) -> StreamingResponse:
+    def events(snapshot: Callable[[], str]) -> StreamingResponse:
         async def stream() -> AsyncIterator[str]:
             seen = -1
             while True:
                 version = booth.changes.version
                 if version != seen:
                     seen = version
-                    yield f"data: {json.dumps(snapshot())}\n\n"
+                    yield f"data: {snapshot()}\n\n"
+                    await asyncio.sleep(EVENT_GAP_S)  # the changes of this moment are sent together
                 else:
                     yield ": keep-alive\n\n"
                 await booth.changes.wait(seen, KEEPALIVE_S)
@@ -180,7 +186,7 @@ def create_app(booth: Booth, token: str, allowed_hosts: list[str] | None = None)
 
     @app.post("/api/visits", status_code=201, openapi_extra={"requestBody": {"required": True, "content": {
         kind: {"schema": {"type": "string", "format": "binary"}} for kind in PHOTO_TYPES}}})
-    async def upload(request: Request) -> dict[str, Any]:
+    async def upload(request: Request, approved: bool = True) -> dict[str, Any]:
         from robocodraw.images import decode_rgb
 
         kind = request.headers.get("content-type", "").partition(";")[0].strip().lower()
@@ -200,16 +206,29 @@ def create_app(booth: Booth, token: str, allowed_hosts: list[str] | None = None)
             raise BoothRefusal("the upload is empty", 400)
         photo = await run_in_threadpool(decode_rgb, bytes(body), "the photo", formats=tuple(PHOTO_TYPES.values()),
                                         max_pixels=booth.config.max_pixels, fit=booth.config.photo_side)
-        visit = booth.add_photo(photo)
+        visit = await run_in_threadpool(booth.add_photo, photo, approved)  # writes the photo and the queue (fsync)
         return {"id": visit.id, "number": visit.number}
+
+    @app.post("/api/visits/{visit_id}/approve")
+    async def approve(visit_id: str) -> dict[str, Any]:
+        visit = await run_in_threadpool(booth.approve, visit_id)
+        return {"id": visit.id, "number": visit.number}
+
+    @app.delete("/api/visits/{visit_id}", status_code=204)
+    async def discard(visit_id: str) -> Response:
+        await run_in_threadpool(booth.discard, visit_id)
+        return Response(status_code=204)
+
+    def state(text: str) -> Response:
+        return Response(text, media_type="application/json", headers={"cache-control": "no-store"})
 
     @app.get("/api/events")
     async def visitor_events(visit: str = "") -> StreamingResponse:
-        return events(lambda: booth.snapshot(visit or None))
+        return events(lambda: booth.snapshot_json(visit or None))
 
     @app.get("/api/state")
-    async def visitor_state(visit: str = "") -> dict[str, Any]:
-        return booth.snapshot(visit or None)
+    async def visitor_state(visit: str = "") -> Response:
+        return state(booth.snapshot_json(visit or None))
 
     @app.get("/api/visits/{visit_id}/files/{name}")
     def visit_file(visit_id: str, name: Download) -> FileResponse:
@@ -234,11 +253,11 @@ def create_app(booth: Booth, token: str, allowed_hosts: list[str] | None = None)
 
     @app.get("/api/operator/events", dependencies=[Depends(operator)])
     async def operator_events() -> StreamingResponse:
-        return events(lambda: booth.snapshot(operator=True))
+        return events(lambda: booth.snapshot_json(operator=True))
 
     @app.get("/api/operator/state", dependencies=[Depends(operator)])
-    async def operator_state() -> dict[str, Any]:
-        return booth.snapshot(operator=True)
+    async def operator_state() -> Response:
+        return state(booth.snapshot_json(operator=True))
 
     @app.post("/api/operator/{action}", dependencies=[Depends(operator)])
     async def operator_action(action: OperatorAction, robot: int = 0) -> dict[str, Any]:

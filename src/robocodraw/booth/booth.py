@@ -1,9 +1,12 @@
 # Over 450 lines: the queue, its workers and the operator's controls share one lock and one state; apart they would share private state.
-"""The booth's queue: photos are computed one at a time and drawn by the next free robot, under the operator's control.
+"""The booth's queue: photos are computed as they arrive and drawn by the next free robot, under the operator's control.
 
-One compute worker runs every stage of :func:`robocodraw.pipeline.draw.draw_photo` up to the
-robot program for each approved photo, in arrival order, so the next visitor's drawing is ready
-while the robots draw. Each robot (a :class:`Station`: a simulator, a UR arm, a GRBL plotter) has
+A compute worker process (:mod:`robocodraw.booth.compute`) runs every stage of
+:func:`robocodraw.pipeline.draw.draw_photo` up to the robot program for each photo, in arrival
+order, so the next visitor's drawing is ready while the robots draw. A photo may be sent as a
+*proposal* while the visitor still looks at it (:meth:`Booth.add_photo` with ``approved=False``):
+it is computed at once, and the visitor's approval (:meth:`Booth.approve`) only puts the drawing
+in the line for a robot; a retake drops it (:meth:`Booth.discard`). Each robot (a :class:`Station`: a simulator, a UR arm, a GRBL plotter) has
 its own worker, which takes the first visit waiting and draws it by calling ``draw_photo`` again
 with ``resume=True`` on the same run folder: every visit is an ordinary run folder, and
 ``robocodraw resume RUN`` or ``robocodraw draw --resume`` continue it after an interruption.
@@ -23,6 +26,7 @@ resumable from its first unfinished stroke; finished drawings come back to the g
 
 from __future__ import annotations
 
+import json
 import logging
 import re
 import secrets
@@ -40,10 +44,13 @@ import numpy as np
 from PIL import Image
 
 from robocodraw.booth.changes import Changes
-from robocodraw.errors import NoFaceError, RobocodrawError
+from robocodraw.booth.compute import NO_FACE as NO_FACE
+from robocodraw.booth.compute import Computer, stroke_ends_s
+from robocodraw.errors import RobocodrawError
 from robocodraw.files import read_json, write_json
 from robocodraw.images import MAX_PIXELS
 from robocodraw.pipeline.draw import SUMMARY, DrawConfig, draw_photo
+from robocodraw.robot.backends import FaultSchedule, TimedFault
 from robocodraw.robot.limits import UR5_LIMITS, SafetyLimits
 
 log = logging.getLogger("robocodraw.booth")
@@ -52,11 +59,15 @@ log = logging.getLogger("robocodraw.booth")
 RUN_ID = re.compile(r"^\d{8}-\d{6}-[0-9a-f]{12}$")
 #: The stages a visitor sees, in order.
 SHOWN_STAGES = ("align", "contours", "strokes", "plan")  # the default drawing makes no avatar
-NO_FACE = "We could not find a face in this photo. Look straight at the camera, come a little closer, and try again."
 PAUSED = "paused by the operator"
 #: The queue, kept in the runs folder for a restart.
 QUEUE_FILE = "queue.json"
 RESTARTED = "the booth was restarted during this drawing"
+#: Snapshots kept as JSON text (one per open page, at most).
+MAX_CACHED_SNAPSHOTS = 512
+#: A proposed photo that is neither approved nor retaken within this time is dropped (the visitor left).
+PROPOSAL_TTL_S = 600.0
+NOT_PROPOSED = "this photo was already approved, or it is gone"
 DISK_FULL = "the booth's disk is full, so it takes no new visitors for now (those waiting are still drawn); please try again later"
 
 
@@ -72,6 +83,7 @@ class VisitState(str, Enum):
     """Where a visitor's drawing is."""
 
     COMPUTING = "computing"  # the stages up to the robot program
+    COMPUTED = "computed"  # a proposed photo, computed, waiting for the visitor's approval
     WAITING = "waiting"  # for the robot
     DRAWING = "drawing"
     PAUSED = "paused"
@@ -134,6 +146,10 @@ class BoothConfig:
         Free space the runs folder's disk must have for a new visitor (a visit takes about 1 MB);
         below it uploads are refused with a sentence, the visitors accepted are still drawn, and
         uploads are taken again once space returns.
+    compute_workers : int
+        Worker processes computing photos (each holds the models, about 300 MB).
+    faults : tuple of (int, TimedFault)
+        Faults the simulated robots raise, ``(robot index, fault)``: a demonstration or a benchmark of faults.
     """
 
     runs: Path = Path("booth-runs")
@@ -148,6 +164,8 @@ class BoothConfig:
     warm_up: bool = True
     limits: SafetyLimits = UR5_LIMITS
     min_free_bytes: int = 50 * 2**20
+    compute_workers: int = 1
+    faults: tuple[tuple[int, TimedFault], ...] = ()
 
     def needs_start(self, robot: str) -> bool:
         """Whether the operator starts each drawing on ``robot`` (``hold``, or a real robot)."""
@@ -189,6 +207,11 @@ class Visit:
         ``time.time()`` of the last progress.
     robot : int or None
         The robot (:attr:`Station.index`) that draws or drew it.
+    approved : bool
+        The visitor approved the photo (a proposed one is computed but not drawn before).
+    times : dict of str to float
+        ``time.time()`` of its steps (kept across restarts): ``accepted``, ``approved``, ``computing``
+        (a compute worker took it), ``computed``, ``at_robot`` (a robot took it) and ``first_stroke``.
     """
 
     id: str
@@ -203,6 +226,12 @@ class Visit:
     updated: float = field(default_factory=time.time)
     photo: np.ndarray | None = field(default=None, repr=False)
     robot: int | None = None
+    approved: bool = True
+    times: dict[str, float] = field(default_factory=dict, repr=False)
+
+    def mark(self, step: str) -> None:
+        """Note the time of a step (the first time only)."""
+        self.times.setdefault(step, time.time())
 
     def remaining_s(self) -> float:
         """Estimated seconds of drawing left."""
@@ -225,6 +254,8 @@ class Visit:
             "remaining_s": round(self.remaining_s(), 2),
             "updated": self.updated,
             "robot": self.robot,
+            "approved": self.approved,
+            "times": dict(self.times),
         }
 
 
@@ -248,6 +279,8 @@ class Station:
         Set to stop this robot's drawing now.
     fault : str
         The last fault, one sentence (empty once a drawing goes on).
+    faults : FaultSchedule or None
+        Faults a simulator raises (:attr:`BoothConfig.faults`).
     """
 
     index: int
@@ -259,22 +292,14 @@ class Station:
     pausing: bool = False
     halt: threading.Event = field(default_factory=threading.Event, repr=False)
     fault: str = ""
+    faults: FaultSchedule | None = field(default=None, repr=False)
 
 
-def _stroke_ends_s(run: Path, config: BoothConfig, robot: str | None = None) -> list[float]:
-    """Estimated wall-clock seconds from the start of the drawing to the end of each stroke of ``run/plan.json``."""
-    from robocodraw.robot import build_program, load_board
-    from robocodraw.robot.plan import load_plan_strokes
-    from robocodraw.robot.program import stroke_end_seconds
-
-    board = load_board(config.board, config.limits)
-    plan = load_plan_strokes(run / "plan.json")
-    ends = stroke_end_seconds(build_program(plan, board, limits=config.limits), board.motion)
-    scale, last, out = config.seconds_per_model_second(robot or config.robots[0]), 0.0, []
-    for k in range(len(plan.strokes)):
-        last = ends.get(k, last)
-        out.append(round(last * scale, 3))
-    return out
+def _times(record: Any) -> dict[str, float]:
+    """A visit's step times as kept in ``queue.json`` (anything else in the record is left out)."""
+    if not isinstance(record, dict):
+        return {}
+    return {str(k): float(v) for k, v in record.items() if isinstance(v, (int, float)) and not isinstance(v, bool) and np.isfinite(v)}
 
 
 class Booth:
@@ -297,6 +322,8 @@ class Booth:
 
         if config.speed < 0:
             raise RobocodrawError("`speed` must be 0 (as fast as possible) or positive")
+        if config.compute_workers < 1:
+            raise RobocodrawError("the booth needs at least one compute worker")
         if not config.robots:
             raise RobocodrawError("the booth needs at least one robot")
         for robot in config.robots:
@@ -315,17 +342,22 @@ class Booth:
         self._lock = threading.Condition()
         self._visits: dict[str, Visit] = {}  # arrival order
         self._to_compute: list[Visit] = []
-        self.stations = [Station(i, robot) for i, robot in enumerate(config.robots)]
+        self.stations = [Station(i, robot, faults=FaultSchedule([f for r, f in config.faults if r == i]) if config.faults else None)
+                         for i, robot in enumerate(config.robots)]
         self._closing = False
         self._threads: list[threading.Thread] = []
+        self._computer: Computer | None = None
+        self._snapshots: dict[tuple[str | None, bool], tuple[int, str]] = {}
+        self._remove_stale_temporaries()
         self._load_finished_runs()
         self._load_queue()
 
     # ------------------------------------------------------------------ lifecycle
 
     def start(self) -> None:
-        """Start the compute worker and one worker per robot."""
-        workers = [("booth-compute", self._compute_loop, ())] + [
+        """Start the compute workers (a thread each, feeding a worker process) and one worker per robot."""
+        self._computer = Computer(self.config, self._stage_done)
+        workers = [(f"booth-compute-{k}", self._compute_loop, ()) for k in range(self.config.compute_workers)] + [
             (f"booth-robot-{s.index}", self._robot_loop, (s,)) for s in self.stations]
         for name, target, args in workers:
             thread = threading.Thread(target=target, args=args, name=name, daemon=True)
@@ -339,14 +371,22 @@ class Booth:
             for station in self.stations:
                 station.halt.set()
             self._lock.notify_all()
+        if self._computer is not None:
+            self._computer.close()
         for thread in self._threads:
             thread.join(timeout)
         self._threads.clear()
 
     # ------------------------------------------------------------------ visitors
 
-    def add_photo(self, photo: np.ndarray) -> Visit:
-        """Queue an approved photo; it is computed and drawn in turn.
+    def add_photo(self, photo: np.ndarray, approved: bool = True) -> Visit:
+        """Queue a photo; it is computed at once and, once approved, drawn in turn.
+
+        Parameters
+        ----------
+        photo : ndarray
+        approved : bool
+            False for a photo the visitor still looks at: computed now, drawn after :meth:`approve`.
 
         Raises
         ------
@@ -354,14 +394,18 @@ class Booth:
             The queue is full (status 503), or the disk is (507).
         """
         with self._lock:
-            waiting = sum(v.state in (VisitState.COMPUTING, VisitState.WAITING) for v in self._visits.values())
+            self._drop_old_proposals()
+            waiting = sum(v.state in (VisitState.COMPUTING, VisitState.COMPUTED, VisitState.WAITING) for v in self._visits.values())
             if waiting >= self.config.max_waiting:
                 raise BoothRefusal(f"the queue is full ({waiting} visitors are waiting); please try again in a few minutes", 503)
             if shutil.disk_usage(self.config.runs).free < self.config.min_free_bytes:
                 raise BoothRefusal(DISK_FULL, 507)
             visit_id = f"{time.strftime('%Y%m%d-%H%M%S')}-{secrets.token_hex(6)}"
             number = max((v.number for v in self._visits.values()), default=0) + 1
-            visit = Visit(visit_id, number, self.config.runs / visit_id, photo=photo)
+            visit = Visit(visit_id, number, self.config.runs / visit_id, photo=photo, approved=approved)
+            visit.mark("accepted")
+            if approved:
+                visit.mark("approved")
             try:
                 visit.dir.mkdir()
                 Image.fromarray(photo).save(visit.dir / "photo.png")  # kept for a restart (draw_photo writes the same)
@@ -380,6 +424,66 @@ class Booth:
         """The visit with this id, or None (ids are only ever looked up, never turned into paths)."""
         with self._lock:
             return self._visits.get(visit_id)
+
+    def _proposed(self, visit_id: str) -> Visit:
+        """The proposed (not yet approved) visit with this id (lock held).
+
+        Raises
+        ------
+        BoothRefusal
+            No such visit (404), or it is approved already or failed (409).
+        """
+        visit = self._visits.get(visit_id)
+        if visit is None:
+            raise BoothRefusal("no such visit", 404)
+        if visit.approved or visit.state not in (VisitState.COMPUTING, VisitState.COMPUTED):
+            raise BoothRefusal(NOT_PROPOSED)
+        return visit
+
+    def approve(self, visit_id: str) -> Visit:
+        """The visitor approves a proposed photo: its drawing joins the line for a robot (at once if computed).
+
+        Raises
+        ------
+        BoothRefusal
+            No such visit (404), or it is not a proposal (409).
+        """
+        with self._lock:
+            visit = self._proposed(visit_id)
+            visit.approved = True
+            visit.mark("approved")
+            if visit.state is VisitState.COMPUTED:
+                visit.state = VisitState.WAITING
+            self._save_queue()
+            self._lock.notify_all()
+        self.changes.bump()
+        return visit
+
+    def discard(self, visit_id: str) -> None:
+        """Drop a proposed photo (the visitor retakes it): its run folder is removed once no worker writes it;
+        refused as :meth:`approve` is."""
+        with self._lock:
+            self._forget(self._proposed(visit_id))
+            self._save_queue()
+        self.changes.bump()
+
+    def _forget(self, visit: Visit) -> None:
+        """Remove a proposal and its run folder (lock held); one being computed is removed when its computation ends."""
+        del self._visits[visit.id]
+        queued = visit in self._to_compute
+        if queued:
+            self._to_compute.remove(visit)
+        if queued or visit.state is not VisitState.COMPUTING:  # else the compute worker removes it when it ends
+            shutil.rmtree(visit.dir, ignore_errors=True)
+        visit.photo, visit.state = None, VisitState.FAILED
+
+    def _drop_old_proposals(self) -> None:
+        """Forget proposals older than :data:`PROPOSAL_TTL_S` (lock held): their visitors left without a word."""
+        old = time.time() - PROPOSAL_TTL_S
+        for visit in [v for v in self._visits.values() if not v.approved and v.state is not VisitState.FAILED
+                      and v.times.get("accepted", v.updated) < old]:
+            log.info("dropping visit %s: proposed and never approved", visit.id)
+            self._forget(visit)
 
     # ------------------------------------------------------------------ operator
 
@@ -466,7 +570,8 @@ class Booth:
         with self._lock:
             robots = [self._robot_public(s) for s in self.stations]
             at_robots = [s.current for s in self.stations if s.current is not None]
-            line = [v for v in self._visits.values() if v in at_robots or v.state in (VisitState.COMPUTING, VisitState.WAITING)]
+            line = [v for v in self._visits.values()
+                    if v in at_robots or (v.approved and v.state in (VisitState.COMPUTING, VisitState.WAITING))]
             line.sort(key=lambda v: (v not in at_robots, v.number))
             mine = self._visits.get(visit_id) if visit_id else None
             state: dict[str, Any] = {
@@ -483,6 +588,19 @@ class Booth:
                 state["stopped"] = [v.public() for v in reversed(self._visits.values())
                                     if v.state in (VisitState.STOPPED, VisitState.FAILED) and v not in at_robots]
             return state
+
+    def snapshot_json(self, visit_id: str | None = None, operator: bool = False) -> str:
+        """:meth:`snapshot` as JSON text, made once per change of the state (all the pages that show the same share it)."""
+        version = self.changes.version
+        key = (visit_id if visit_id in self._visits else None, operator)  # unknown ids share the anonymous snapshot
+        cached = self._snapshots.get(key)
+        if cached is not None and cached[0] == version:
+            return cached[1]
+        text = json.dumps(self.snapshot(key[0], operator))
+        if len(self._snapshots) > MAX_CACHED_SNAPSHOTS:
+            self._snapshots.clear()
+        self._snapshots[key] = (version, text)
+        return text
 
     # ------------------------------------------------------------------ workers
 
@@ -511,8 +629,7 @@ class Booth:
         self.changes.bump()
 
     def _compute_loop(self) -> None:
-        if self.config.warm_up:
-            self._warm_up()
+        self._computer.start()  # the workers are started by this thread, which lives as long as the booth
         while True:
             with self._lock:
                 while not self._to_compute and not self._closing:
@@ -520,46 +637,33 @@ class Booth:
                 if self._closing:
                     return
                 visit = self._to_compute.pop(0)
+                visit.mark("computing")
             self._compute(visit)
 
-    def _warm_up(self) -> None:
-        """Load the models and compile the planner on the sample photo (the first visitor then waits less)."""
-        from importlib.resources import as_file, files
-
-        from robocodraw.images import load_rgb
-
-        start = time.perf_counter()
-        try:
-            with as_file(files("robocodraw").joinpath("data/examples/photo.jpg")) as sample:
-                draw_photo(load_rgb(sample), config=DrawConfig(board=self.config.board, limits=self.config.limits))
-            log.info("warmed up in %.1f s", time.perf_counter() - start)
-        except Exception:  # noqa: BLE001 - the first visitor then pays for it; the booth still works
-            log.exception("warm-up failed")
+    def _stage_done(self, visit_id: str, stage: str) -> None:
+        """A compute worker finished a shown stage of a visit."""
+        with self._lock:
+            visit = self._visits.get(visit_id)
+            if visit is None or stage in visit.stages:
+                return
+            visit.stages.append(stage)
+            visit.updated = time.time()
+        self.changes.bump()
 
     def _compute(self, visit: Visit) -> None:
-        def stage_done(stage: str) -> None:
-            if stage in SHOWN_STAGES:
-                with self._lock:
-                    visit.stages.append(stage)
-                    visit.updated = time.time()
-                self.changes.bump()
-
-        try:
-            draw_photo(visit.photo, visit.dir, config=self.config.draw_config(), stop_before_robot=True, on_stage=stage_done)
-            ends = _stroke_ends_s(visit.dir, self.config)
-        except NoFaceError:
-            self._set(visit, VisitState.FAILED, NO_FACE)
-            return
-        except RobocodrawError as exc:
-            self._set(visit, VisitState.FAILED, f"This photo cannot be drawn: {exc}")
-            return
-        except Exception:  # noqa: BLE001 - one visitor's failure must not stop the booth
-            log.exception("visit %s failed", visit.id)
-            self._set(visit, VisitState.FAILED, "Something went wrong with this photo; please try again.")
+        outcome = self._computer.compute(visit.id, visit.photo, visit.dir)
+        with self._lock:
+            visit.mark("computed")
+            if visit.id not in self._visits:  # discarded while it was computed
+                shutil.rmtree(visit.dir, ignore_errors=True)
+                return
+        if outcome.failure:
+            self._set(visit, VisitState.FAILED, outcome.failure)
             return
         with self._lock:
-            visit.strokes_total, visit.stroke_ends_s = len(ends), ends
-        self._set(visit, VisitState.WAITING)
+            visit.strokes_total, visit.stroke_ends_s = len(outcome.ends_s), list(outcome.ends_s)
+            visit.stages = list(SHOWN_STAGES)
+        self._set(visit, VisitState.WAITING if visit.approved else VisitState.COMPUTED)
 
     def _robot_loop(self, station: Station) -> None:
         while True:
@@ -588,6 +692,7 @@ class Booth:
         station.halt.clear()
         station.fault = ""
         visit.state, visit.message, visit.updated, visit.robot = VisitState.DRAWING, "", time.time(), station.index
+        visit.mark("at_robot")
         self._save_queue()
         self.changes.bump()
         return visit
@@ -599,12 +704,13 @@ class Booth:
             with self._lock:
                 visit.strokes_done, visit.strokes_total, visit.updated = job.strokes_done, len(job.plan.strokes), time.time()
             self.changes.bump()
-            execute_job(job, spec, speed, yes, preview, progress=self._progress(station, visit), halt=station.halt)
+            execute_job(job, spec, speed, yes, preview, progress=self._progress(station, visit), halt=station.halt,
+                        faults=station.faults)
 
         try:
             pace = self.config.seconds_per_model_second
             if pace(station.robot) != pace(self.config.robots[0]):  # computed at the first robot's pace: this one's instead
-                ends = _stroke_ends_s(visit.dir, self.config, station.robot)
+                ends = stroke_ends_s(visit.dir, self.config, station.robot)
                 with self._lock:
                     visit.stroke_ends_s = ends
             draw_photo(visit.photo, visit.dir, config=self.config.draw_config(station.robot), resume=True, execute=execute)
@@ -639,6 +745,8 @@ class Booth:
 
             def update(done: int, total_: int = total) -> None:
                 with self._lock:
+                    if done > visit.strokes_done:
+                        visit.mark("first_stroke")
                     visit.strokes_done, visit.updated = done, time.time()
                     pause = station.pause and not first[0] and done < total_
                     station.pausing = station.pausing or pause
@@ -650,6 +758,11 @@ class Booth:
             yield update
 
         return progress
+
+    def _remove_stale_temporaries(self) -> None:
+        """Remove the temporary files of writes that a kill or a power cut interrupted (the files themselves are whole)."""
+        for stale in self.config.runs.glob(f".{QUEUE_FILE}.*.tmp"):
+            stale.unlink(missing_ok=True)
 
     def _load_finished_runs(self) -> None:
         """Earlier runs in the runs folder that were drawn to the end join the gallery."""
@@ -665,7 +778,8 @@ class Booth:
 
     def _save_queue(self) -> None:
         """Write the visits not yet drawn to the end to ``RUNS/queue.json`` (lock held)."""
-        visits = [{"id": v.id, "number": v.number, "state": v.state.value, "message": v.message}
+        visits = [{"id": v.id, "number": v.number, "state": v.state.value, "message": v.message, "approved": v.approved,
+                   "times": v.times}
                   for v in self._visits.values() if v.state is not VisitState.DONE]
         record = {"visits": visits, "at_robots": {str(s.index): s.current.id for s in self.stations if s.current is not None}}
         try:
@@ -692,13 +806,13 @@ class Booth:
         for entry in entries:
             try:
                 visit_id, number, state = str(entry["id"]), int(entry["number"]), VisitState(entry["state"])
-                message = str(entry.get("message", ""))
+                message, approved = str(entry.get("message", "")), entry.get("approved", True) is not False
             except (KeyError, TypeError, ValueError):
                 continue
             run = self.config.runs / visit_id
             if not RUN_ID.match(visit_id) or not run.is_dir() or visit_id in self._visits or state is VisitState.DONE:
                 continue
-            visit = Visit(visit_id, number, run, state, message)
+            visit = Visit(visit_id, number, run, state, message, approved=approved, times=_times(entry.get("times")))
             if state is not VisitState.FAILED:
                 try:
                     self._restore(visit, at_robots.get(visit_id))
@@ -719,11 +833,11 @@ class Booth:
             self._to_compute.append(visit)
             return
         visit.stages = list(SHOWN_STAGES)
-        visit.stroke_ends_s = _stroke_ends_s(visit.dir, self.config)
+        visit.stroke_ends_s = stroke_ends_s(visit.dir, self.config)
         visit.strokes_total = len(visit.stroke_ends_s)
         if (visit.dir / "job.json").exists():
             visit.strokes_done = load_job(visit.dir).strokes_done
-        if visit.state is VisitState.WAITING:
+        if visit.state in (VisitState.WAITING, VisitState.COMPUTED):
             return
         if visit.state in (VisitState.DRAWING, VisitState.PAUSED):
             visit.message = RESTARTED

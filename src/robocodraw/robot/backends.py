@@ -55,6 +55,37 @@ class SimFault:
     fraction: float = 0.5
 
 
+@dataclass(frozen=True)
+class TimedFault:
+    """A fault the simulator raises at the first waypoint on or after the wall-clock time ``at`` (``time.time()``)."""
+
+    at: float
+    kind: FaultKind = FaultKind.CONNECTION
+
+
+class FaultSchedule:
+    """Faults a simulated robot raises at wall-clock times, each once, across the runs it draws
+    (an exhibition day's disconnects and alarms); a fault due while the robot is idle is raised
+    at the first waypoint of its next drawing, as a cable pulled between two drawings is noticed then.
+
+    Thread-safe: the booth's robot worker draws while the schedule is read from elsewhere.
+    """
+
+    def __init__(self, faults: tuple[TimedFault, ...] | list[TimedFault] = ()) -> None:
+        self._lock = threading.Lock()
+        self._due = sorted(faults, key=lambda fault: fault.at)
+        self.raised: list[TimedFault] = []
+
+    def take(self, now: float) -> FaultKind | None:
+        """The kind of the first fault due at ``now``, removed from the schedule; None if none is due."""
+        with self._lock:
+            if not self._due or self._due[0].at > now:
+                return None
+            fault = self._due.pop(0)
+            self.raised.append(fault)
+            return fault.kind
+
+
 PATH_STEP_M = 0.002  # sample spacing of the simulated path (each blend gets at least two samples)
 
 
@@ -83,15 +114,17 @@ class SimBackend:
         How far :meth:`stop` lifts the pen.
     halt : threading.Event, optional
         Set from another thread to stop the run (:class:`RobotFault`).
+    schedule : FaultSchedule, optional
+        Faults raised at wall-clock times (an exhibition day's disconnects and alarms).
     """
 
     name = "sim"
 
     def __init__(self, motion: MotionModel, speed: float = 1.0, fault: SimFault | None = None, lift_m: float = 0.015,
-                 halt: threading.Event | None = None) -> None:
+                 halt: threading.Event | None = None, schedule: FaultSchedule | None = None) -> None:
         if speed < 0:
             raise RobocodrawError("`speed` must be 0 (as fast as possible) or positive")
-        self.motion, self.speed, self.fault, self.lift_m = motion, speed, fault, lift_m
+        self.motion, self.speed, self.fault, self.lift_m, self.schedule = motion, speed, fault, lift_m, schedule
         self.halt = halt or threading.Event()
         self.trace = SimTrace()
         self.completed: list[int] = []
@@ -115,6 +148,9 @@ class SimBackend:
         wall_start, sim_start = time.monotonic(), clock
         for j in range(len(index)):
             if j == fault_at:
+                self._raise_fault()
+            if self.schedule is not None and (due := self.schedule.take(time.time())) is not None:
+                self.fault = SimFault(-1, due)
                 self._raise_fault()
             if self.halt.is_set():
                 raise RobotFault(HALTED)
@@ -376,10 +412,11 @@ def robot_kind(spec: str) -> tuple[RobotKind, str]:
 
 
 def parse_robot(spec: str, motion: MotionModel, speed: float = 1.0, lift_m: float = 0.015, halt: threading.Event | None = None,
-                baud: int = 115200, home: bool = False, unlock: bool = False):
+                baud: int = 115200, home: bool = False, unlock: bool = False, schedule: FaultSchedule | None = None):
     """The backend named by ``--robot`` (see :func:`robot_kind`); ``baud``, ``home`` and ``unlock`` are GRBL's.
 
-    ``halt``, set from another thread, stops a run on the simulator, the UR robot or the plotter.
+    ``halt``, set from another thread, stops a run on the simulator, the UR robot or the plotter;
+    ``schedule`` injects faults into the simulator (other backends have real ones).
 
     Raises
     ------
@@ -388,7 +425,7 @@ def parse_robot(spec: str, motion: MotionModel, speed: float = 1.0, lift_m: floa
     """
     kind, arg = robot_kind(spec)
     if kind is RobotKind.SIM:
-        return SimBackend(motion, speed, lift_m=lift_m, halt=halt)
+        return SimBackend(motion, speed, lift_m=lift_m, halt=halt, schedule=schedule)
     if kind is RobotKind.URSCRIPT:
         return URScriptBackend(arg)
     if kind is RobotKind.UR:

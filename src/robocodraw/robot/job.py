@@ -14,7 +14,7 @@ from typing import Any
 
 from robocodraw.errors import RobocodrawError
 from robocodraw.files import folder_lock, read_json, write_json
-from robocodraw.robot.backends import RobotFault, RobotKind, SimBackend, URScriptBackend, robot_kind
+from robocodraw.robot.backends import FaultSchedule, RobotFault, RobotKind, SimBackend, URScriptBackend, robot_kind
 from robocodraw.robot.board import BoardConfig
 from robocodraw.robot.limits import UR5_LIMITS, SafetyLimits, check_not_plotter, raised_from_record
 from robocodraw.robot.plan import PlanStrokes
@@ -363,7 +363,8 @@ def confirm_motion(spec: str, yes: bool, estimate_s: float, confirm: Callable[[s
 def execute_job(job: Job, spec: str, speed: float = 1.0, yes: bool = False, preview: Preview = Preview.ANIMATED, *,
                 say: Callable[[str], None] = _quiet, detail: Callable[[str], None] = _quiet,
                 confirm: Callable[[str], bool] | None = None, progress: Progress = no_progress,
-                grbl: GrblOptions | None = None, halt: threading.Event | None = None) -> None:
+                grbl: GrblOptions | None = None, halt: threading.Event | None = None,
+                faults: FaultSchedule | None = None) -> None:
     """Run a job's unfinished strokes on the backend ``spec``: estimate, confirm, draw, preview.
 
     ``robocodraw run``, ``robocodraw resume`` and ``robocodraw draw`` call this with their
@@ -397,6 +398,8 @@ def execute_job(job: Job, spec: str, speed: float = 1.0, yes: bool = False, prev
         Ctrl-C holds the feed and asks whether to continue.
     halt : threading.Event, optional
         Set from another thread to stop the arm (or plotter) now and lift the pen (the booth's stop button).
+    faults : FaultSchedule, optional
+        Faults the simulator raises at wall-clock times (the booth's exhibition-day benchmark).
 
     Raises
     ------
@@ -410,7 +413,7 @@ def execute_job(job: Job, spec: str, speed: float = 1.0, yes: bool = False, prev
     kind = check_target(job.config, spec)
     estimate = program_estimate(job_program(job), job.config)
     say(f"{len(job.plan.strokes) - first} strokes to draw on {spec}: estimated {estimate.summary()}")
-    backend = _backend(job, spec, speed, yes, kind.is_plotter, grbl or GrblOptions(), confirm, halt)
+    backend = _backend(job, spec, speed, yes, kind.is_plotter, grbl or GrblOptions(), confirm, halt, faults)
     if isinstance(backend, URScriptBackend):
         backend.estimate_s = estimate.total_s
     confirm_motion(spec, yes, estimate.total_s, confirm)
@@ -431,13 +434,13 @@ def execute_job(job: Job, spec: str, speed: float = 1.0, yes: bool = False, prev
 
 
 def _backend(job: Job, spec: str, speed: float, yes: bool, is_plotter: bool, options: GrblOptions,
-             confirm: Callable[[str], bool] | None, halt: threading.Event | None):
+             confirm: Callable[[str], bool] | None, halt: threading.Event | None, faults: FaultSchedule | None = None):
     """The backend that ``spec`` names, set up for ``job`` (a plotter asks for each pen change unless ``yes``)."""
     from robocodraw.robot.backends import parse_robot
     from robocodraw.robot.motion import MotionModel
 
     if not is_plotter:
-        return parse_robot(spec, job.config.motion, speed, job.config.pen.lift_m, halt)
+        return parse_robot(spec, job.config.motion, speed, job.config.pen.lift_m, halt, schedule=faults)
     backend = parse_robot(spec, MotionModel(), halt=halt, baud=options.baud, home=options.home, unlock=options.unlock)
     if not yes and confirm is not None:
         backend.pen_change = lambda layer: confirm(f"Next layer: {layer}. Put its pen in the holder; continue?")

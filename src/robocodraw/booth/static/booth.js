@@ -10,6 +10,7 @@ const page = {
   visitId: localStorage.getItem("booth.visit"),
   token: sessionStorage.getItem("booth.token"),
   photo: null,          // the Blob to send
+  proposal: null,       // Promise of the server's answer to the photo proposed while the visitor looks at it
   stream: null,         // the camera
   visitorFeed: null,    // AbortController of the visitor's event stream
   operatorFeed: null,
@@ -122,6 +123,7 @@ function stopCamera() {
 }
 
 function showLive() {
+  dropProposal();
   page.photo = null;
   $("still").hidden = true;
   $("video").hidden = false;
@@ -144,6 +146,33 @@ function showStill(blob) {
   $("btn-approve").hidden = false;
   $("upload-label").hidden = true;
   $("camera-title").textContent = "Do you like it?";
+  propose(blob);
+}
+
+// The photo is sent as soon as it is shown: the server computes the drawing while the visitor
+// looks at it, and the approval only puts it in the line for a robot.
+function propose(photo) {
+  dropProposal();
+  page.proposal = fetch("/api/visits?approved=false", { method: "POST", body: photo, headers: { "Content-Type": photo.type || "application/octet-stream" } })
+    .then(async (response) => ({ ok: response.ok, body: await response.json().catch(() => ({ error: `the server answered ${response.status}` })) }))
+    .catch(() => ({ ok: false, body: null }));
+}
+
+// A retake: the proposed photo is dropped on the server.
+function dropProposal() {
+  const proposal = page.proposal;
+  page.proposal = null;
+  if (proposal) proposal.then((answer) => { if (answer.ok) fetch(`/api/visits/${answer.body.id}`, { method: "DELETE" }).catch(() => {}); });
+}
+
+// The proposal's visit approved, or null (then the photo is sent again, approved, as before).
+async function approveProposal() {
+  const proposal = page.proposal;
+  page.proposal = null;
+  const answer = proposal ? await proposal : null;
+  if (!answer || !answer.ok) return null;
+  const response = await fetch(`/api/visits/${answer.body.id}/approve`, { method: "POST" });
+  return response.ok ? answer.body : null;
 }
 
 async function countdownAndCapture() {
@@ -173,9 +202,12 @@ async function approve() {
   if (!photo) return;
   $("btn-approve").disabled = true;
   try {
-    const response = await fetch("/api/visits", { method: "POST", body: photo, headers: { "Content-Type": photo.type || "application/octet-stream" } });
-    const body = await response.json().catch(() => ({ error: `the server answered ${response.status}` }));
-    if (!response.ok) { showMessage(upperFirst(body.error)); return; }
+    let body = await approveProposal();
+    if (!body) {  // no proposal, or the server lost it (a restart): the photo is sent approved
+      const response = await fetch("/api/visits", { method: "POST", body: photo, headers: { "Content-Type": photo.type || "application/octet-stream" } });
+      body = await response.json().catch(() => ({ error: `the server answered ${response.status}` }));
+      if (!response.ok) { showMessage(upperFirst(body.error)); return; }
+    }
     page.visitId = body.id;
     localStorage.setItem("booth.visit", body.id);
     stopCamera();
