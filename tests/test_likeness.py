@@ -229,7 +229,7 @@ def test_beard_strength_grows_from_stubble_to_a_full_beard():
 def test_curly_hair_gets_a_scalloped_outline_and_straight_hair_none(face):
     from robocodraw.parts import LIKENESS_PARTS, draw_parts
     from robocodraw.parts.attributes import CURLY_COHERENCE, hair_coherence
-    from robocodraw.parts.likeness import curl_hair_outline, scalloped
+    from robocodraw.parts.curls import curl_hair_outline, scalloped
     from robocodraw.pipeline.sketch import sketch_image
     from robocodraw.strokes.render import stroke_mask
 

@@ -144,3 +144,50 @@ def hair_coherence(gray: np.ndarray, hair: np.ndarray) -> float:
     jxx, jyy, jxy = (cv2.GaussianBlur(a, (0, 0), COHERENCE_SIGMA) for a in (gx * gx, gy * gy, gx * gy))
     coherence = np.sqrt((jxx - jyy) ** 2 + 4 * jxy**2) / (jxx + jyy + 1e-6)
     return round(float(coherence[hair].mean()), 3)
+
+
+#: Gaussian scale (pixels) over which the beard's fine texture is averaged before it is thresholded.
+BEARD_TEXTURE_SIGMA = 3.0
+#: A beard pixel's texture is at least this multiple of the cheeks' (and above the midpoint between
+#: the cheeks' median and the beard zone's upper quartile).
+BEARD_TEXTURE_RATIO = 1.5
+#: The mesh point where the nose meets the upper lip, and how far below it (pixels) the nostrils'
+#: shadow reaches: a beard is looked for below that.
+SUBNASALE = 2
+NOSTRIL_SHADOW_PX = 3.0
+#: Smallest beard patch kept (pixels of the 256² frame): nostril shadows and moles are smaller.
+MIN_BEARD_AREA = 300
+
+
+def beard_region(gray: np.ndarray, zones, mesh) -> np.ndarray:
+    """Where the face's hair grows below the nose: the pixels of fine, dense texture, as patches.
+
+    The fine texture (as :func:`beard_score` measures it) averaged over :data:`BEARD_TEXTURE_SIGMA`,
+    thresholded between the cheeks' level and the beard zone's upper quartile, below the nostrils'
+    shadow and away from the lips, opened and closed into patches of at least :data:`MIN_BEARD_AREA`.
+
+    Parameters
+    ----------
+    gray : ndarray of uint8, shape (S, S)
+    zones : FaceZones
+    mesh : FaceMesh
+
+    Returns
+    -------
+    ndarray of bool, shape (S, S)
+    """
+    image = gray.astype(np.float32)
+    texture = cv2.GaussianBlur(np.abs(image - cv2.GaussianBlur(image, (0, 0), 1.5)), (0, 0), BEARD_TEXTURE_SIGMA)
+    rows = np.arange(gray.shape[0])[:, None]
+    # below the nostrils' shadow (a clean upper lip's texture is the nostrils' edges) and away from the lips
+    below_nose = (zones.face & (rows > mesh.points[SUBNASALE, 1] + NOSTRIL_SHADOW_PX)
+                  & ~cv2.dilate(zones.mouth.astype(np.uint8), np.ones((5, 5), np.uint8)).astype(bool))
+    if not below_nose.any() or not zones.cheeks.any() or not zones.beard.any():
+        return np.zeros(gray.shape, bool)
+    cheek, beard = float(np.median(texture[zones.cheeks])), float(np.percentile(texture[zones.beard], 75))
+    region = (below_nose & (texture > max(BEARD_TEXTURE_RATIO * cheek, (cheek + beard) / 2))).astype(np.uint8)
+    region = cv2.morphologyEx(region, cv2.MORPH_OPEN, np.ones((5, 5), np.uint8))
+    region = cv2.morphologyEx(region, cv2.MORPH_CLOSE, np.ones((7, 7), np.uint8))
+    count, labels, stats, _ = cv2.connectedComponentsWithStats(region)
+    keep = np.flatnonzero(stats[:, cv2.CC_STAT_AREA] >= MIN_BEARD_AREA)
+    return np.isin(labels, keep[keep > 0])

@@ -18,11 +18,11 @@ import cv2
 import numpy as np
 
 from robocodraw.contours.etf import ETFConfig, TangentField, edge_tangent_flow
-from robocodraw.parts.attributes import CURLY_COHERENCE, beard_score, glasses_score, hair_coherence
+from robocodraw.parts.attributes import beard_region, beard_score, glasses_score
 from robocodraw.parts.flow import FlowConfig, flow_strokes
 from robocodraw.parts.zones import FaceZones, face_zones, mouth_is_open, pixels
 from robocodraw.robot.curves import segments, turn_cosines
-from robocodraw.strokes.extract import polyline_length, resample_polyline
+from robocodraw.strokes.extract import polyline_length, resample_polyline, simplify, smooth_polyline
 from robocodraw.strokes.render import stroke_mask
 
 
@@ -286,96 +286,43 @@ def _price(strokes: list[np.ndarray], config: LikenessConfig) -> float:
     return sum(config.stroke_s + config.pixel_s * polyline_length(s) + config.turn_s * _turning(s) for s in strokes)
 
 
-def _flow_candidates(gray: np.ndarray, zones: FaceZones, avoid: np.ndarray, beard: bool, field_: TangentField,
-                     config: LikenessConfig) -> list[_Candidate]:
-    """Strokes along the flow of dark hair and of a beard."""
+def _flow_candidates(gray: np.ndarray, zones: FaceZones, avoid: np.ndarray, beard_area: np.ndarray | None,
+                     field_: TangentField, config: LikenessConfig) -> list[_Candidate]:
+    """Strokes along the flow of dark hair and, in ``beard_area`` (None: no beard), of a beard."""
     out = []
     if config.hair_flow:
         region, spacing = _hair_flow_region(gray, zones, config)
         if spacing > 0:
             flow = replace(config.flow, spacing=spacing, separation=0.65 * spacing)
             out += [_Candidate(s, "hair-flow", WEIGHTS["hair-flow"] * polyline_length(s)) for s in flow_strokes(field_, region, flow, avoid)]
-    if beard:
-        region = zones.beard & (gray < 0.8 * _median(gray, zones.cheeks))
-        region = cv2.morphologyEx(region.astype(np.uint8), cv2.MORPH_OPEN, np.ones((3, 3), np.uint8)).astype(bool)
+    if beard_area is not None:
         flow = replace(config.flow, min_length=8.0, max_length=30.0)
-        out += [_Candidate(s, "beard", WEIGHTS["beard"] * polyline_length(s)) for s in flow_strokes(field_, region, flow, avoid)]
+        out += [_Candidate(s, "beard", WEIGHTS["beard"] * polyline_length(s)) for s in flow_strokes(field_, beard_area, flow, avoid)]
     return out
 
 
-def scalloped(points: np.ndarray, away_from: np.ndarray, width: float, height: float) -> np.ndarray:
-    """A polyline redrawn as a row of bumps bulging away from a point (a curly outline).
+#: The share of ``beard_s`` that even a little stubble gets (its edge and a stroke or two inside).
+BEARD_FLOOR = 0.3
+#: A beard's edge is worth this much more per pixel than a line inside it: its shape is the beard.
+BEARD_EDGE_WEIGHT = 1.5
+#: The beard's edge is drawn only this far (pixels) from the strokes already drawn (the jaw, the mouth).
+BEARD_EDGE_CLEARANCE = 3.0
 
-    Parameters
-    ----------
-    points : ndarray, shape (n, 2)
-    away_from : ndarray, shape (2,)
-        The bumps bulge away from it (the face's centre).
-    width, height : float
-        Bump spacing along the line and height (pixels).
 
-    Returns
-    -------
-    ndarray, shape (m, 2)
-        The bumps, each a half sine wave from one point of the line to the next ``width`` along it;
-        the line itself when it is shorter than two bumps.
-    """
-    line = resample_polyline(np.asarray(points, np.float64), width)
-    if len(line) < 3:
-        return np.asarray(points, np.float64)
-    t = np.linspace(0.0, 1.0, 7)[:-1]
+def _beard_edges(beard_area: np.ndarray, drawn: np.ndarray, allowed: np.ndarray, config: LikenessConfig) -> list[_Candidate]:
+    """The outline of the beard's patches where it is not the jaw or the mouth already drawn: the beard's shape."""
+    clear = cv2.distanceTransform((~drawn).astype(np.uint8), cv2.DIST_L2, 3) > BEARD_EDGE_CLEARANCE
+    contours, _ = cv2.findContours(beard_area.astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
     out = []
-    for a, b in zip(line[:-1], line[1:]):
-        step = b - a
-        normal = np.array([-step[1], step[0]]) / max(float(np.hypot(*step)), 1e-9)
-        if np.dot(normal, (a + b) / 2 - away_from) < 0:
-            normal = -normal
-        out.append(a + t[:, None] * step + height * np.sin(np.pi * t)[:, None] * normal)
-    return np.vstack(out + [line[-1:]])
-
-
-def curl_hair_outline(strokes: list[np.ndarray], parts: list[str], face, hair: np.ndarray,
-                      config: LikenessConfig = LikenessConfig()) -> tuple[list[np.ndarray], float]:
-    """The part-aware strokes with the hair's outline above the ears scalloped, when the hair is curly.
-
-    Parameters
-    ----------
-    strokes, parts : list
-        The part-aware drawing's strokes and their parts (:class:`~robocodraw.parts.PortraitParts`).
-    face : AlignedFace
-    hair : ndarray of bool
-        The hair zone.
-    config : LikenessConfig
-
-    Returns
-    -------
-    (strokes, coherence)
-        The strokes (the same list when the hair is not curly or ``config.curls`` is off) and the
-        hair's :func:`~robocodraw.parts.attributes.hair_coherence`.
-    """
-    coherence = hair_coherence(face.image, hair)
-    if not config.curls or coherence >= CURLY_COHERENCE:
-        return strokes, coherence
-    xy = face.mesh.points[:, :2]
-    centre, ear_y = xy.mean(axis=0), float(xy[list(EAR_POINTS), 1].mean())
-    out = []
-    for stroke, part in zip(strokes, parts):
-        if part != "hair":
-            out.append(stroke)
-            continue
-        above = stroke[:, 1] < ear_y
-        pieces, start = [], 0
-        for i in range(1, len(stroke) + 1):  # runs above and below the ears, sharing their end points
-            if i == len(stroke) or above[i] != above[start]:
-                run = stroke[start : min(i + 1, len(stroke))]
-                pieces.append(scalloped(run, centre, config.curl_width, config.curl_height) if above[start] else run)
-                start = i
-        out.append(np.vstack([pieces[0]] + [piece[1:] for piece in pieces[1:]]))
-    return out, coherence
-
-
-#: Mesh points beside the ears (the face oval's widest): the hair's outline is curled above them.
-EAR_POINTS = (234, 454)
+    for contour in contours:
+        points = contour[:, 0, :].astype(np.float64)
+        keep = _at(clear & allowed, points)
+        cuts = np.flatnonzero(np.diff(np.concatenate([[0], keep.astype(np.int8), [0]])))
+        for start, stop in zip(cuts[::2], cuts[1::2]):
+            piece = simplify(smooth_polyline(points[start:stop], 1.5), 0.35)
+            if len(piece) >= 2 and polyline_length(piece) >= config.min_length:
+                out.append(_Candidate(piece, "beard", BEARD_EDGE_WEIGHT * WEIGHTS["beard"] * polyline_length(piece)))
+    return out
 
 
 def beard_strength(score: float, mouth_open: bool, config: LikenessConfig = LikenessConfig()) -> float:
@@ -399,6 +346,39 @@ def beard_strength(score: float, mouth_open: bool, config: LikenessConfig = Like
     low = config.beard_contrast + config.beard_open * mouth_open
     high = max(config.beard_full + config.beard_open * mouth_open, low + 1e-6)
     return float(np.clip((score - low) / (high - low), 0.0, 1.0))
+
+
+def _select(ranked: list[_Candidate], costs: dict[int, float], budget: float, quotas: dict[str, int],
+            reserves: dict[str, float]) -> tuple[list[_Candidate], float]:
+    """The candidates drawn, best value per second first, and the seconds left of ``budget``.
+
+    First each reserve (the seconds a beard or glasses added to the budget) goes to its own part's
+    candidates; then the best of each part in turn up to its quota (none crowded out by another
+    part's long strokes); then the rest compete for what is left.
+    """
+    chosen: list[_Candidate] = []
+    taken: set[int] = set()
+
+    def take(candidate: _Candidate) -> None:
+        nonlocal budget
+        chosen.append(candidate)
+        taken.add(id(candidate))
+        budget -= costs[id(candidate)]
+
+    for part, reserve in reserves.items():
+        for candidate in (c for c in ranked if c.part == part):
+            if costs[id(candidate)] <= min(reserve, budget):
+                reserve -= costs[id(candidate)]
+                take(candidate)
+    by_part = {part: [c for c in ranked if c.part == part and id(c) not in taken][:count] for part, count in quotas.items()}
+    for turn in range(max(quotas.values())):
+        for part in quotas:
+            if turn < len(by_part[part]) and costs[id(by_part[part][turn])] <= budget:
+                take(by_part[part][turn])
+    for candidate in ranked:
+        if id(candidate) not in taken and costs[id(candidate)] <= budget:
+            take(candidate)
+    return chosen, budget
 
 
 def likeness_strokes(face, photo_lines: np.ndarray, photo_strokes: list[np.ndarray], drawn: list[np.ndarray],
@@ -442,36 +422,27 @@ def likeness_strokes(face, photo_lines: np.ndarray, photo_strokes: list[np.ndarr
     has_glasses = config.glasses and glasses >= 1
     candidates = _photo_candidates(photo_strokes, zones, drawn_mask, allowed, has_beard, has_glasses,
                                    mouth_open, config)
+    beard_area = beard_region(gray, zones, mesh) if has_beard else None
+    if beard_area is not None:
+        candidates += _beard_edges(beard_area, drawn_mask, allowed, config)
     if config.hair_flow or has_beard:
         field_ = flow if flow is not None else edge_tangent_flow(gray, ETFConfig())
-        candidates += _flow_candidates(gray, zones, drawn_mask | ~allowed, has_beard, field_, config)
+        candidates += _flow_candidates(gray, zones, drawn_mask | ~allowed, beard_area, field_, config)
     if config.chain > 0:  # hair and beard strokes joined pen-down across the hair: fewer lifts, more hair
         hair_zone = cv2.dilate(zones.hair.astype(np.uint8), np.ones((3, 3), np.uint8)).astype(bool) & allowed
         beard_zone = zones.beard & ~zones.mouth
         candidates = ([c for c in candidates if c.part not in ("hair", "hair-flow", "beard")]
                       + _chained([c for c in candidates if c.part in ("hair", "hair-flow")], hair_zone, config.chain)
                       + _chained([c for c in candidates if c.part == "beard"], beard_zone, config.chain))
-    total = config.budget_s + config.beard_s * strength + config.glasses_s * has_glasses
+    beard_s = config.beard_s * (BEARD_FLOOR + (1 - BEARD_FLOOR) * strength) if has_beard else 0.0
+    total = config.budget_s + beard_s + config.glasses_s * has_glasses
     budget = total - config.start_s - _price(drawn, config)
-    chosen: list[_Candidate] = []
     candidates = [replace(c, score=c.score * strength) if c.part == "beard" else c for c in candidates]  # stubble: worth less
     costs = {id(c): _price([c.points], config) for c in candidates}  # priced once
     ranked = sorted(candidates, key=lambda c: c.score / costs[id(c)], reverse=True)
     quotas = dict(QUOTAS, beard=int(np.ceil(QUOTAS["beard"] * strength)))  # stubble: a stroke or two
-    by_part = {part: [c for c in ranked if c.part == part][:count] for part, count in quotas.items()}
-    for turn in range(max(quotas.values())):  # the best of each part in turn, then the second best...: none crowded out
-        for part in quotas:
-            if turn < len(by_part[part]):
-                candidate = by_part[part][turn]
-                cost = costs[id(candidate)]
-                if cost <= budget:
-                    chosen.append(candidate)
-                    budget -= cost
-    for candidate in ranked:
-        cost = costs[id(candidate)]
-        if cost <= budget and not any(candidate is c for c in chosen):
-            chosen.append(candidate)
-            budget -= cost
+    reserves = {"beard": beard_s, "glasses": config.glasses_s * has_glasses}
+    chosen, budget = _select(ranked, costs, budget, quotas, reserves)
     return Likeness(strokes=[np.asarray(c.points, np.float64) for c in chosen],
                     parts=[c.part.split("-mouth")[0] for c in chosen], beard=beard, beard_strength=round(strength, 3),
                     glasses=glasses,

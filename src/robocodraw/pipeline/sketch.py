@@ -223,7 +223,7 @@ def sketch_likeness(face, avatar=None, *, shading: bool = False, parts_config=No
     from robocodraw.contours import FDoGConfig, edge_tangent_flow
     from robocodraw.drawing import Drawing, Layer
     from robocodraw.parts import LIKENESS_PARTS, LikenessConfig, draw_parts, face_zones, likeness_strokes
-    from robocodraw.parts.likeness import curl_hair_outline
+    from robocodraw.parts.curls import curl_hair_outline
     from robocodraw.parts.portrait import drawable_area
     from robocodraw.strokes import strokes_from_clean
     from robocodraw.strokes.thinning import medial_thin
