@@ -89,6 +89,63 @@ def test_board_inside_the_table_is_a_collision():
     assert report.contact_share == 0.0
 
 
+#: A safety configuration that keeps the upper arm from leaning back past 10° behind upright (a wall behind the robot).
+SHOULDER_LIFT_LIMIT = {"shoulder_lift": (-180.0, -80.0)}
+
+
+def test_a_long_tool_against_a_restricted_joint_is_one_sentence():
+    from robocodraw.twin.config import restrict_joints
+
+    report = twin_of(twin=restrict_joints(TwinConfig(tool_length_m=0.4), SHOULDER_LIFT_LIMIT)).report
+    assert not report.ok and len(report.failures) == 1, report.failures
+    assert "stroke 0" in report.failures[0] and "shoulder_lift past its upper limit" in report.failures[0]
+    assert report.contact_share < 0.5 and report.collisions == []  # stopped, not drawn, nothing hit
+    assert report.restricted_rad == {"shoulder_lift": [round(-np.pi, 6), round(np.radians(-80.0), 6)]}
+
+
+def test_the_short_tool_keeps_the_same_range():
+    from robocodraw.twin.config import restrict_joints
+
+    assert twin_of(twin=restrict_joints(TwinConfig(tool_length_m=0.12), SHOULDER_LIFT_LIMIT)).report.ok
+
+
+def test_joint_ranges_are_checked():
+    from robocodraw.errors import RobocodrawError
+    from robocodraw.twin.config import URDF_JOINT_LIMITS, restrict_joints
+
+    assert TwinConfig().joint_limits_rad == URDF_JOINT_LIMITS and TwinConfig().restricted() == {}
+    for bad in ({"wrist_4": (-10, 10)}, {"elbow": (-200, 0)}, {"wrist_2": (10, -10)}, {"wrist_2": (float("nan"), 0)}):
+        with pytest.raises(RobocodrawError):
+            restrict_joints(TwinConfig(), bad)
+
+
+def test_cli_joint_limit_failure_exits_2(tmp_path):
+    from click.testing import CliRunner
+
+    from robocodraw.cli.main import cli
+
+    (tmp_path / "plan.json").write_text(json.dumps(_plan_json()))
+    result = CliRunner().invoke(cli, ["twin", str(tmp_path), "--tool-length", "0.4", "--joint-limit", "shoulder_lift=-180:-80"])
+    assert result.exit_code == 2, result.output
+    assert "drives shoulder_lift past its upper limit" in result.output and "Traceback" not in result.output
+    bad = CliRunner().invoke(cli, ["twin", str(tmp_path), "--joint-limit", "shoulder_lift=-180"])
+    assert bad.exit_code == 2 and "error:" in bad.output and "NAME=LOW:HIGH" in bad.output
+
+
+def test_mujoco_warnings_are_collected_not_logged_in_the_working_directory(tmp_path, monkeypatch):
+    import mujoco
+
+    from robocodraw.twin.model import mujoco_warnings
+
+    monkeypatch.chdir(tmp_path)
+    scene = build_scene(default_board().board, TwinConfig())
+    with mujoco_warnings() as messages:
+        scene.data.qvel[scene.arm_dofs[0]] = 1e30  # MuJoCo: "Nan, Inf or huge value in QVEL", it resets the state
+        mujoco.mj_step(scene.model, scene.data)
+    assert messages and "unstable" in messages[0]
+    assert not (tmp_path / "MUJOCO_LOG.TXT").exists() and mujoco.get_mju_user_warning() is None
+
+
 def test_cli_writes_twin_into_the_summary(tmp_path):
     from click.testing import CliRunner
 

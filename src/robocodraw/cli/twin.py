@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import click
 
@@ -12,6 +13,22 @@ from robocodraw.cli.output import debug, info
 from robocodraw.errors import RobocodrawError
 
 
+class JointRange(click.ParamType):
+    """``NAME=LOW:HIGH``: a joint's range in degrees, as a UR safety configuration sets it."""
+
+    name = "joint=low:high"
+
+    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> tuple[str, float, float]:
+        if isinstance(value, tuple):
+            return value
+        name, _, span = str(value).partition("=")
+        low, _, high = span.partition(":")
+        try:
+            return name.strip(), float(low), float(high)
+        except ValueError:
+            raise RobocodrawError(f"--joint-limit takes NAME=LOW:HIGH in degrees (e.g. wrist_2=-180:0), got {value!r}") from None
+
+
 @click.command("twin")
 @click.argument("source", type=click.Path(path_type=Path))
 @click.option("--board", "board_file", type=click.Path(path_type=Path),
@@ -19,10 +36,13 @@ from robocodraw.errors import RobocodrawError
 @click.option("--tool-length", default=0.12, show_default=True, type=FiniteFloat(0.02, 0.5), help="Pen tip distance from the flange, m.")
 @click.option("--table-z", default=-0.005, show_default=True, type=FiniteFloat(-0.5, 0.5),
               help="Height of the table top in the robot base frame, m.")
+@click.option("--joint-limit", "joint_limit", multiple=True, type=JointRange(),
+              help="Narrow a joint's range as the robot's safety configuration does: NAME=LOW:HIGH in degrees "
+                   "(e.g. wrist_2=-180:0; repeatable; default: the URDF's, ±360°, elbow ±180°).")
 @click.option("--video", type=click.Path(path_type=Path), default=None, help="Render the arm drawing to this .mp4 or .gif (offscreen).")
 @raise_limit_option
-def twin(source: Path, board_file: Path | None, tool_length: float, table_z: float, video: Path | None,
-         raise_limit: tuple[tuple[str, float], ...]) -> None:
+def twin(source: Path, board_file: Path | None, tool_length: float, table_z: float,
+         joint_limit: tuple[tuple[str, float, float], ...], video: Path | None, raise_limit: tuple[tuple[str, float], ...]) -> None:
     """Let a simulated UR5 (MuJoCo) draw a run's program (a run folder, or a plan.json / strokes.json) and report.
 
     Reports reach, joint limits and speeds, singularities, collisions with itself, the table and the
@@ -30,11 +50,12 @@ def twin(source: Path, board_file: Path | None, tool_length: float, table_z: flo
     summary.json and the pen's contact into twin_contact.png. Needs the twin extra:
     pip install 'robocodraw[twin]'.
     """
-    from robocodraw.twin.config import TwinConfig
+    from robocodraw.twin.config import TwinConfig, restrict_joints
     from robocodraw.twin.run import TwinOptions, run_twin
 
-    options = TwinOptions(TwinConfig(tool_length_m=tool_length, table_top_m=table_z), board_file, video,
-                          safety_limits(raise_limit))
+    config = restrict_joints(TwinConfig(tool_length_m=tool_length, table_top_m=table_z),
+                             {name: (low, high) for name, low, high in joint_limit})
+    options = TwinOptions(config, board_file, video, safety_limits(raise_limit))
     result = run_twin(source, options)
     if result.preflight:
         info(f"note: the program check would refuse this program ({result.preflight}); the twin ran it anyway")

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import os
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from importlib import resources
 from typing import Any
@@ -56,6 +58,23 @@ def import_mujoco() -> Any:
     return mujoco
 
 
+@contextmanager
+def mujoco_warnings() -> Iterator[list[str]]:
+    """Collect MuJoCo's warnings (an unstable simulation, too many contacts) in a list while the block runs.
+
+    Without a handler MuJoCo prints them and appends them to ``MUJOCO_LOG.TXT`` in the working directory;
+    the twin reports them instead. The previous handler comes back afterwards.
+    """
+    mujoco = import_mujoco()
+    previous = mujoco.get_mju_user_warning()
+    messages: list[str] = []
+    mujoco.set_mju_user_warning(messages.append)
+    try:
+        yield messages
+    finally:
+        mujoco.set_mju_user_warning(previous)
+
+
 @dataclass
 class Scene:
     """A compiled twin scene.
@@ -87,6 +106,17 @@ class Scene:
         """``(6, 2)`` lower and upper limit of each arm joint, radians."""
         return np.array([self.model.jnt_range[self.model.joint(f"{n}_joint").id] for n in JOINT_NAMES])
 
+    def contacts_at(self, q: np.ndarray) -> list[tuple[str, str]]:
+        """The pairs of parts in contact with the arm at joint angles ``q`` and the pen at rest, the pen's tip on
+        the board (drawing) left out; sets the scene's state to that pose."""
+        mujoco = import_mujoco()
+        self.data.qpos[:] = 0.0
+        self.data.qpos[self.arm_qpos] = q
+        mujoco.mj_fwdPosition(self.model, self.data)
+        names = {g: name for name, g in self.geoms.items()}
+        pairs = {tuple(sorted((names.get(int(a), "?"), names.get(int(b), "?")))) for a, b in self.data.contact.geom[: self.data.ncon]}
+        return sorted(pair for pair in pairs if pair != ("board", "tip"))
+
     def tip(self) -> np.ndarray:
         """The pen tip's position in the base frame."""
         return self.data.site_xpos[self.tip_site].copy()
@@ -111,6 +141,8 @@ def build_scene(board: Board, config: TwinConfig) -> Scene:
             spec = mujoco.MjSpec.from_file(str(path))
         except (ValueError, OSError) as exc:
             raise RobocodrawError(f"the twin's UR5 model {path} cannot be read: {exc}") from None
+        for name, (low, high) in zip(JOINT_NAMES, config.joint_limits_rad):
+            spec.joint(f"{name}_joint").range = [low, high]
         _add_table(spec, config)
         _add_board(spec, board, config)
         _add_pen(spec, config)
@@ -137,8 +169,9 @@ def _add_board(spec: Any, board: Board, config: TwinConfig) -> None:
     centre = board.to_base(np.array([[board.width_m / 2, board.height_m / 2, -config.board_thickness_m / 2]]))[0]
     quat = np.zeros(4)
     mujoco.mju_mat2Quat(quat, rotation.reshape(-1))
-    spec.worldbody.add_geom(name="board", type=mujoco.mjtGeom.mjGEOM_BOX, pos=centre, quat=quat,
-                            size=[board.width_m / 2, board.height_m / 2, config.board_thickness_m / 2], rgba=[0.97, 0.97, 0.95, 1])
+    body = spec.worldbody.add_body(name="board", pos=centre, quat=quat)  # its own (fixed) body: movable by body_pos
+    body.add_geom(name="board", type=mujoco.mjtGeom.mjGEOM_BOX,
+                  size=[board.width_m / 2, board.height_m / 2, config.board_thickness_m / 2], rgba=[0.97, 0.97, 0.95, 1])
 
 
 def _add_pen(spec: Any, config: TwinConfig) -> None:

@@ -43,6 +43,8 @@ class TwinReport:
         Smallest distance of each joint from its range along the path.
     singularity_distance : float
         Smallest ``min(|sin q3|, |sin q5|)`` along the path (0: singular).
+    restricted_rad : dict of str to [float, float]
+        The joint ranges narrower than the URDF's (a safety configuration's), radians; empty for the URDF's.
     failures : list of str
         One sentence per failure, naming the stroke and the joint.
     """
@@ -59,6 +61,7 @@ class TwinReport:
     joint_margins_rad: dict[str, float]
     singularity_distance: float
     tolerance_m: float
+    restricted_rad: dict[str, list[float]] = field(default_factory=dict)
     failures: list[str] = field(default_factory=list)
 
     @property
@@ -82,7 +85,7 @@ class TwinReport:
         return [
             f"reach: {'every pose' if self.reached else 'NOT every pose'} within {self.tolerance_m * 1000:g} mm "
             f"(worst {self.worst_error_m * 1000:.2f} mm)",
-            f"joint limits: nearest {margin} at {self.joint_margins_rad[margin]:.2f} rad from its limit",
+            f"joint limits: nearest {margin} at {self.joint_margins_rad[margin]:.2f} rad from its limit ({self._ranges()})",
             f"joint speeds: peak {self.peak_joint_speed_ratio * 100:.0f} % of the UR5's limits",
             f"singularity: nearest at {self.singularity_distance:.3f} (min |sin elbow|, |sin wrist_2|)",
             f"collisions: {'none' if not self.collisions else ', '.join('/'.join(c['parts']) for c in self.collisions)}",
@@ -95,6 +98,13 @@ class TwinReport:
         ]
 
 
+    def _ranges(self) -> str:
+        if not self.restricted_rad:
+            return "the URDF's ranges"
+        return "restricted: " + ", ".join(f"{name} {np.degrees(lo):g}° to {np.degrees(hi):g}°"
+                                          for name, (lo, hi) in self.restricted_rad.items())
+
+
 def make_report(program: Program, path: TimedPath, trace: Trace, scene: Scene, config: TwinConfig, lift_m: float,
                 estimate_s: float) -> TwinReport:
     """The findings of one twin run (see :class:`TwinReport`)."""
@@ -103,10 +113,10 @@ def make_report(program: Program, path: TimedPath, trace: Trace, scene: Scene, c
     failures: list[str] = []
     worst, worst_at = _path_error(program, path, trace)
     reached = worst <= config.reach_tolerance_m
-    if not reached:
+    failures += _limit_failures(trace, owner, scene.joint_range(), bool(config.restricted()))
+    if not reached and not failures:  # after a joint-limit stop every pose is missed: that sentence says why
         failures.append(_reach_failure(program, path, trace, worst, worst_at, sample))
     margins = _joint_margins(trace.q, scene.joint_range())
-    failures += _limit_failures(trace, owner)
     ratio = np.abs(trace.qvel) / np.array(UR5_JOINT_SPEED_LIMITS)
     step, joint = np.unravel_index(int(np.argmax(ratio)), ratio.shape) if ratio.size else (0, 0)
     peak = float(ratio.max()) if ratio.size else 0.0
@@ -119,13 +129,16 @@ def make_report(program: Program, path: TimedPath, trace: Trace, scene: Scene, c
         joint_name = "elbow" if abs(np.sin(trace.q[nearest, 2])) <= abs(np.sin(trace.q[nearest, 4])) else "wrist_2"
         failures.append(f"{owner[nearest]} passes a singularity ({joint_name} at {trace.q[nearest, 2 if joint_name == 'elbow' else 4]:.2f} rad): "
                         "move or rotate the board")
+    failures += [f"{'the joint move to the start' if k < 0 else owner[k]}: the simulation became unstable (MuJoCo: {text}); "
+                 "the twin's numbers after it are not to be trusted" for k, text in trace.warnings[:1]]
     collisions = _collisions(program, scene, trace, owner, config)
     failures += [c.pop("sentence") for c in collisions]
     weight = np.r_[0.0, np.linalg.norm(np.diff(trace.planned, axis=0), axis=1)]
     down, up = pen_down_samples(program, path)[sample], pen_up_samples(program, path, lift_m)[sample]
     contact_share, clear_share = _shares(trace, weight, down, up)
     return TwinReport(reached, worst, collisions, contact_share, clear_share, peak, trace.done_s, estimate_s, trace.start_move_s,
-                      margins, float(singular.min()) if len(singular) else 1.0, config.reach_tolerance_m, failures)
+                      margins, float(singular.min()) if len(singular) else 1.0, config.reach_tolerance_m,
+                      {name: [round(lo, 6), round(hi, 6)] for name, (lo, hi) in config.restricted().items()}, failures)
 
 
 def _owner(program: Program, move: int) -> str:
@@ -163,14 +176,18 @@ def _joint_margins(q: np.ndarray, limits: np.ndarray) -> dict[str, float]:
     return {name: float(margin[i]) for i, name in enumerate(JOINT_NAMES)}
 
 
-def _limit_failures(trace: Trace, owner: list[str]) -> list[str]:
-    """One sentence per joint that was asked past its range (its first time)."""
-    out = []
-    for joint in np.flatnonzero(trace.clipped.any(axis=0)):
-        k = int(np.argmax(trace.clipped[:, joint]))
-        out.append(f"{owner[k]} drives {JOINT_NAMES[joint]} past its limit (at {trace.q[k, joint]:.2f} rad): "
-                   "change the tool length or move the board")
-    return out
+def _limit_failures(trace: Trace, owner: list[str], limits: np.ndarray, restricted: bool) -> list[str]:
+    """The sentence for the step where a joint would have left its range and the arm stopped (none when it never did)."""
+    k = trace.stopped_at
+    if k < 0:
+        return []
+    joint = int(np.argmax(trace.clipped[k]))
+    low, high = np.degrees(limits[joint])
+    side = "upper" if trace.q[k, joint] > limits[joint].mean() else "lower"
+    where = "the safety configuration's" if restricted else "the URDF's"
+    return [f"{owner[k]} drives {JOINT_NAMES[joint]} past its {side} limit ({where} {low:g}° to {high:g}°) at "
+            f"{trace.times[k]:.2f} s: the arm stops there and draws nothing after it; change the tool length, "
+            "move the board or widen the range"]
 
 
 def _collisions(program: Program, scene: Scene, trace: Trace, owner: list[str], config: TwinConfig) -> list[dict]:
