@@ -4,8 +4,10 @@ VENV := .venv
 BIN := $(VENV)/bin
 BASE := $(VENV)/.installed-base
 STAMP := $(VENV)/.installed
-# PyTorch's CPU build (training and tests only; drawing needs no torch); PyPI's default on Linux is CUDA, several GB
-TORCH := torch==2.13.0
+# PyTorch's CPU build (training and tests only; drawing needs no torch); PyPI's default on Linux is CUDA, several GB.
+# The "+cpu" local version exists only as the CPU build (on PyTorch's CPU index or a local wheel folder), so no
+# fallback can quietly pull the CUDA build.
+TORCH := torch==2.13.0+cpu
 TORCH_CPU_INDEX := https://download.pytorch.org/whl/cpu
 
 .PHONY: install test lint demo serve bench reproduce clean clean-kernels
@@ -23,7 +25,9 @@ $(BASE): $(BIN)/python pyproject.toml src/robocodraw/planning/_sparse_engine.c
 # then [dev]. Chromium from Debian for the booth's browser tests, and OSMesa/EGL for the twin's offscreen
 # video, where apt-get may run (as root); without them those tests are skipped with one line.
 $(STAMP): $(BASE)
-	$(BIN)/pip install -q --retries 1 --timeout 10 --index-url $(TORCH_CPU_INDEX) $(TORCH) || $(BIN)/pip install -q $(TORCH)
+	$(BIN)/pip install -q --retries 1 --timeout 10 --index-url $(TORCH_CPU_INDEX) '$(TORCH)' || $(BIN)/pip install -q '$(TORCH)' \
+		|| { echo "error: PyTorch's CPU build ($(TORCH)) is on neither $(TORCH_CPU_INDEX) nor a local wheel folder;" \
+		"install it by hand (pip install '$(TORCH)' --index-url $(TORCH_CPU_INDEX)) and rerun make: the CUDA build is never installed"; exit 1; }
 	$(BIN)/pip install -q -e '.[dev]'
 	test -x /usr/bin/chromium || (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium) \
 		|| echo "note: chromium could not be installed (apt-get needs root): the booth's browser tests will be skipped"
@@ -34,7 +38,7 @@ $(STAMP): $(BASE)
 install: $(STAMP)
 
 test: $(STAMP) lint
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q --durations=10
 
 lint: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks tools

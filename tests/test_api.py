@@ -166,3 +166,9 @@ main()
 """
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
     assert done.returncode == 2 and "robocodraw[solvers]" in done.stderr and len(done.stderr.strip().splitlines()) == 1, done.stderr
+
+
+def test_dir_lists_the_public_names_only():
+    names = dir(rcd)
+    assert {"draw", "align_face", "sketch_likeness", "Drawing", "__version__"} <= set(names)
+    assert not {"Any", "TYPE_CHECKING", "annotations", "importlib"} & set(names)

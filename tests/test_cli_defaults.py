@@ -78,3 +78,19 @@ def test_the_draw_command_builds_the_default_config(monkeypatch, tmp_path):
     result = CliRunner().invoke(cli, ["draw", str(photo), "--out", str(tmp_path / "run")])
     assert result.exit_code == 2, result.output
     assert seen["config"] == DrawConfig()
+
+
+def test_every_command_summary_is_its_whole_first_sentence():
+    """``robocodraw --help`` lists each command by its first sentence: none is cut at an abbreviation's dot."""
+    import click
+
+    from robocodraw.cli.main import cli
+
+    ctx = click.Context(cli)
+    cut = []
+    for name in cli.list_commands(ctx):
+        command = cli.get_command(ctx, name)
+        paragraph = " ".join((command.help or "").strip().split("\n\n")[0].split())
+        if command.get_short_help_str(limit=500).rstrip(".") != paragraph.rstrip("."):
+            cut.append(name)
+    assert cut == []

@@ -50,5 +50,5 @@ def test_a_cheaper_join_between_two_ends_is_found() -> None:
     cost = np.abs(points[:, None, 0] - points[None, :, 0])
     cost[2, 6] = cost[6, 2] = -5.0  # end of stroke 0 (point 2) -> end of stroke 2 (point 6): 2 drawn backwards
     order, rev = refine_order([0, 1, 2, 3], [False] * 4, cost)
-    i = order.index(0)
-    assert order[i + 1] == 2 and rev[i + 1] and not rev[i] or order[i - 1] == 2 and rev[i] and not rev[i - 1]
+    i, j = order.index(0), order.index(2)  # positions on the open path (no wrapping round)
+    assert j == i + 1 and rev[j] and not rev[i] or i == j + 1 and rev[i] and not rev[j]

@@ -78,8 +78,14 @@ def test_quick_report_tables(tmp_path, shared_dir, model_dir):
     assert result.returncode == 0, result.stderr
     rep = json.loads(out.with_suffix(".json").read_text())
     text = out.read_text()
-    for needle in ("Table 1", "Table 2", "Timings", "cores", "9.9", "43.2", "17.3", "0.0329"):
+    for needle in ("Table 1", "Table 2", "Timings", "cores"):
         assert needle in text, needle
+    # the tables print what was measured (the JSON beside them), not only the paper's numbers
+    import statistics
+
+    for row in rep["table2"]["rows"]:
+        assert f"**{np.mean(row['improvement']):.1f}**" in text, row["solver"]
+    assert f"**{statistics.median(rep['timings']['cold_wall_s']):.2f}**" in text
 
     t1 = rep["table1"]
     assert [r["name"] for r in t1["rows"]] == ["CycleGAN", "AvatarGAN"] and not t1["missing"]

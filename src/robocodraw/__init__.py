@@ -85,4 +85,5 @@ def __getattr__(name: str) -> Any:
 
 
 def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(_LAZY) | {"__version__"})
+    """The public names (the lazy ones too), not the module's own helpers (``importlib``, ``Any``...)."""
+    return sorted(set(__all__))

@@ -124,7 +124,7 @@ def export_model_command(run: Path, out: Path | None, no_inverse: bool) -> None:
 @click.option("--max-avatars", type=WholeNumber(1, 1_000_000), default=200, show_default=True)
 @click.option("--rows", type=WholeNumber(1, 100), default=8, show_default=True, help="People in the Fig. 7 grid.")
 def eval_gan_command(model: Path | None, baseline: Path | None, faces: Path, avatars: Path, out: Path, max_avatars: int, rows: int) -> None:
-    """Table 1 cycle losses, likeness top-1 and a Fig. 7-like grid for a model (and a CycleGAN)."""
+    """Table 1 cycle losses, likeness top-1 and a grid like the paper's Figure 7 for a model (and a CycleGAN)."""
     import dataclasses
 
     import numpy as np
