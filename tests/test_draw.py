@@ -6,7 +6,7 @@ import json
 
 import numpy as np
 import pytest
-from conftest import run_cli
+from conftest import SAMPLE_PHOTO, run_cli
 from PIL import Image
 
 from robocodraw.errors import RobocodrawError
@@ -21,8 +21,8 @@ OUTPUTS = ("photo.png", "face.png", "contours.png", "strokes.json", "sketch.svg"
 
 
 @pytest.fixture(scope="module")
-def photo(shared_dir) -> np.ndarray:
-    return load_rgb(shared_dir / "data" / "faces" / "london" / "neutral" / "004_03.jpg")
+def photo() -> np.ndarray:
+    return load_rgb(SAMPLE_PHOTO)
 
 
 def test_draw_writes_every_intermediate_and_a_consistent_summary(tmp_path, photo):

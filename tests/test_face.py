@@ -5,6 +5,7 @@ from __future__ import annotations
 import cv2
 import numpy as np
 import pytest
+from conftest import SAMPLE_PHOTO
 
 from robocodraw.errors import NoFaceError
 from robocodraw.evaluation.feature_curves import read_tem
@@ -49,8 +50,8 @@ def test_the_mesh_finds_the_hand_placed_pupils_and_face(shared_dir, name):
     assert abs(turn(mesh)) < 0.2
 
 
-def test_the_person_mask_covers_the_face_not_the_background(shared_dir):
-    rgb = load_rgb(shared_dir / "data/faces/london/neutral/001_03.jpg")
+def test_the_person_mask_covers_the_face_not_the_background():
+    rgb = load_rgb(SAMPLE_PHOTO)
     mask = person_mask(rgb)
     _, mesh, _ = find_face(rgb)
     nose = np.round(mesh.points[1, :2]).astype(int)
@@ -59,19 +60,19 @@ def test_the_person_mask_covers_the_face_not_the_background(shared_dir):
     assert mask[:40, :40].mean() < 0.1 and mask[:40, -40:].mean() < 0.1
 
 
-def test_blank_noise_and_upside_down_photos_have_no_face(shared_dir):
+def test_blank_noise_and_upside_down_photos_have_no_face():
     rng = np.random.default_rng(0)
     for image in (np.full((300, 300, 3), 255, np.uint8), rng.integers(0, 256, (300, 300, 3), dtype=np.uint8)):
         assert detect_faces(image) == []
         with pytest.raises(NoFaceError, match="no face"):
             find_face(image)
-    flipped = load_rgb(shared_dir / "data/faces/london/neutral/001_03.jpg")[::-1].copy()
+    flipped = load_rgb(SAMPLE_PHOTO)[::-1].copy()
     with pytest.raises(NoFaceError):
         find_face(flipped)
 
 
-def test_a_face_cut_by_the_edge_and_a_tiny_face_are_refused(shared_dir):
-    rgb = load_rgb(shared_dir / "data/faces/london/neutral/001_03.jpg")
+def test_a_face_cut_by_the_edge_and_a_tiny_face_are_refused():
+    rgb = load_rgb(SAMPLE_PHOTO)
     _, mesh, _ = find_face(rgb)
     middle = int(mesh.points[1, 0])
     with pytest.raises(NoFaceError, match="cut off"):
@@ -89,8 +90,8 @@ def test_turn_measures_how_far_the_nose_is_off_the_middle():
     assert turn(FaceMesh(points, 27.0)) == pytest.approx(0.9)
 
 
-def test_the_mesh_follows_a_moved_face(shared_dir):
-    rgb = load_rgb(shared_dir / "data/faces/london/neutral/001_03.jpg")
+def test_the_mesh_follows_a_moved_face():
+    rgb = load_rgb(SAMPLE_PHOTO)
     detection, mesh, _ = find_face(rgb)
     shifted = np.full_like(rgb, 128)
     shifted[:, 40:] = rgb[:, :-40]

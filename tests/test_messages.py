@@ -66,16 +66,16 @@ def test_parameters_in_a_message_become_the_command_flags():
 
 
 def test_a_python_caller_reads_the_parameter_and_the_command_line_the_flag(tmp_path):
-    from conftest import run_cli
+    from conftest import SAMPLE_PHOTO, run_cli
 
     import robocodraw as rcd
 
     folder = tmp_path / "run"
     folder.mkdir()
     (folder / "summary.json").write_text("{broken")
-    photo = Path(__file__).resolve().parents[2] / "shared/data/faces/london/neutral/001_03.jpg"
+    photo = SAMPLE_PHOTO
     result = run_cli("draw", photo, "--out", folder, "--resume")
-    assert result.returncode == 2 and "Traceback" not in result.stderr
+    assert result.returncode == 2 and "Traceback" not in result.stderr and "summary.json" in result.stderr
     line = result.stderr.strip().splitlines()[-1]
     assert "`" not in line, line
     try:

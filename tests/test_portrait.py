@@ -50,7 +50,7 @@ def test_cleanliness_tells_a_staircase_from_a_smooth_line():
 
 
 def test_template_curves_sit_on_the_face(shared_dir):
-    path = shared_dir / "data/faces/london/neutral/001_03.jpg"
+    path = shared_dir / "data/faces/london/neutral/001_03.jpg"  # with its hand-placed landmarks (.tem)
     curves = fc.tem_feature_curves(fc.read_tem(path.with_suffix(".tem")))
     assert set(curves) == set(fc.FEATURES)
     pupils = fc.read_tem(path.with_suffix(".tem"))[:2]

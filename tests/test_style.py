@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
-from conftest import run_cli
+from conftest import SAMPLE_PHOTO, run_cli
 
 from robocodraw.errors import RobocodrawError
 from robocodraw.evaluation.gan import likeness
@@ -80,11 +80,11 @@ def test_similarity_transform_recovers_a_known_one():
     np.testing.assert_allclose(matrix[:, 2], shift, atol=1e-7)
 
 
-def test_no_face_and_small_face_errors(shared_dir):
+def test_no_face_and_small_face_errors():
     rng = np.random.default_rng(0)
     with pytest.raises(RobocodrawError, match="no face"):
         align_face(rng.integers(0, 255, (300, 300), dtype=np.uint8))
-    photo = load_gray(shared_dir / "data/faces/london/neutral/001_03.jpg")
+    photo = load_gray(SAMPLE_PHOTO)
     import cv2
 
     canvas = np.full((400, 400), 200, np.uint8)
@@ -319,10 +319,10 @@ def test_sharp_upscaling_keeps_a_flat_cartoon_crisp():
     assert np.abs(sharp - cubic).mean() < 3.0  # flat areas stay as they were
 
 
-def test_facial_detail_changes_only_the_facial_area(shared_dir):
+def test_facial_detail_changes_only_the_facial_area():
     from robocodraw.face.align import FACE_AREA
 
-    frame = align_face(load_rgb(shared_dir / "data/faces/london/neutral/001_03.jpg")).image
+    frame = align_face(load_rgb(SAMPLE_PHOTO)).image
     model = load_default_model()
     bare = AvatarPostProcessing(auto_levels=False, flatten=False, flatten_face_skin=False)
     plain = photo_to_avatar(frame, model, post=dataclasses.replace(bare, facial_detail=False))
@@ -344,10 +344,10 @@ def test_instance_norm_computes_what_torch_instance_norm_does():
     assert torch.allclose(y.mean(dim=(2, 3)), torch.zeros(3, 16), atol=1e-5)
 
 
-def test_bfloat16_inference_gives_nearly_the_float32_avatar(shared_dir):
+def test_bfloat16_inference_gives_nearly_the_float32_avatar():
     from robocodraw.style.inference import default_model_dir
 
-    frame = align_face(load_rgb(shared_dir / "data/faces/london/neutral/001_03.jpg")).image
+    frame = align_face(load_rgb(SAMPLE_PHOTO)).image
     fast = load_torch_generator(default_model_dir(), bfloat16=True)
     exact = load_torch_generator(default_model_dir())
     assert next(fast.generator.module.parameters()).dtype == torch.bfloat16 and fast.generator.bfloat16

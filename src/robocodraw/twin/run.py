@@ -80,7 +80,7 @@ def load_source(source: str | os.PathLike, board_file: Path | None = None,
     """
     path = Path(source)
     if not path.exists():
-        raise RobocodrawError(f"{path} does not exist: give a run folder (robocodraw draw --out DIR) or a plan.json")
+        raise RobocodrawError(f"{path} does not exist: give a run folder (made by robocodraw draw) or a plan.json")
     if path.is_dir() and (path / JOB_FILE).is_file():
         job = load_job(path, limits)
         if not isinstance(job.config, BoardConfig):
