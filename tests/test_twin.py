@@ -183,3 +183,45 @@ def test_import_robocodraw_does_not_import_mujoco():
 
     code = "import sys, robocodraw, robocodraw.twin, robocodraw.twin.run; print('mujoco' in sys.modules)"
     assert subprocess.run([sys.executable, "-c", code], capture_output=True, text=True).stdout.strip() == "False"
+
+
+def test_workspace_map_keeps_the_default_board_and_draws_it():
+    from robocodraw.twin.workspace import VERDICTS, workspace_map
+    from robocodraw.twin.workspace_picture import workspace_image
+
+    found = workspace_map(default_board(), TwinConfig(), step_m=0.2)
+    assert found.current.verdict == "ok", found.current.detail
+    assert found.counts["ok"] > 0 and found.counts["outside the safety workspace"] > 0
+    assert sum(found.counts.values()) == len(found.placements) and set(found.counts) == set(VERDICTS)
+    near = min(found.placements, key=lambda p: np.linalg.norm(p.centre - found.current.centre))
+    assert near.verdict == "ok"
+    image = workspace_image(found)
+    assert image.width > 1000 and image.height > 700
+    assert "keep every margin" in found.summary() and "current board" in found.summary()
+
+
+def test_workspace_far_board_is_out_of_reach():
+    from robocodraw.robot.limits import raise_limits
+    from robocodraw.twin.workspace import workspace_map
+
+    far = replace(default_board(), board=Board(origin=(-0.15, -1.02, 0.0)))  # centre 0.87 m in front of the base
+    assert workspace_map(far, TwinConfig(), step_m=0.5).current.verdict == "outside the safety workspace"
+    raised = raise_limits({"max_reach_m": 1.3})  # a UR10's: the safety check passes, the UR5 still cannot reach it
+    board = Board(origin=(-0.15, -1.02, 0.0), limits=raised)
+    result = workspace_map(replace(far, board=board), TwinConfig(), step_m=0.5, limits=raised)
+    assert result.current.verdict == "out of reach" and "out of the UR5's reach" in result.current.detail
+
+
+def test_cli_workspace_from_a_board_file(tmp_path):
+    from click.testing import CliRunner
+
+    from robocodraw.cli.main import cli
+
+    (tmp_path / "board.toml").write_text("[board]\norigin = [-0.15, -0.6, 0.0]\n")
+    result = CliRunner().invoke(cli, ["twin", str(tmp_path / "board.toml"), "--workspace", "--workspace-step", "0.5"])
+    assert result.exit_code == 0, result.output
+    assert "placements of the 0.3 × 0.3 m board keep every margin" in result.output
+    assert (tmp_path / "twin_workspace.png").is_file()
+    (tmp_path / "far.toml").write_text("[board]\norigin = [-0.15, -1.02, 0.0]\n")
+    far = CliRunner().invoke(cli, ["twin", str(tmp_path / "far.toml"), "--workspace", "--workspace-step", "0.5"])
+    assert far.exit_code == 2 and "current board's placement fails" in far.output

@@ -21,9 +21,12 @@ from robocodraw.twin.model import Scene, build_scene
 from robocodraw.twin.picture import contact_image
 from robocodraw.twin.report import TwinReport, make_report
 from robocodraw.twin.trajectory import TimedPath, timed_path
+from robocodraw.twin.workspace import GRID_STEP_M, WorkspaceMap, workspace_map
 
 #: The picture of the pen's contact, in the run folder.
 CONTACT_FILE = "twin_contact.png"
+#: The map of ``twin --workspace``, in the run folder (beside the board file when given one).
+WORKSPACE_FILE = "twin_workspace.png"
 SUMMARY_FILE = "summary.json"
 
 
@@ -151,3 +154,26 @@ def _write_summary(out: Path, report: TwinReport, preflight: str) -> Path:
 def tip_on_board(sim: Simulation) -> np.ndarray:
     """The pen tip's board ``(u, v, z)`` at each control step."""
     return sim.program.board.from_base(sim.trace.tip)
+
+
+def run_workspace(source: str | os.PathLike, options: TwinOptions = TwinOptions(),
+                  step_m: float = GRID_STEP_M) -> tuple[WorkspaceMap, Path]:
+    """Map where on the table the board of a run, plan or board file (``.toml``) keeps every margin
+    (:func:`~robocodraw.twin.workspace.workspace_map`) and write the picture into its folder.
+
+    Raises
+    ------
+    RobocodrawError
+        Bad source, MuJoCo missing, a bad grid step.
+    """
+    from robocodraw.twin.workspace_picture import workspace_image
+
+    path = Path(source)
+    if path.suffix.lower() == ".toml":
+        board, out = load_board(path, options.limits), path.parent
+    else:
+        _, board, out = load_source(source, options.board_file, options.limits)
+    result = workspace_map(board, options.config, step_m, options.limits)
+    picture = out / WORKSPACE_FILE
+    workspace_image(result).save(picture)
+    return result, picture
