@@ -89,6 +89,13 @@ def test_no_beard_on_a_shaven_face_and_a_beard_where_one_grows(face):
     beard = [s for s, p in zip(likeness.strokes, likeness.parts) if p == "beard"]
     assert sum(polyline_length(s) for s in beard) >= 100  # a beard's worth of line, not a dash
     assert _inside(beard, cv2.dilate(zones.beard.astype(np.uint8), np.ones((5, 5), np.uint8)).astype(bool), 0.6)
+    # the beard's patch is found where the hair grows, and far less of one on the shaven face (whose
+    # beard score is too low for it to be drawn at all)
+    from robocodraw.parts.attributes import beard_region
+
+    patch, searched = beard_region(np.clip(bearded, 0, 255).astype(np.uint8), zones, face.mesh)
+    assert (patch & grow).sum() >= 0.5 * (grow & searched).sum() and (patch & ~grow).sum() <= 0.2 * patch.sum()
+    assert beard_region(face.image, zones, face.mesh)[0].sum() < 0.5 * patch.sum()
 
 
 def test_glasses_are_drawn_only_when_worn(face):

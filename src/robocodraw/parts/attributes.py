@@ -159,7 +159,7 @@ NOSTRIL_SHADOW_PX = 3.0
 MIN_BEARD_AREA = 300
 
 
-def beard_region(gray: np.ndarray, zones, mesh) -> np.ndarray:
+def beard_region(gray: np.ndarray, zones, mesh) -> tuple[np.ndarray, np.ndarray]:
     """Where the face's hair grows below the nose: the pixels of fine, dense texture, as patches.
 
     The fine texture (as :func:`beard_score` measures it) averaged over :data:`BEARD_TEXTURE_SIGMA`,
@@ -174,7 +174,9 @@ def beard_region(gray: np.ndarray, zones, mesh) -> np.ndarray:
 
     Returns
     -------
-    ndarray of bool, shape (S, S)
+    (region, searched) : ndarray of bool, shape (S, S)
+        The beard's patches, and where they were looked for: a patch's edge along the border of
+        ``searched`` (the nostrils' line, the lips, the face oval) is that border, not the beard's.
     """
     image = gray.astype(np.float32)
     texture = cv2.GaussianBlur(np.abs(image - cv2.GaussianBlur(image, (0, 0), 1.5)), (0, 0), BEARD_TEXTURE_SIGMA)
@@ -183,11 +185,11 @@ def beard_region(gray: np.ndarray, zones, mesh) -> np.ndarray:
     below_nose = (zones.face & (rows > mesh.points[SUBNASALE, 1] + NOSTRIL_SHADOW_PX)
                   & ~cv2.dilate(zones.mouth.astype(np.uint8), np.ones((5, 5), np.uint8)).astype(bool))
     if not below_nose.any() or not zones.cheeks.any() or not zones.beard.any():
-        return np.zeros(gray.shape, bool)
+        return np.zeros(gray.shape, bool), below_nose
     cheek, beard = float(np.median(texture[zones.cheeks])), float(np.percentile(texture[zones.beard], 75))
     region = (below_nose & (texture > max(BEARD_TEXTURE_RATIO * cheek, (cheek + beard) / 2))).astype(np.uint8)
     region = cv2.morphologyEx(region, cv2.MORPH_OPEN, np.ones((5, 5), np.uint8))
     region = cv2.morphologyEx(region, cv2.MORPH_CLOSE, np.ones((7, 7), np.uint8))
     count, labels, stats, _ = cv2.connectedComponentsWithStats(region)
     keep = np.flatnonzero(stats[:, cv2.CC_STAT_AREA] >= MIN_BEARD_AREA)
-    return np.isin(labels, keep[keep > 0])
+    return np.isin(labels, keep[keep > 0]), below_nose

@@ -23,6 +23,7 @@ from robocodraw.parts.flow import FlowConfig, flow_strokes
 from robocodraw.parts.zones import FaceZones, face_zones, mouth_is_open, pixels
 from robocodraw.robot.curves import segments, turn_cosines
 from robocodraw.strokes.extract import polyline_length, resample_polyline, simplify, smooth_polyline
+from robocodraw.strokes.geometry import hub_rays
 from robocodraw.strokes.render import stroke_mask
 
 
@@ -185,24 +186,11 @@ WEIGHTS = {"glasses": 6.0, "beard": 3.0, "detail-mouth": 3.0, "hair": 2.0, "hair
 #: turn), before the rest compete for the budget: a hood, a collar, a beard or the hair is not
 #: crowded out by another part's long strokes.
 QUOTAS = {"glasses": 4, "beard": 4, "clothes": 3, "hair": 3, "hair-flow": 3, "detail-mouth": 2}
-#: A stroke end shared by this many stroke ends (within 2.5 px) is a hub where the tracer split a
-#: tangle (curly hair) into rays; short rays from it are left out.
-HUB_ENDS = 4
-
-
-def _hub_rays(strokes: list[np.ndarray], max_length: float = 25.0) -> set[int]:
-    """Indices of short strokes that start or end at a hub of many stroke ends (a star of rays)."""
-    ends = np.array([p for s in strokes for p in (s[0], s[-1])], np.float64).reshape(-1, 2)
-    if len(ends) == 0:
-        return set()
-    near = np.linalg.norm(ends[:, None] - ends[None, :], axis=2) <= 2.5
-    crowded = near.sum(axis=1) >= HUB_ENDS
-    return {i // 2 for i in np.flatnonzero(crowded) if polyline_length(strokes[i // 2]) < max_length}
-
-
 def _photo_candidates(photo_strokes: list[np.ndarray], zones: FaceZones, drawn: np.ndarray, allowed: np.ndarray,
-                      beard: bool, glasses: bool, mouth_open: bool, config: LikenessConfig) -> list[_Candidate]:
-    """The photo's lines that say something about the person, each with its part and a score."""
+                      beard: bool, glasses: bool, mouth_open: bool, config: LikenessConfig,
+                      beard_lines: bool = True) -> list[_Candidate]:
+    """The photo's lines that say something about the person, each with its part and a score (a
+    beard's only with ``beard_lines``: where its patches were found, their edge draws it instead)."""
     near_drawn = cv2.distanceTransform((~drawn).astype(np.uint8), cv2.DIST_L2, 3)
     names = ("hair", "beard", "eyes", "mouth", "clothes", "skin", "person")
     bits = np.zeros(drawn.shape, np.uint16)  # one bit per zone, and one for "fresh and allowed"
@@ -210,7 +198,7 @@ def _photo_candidates(photo_strokes: list[np.ndarray], zones: FaceZones, drawn: 
         bits |= getattr(zones, name).astype(np.uint16) << bit
     bits |= ((near_drawn > config.duplicate).astype(np.uint16) << len(names)) | (allowed.astype(np.uint16) << (len(names) + 1))
     every = names + ("fresh", "allowed")
-    rays = _hub_rays(photo_strokes)
+    rays = hub_rays(photo_strokes)
     out = []
     for index, stroke in enumerate(photo_strokes):
         samples = _samples(stroke)
@@ -226,7 +214,9 @@ def _photo_candidates(photo_strokes: list[np.ndarray], zones: FaceZones, drawn: 
             part = "glasses"
         elif config.hair_lines and shares["hair"] >= 0.6 and length >= config.min_length:
             part = "hair"
-        elif config.facial_hair and beard and shares["beard"] >= 0.6:
+        elif beard and shares["beard"] >= 0.6:
+            if not beard_lines:
+                continue  # a beard's texture lines scribble; its edge and its flow draw it (:func:`_beard_edges`)
             part = "beard"
         elif config.details and mouth_open and shares["mouth"] >= 0.6:
             part = "detail-mouth"
@@ -305,13 +295,19 @@ def _flow_candidates(gray: np.ndarray, zones: FaceZones, avoid: np.ndarray, bear
 BEARD_FLOOR = 0.3
 #: A beard's edge is worth this much more per pixel than a line inside it: its shape is the beard.
 BEARD_EDGE_WEIGHT = 1.5
+#: Gaussian sigma (pixels) of the smoothing along the beard's edge: the texture's ragged border
+#: drawn as an illustrator's clean line.
+BEARD_EDGE_SMOOTH = 3.0
 #: The beard's edge is drawn only this far (pixels) from the strokes already drawn (the jaw, the mouth).
 BEARD_EDGE_CLEARANCE = 3.0
 
 
-def _beard_edges(beard_area: np.ndarray, drawn: np.ndarray, allowed: np.ndarray, config: LikenessConfig) -> list[_Candidate]:
-    """The outline of the beard's patches where it is not the jaw or the mouth already drawn: the beard's shape."""
+def _beard_edges(beard_area: np.ndarray, searched: np.ndarray, drawn: np.ndarray, allowed: np.ndarray,
+                 config: LikenessConfig) -> list[_Candidate]:
+    """The outline of the beard's patches where it is the beard's own edge (not the border of where it
+    was looked for) and not the jaw or the mouth already drawn: the beard's shape."""
     clear = cv2.distanceTransform((~drawn).astype(np.uint8), cv2.DIST_L2, 3) > BEARD_EDGE_CLEARANCE
+    clear &= cv2.erode(searched.astype(np.uint8), np.ones((5, 5), np.uint8)).astype(bool)
     contours, _ = cv2.findContours(beard_area.astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
     out = []
     for contour in contours:
@@ -319,7 +315,7 @@ def _beard_edges(beard_area: np.ndarray, drawn: np.ndarray, allowed: np.ndarray,
         keep = _at(clear & allowed, points)
         cuts = np.flatnonzero(np.diff(np.concatenate([[0], keep.astype(np.int8), [0]])))
         for start, stop in zip(cuts[::2], cuts[1::2]):
-            piece = simplify(smooth_polyline(points[start:stop], 1.5), 0.35)
+            piece = simplify(smooth_polyline(points[start:stop], BEARD_EDGE_SMOOTH), 0.35)
             if len(piece) >= 2 and polyline_length(piece) >= config.min_length:
                 out.append(_Candidate(piece, "beard", BEARD_EDGE_WEIGHT * WEIGHTS["beard"] * polyline_length(piece)))
     return out
@@ -420,11 +416,15 @@ def likeness_strokes(face, photo_lines: np.ndarray, photo_strokes: list[np.ndarr
     strength = beard_strength(beard, mouth_open, config)
     has_beard = strength > 0
     has_glasses = config.glasses and glasses >= 1
+    beard_area, searched = beard_region(gray, zones, mesh) if has_beard else (None, None)
+    patches = beard_area is not None and bool(beard_area.any())
     candidates = _photo_candidates(photo_strokes, zones, drawn_mask, allowed, has_beard, has_glasses,
-                                   mouth_open, config)
-    beard_area = beard_region(gray, zones, mesh) if has_beard else None
-    if beard_area is not None:
-        candidates += _beard_edges(beard_area, drawn_mask, allowed, config)
+                                   mouth_open, config, beard_lines=not patches)
+    if patches:
+        candidates += _beard_edges(beard_area, searched, drawn_mask, allowed, config)
+    elif has_beard:  # no patch of texture (a dark beard on dark skin): its dark pixels, and the photo's lines
+        beard_area = cv2.morphologyEx((zones.beard & (gray < 0.8 * _median(gray, zones.cheeks))).astype(np.uint8),
+                                      cv2.MORPH_OPEN, np.ones((3, 3), np.uint8)).astype(bool)
     if config.hair_flow or has_beard:
         field_ = flow if flow is not None else edge_tangent_flow(gray, ETFConfig())
         candidates += _flow_candidates(gray, zones, drawn_mask | ~allowed, beard_area, field_, config)

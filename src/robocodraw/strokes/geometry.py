@@ -33,3 +33,22 @@ def end_direction(points: np.ndarray, at_start: bool, span: int) -> np.ndarray:
     vec = pts[0] - pts[k]
     norm = np.hypot(*vec)
     return vec / norm if norm > 0 else vec
+
+
+#: A stroke end shared by this many stroke ends (within 2.5 px) is a hub where the tracer split a
+#: tangle (curly hair) into rays; short rays from it are left out.
+HUB_ENDS = 4
+
+
+def hub_rays(strokes: list[np.ndarray], max_length: float = 25.0) -> set[int]:
+    """Indices of short strokes (under ``max_length`` px) that start or end at a hub of many stroke ends.
+
+    Where the tracer split a tangle (curly hair) into a star of rays, :data:`HUB_ENDS` or more
+    stroke ends lie within 2.5 px of one another.
+    """
+    ends = np.array([p for s in strokes for p in (s[0], s[-1])], np.float64).reshape(-1, 2)
+    if len(ends) == 0:
+        return set()
+    near = np.linalg.norm(ends[:, None] - ends[None, :], axis=2) <= 2.5
+    crowded = near.sum(axis=1) >= HUB_ENDS
+    return {i // 2 for i in np.flatnonzero(crowded) if polyline_length(strokes[i // 2]) < max_length}
