@@ -196,8 +196,9 @@ def draw_photo(
         real robot moves only with ``config.yes``; the command passes its progress bar and
         confirmation).
     on_stage : callable, optional
-        ``on_stage(stage)`` after each stage (a name in :data:`robocodraw.pipeline.stages.STAGES`) is finished and its
-        files are written (the booth shows them).
+        ``on_stage(stage)`` after each stage is finished and its files are written (the booth
+        shows them): a name of :data:`robocodraw.pipeline.stages.PIPELINE`, or ``contours``
+        (timed within ``strokes``).
     stop_before_robot : bool
         Return after the robot program: nothing is drawn and no report is made (a later call
         with ``resume=True`` draws; the booth computes while the robot draws someone else).

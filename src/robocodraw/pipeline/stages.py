@@ -1,7 +1,7 @@
 """The stages of ``draw`` as a table: :data:`PIPELINE`, run in order by :func:`run_stages`.
 
-Each :class:`Stage` names the :class:`Work` fields it reads and sets, computes them, and, with a
-run folder, writes them there and reads them back when a resumed run finds the stage finished.
+Each :class:`Stage` computes some of the :class:`Work`'s fields and, with a run folder, writes them
+there and reads them back when a resumed run finds the stage finished.
 :func:`robocodraw.pipeline.draw.draw_photo` builds the :class:`Work` and calls :func:`run_stages`.
 """
 
@@ -19,21 +19,17 @@ from robocodraw.drawing import Drawing, Plan
 from robocodraw.files import write_json
 from robocodraw.robot.limits import UR5_LIMITS, SafetyLimits
 
-if TYPE_CHECKING:  # draw.py imports this module to run the stages; the stages only name its DrawConfig in hints
+if TYPE_CHECKING:  # hints only: draw.py imports this module (DrawConfig), and the stages load the rest when they run
+    from robocodraw.face.align import AlignedFace
     from robocodraw.pipeline.draw import DrawConfig
+    from robocodraw.robot.board import BoardConfig
+    from robocodraw.robot.program import Program, TimeEstimate
 
 SUMMARY = "summary.json"
 
 
-def _align(photo: np.ndarray, config: DrawConfig):
-    """The aligned face (an AlignedFace) with ``config.align``, else the whole photo's gray frame (an array)."""
-    from robocodraw.face import align_face, prepare_unaligned
-
-    return align_face(photo) if config.align else prepare_unaligned(photo)
-
-
-def _align_line(aligned) -> str:
-    if not hasattr(aligned, "mesh"):
+def _align_line(aligned: AlignedFace | None) -> str:
+    if aligned is None:
         return " (whole photo, no alignment)"
     faces = aligned.landmarks.faces
     return " (468 landmarks" + (f"; {faces} faces, the largest drawn)" if faces > 1 else ")")
@@ -118,20 +114,20 @@ class Work:
 
     photo: np.ndarray
     config: DrawConfig
-    board: Any
+    board: BoardConfig
     summary: dict[str, Any]
     out: Path | None = None
     execute: ExecuteJob | None = None
     resume: bool = False
-    aligned: Any = None
-    face: np.ndarray | None = None
+    aligned: AlignedFace | None = None  # None when the whole photo is drawn (``config.align`` off)
+    face: np.ndarray | None = None  # the gray frame every later stage works on
     avatar: np.ndarray | None = None
     lines: np.ndarray | None = None
     drawing: Drawing | None = None
     plan: Plan | None = None
     greedy: Plan | None = None
-    program: Any = None
-    estimate: Any = None
+    program: Program | None = None
+    estimate: TimeEstimate | None = None
     timings: dict[str, float] = field(default_factory=dict)
 
     def plan_strokes(self, plan: Plan, name: str = "plan.json"):
@@ -152,8 +148,13 @@ class Done:
 
 
 def _align_stage(work: Work) -> list[Done]:
-    work.aligned = _align(work.photo, work.config)
-    work.face = work.aligned.image if work.config.align else work.aligned
+    from robocodraw.face import align_face, prepare_unaligned
+
+    if work.config.align:
+        work.aligned = align_face(work.photo)
+        work.face = work.aligned.image
+    else:
+        work.aligned, work.face = None, prepare_unaligned(work.photo)
     return [Done("align", _align_line(work.aligned).strip(" ()") or "aligned")]
 
 
@@ -176,8 +177,11 @@ def _load_align(work: Work, out: Path) -> bool:
 
     if not (out / "face.png").exists() or (work.config.align and not (out / "face.json").exists()):
         return False
-    work.aligned = AlignedFace.load(out) if work.config.align else load_gray(out / "face.png")
-    work.face = work.aligned.image if work.config.align else work.aligned
+    if work.config.align:
+        work.aligned = AlignedFace.load(out)
+        work.face = work.aligned.image
+    else:
+        work.aligned, work.face = None, load_gray(out / "face.png")
     return True
 
 
@@ -316,10 +320,8 @@ class Stage:
     ----------
     name : str
         The stage's name in ``summary.json`` (its ``finished`` list).
-    inputs, outputs : tuple of str
-        The :class:`Work` fields it reads and sets.
     compute : callable
-        ``compute(work) -> [Done, ...]``: runs the stage, sets its outputs.
+        ``compute(work) -> [Done, ...]``: runs the stage, sets its :class:`Work` fields.
     save : callable, optional
         ``save(work, folder) -> str``: writes the outputs into a run folder, returns the files' names.
     load : callable, optional
@@ -332,8 +334,6 @@ class Stage:
     """
 
     name: str
-    inputs: tuple[str, ...]
-    outputs: tuple[str, ...]
     compute: Callable[[Work], list[Done]]
     save: Callable[[Work, Path], str] | None = None
     load: Callable[[Work, Path], bool] | None = None
@@ -343,13 +343,13 @@ class Stage:
 
 #: The stages of ``draw``, in order.
 PIPELINE = (
-    Stage("align", ("photo",), ("aligned", "face"), _align_stage, _save_align, _load_align),
-    Stage("avatar", ("face",), ("avatar",), _avatar_stage, _save_avatar, _load_avatar),
-    Stage("strokes", ("avatar", "aligned"), ("lines", "drawing"), _strokes_stage, _save_strokes, _load_strokes),
-    Stage("plan", ("drawing",), ("plan", "greedy"), _plan_stage, _save_plan, _load_plan),
-    Stage("program", ("plan", "greedy"), (), _program_stage, _save_program),
-    Stage("robot", ("plan",), (), _robot_stage, needs_folder=True),
-    Stage("report", (), (), _report_stage, needs_folder=True, always=True),
+    Stage("align", _align_stage, _save_align, _load_align),
+    Stage("avatar", _avatar_stage, _save_avatar, _load_avatar),
+    Stage("strokes", _strokes_stage, _save_strokes, _load_strokes),
+    Stage("plan", _plan_stage, _save_plan, _load_plan),
+    Stage("program", _program_stage, _save_program),
+    Stage("robot", _robot_stage, needs_folder=True),
+    Stage("report", _report_stage, needs_folder=True, always=True),
 )
 
 
@@ -386,6 +386,3 @@ def run_stages(work: Work, say: Callable[[str], None], on_stage: Callable[[str],
         write_json(out / SUMMARY, summary)
     return work
 
-
-#: Stage names in order, as ``summary.json`` records them (``contours`` is timed within ``strokes``).
-STAGES = ("align", "avatar", "contours", "strokes", "plan", "program", "robot", "report")
