@@ -80,14 +80,12 @@ def test_the_drawing_is_a_clean_cartoon_away_from_the_frame_edge(portrait):
     # nothing on the photo's padding (the frame beyond the photo's edges)
     ix = np.clip(np.round(points).astype(int), 0, 255)
     assert aligned.inside[ix[:, 1], ix[:, 0]].all()
-    assert len(parts.from_avatar) == len(drawing) and all(0.0 <= v <= 1.0 for v in parts.from_avatar)
+    assert len(parts.parts) == len(drawing)
 
 
 def test_the_avatar_decides_the_shape_within_the_snap_radius(portrait):
     aligned, avatar, lines, strokes, parts, _ = portrait
     still = draw_parts(avatar, lines, aligned, dataclasses.replace(PartsConfig(), feature_snap=0.0, outline_snap=0.0))
-    snapped = [share for share, part in zip(still.from_avatar, still.parts) if part != "strand"]  # strands are the avatar's own
-    assert max(parts.from_avatar) > 0.5 and max(snapped) == 0.0
     jaw, jaw_still = (p.drawing.strokes[p.parts.index("jaw")] for p in (parts, still))
     from scipy.spatial import cKDTree
 

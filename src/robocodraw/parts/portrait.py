@@ -95,14 +95,10 @@ class PortraitParts:
     parts : list of str
         The part of each stroke (``jaw``, ``eye``, ``pupil``, ``brow``, ``nose``, ``mouth``,
         ``hair``, ``hairline``, ``strand``, ``ear``, ``neck``).
-    from_avatar : list of float
-        For each stroke, the share of it that follows the avatar's own lines (0: drawn from the
-        landmarks alone, where the avatar lost the part).
     """
 
     drawing: Drawing
     parts: list[str] = field(default_factory=list)
-    from_avatar: list[float] = field(default_factory=list)
 
 
 def _finish(points: np.ndarray, config: PartsConfig) -> np.ndarray:
@@ -225,25 +221,24 @@ def draw_parts(avatar: np.ndarray | None, lines: np.ndarray, face: AlignedFace, 
     jaw = pieces[0][0]
     allowed = drawable_area(inside, int(round(config.border)))
     pieces += _outline_parts(person, mesh, jaw, allowed, distance, config)
-    drawn = [stroke for stroke, _, part in pieces if part in ("hair", "jaw", "ear")]
+    drawn = [stroke for stroke, part in pieces if part in ("hair", "jaw", "ear")]
     if avatar is not None:
         hairline = _hairline(avatar, person, mesh, drawn, allowed, distance, config) if config.hairline else []
         pieces += hairline
-        drawn += [stroke for stroke, _, _ in hairline]
+        drawn += [stroke for stroke, _ in hairline]
         pieces += _strands(avatar, lines, person, mesh, drawn, allowed, config)
     out = PortraitParts(Drawing(width, height))
-    for points, share, part in pieces:
+    for points, part in pieces:
         stroke = points if part == "pupil" else _finish(points, config)
         if len(stroke) >= 2 and polyline_length(stroke) > 0:
             out.drawing.strokes.append(np.asarray(stroke, np.float64))
             out.drawing.layers.append(1)
             out.parts.append(part)
-            out.from_avatar.append(round(share, 3))
     return out
 
 
-#: One part's stroke before finishing: (points, share of it on the avatar's lines, part name).
-Piece = tuple[np.ndarray, float, str]
+#: One part's stroke before finishing: (points, part name).
+Piece = tuple[np.ndarray, str]
 
 
 def _face_parts(mesh: FaceMesh, photo: np.ndarray, distance: np.ndarray, config: PartsConfig) -> list[Piece]:
@@ -252,8 +247,7 @@ def _face_parts(mesh: FaceMesh, photo: np.ndarray, distance: np.ndarray, config:
     feature = config.feature_snap
 
     def snapped(points: np.ndarray, part: str, radius: float = feature, closed: bool = False) -> Piece:
-        moved, share = snap_to_lines(points, distance, radius, closed=closed)
-        return moved, share, part
+        return snap_to_lines(points, distance, radius, closed=closed)[0], part
 
     reach = int(np.clip(config.temples, 0, 7))
     pieces = [snapped(mesh.part(fm.FACE_OVAL[7 - reach : 30 + reach]), "jaw", config.outline_snap)]
@@ -265,7 +259,7 @@ def _face_parts(mesh: FaceMesh, photo: np.ndarray, distance: np.ndarray, config:
             pieces.append(snapped(mesh.part(crease), "eye"))
         pupil = _pupil(photo, eye, xy[upper], xy[lower], config.pupil_size) if config.pupils else None
         if pupil is not None:
-            pieces.append((pupil, 0.0, "pupil"))
+            pieces.append((pupil, "pupil"))
     pieces += [snapped(mesh.part(brow), "brow", closed=True) for brow in (fm.BROW_IMAGE_LEFT, fm.BROW_IMAGE_RIGHT)]
     pieces.append(snapped(mesh.part(fm.NOSE_BASE), "nose"))
     if config.nose_tip:
@@ -311,11 +305,11 @@ def _outline_parts(person: np.ndarray, mesh: FaceMesh, jaw: np.ndarray, allowed:
                 if length < config.min_outline:
                     continue
                 if below:
-                    pieces.append((segment, 0.0, "neck"))
+                    pieces.append((segment, "neck"))
                     continue
-                moved, share = snap_to_lines(segment, distance, config.outline_snap)
+                moved = snap_to_lines(segment, distance, config.outline_snap)[0]
                 is_ear = segment[:, 1].min() > ear_y - 0.6 * (chin_y - ear_y) and length < 60
-                pieces.append((moved, share, "ear" if is_ear else "hair"))
+                pieces.append((moved, "ear" if is_ear else "hair"))
     return pieces
 
 
@@ -348,8 +342,8 @@ def _hairline(avatar: np.ndarray, person: np.ndarray, mesh: FaceMesh, drawn: lis
             keep &= ~_near(edge, near_drawn, 6.0)
         for run in _runs(keep):  # a contour is a loop
             if polyline_length(edge[run]) >= max(config.min_strand, HAIRLINE_SHARE * (right - left)):
-                moved, share = snap_to_lines(edge[run], distance, config.outline_snap)
-                pieces.append((smooth_polyline(moved, 2.0), share, "hairline"))
+                moved = snap_to_lines(edge[run], distance, config.outline_snap)[0]
+                pieces.append((smooth_polyline(moved, 2.0), "hairline"))
     return pieces
 
 
@@ -387,7 +381,7 @@ def _strands(avatar: np.ndarray, lines: np.ndarray, person: np.ndarray, mesh: Fa
         if length >= config.min_strand and open_curve and in_hair.mean() >= 0.8:
             candidates.append(samples[in_hair])
     longest = sorted(candidates, key=polyline_length, reverse=True)[: config.strands]
-    return [(smooth_polyline(strand, 1.5), 1.0, "strand") for strand in longest]
+    return [(smooth_polyline(strand, 1.5), "strand") for strand in longest]
 
 
 def _brow_top(mesh: FaceMesh) -> float:
