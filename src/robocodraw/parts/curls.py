@@ -64,9 +64,9 @@ def curl_hair_outline(strokes: list[np.ndarray], parts: list[str], face, hair: n
         hair's :func:`~robocodraw.parts.attributes.hair_coherence`.
     """
     coherence = hair_coherence(face.image, hair)
-    if not config.curls or coherence >= CURLY_COHERENCE:
-        return strokes, coherence
     xy = face.mesh.points[:, :2]
+    if not config.curls or coherence >= CURLY_COHERENCE or _hair_height(face.person, xy) < MIN_CURL_HEIGHT:
+        return strokes, coherence
     centre, ear_y = xy.mean(axis=0), float(xy[list(EAR_POINTS), 1].mean())
     out = []
     for stroke, part in zip(strokes, parts):
@@ -82,6 +82,22 @@ def curl_hair_outline(strokes: list[np.ndarray], parts: list[str], face, hair: n
                 start = i
         out.append(np.vstack([pieces[0]] + [piece[1:] for piece in pieces[1:]]))
     return out, coherence
+
+
+#: Curls stand off the skull: the hair above the forehead's top is at least this share of the face's
+#: height (forehead to chin). On the labelled photos curly heads measured 0.42 to 0.58 and shaved or
+#: bald ones 0.30 to 0.36 (whose stubble's texture turns as curls do).
+MIN_CURL_HEIGHT = 0.38
+#: The mesh points at the top of the forehead and at the chin.
+FOREHEAD, CHIN = 10, 152
+
+
+def _hair_height(person: np.ndarray, xy: np.ndarray) -> float:
+    """How far the silhouette rises above the forehead's top, as a share of the forehead-to-chin height."""
+    column = int(np.clip(round(float(xy[FOREHEAD, 0])), 0, person.shape[1] - 1))
+    rows = np.flatnonzero(person[:, column] > 0.5)
+    top = float(rows[0]) if len(rows) else float(xy[FOREHEAD, 1])
+    return (float(xy[FOREHEAD, 1]) - top) / max(float(xy[CHIN, 1] - xy[FOREHEAD, 1]), 1.0)
 
 
 #: Mesh points beside the ears (the face oval's widest): the hair's outline is curled above them.
