@@ -21,6 +21,7 @@ import numpy as np
 
 from robocodraw.errors import RobocodrawError
 from robocodraw.face.mesh import FaceMesh
+from robocodraw.face.structure import MIN_FACE_PX
 from robocodraw.images import as_rgb
 
 #: Facial area as fractions (x0, y0, x1, y1) of the aligned frame: forehead to chin, cheek to
@@ -56,8 +57,9 @@ class AlignConfig:
         CLAHE clip limit (contrast normalisation); 0 disables CLAHE.
     clahe_tiles : int
         CLAHE tiles per side.
-    min_face : int
-        Smallest usable face: eye-centre distance times 2.5, in source pixels.
+    min_face : float
+        Smallest usable face: eye-centre distance times 2.5, in source pixels
+        (:data:`~robocodraw.face.structure.MIN_FACE_PX`).
     """
 
     size: int = 256
@@ -70,7 +72,7 @@ class AlignConfig:
     remove_background: bool = True
     clahe_clip: float = 1.5
     clahe_tiles: int = 8
-    min_face: int = 48
+    min_face: float = MIN_FACE_PX
 
 
 @dataclass(frozen=True)
@@ -196,14 +198,14 @@ def _apply(matrix: np.ndarray, points: np.ndarray) -> np.ndarray:
     return points @ matrix[:, :2].T + matrix[:, 2]
 
 
-def detect_landmarks(image: np.ndarray, min_face: int = 48) -> FaceLandmarks:
+def detect_landmarks(image: np.ndarray, min_face: float = MIN_FACE_PX) -> FaceLandmarks:
     """Find the largest frontal face in a photo and its landmarks.
 
     Parameters
     ----------
     image : ndarray of uint8, shape (H, W) or (H, W, 3)
         Grayscale or RGB photo.
-    min_face : int
+    min_face : float
         Faces smaller than this (2.5 eye distances, source pixels) are refused.
 
     Returns

@@ -48,6 +48,14 @@ LIPS_OUTER = (61, 185, 40, 39, 37, 0, 267, 269, 270, 409, 291, 375, 321, 405, 31
 #: Where the lips meet: the upper lip's inner edge and the lower lip's, corner to corner.
 LIPS_INNER_UPPER = (78, 191, 80, 81, 82, 13, 312, 311, 310, 415, 308)
 LIPS_INNER_LOWER = (78, 95, 88, 178, 87, 14, 317, 402, 318, 324, 308)
+#: Single landmarks the parts measure from: the top of the forehead (on the face oval), the chin's
+#: lowest point, where the nose meets the upper lip (subnasale), the face oval's widest points
+#: beside the ears, the temples, the outer eye corners, and each eye's mid upper and lower lid.
+FOREHEAD, CHIN, SUBNASALE = 10, 152, 2
+EARS = (234, 454)
+TEMPLES = (127, 356)
+OUTER_EYE_CORNERS = (33, 263)
+LIDS_IMAGE_LEFT, LIDS_IMAGE_RIGHT = (159, 145), (386, 374)
 
 
 @dataclass(frozen=True)

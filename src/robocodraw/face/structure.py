@@ -10,6 +10,10 @@ from robocodraw.errors import NoFaceError
 from robocodraw.face.detection import FaceDetection, detect_faces
 from robocodraw.face.mesh import FACE_OVAL, NOSE_TIP, FaceMesh, face_mesh
 
+#: Smallest face drawn: 2.5 eye distances, in source pixels (smaller faces give too few pixels per
+#: feature for the mesh and the 256² frame: the eyes would be a dozen pixels apart).
+MIN_FACE_PX = 48.0
+
 
 @dataclass(frozen=True)
 class FaceCheck:
@@ -18,7 +22,7 @@ class FaceCheck:
     Attributes
     ----------
     min_face : float
-        Smallest face: 2.5 eye distances, in source pixels.
+        Smallest face: 2.5 eye distances, in source pixels (:data:`MIN_FACE_PX`).
     min_presence : float
         Smallest face-presence logit of the mesh model (15 to 30 on the faces of 82 portraits,
         soft ones too; -1 to 13.5 on the same photos upside down).
@@ -32,7 +36,7 @@ class FaceCheck:
         Largest share of the face outline that may lie outside the photo.
     """
 
-    min_face: float = 48.0
+    min_face: float = MIN_FACE_PX
     min_presence: float = 8.0
     sure_presence: float = 18.0
     max_turn: float = 0.6

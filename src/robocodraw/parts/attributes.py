@@ -10,6 +10,8 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
+from robocodraw.face import mesh as fm
+
 #: Where a beard grows, as pairs of mesh points and how far from the first to the second: the
 #: upper lip (moustache), the chin and the lower cheeks beside the mouth.
 BEARD_PATCHES = {"lip": ((2, 0, 0.5), (98, 39, 0.5), (327, 269, 0.5)),
@@ -85,13 +87,11 @@ def glasses_score(lines: np.ndarray, mesh) -> int:
     -------
     int
     """
-    from robocodraw.face import mesh as fm
-
     xy = mesh.points[:, :2]
     walls = cv2.dilate(lines.astype(np.uint8), np.ones((3, 3), np.uint8))
     h, w = lines.shape
     count = 0
-    for eye, lower in ((fm.EYE_IMAGE_LEFT, 145), (fm.EYE_IMAGE_RIGHT, 374)):
+    for eye, (_, lower) in ((fm.EYE_IMAGE_LEFT, fm.LIDS_IMAGE_LEFT), (fm.EYE_IMAGE_RIGHT, fm.LIDS_IMAGE_RIGHT)):
         points = mesh.part(eye)
         width, centre = float(np.ptp(points[:, 0])), points.mean(axis=0)
         seed = xy[lower] + np.array([0.0, 0.25 * width])  # a quarter of the eye width under the lower lid
@@ -151,9 +151,7 @@ BEARD_TEXTURE_SIGMA = 3.0
 #: A beard pixel's texture is at least this multiple of the cheeks' (and above the midpoint between
 #: the cheeks' median and the beard zone's upper quartile).
 BEARD_TEXTURE_RATIO = 1.5
-#: The mesh point where the nose meets the upper lip, and how far below it (pixels) the nostrils'
-#: shadow reaches: a beard is looked for below that.
-SUBNASALE = 2
+#: How far below the subnasale (pixels) the nostrils' shadow reaches: a beard is looked for below that.
 NOSTRIL_SHADOW_PX = 3.0
 #: Smallest beard patch kept (pixels of the 256² frame): nostril shadows and moles are smaller.
 MIN_BEARD_AREA = 300
@@ -182,7 +180,7 @@ def beard_region(gray: np.ndarray, zones, mesh) -> tuple[np.ndarray, np.ndarray]
     texture = cv2.GaussianBlur(np.abs(image - cv2.GaussianBlur(image, (0, 0), 1.5)), (0, 0), BEARD_TEXTURE_SIGMA)
     rows = np.arange(gray.shape[0])[:, None]
     # below the nostrils' shadow (a clean upper lip's texture is the nostrils' edges) and away from the lips
-    below_nose = (zones.face & (rows > mesh.points[SUBNASALE, 1] + NOSTRIL_SHADOW_PX)
+    below_nose = (zones.face & (rows > mesh.points[fm.SUBNASALE, 1] + NOSTRIL_SHADOW_PX)
                   & ~cv2.dilate(zones.mouth.astype(np.uint8), np.ones((5, 5), np.uint8)).astype(bool))
     if not below_nose.any() or not zones.cheeks.any() or not zones.beard.any():
         return np.zeros(gray.shape, bool), below_nose

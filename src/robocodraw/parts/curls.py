@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from robocodraw.face import mesh as fm
 from robocodraw.parts.attributes import CURLY_COHERENCE, hair_coherence
 from robocodraw.parts.likeness import LikenessConfig
 from robocodraw.strokes.extract import resample_polyline
@@ -67,7 +68,7 @@ def curl_hair_outline(strokes: list[np.ndarray], parts: list[str], face, hair: n
     xy = face.mesh.points[:, :2]
     if not config.curls or coherence >= CURLY_COHERENCE or _hair_height(face.person, xy) < MIN_CURL_HEIGHT:
         return strokes, coherence
-    centre, ear_y = xy.mean(axis=0), float(xy[list(EAR_POINTS), 1].mean())
+    centre, ear_y = xy.mean(axis=0), float(xy[list(fm.EARS), 1].mean())
     out = []
     for stroke, part in zip(strokes, parts):
         if part != "hair":
@@ -88,17 +89,11 @@ def curl_hair_outline(strokes: list[np.ndarray], parts: list[str], face, hair: n
 #: height (forehead to chin). On the labelled photos curly heads measured 0.42 to 0.58 and shaved or
 #: bald ones 0.30 to 0.36 (whose stubble's texture turns as curls do).
 MIN_CURL_HEIGHT = 0.38
-#: The mesh points at the top of the forehead and at the chin.
-FOREHEAD, CHIN = 10, 152
-
-
 def _hair_height(person: np.ndarray, xy: np.ndarray) -> float:
     """How far the silhouette rises above the forehead's top, as a share of the forehead-to-chin height."""
-    column = int(np.clip(round(float(xy[FOREHEAD, 0])), 0, person.shape[1] - 1))
+    column = int(np.clip(round(float(xy[fm.FOREHEAD, 0])), 0, person.shape[1] - 1))
     rows = np.flatnonzero(person[:, column] > 0.5)
-    top = float(rows[0]) if len(rows) else float(xy[FOREHEAD, 1])
-    return (float(xy[FOREHEAD, 1]) - top) / max(float(xy[CHIN, 1] - xy[FOREHEAD, 1]), 1.0)
+    top = float(rows[0]) if len(rows) else float(xy[fm.FOREHEAD, 1])
+    return (float(xy[fm.FOREHEAD, 1]) - top) / max(float(xy[fm.CHIN, 1] - xy[fm.FOREHEAD, 1]), 1.0)
 
 
-#: Mesh points beside the ears (the face oval's widest): the hair's outline is curled above them.
-EAR_POINTS = (234, 454)

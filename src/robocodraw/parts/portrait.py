@@ -105,6 +105,17 @@ def _finish(points: np.ndarray, config: PartsConfig) -> np.ndarray:
     return simplify(smooth_polyline(points, config.smooth), config.simplify)
 
 
+#: An eye open less than this (pixels between the mid lids) is closed: no pupil.
+MIN_EYE_OPENING = 2.0
+#: The pupil's centre is the darkness-weighted mean of the eye's darkest share of pixels (percent).
+PUPIL_DARKEST = 30
+#: Pupil radius bounds: at least this many pixels, at most this share of the eye's width.
+PUPIL_MIN_RADIUS, PUPIL_MAX_WIDTH_SHARE = 1.5, 0.25
+#: The spiral's pitch (pixels between turns: about one pen width on the default board, so the
+#: pupil is filled), its points per turn, and the radius (pixels) it winds in to.
+PUPIL_PITCH, PUPIL_POINTS_PER_TURN, PUPIL_CORE = 1.0, 24, 0.6
+
+
 def _pupil(gray: np.ndarray, eye: np.ndarray, upper: np.ndarray, lower: np.ndarray, size: float) -> np.ndarray | None:
     """A filled pupil (a spiral) where the photo is darkest inside the eye contour, or None for a closed eye."""
     mask = np.zeros(gray.shape, np.uint8)
@@ -112,16 +123,16 @@ def _pupil(gray: np.ndarray, eye: np.ndarray, upper: np.ndarray, lower: np.ndarr
     ys, xs = np.nonzero(mask)
     opening = float(np.linalg.norm(upper - lower))
     width = float(np.ptp(eye[:, 0]))
-    if len(xs) < 6 or opening < 2.0:
+    if len(xs) < 6 or opening < MIN_EYE_OPENING:
         return None
     values = gray[ys, xs].astype(np.float64)
-    dark = values <= np.percentile(values, 30)
+    dark = values <= np.percentile(values, PUPIL_DARKEST)
     weights = (255.0 - values[dark]) ** 2
     centre = np.array([np.average(xs[dark], weights=weights), np.average(ys[dark], weights=weights)])
-    radius = float(np.clip(size * opening, 1.5, 0.25 * width))
-    turns = max(1.0, radius / 1.0)
-    theta = np.linspace(0.0, 2 * np.pi * turns, max(12, int(24 * turns)))
-    r = radius * (1.0 - theta / theta[-1] * (1.0 - 0.6 / radius))
+    radius = float(np.clip(size * opening, PUPIL_MIN_RADIUS, PUPIL_MAX_WIDTH_SHARE * width))
+    turns = max(1.0, radius / PUPIL_PITCH)
+    theta = np.linspace(0.0, 2 * np.pi * turns, max(PUPIL_POINTS_PER_TURN // 2, int(PUPIL_POINTS_PER_TURN * turns)))
+    r = radius * (1.0 - theta / theta[-1] * (1.0 - PUPIL_CORE / radius))
     return centre + np.column_stack([r * np.cos(theta), r * np.sin(theta)])
 
 
@@ -251,8 +262,8 @@ def _face_parts(mesh: FaceMesh, photo: np.ndarray, distance: np.ndarray, config:
 
     reach = int(np.clip(config.temples, 0, 7))
     pieces = [snapped(mesh.part(fm.FACE_OVAL[7 - reach : 30 + reach]), "jaw", config.outline_snap)]
-    for contour, crease, upper, lower in ((fm.EYE_IMAGE_LEFT, fm.CREASE_IMAGE_LEFT, 159, 145),
-                                          (fm.EYE_IMAGE_RIGHT, fm.CREASE_IMAGE_RIGHT, 386, 374)):
+    for contour, crease, (upper, lower) in ((fm.EYE_IMAGE_LEFT, fm.CREASE_IMAGE_LEFT, fm.LIDS_IMAGE_LEFT),
+                                            (fm.EYE_IMAGE_RIGHT, fm.CREASE_IMAGE_RIGHT, fm.LIDS_IMAGE_RIGHT)):
         eye = mesh.part(contour)
         pieces.append(snapped(eye, "eye", closed=True))
         if config.creases:
@@ -285,6 +296,13 @@ def drawable_area(inside: np.ndarray, border: int) -> np.ndarray:
     return allowed
 
 
+#: The silhouette is not drawn within this many pixels of the jaw (the jaw is).
+JAW_CLEARANCE = 4.0
+#: A piece of silhouette is an ear when it starts no higher than this share of the ear-to-chin
+#: height above the ears, and is shorter than this many pixels (longer: hair down the side).
+EAR_REACH, MAX_EAR_LENGTH = 0.6, 60.0
+
+
 def _outline_parts(person: np.ndarray, mesh: FaceMesh, jaw: np.ndarray, allowed: np.ndarray, distance: np.ndarray,
                    config: PartsConfig) -> list[Piece]:
     """The silhouette: hair and ears above the chin, neck and shoulders below; never over the jaw or the padding."""
@@ -292,9 +310,9 @@ def _outline_parts(person: np.ndarray, mesh: FaceMesh, jaw: np.ndarray, allowed:
     if outline is None:
         return []
     xy = mesh.points[:, :2]
-    chin_y = float(xy[152, 1])
-    ear_y = float(xy[[234, 454], 1].mean())
-    keep = allowed[pixels(outline, allowed.shape)] & ~_near(outline, _distance_to([jaw], allowed.shape), 4.0)
+    chin_y = float(xy[fm.CHIN, 1])
+    ear_y = float(xy[list(fm.EARS), 1].mean())
+    keep = allowed[pixels(outline, allowed.shape)] & ~_near(outline, _distance_to([jaw], allowed.shape), JAW_CLEARANCE)
     pieces: list[Piece] = []
     for run in _runs(keep):
         piece = outline[run]
@@ -308,13 +326,13 @@ def _outline_parts(person: np.ndarray, mesh: FaceMesh, jaw: np.ndarray, allowed:
                     pieces.append((segment, "neck"))
                     continue
                 moved = snap_to_lines(segment, distance, config.outline_snap)[0]
-                is_ear = segment[:, 1].min() > ear_y - 0.6 * (chin_y - ear_y) and length < 60
+                is_ear = segment[:, 1].min() > ear_y - EAR_REACH * (chin_y - ear_y) and length < MAX_EAR_LENGTH
                 pieces.append((moved, "ear" if is_ear else "hair"))
     return pieces
 
 
 #: Mesh points at the temples: the hairline is looked for between them.
-TEMPLES = (127, 356)
+TEMPLES = fm.TEMPLES
 #: Shortest hairline, as a share of the distance between the temples (shorter: a tuft, not a hairline).
 HAIRLINE_SHARE = 0.3
 
@@ -354,7 +372,7 @@ def _strands(avatar: np.ndarray, lines: np.ndarray, person: np.ndarray, mesh: Fa
 
     if config.strands <= 0:
         return []
-    chin_y = float(mesh.points[152, 1])
+    chin_y = float(mesh.points[fm.CHIN, 1])
     hair = ((avatar < config.hair_level) & (person > 0.5)).astype(np.uint8)
     hair[int(np.clip(chin_y, 0, avatar.shape[0])) :] = 0
     zone = cv2.dilate(hair, np.ones((7, 7), np.uint8)).astype(bool) & allowed

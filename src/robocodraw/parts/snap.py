@@ -7,6 +7,16 @@ import numpy as np
 
 from robocodraw.strokes.extract import resample_polyline
 
+#: Offsets along the normal are tried every this many pixels (half a pixel: the line image's
+#: distance map is interpolated, finer steps change nothing visible).
+SNAP_STEP = 0.5
+#: A move's cost is the distance left to a line plus this many pixels for a move of the full
+#: radius (linearly less for a shorter one): of two lines about as near, the nearer one wins.
+SNAP_PENALTY = 0.25
+#: A point has found a line when the best offset leaves it within this many pixels of one (the
+#: distance map is 0 on a line pixel and 1 beside it).
+SNAP_HIT = 1.0
+
 
 def line_distance(lines: np.ndarray) -> np.ndarray:
     """Distance (pixels, float32) from every pixel to the nearest line pixel of a bool line image."""
@@ -76,12 +86,12 @@ def snap_to_lines(curve: np.ndarray, distance: np.ndarray, radius: float, closed
     if len(points) < 3 or radius <= 0:
         return (np.vstack([points, points[:1]]) if closed else points), 0.0
     normals = _normals(points, closed)
-    offsets = np.arange(-radius, radius + 1e-9, 0.5)
+    offsets = np.arange(-radius, radius + 1e-9, SNAP_STEP)
     samples = points[:, None, :] + offsets[None, :, None] * normals[:, None, :]
     near = cv2.remap(distance, samples[..., 0].astype(np.float32), samples[..., 1].astype(np.float32), cv2.INTER_LINEAR,
                      borderMode=cv2.BORDER_REPLICATE)
-    best = np.argmin(near + 0.25 * np.abs(offsets)[None, :] / radius, axis=1)
-    hit = near[np.arange(len(points)), best] <= 1.0
+    best = np.argmin(near + SNAP_PENALTY * np.abs(offsets)[None, :] / radius, axis=1)
+    hit = near[np.arange(len(points)), best] <= SNAP_HIT
     moves = np.where(hit, offsets[best], np.nan)
     share = float(hit.mean())
     moves = _smooth(_fill_gaps(moves, closed), smooth, closed)

@@ -106,12 +106,12 @@ def face_zones(mesh: FaceMesh, person: np.ndarray) -> FaceZones:
     shape = person.shape[:2]
     xy = mesh.points[:, :2]
     rows = np.arange(shape[0])[:, None] * np.ones((1, shape[1]))
-    eye_distance = float(np.linalg.norm(xy[33] - xy[263]))
+    eye_distance = float(np.linalg.norm(xy[fm.OUTER_EYE_CORNERS[0]] - xy[fm.OUTER_EYE_CORNERS[1]]))
     unit = max(2, int(round(0.08 * eye_distance)))  # about 5 px at the default alignment
     silhouette = person > 0.5
     face = _fill(shape, mesh.part(fm.FACE_OVAL))
     brow_y = float(xy[list(fm.BROW_IMAGE_LEFT) + list(fm.BROW_IMAGE_RIGHT), 1].min())
-    chin_y = float(xy[152, 1])
+    chin_y = float(xy[fm.CHIN, 1])
     eyes_only = _fill(shape, mesh.part(fm.EYE_IMAGE_LEFT), mesh.part(fm.EYE_IMAGE_RIGHT))
     brows = _fill(shape, mesh.part(fm.BROW_IMAGE_LEFT), mesh.part(fm.BROW_IMAGE_RIGHT))
     lips = _fill(shape, mesh.part(fm.LIPS_OUTER))
@@ -131,7 +131,7 @@ def face_zones(mesh: FaceMesh, person: np.ndarray) -> FaceZones:
                     0, 0, 360, 1, -1)
     ring = ring.astype(bool)
     left, right = sorted(float(xy[i, 0]) for i in INNER_EYE_CORNERS)
-    eye_y = float(xy[[159, 386, 145, 374], 1].mean())
+    eye_y = float(xy[list(fm.LIDS_IMAGE_LEFT + fm.LIDS_IMAGE_RIGHT), 1].mean())
     cols = np.arange(shape[1])[None, :] * np.ones((shape[0], 1))
     bridge = (cols > left + 1) & (cols < right - 1) & (np.abs(rows - eye_y) < 1.6 * unit + 0.15 * eye_distance)
     eyes = (ring | bridge) & ~_grow(eyes_only, 1) & ~brows
