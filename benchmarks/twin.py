@@ -7,6 +7,7 @@ run folder, then times ``run_twin`` on it without video and, where offscreen Ope
 
 from __future__ import annotations
 
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -19,12 +20,13 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 from _report import git_revision, machine, publish, table  # noqa: E402
 
 from robocodraw.errors import RobocodrawError  # noqa: E402
-from robocodraw.twin.run import TwinOptions, run_twin  # noqa: E402
+from robocodraw.twin.run import TwinOptions, run_twin, run_workspace  # noqa: E402
 
 PHOTO = ROOT / "src" / "robocodraw" / "data" / "examples" / "photo.jpg"
 
 
 FRAMES = ROOT / "docs" / "twin_frames.png"
+WORKSPACE = ROOT / "docs" / "twin_workspace.png"
 
 
 def save_frames(gif: Path, out: Path, n: int = 3) -> None:
@@ -59,6 +61,11 @@ def main(write: bool) -> None:
                 save_frames(Path(tmp) / "twin.gif", FRAMES)
         except (RobocodrawError, ImportError) as exc:
             print(f"no video: {exc}")
+        start = time.perf_counter()
+        found, picture = run_workspace(run)
+        workspace_s = time.perf_counter() - start
+        if write:
+            shutil.copyfile(picture, WORKSPACE)
     ratio = report.drawing_s / report.estimate_s - 1
     rows = [
         f"| every pose within 1 mm | worst {report.worst_error_m * 1000:.2f} mm | {'met' if report.worst_error_m <= 0.001 else 'NOT met'} |",
@@ -70,6 +77,10 @@ def main(write: bool) -> None:
         f"| twin ≤ 60 s without video | {plain_s:.1f} s | {'met' if plain_s <= 60 else 'NOT met'} |",
         f"| twin ≤ 3 min with video | {'n/a' if video_s is None else f'{video_s:.1f} s'} | "
         f"{'not run' if video_s is None else 'met' if video_s <= 180 else 'NOT met'} |",
+        f"| twin --workspace well under 60 s (5 cm grid) | {workspace_s:.1f} s, {len(found.placements)} placements | "
+        f"{'met' if workspace_s <= 30 else 'NOT met'} |",
+        f"| the default board's placement keeps every margin | {found.current.verdict} | "
+        f"{'met' if found.current.verdict == 'ok' else 'NOT met'} |",
     ]
     margin = min(report.joint_margins_rad.values())
     lines = [

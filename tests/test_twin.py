@@ -225,3 +225,12 @@ def test_cli_workspace_from_a_board_file(tmp_path):
     (tmp_path / "far.toml").write_text("[board]\norigin = [-0.15, -1.02, 0.0]\n")
     far = CliRunner().invoke(cli, ["twin", str(tmp_path / "far.toml"), "--workspace", "--workspace-step", "0.5"])
     assert far.exit_code == 2 and "current board's placement fails" in far.output
+
+
+def test_workspace_refuses_a_board_inside_the_table():
+    from robocodraw.errors import RobocodrawError
+    from robocodraw.twin.workspace import workspace_map
+
+    sunk = replace(default_board(), board=Board(origin=(-0.15, -0.60, -0.03)))
+    with pytest.raises(RobocodrawError, match="inside the table"):
+        workspace_map(sunk, TwinConfig(), step_m=0.5)

@@ -82,7 +82,7 @@ def start_joints(program: Program, arm: ArmModel, limits: np.ndarray | None = No
 
 
 def best_solution(target: np.ndarray, arm: ArmModel, limits: np.ndarray | None = None,
-                  scene: Scene | None = None, iterations: int = 100) -> tuple[np.ndarray, float]:
+                  scene: Scene | None = None, iterations: int = 100, seeds: np.ndarray = SEEDS) -> tuple[np.ndarray, float]:
     """Joint angles reaching the 4×4 TCP pose ``target``, and their position error.
 
     Of the solutions from the seeds, one that reaches the pose, inside the joint ranges ``limits``
@@ -91,9 +91,9 @@ def best_solution(target: np.ndarray, arm: ArmModel, limits: np.ndarray | None =
     posture a UR draws in: an elbow-down solution puts the upper arm into the table) and farthest from a
     singularity (to :data:`SINGULAR_BIN`; between postures as far from one, the one with the elbow highest:
     the singularity distance cannot tell the drawing posture from the one folded back over the shoulder).
-    ``iterations`` of the solver per seed.
+    ``iterations`` of the solver per seed (of :data:`~robocodraw.robot.kinematics.SEEDS` unless given others).
     """
-    tries = [inverse(target, seed, arm, iterations=iterations) for seed in SEEDS]
+    tries = [inverse(target, seed, arm, iterations=iterations) for seed in seeds]
 
     def rank(solution: tuple[np.ndarray, float, float]) -> tuple[bool, bool, bool, bool, float, float]:
         q, err, _ = solution

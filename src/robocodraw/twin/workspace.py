@@ -8,8 +8,10 @@ and lifted to the safe height, are checked in this order and the placement takes
    of the shoulder, at least ``min_radius_m`` from the base axis);
 2. reach: the DH model's inverse kinematics (:mod:`robocodraw.robot.kinematics`) within the twin's
    reach tolerance: the posture the twin would start in (:func:`~robocodraw.twin.follow.best_solution`)
-   at the lifted centre, then warm-started from sample to sample as the arm moves, keeping its configuration
-   (a placement that fails anywhere is solved again with the twin's full 100 iterations per seed);
+   at the lifted centre, then every sample solved from that posture, keeping its configuration (a sample the
+   solver cannot jump to is walked to along the straight line from the one before, as the arm moves);
+   a placement that fails any check in that posture is checked again from each of the arm's other
+   postures there (the seeds at the twin's 100 iterations), and takes the best verdict;
 3. joint ranges: every joint at least :data:`JOINT_MARGIN_RAD` inside its range (the twin's, restricted or not);
 4. singularity: ``min(|sin q3|, |sin q5|)`` at least the twin's ``singular_margin``;
 5. collision: the twin's MuJoCo scene at each pose, the board moved there: the arm, holder or pen touching
@@ -33,6 +35,8 @@ from robocodraw.robot.limits import UR5_LIMITS, SafetyLimits, check_reach
 from robocodraw.twin.config import JOINT_NAMES, UR5_JOINT_SPEED_LIMITS, TwinConfig
 from robocodraw.twin.follow import best_solution, into_range
 from robocodraw.twin.model import TABLE_CENTRE_M, TABLE_HALF_M, Scene, build_scene, import_mujoco
+from robocodraw.twin.report import TABLE_TOLERANCE_M
+from robocodraw.twin.seeds import approach
 
 #: Grid spacing of the board centres, m: 5 cm is finer than a board is placed by hand and maps the table in seconds.
 GRID_STEP_M = 0.05
@@ -42,8 +46,12 @@ JOINT_MARGIN_RAD = 0.1
 #: Solver iterations per seed for a placement's first posture, fewer than the twin's 100: from the seeds
 #: nearest a reachable pose it converges (quadratically) in under 12, and every seed of an unreachable one runs to the end.
 SEED_ITERATIONS = 12
-#: The twin's own iterations per seed (:func:`~robocodraw.twin.follow.start_joints`), for a placement that fails.
+#: The twin's own iterations per seed (:func:`~robocodraw.twin.follow.start_joints`), for the other postures.
 TWIN_SEED_ITERATIONS = 100
+#: Steps from the first posture to every other sample at once (the samples lie within the board's size of it).
+CHAIN_ITERATIONS = 10
+#: Iterations of the DH model's own solver that finish each seed after :func:`~robocodraw.twin.seeds.approach`.
+FINISH_ITERATIONS = 3
 #: Steps of the straight line from one sample to the next when the solver cannot jump there at once.
 WALK_STEPS = 6
 #: Largest tool orientation error of a reached sample, rad (the pen stays perpendicular to the board).
@@ -90,6 +98,8 @@ class WorkspaceMap:
         Grid spacing, m.
     tool_length_m : float
         The tool the map is for.
+    counts : dict of str to int
+        Placements of each verdict (filled in from ``placements``).
     """
 
     board: Board
@@ -132,7 +142,7 @@ def workspace_map(config: BoardConfig, twin: TwinConfig = TwinConfig(), step_m: 
     Raises
     ------
     RobocodrawError
-        MuJoCo missing, or a step outside 1 cm to 0.5 m.
+        MuJoCo missing, a step outside 1 cm to 0.5 m, or a board below the table top.
     """
     if not 0.01 <= step_m <= 0.5:
         raise RobocodrawError(f"the workspace grid step must lie from 0.01 to 0.5 m, got {step_m!r}")
@@ -141,6 +151,10 @@ def workspace_map(config: BoardConfig, twin: TwinConfig = TwinConfig(), step_m: 
     checker = _Checker(config, twin, scene, limits)
     xs = np.arange(TABLE_CENTRE_M[0] - TABLE_HALF_M[0], TABLE_CENTRE_M[0] + TABLE_HALF_M[0] + 1e-9, step_m)
     ys = np.arange(TABLE_CENTRE_M[1] - TABLE_HALF_M[1], TABLE_CENTRE_M[1] + TABLE_HALF_M[1] + 1e-9, step_m)
+    corners = np.array([[u, v, -twin.board_thickness_m] for u in (0, board.width_m) for v in (0, board.height_m)])
+    sunk = twin.table_top_m - float(board.to_base(corners)[:, 2].min())
+    if sunk > TABLE_TOLERANCE_M:  # the board and the table never touch in the scene (both fixed): said here
+        raise RobocodrawError(f"the board sits {sunk * 1000:.0f} mm inside the table at every placement: raise it or the [board] origin")
     placements = []
     for y in ys:
         for x in xs:
@@ -148,7 +162,7 @@ def workspace_map(config: BoardConfig, twin: TwinConfig = TwinConfig(), step_m: 
             if on_table(moved):
                 placements.append(checker.check(moved))
     middle = board.to_base(np.array([[board.width_m / 2, board.height_m / 2, 0.0]]))[0]
-    current = checker.check(board) if on_table(board) else Placement(middle[:2], "collision", "the board is not on the table")
+    current = checker.check(board) if on_table(board) else Placement(middle[:2], "collision", "the board overhangs the table")
     return WorkspaceMap(board, placements, current, step_m, twin.tool_length_m)
 
 
@@ -172,13 +186,28 @@ class _Checker:
         names = [f"({u:g}, {v:g}) m {'pressed' if z < 0 else 'lifted'}" for u, v, z in np.round(points, 3)]
         return poses, names
 
-    def solve(self, poses: np.ndarray, iterations: int) -> tuple[np.ndarray, int]:
-        """Joint angles at each pose, from the twin's start posture at the lifted centre (``iterations`` per seed)
-        and then warm-started along them; the index of the first pose out of reach (-1: none)."""
-        q, _ = best_solution(poses[len(SAMPLES_UV)], self.arm, self.ranges, self.scene, iterations=iterations)
+    def start(self, first: np.ndarray) -> np.ndarray:
+        """The twin's start posture at the 4×4 pose ``first`` (:func:`~robocodraw.twin.follow.best_solution`)."""
+        seeds = approach(first, self.arm.tool_length_m, SEED_ITERATIONS)  # the solver's steps, on all seeds at once
+        return best_solution(first, self.arm, self.ranges, self.scene, iterations=FINISH_ITERATIONS, seeds=seeds)[0]
+
+    def postures(self, first: np.ndarray) -> list[np.ndarray]:
+        """Every other posture that reaches ``first`` inside the joint ranges, one per configuration."""
+        out: dict[tuple, np.ndarray] = {}
+        for seed in approach(first, self.arm.tool_length_m, TWIN_SEED_ITERATIONS):
+            q, err, rot = inverse(first, seed, self.arm, iterations=FINISH_ITERATIONS)
+            q = into_range(q, self.ranges)
+            if err < 1e-6 and rot < 1e-4 and ((q >= self.ranges[:, 0]) & (q <= self.ranges[:, 1])).all():
+                out.setdefault(tuple(np.round(q, 1)), q)
+        return list(out.values())
+
+    def solve(self, poses: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, int]:
+        """Joint angles at each pose, every one solved from the posture ``q`` at the lifted centre;
+        the index of the first pose out of reach (-1: none)."""
+        near = approach(poses, self.arm.tool_length_m, CHAIN_ITERATIONS, np.tile(q, (len(poses), 1)))
         solutions = []
         for k, pose in enumerate(poses):
-            q, err, rot = inverse(pose, q, self.arm)
+            q, err, rot = inverse(pose, near[k], self.arm, iterations=FINISH_ITERATIONS)
             if err > self.twin.reach_tolerance_m and solutions:  # a long jump: walk there as the arm would
                 q, err, rot = self._walk(solutions[-1], poses[k - 1], pose)
             if err > self.twin.reach_tolerance_m or rot > ROTATION_TOLERANCE_RAD:
@@ -204,17 +233,21 @@ class _Checker:
         except RobocodrawError:
             return Placement(middle, VERDICTS[0], "a corner lies outside the safety limits' workspace")
         self._move_board(board)
-        found = self._solved(middle, poses, names, SEED_ITERATIONS)
-        if found.verdict != VERDICTS[-1]:  # a seed that had not converged may hold the better posture: as the twin solves
-            again = self._solved(middle, poses, names, TWIN_SEED_ITERATIONS)
+        first = poses[len(SAMPLES_UV)]
+        found = self._solved(middle, poses, names, self.start(first))
+        if found.verdict == VERDICTS[-1]:
+            return found
+        for posture in self.postures(first):  # the arm may start in another posture: the best of them
+            again = self._solved(middle, poses, names, posture)
             found = again if VERDICTS.index(again.verdict) > VERDICTS.index(found.verdict) else found
+            if found.verdict == VERDICTS[-1]:
+                break
         return found
 
-    def _solved(self, middle: np.ndarray, poses: np.ndarray, names: list[str], iterations: int) -> Placement:
-        q, missed = self.solve(poses, iterations)
+    def _solved(self, middle: np.ndarray, poses: np.ndarray, names: list[str], posture: np.ndarray) -> Placement:
+        q, missed = self.solve(poses, posture)
         if missed >= 0:
-            return Placement(middle, VERDICTS[1], f"the pen at {names[missed]} is out of the UR5's reach "
-                                                  "(in the posture the arm starts in)")
+            return Placement(middle, VERDICTS[1], f"the pen at {names[missed]} is out of the UR5's reach")
         return self._margins(middle, q, names)
 
     def _margins(self, middle: np.ndarray, q: np.ndarray, names: list[str]) -> Placement:
