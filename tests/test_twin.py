@@ -234,3 +234,16 @@ def test_workspace_refuses_a_board_inside_the_table():
     sunk = replace(default_board(), board=Board(origin=(-0.15, -0.60, -0.03)))
     with pytest.raises(RobocodrawError, match="inside the table"):
         workspace_map(sunk, TwinConfig(), step_m=0.5)
+
+
+def test_cli_bad_joint_limits_and_a_board_file_to_draw_are_one_line(tmp_path):
+    from click.testing import CliRunner
+
+    from robocodraw.cli.main import cli
+
+    (tmp_path / "board.toml").write_text("[board]\norigin = [-0.15, -0.6, 0.0]\n")
+    for args, words in ((["--joint-limit", "elbow=-200:0"], "must be from -180 to 180"),
+                        (["--joint-limit", "elbow=-100:-120"], "must lie above its lower end"),
+                        (["--joint-limit", "wrist_9=0:1"], "unknown joint"), ([], "is a board file")):
+        result = CliRunner().invoke(cli, ["twin", str(tmp_path / "board.toml"), *args])
+        assert result.exit_code == 2 and words in result.output and "Traceback" not in result.output, result.output

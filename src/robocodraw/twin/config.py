@@ -99,7 +99,8 @@ def _checked_ranges(ranges: object) -> tuple[tuple[float, float], ...]:
         lo = finite_float(pair[0], f"{name} lower limit (rad)", low - RANGE_SLACK_RAD, high)
         hi = finite_float(pair[1], f"{name} upper limit (rad)", low, high + RANGE_SLACK_RAD)
         if hi <= lo:
-            raise RobocodrawError(f"the {name} joint limit's upper end {hi:g} rad must lie above its lower end {lo:g} rad")
+            raise RobocodrawError(f"the {name} joint limit's upper end ({np.degrees(hi):g}°) must lie above its lower end "
+                                  f"({np.degrees(lo):g}°)")
         out.append((lo, hi))
     return tuple(out)
 
@@ -122,7 +123,8 @@ def restrict_joints(config: TwinConfig, degrees: dict[str, tuple[float, float]])
     for name, (low, high) in degrees.items():
         if name not in JOINT_NAMES:
             raise RobocodrawError(f"unknown joint '{name}': the joints are {', '.join(JOINT_NAMES)}")
-        lo = finite_float(low, f"{name} lower limit (°)", -720.0, 720.0)
-        hi = finite_float(high, f"{name} upper limit (°)", -720.0, 720.0)
+        urdf = np.round(np.degrees(URDF_JOINT_LIMITS[JOINT_NAMES.index(name)]), 3)
+        lo = finite_float(low, f"the {name} joint limit's lower end (°)", float(urdf[0]), float(urdf[1]))
+        hi = finite_float(high, f"the {name} joint limit's upper end (°)", float(urdf[0]), float(urdf[1]))
         ranges[JOINT_NAMES.index(name)] = (float(np.radians(lo)), float(np.radians(hi)))
     return replace(config, joint_limits_rad=tuple(ranges))

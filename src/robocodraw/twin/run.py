@@ -84,6 +84,9 @@ def load_source(source: str | os.PathLike, board_file: Path | None = None,
     path = Path(source)
     if not path.exists():
         raise RobocodrawError(f"{path} does not exist: give a run folder (made by robocodraw draw) or a plan.json")
+    if path.suffix.lower() == ".toml":
+        raise RobocodrawError(f"{path} is a board file, not a run or plan: map where its board can go (the workspace), "
+                              "or give a run or plan with it as the board")
     if path.is_dir() and (path / JOB_FILE).is_file():
         job = load_job(path, limits)
         if not isinstance(job.config, BoardConfig):
