@@ -22,7 +22,7 @@ COLOURS = {"ok": (60, 170, 75), "outside the safety workspace": (205, 205, 205),
            "joint speed": (245, 215, 60)}
 TABLE_RGB = (232, 218, 192)
 #: Legend wording of each verdict.
-LABELS = {"ok": "keeps every margin", "outside the safety workspace": "outside the safety limits (reach 0.85 m)",
+LABELS = {"ok": "keeps every margin", "outside the safety workspace": "outside the safety limits (0.15-0.85 m)",
           "out of reach": "out of the arm's reach", "joint limit": "a joint near its range", "singularity": "near a singularity",
           "collision": "arm or pen hits table/board/itself", "joint speed": "a joint too fast"}
 
