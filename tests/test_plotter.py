@@ -326,9 +326,9 @@ def test_ctrl_c_holds_then_stops_with_the_pen_up(tmp_path, sims) -> None:
 
 
 def test_grbl_specs_and_job_kinds(tmp_path) -> None:
-    from robocodraw.robot.backends import RobotKind, robot_kind
     from robocodraw.robot.board import default_board
     from robocodraw.robot.job import check_target, new_job
+    from robocodraw.robot.spec import RobotKind, robot_kind
 
     assert robot_kind("grbl:/dev/ttyUSB0") == (RobotKind.GRBL, "/dev/ttyUSB0")
     for bad in ("grbl", "grbl:", "sim:x", "kuka:1"):
@@ -437,9 +437,9 @@ def test_vpype_robocodraw_command_from_a_photo(tmp_path, vpype_with_plugin) -> N
 def test_halt_event_stops_the_plotter(sims) -> None:
     import threading
 
-    from robocodraw.robot.backends import HALTED, RobotFault
     from robocodraw.robot.grbl import GrblBackend
     from robocodraw.robot.plotter import build_plotter_program
+    from robocodraw.robot.spec import HALTED, RobotFault
 
     sim = sims()
     halt = threading.Event()

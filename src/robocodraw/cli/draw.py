@@ -68,7 +68,7 @@ def draw(photo: Path | None, out_dir: Path, robot: str, solver: str | None, shad
         raise RobocodrawError("give either a PHOTO file or --camera N")
     if solver is not None and solver not in SOLVER_NAMES:
         raise RobocodrawError(f"unknown solver '{solver}': use one of {', '.join(SOLVER_NAMES)}")
-    from robocodraw.robot.backends import robot_kind
+    from robocodraw.robot.spec import robot_kind
 
     limits = safety_limits(raise_limit, robot_kind(robot)[0].is_plotter)  # refuse a bad --robot before any work
     if camera is not None:

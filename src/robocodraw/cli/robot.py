@@ -94,10 +94,10 @@ def run(plan_dir: Path, spec: str, board_file: Path | None, out_dir: Path, dry_r
     (origin: the page's bottom-left corner at the machine's zero); job.json records every
     finished stroke, and 'robocodraw resume DIR' continues after a stop, a pulled cable or Ctrl-C.
     """
-    from robocodraw.robot.backends import robot_kind
     from robocodraw.robot.board import load_board
     from robocodraw.robot.job import GrblOptions, checked_program, new_job, program_estimate
     from robocodraw.robot.plan import load_plan_strokes
+    from robocodraw.robot.spec import robot_kind
 
     kind, _ = robot_kind(spec)  # refuse a bad --robot before anything else
     limits = safety_limits(raise_limit, kind.is_plotter)

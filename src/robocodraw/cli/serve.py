@@ -40,7 +40,7 @@ def serve(robots: tuple[str, ...], board_file: Path | None, host: str, port: int
 
     from robocodraw.booth import Booth, BoothConfig
     from robocodraw.booth.app import create_app
-    from robocodraw.robot.backends import robot_kind
+    from robocodraw.robot.spec import check_robot
 
     local = host in LOCAL_HOSTS
     if not local and not token:
@@ -48,7 +48,8 @@ def serve(robots: tuple[str, ...], board_file: Path | None, host: str, port: int
     if token is not None and len(token) < 12:
         raise RobocodrawError("--token must have 12 characters or more")
     tls = tls_files(tls_cert, tls_key)
-    limits = safety_limits(raise_limit, robot_kind(robots[0])[0].is_plotter)
+    kinds = [check_robot(robot)[0] for robot in robots]  # addresses and extras checked before the booth opens
+    limits = safety_limits(raise_limit, kinds[0].is_plotter)
     config = BoothConfig(runs=runs_dir, robots=tuple(robots), board=board_file, speed=speed, hold=hold,
                          max_upload_bytes=int(max_upload_mb * 2**20), limits=limits)
     booth = Booth(config)

@@ -99,7 +99,7 @@ class DrawConfig:
 
     def plotter_preset(self) -> str | None:
         """The plotter whose estimate goes into ``summary.json`` (None: no plotter)."""
-        from robocodraw.robot.backends import robot_kind
+        from robocodraw.robot.spec import robot_kind
 
         return self.plotter or ("grbl" if robot_kind(self.robot)[0].is_plotter else None)
 
@@ -253,14 +253,15 @@ def checked_options(config: DrawConfig):
     """
     from robocodraw.planning import DEFAULT_SOLVER, PlanConfig, Solver
     from robocodraw.robot import load_board
-    from robocodraw.robot.backends import robot_kind
     from robocodraw.robot.limits import check_not_plotter
+    from robocodraw.robot.spec import check_robot
 
+    kind, _ = check_robot(config.robot)  # a bad address or a missing extra refused before the first stage
     board = load_board(config.board, config.limits)
     if config.model is not None and not Path(config.model).exists():
         raise RobocodrawError(f"model not found: {config.model}")
     config.plotter_preset()  # refuses a bad `robot`
-    check_not_plotter(config.limits, robot_kind(config.robot)[0].is_plotter)
+    check_not_plotter(config.limits, kind.is_plotter)
     solver = Solver(config.solver) if config.solver else DEFAULT_SOLVER
     PlanConfig(seed=config.seed, time_limit=config.time_limit)
     board_text = json.dumps(board.to_dict(), sort_keys=True)

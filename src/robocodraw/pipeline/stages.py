@@ -289,9 +289,9 @@ def _save_program(work: Work, out: Path) -> str:
 
 
 def _robot_stage(work: Work) -> list[Done]:
-    from robocodraw.robot.backends import robot_kind
     from robocodraw.robot.job import execute_job, load_job, new_job
     from robocodraw.robot.preview import Preview
+    from robocodraw.robot.spec import robot_kind
 
     config, out = work.config, work.out
     target = _plotter(config) if robot_kind(config.robot)[0].is_plotter else work.board

@@ -14,7 +14,7 @@ import contextlib
 import os
 import threading
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from enum import Enum
 from pathlib import Path
@@ -24,18 +24,13 @@ import numpy as np
 from robocodraw.errors import RobocodrawError
 from robocodraw.robot.motion import MotionModel
 from robocodraw.robot.program import Program, segment_seconds
+from robocodraw.robot.spec import HALTED, RobotFault, RobotKind, StrokeDone, robot_kind
 from robocodraw.robot.urscript import import_rtde, rtde_path, write_urscript
 
-StrokeDone = Callable[[int], None]
 START_TIMEOUT_S = 5.0  # how long a sent path may take to start on the controller
-HALTED = "stopped by the operator"
 #: The controller stops the arm when this client has not kicked its watchdog for 1 / WATCHDOG_HZ s
 #: (the client died, hung or lost the link); the client kicks it at every progress poll.
 WATCHDOG_HZ = 2.0
-
-
-class RobotFault(Exception):
-    """The arm stopped during a run: lost connection, protective or emergency stop."""
 
 
 class FaultKind(str, Enum):
@@ -376,39 +371,6 @@ class URBackend:
                 with contextlib.suppress(Exception):
                     getattr(iface, finish)()
         self.ctrl = self.recv = None
-
-
-class RobotKind(str, Enum):
-    """The ``--robot`` backends: ``sim``, ``urscript:FILE``, ``ur:IP``, ``grbl:PORT``."""
-
-    SIM = "sim"
-    URSCRIPT = "urscript"
-    UR = "ur"
-    GRBL = "grbl"
-
-    @property
-    def is_plotter(self) -> bool:
-        """Whether the backend draws a plotter job (page, G-code) rather than a UR board job."""
-        return self is RobotKind.GRBL
-
-    @property
-    def moves(self) -> bool:
-        """Whether a real machine moves (the operator confirms first)."""
-        return self in (RobotKind.UR, RobotKind.GRBL)
-
-
-def robot_kind(spec: str) -> tuple[RobotKind, str]:
-    """``--robot`` as ``(kind, argument)``: ``sim``, ``urscript:FILE``, ``ur:IP`` or ``grbl:PORT``.
-
-    Raises
-    ------
-    RobocodrawError
-        For any other spelling.
-    """
-    kind, _, arg = spec.partition(":")
-    if kind in RobotKind._value2member_map_ and (bool(arg) != (kind == RobotKind.SIM.value)):
-        return RobotKind(kind), arg
-    raise RobocodrawError(f"unknown robot '{spec}': use sim, urscript:FILE, ur:IP or grbl:PORT (e.g. grbl:/dev/ttyUSB0)")
 
 
 def parse_robot(spec: str, motion: MotionModel, speed: float = 1.0, lift_m: float = 0.015, halt: threading.Event | None = None,

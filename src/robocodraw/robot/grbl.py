@@ -21,8 +21,8 @@ from collections import deque
 from collections.abc import Callable
 
 from robocodraw.errors import RobocodrawError
-from robocodraw.robot.backends import HALTED, RobotFault, StrokeDone
 from robocodraw.robot.plotter import PlotterProgram
+from robocodraw.robot.spec import HALTED, RobotFault, StrokeDone
 
 #: Characters of GRBL's serial receive buffer that a host may fill (the ring buffer holds 128).
 RX_BUFFER_CHARS = 127

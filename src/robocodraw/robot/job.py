@@ -14,13 +14,14 @@ from typing import Any
 
 from robocodraw.errors import RobocodrawError
 from robocodraw.files import folder_lock, read_json, write_json
-from robocodraw.robot.backends import FaultSchedule, RobotFault, RobotKind, SimBackend, URScriptBackend, robot_kind
+from robocodraw.robot.backends import FaultSchedule, SimBackend, URScriptBackend
 from robocodraw.robot.board import BoardConfig
 from robocodraw.robot.limits import UR5_LIMITS, SafetyLimits, check_not_plotter, raised_from_record
 from robocodraw.robot.plan import PlanStrokes
 from robocodraw.robot.plotter import PlotterConfig, PlotterProgram, build_plotter_program, estimate_plotter
 from robocodraw.robot.preview import Preview
 from robocodraw.robot.program import Program, TimeEstimate, build_program, check_program, estimate_time, stop_and_go_config
+from robocodraw.robot.spec import RobotFault, RobotKind, robot_kind
 from robocodraw.validation import whole_number
 
 JOB_FILE = "job.json"
