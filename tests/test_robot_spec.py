@@ -17,8 +17,7 @@ def test_good_robots_pass(good, kind):
 
 
 @pytest.mark.parametrize("bad, words", [("ur:999.1.1.1", "not a UR robot's address"), ("ur:10.0.0", "not a UR robot's address"),
-                                        ("ur:-bad-", "not a UR robot's address"), ("ur5", "unknown robot"),
-                                        ("urscript:/no/such/folder/x.script", "does not exist")])
+                                        ("ur:-bad-", "not a UR robot's address"), ("ur5", "unknown robot")])
 def test_bad_robots_are_refused_in_one_line(bad, words):
     with pytest.raises(RobocodrawError, match=words) as error:
         check_robot(bad)

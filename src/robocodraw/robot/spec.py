@@ -13,7 +13,6 @@ import ipaddress
 import re
 from collections.abc import Callable
 from enum import Enum
-from pathlib import Path
 
 from robocodraw.errors import RobocodrawError
 
@@ -83,8 +82,8 @@ def check_robot(spec: str) -> tuple[RobotKind, str]:
     ------
     RobocodrawError
         One line: an unknown spelling, an address that is neither an IP address nor a host name
-        (``999.1.1.1``), a URScript file in a folder that does not exist, or a backend whose Python
-        package is not installed (``ur-rtde`` for a UR robot).
+        (``999.1.1.1``), or a backend whose Python package is not installed (``ur-rtde`` for a UR
+        robot). A URScript file's folder is not checked: a run may make it (its run folder).
     """
     kind, arg = robot_kind(spec)
     if kind is RobotKind.UR:
@@ -94,8 +93,6 @@ def check_robot(spec: str) -> tuple[RobotKind, str]:
             if re.fullmatch(r"[0-9.]+", arg) or not HOST_NAME.match(arg):
                 raise RobocodrawError(f"'{arg}' is not a UR robot's address: give its IP address (e.g. ur:192.168.1.10) "
                                       "or host name") from None
-    if kind is RobotKind.URSCRIPT and not Path(arg).expanduser().resolve().parent.is_dir():
-        raise RobocodrawError(f"the folder of {arg} does not exist: the URScript file cannot be written there")
     module, hint = BACKEND_MODULES.get(kind, (None, None))
     if module is not None and importlib.util.find_spec(module) is None:
         raise RobocodrawError(f"the {kind.value} backend needs the {module} module ({hint}); nothing was run")
