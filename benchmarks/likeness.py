@@ -40,7 +40,7 @@ import numpy as np  # noqa: E402
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _report import git_revision, machine, publish, table  # noqa: E402
 
-from robocodraw.evaluation.attributes import auc, ink_in, with_glasses  # noqa: E402
+from robocodraw.evaluation.attributes import auc, auc_interval, ink_in, with_glasses  # noqa: E402
 from robocodraw.evaluation.readability import render_drawing  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
@@ -299,14 +299,16 @@ def main() -> None:
         labelled = [r for r in rs if r["beard"] in ("0", "1")]
         y = [int(r["beard"]) for r in labelled]
         aucs = {k: auc(y, [r["beard_ink"][k] for r in labelled]) for k in ("draw", "template", "sketch")}
+        low, high = auc_interval(y, [r["beard_ink"]["draw"] for r in labelled])
         hair = np.mean([r["hair_ink"]["draw"] for r in rs]) / max(np.mean([r["hair_ink"]["sketch"] for r in rs]), 1e-9)
         hair_template = np.mean([r["hair_ink"]["template"] for r in rs]) / max(np.mean([r["hair_ink"]["sketch"] for r in rs]), 1e-9)
         short = sum(r["hair_short"] for r in rs) / max(1, sum(r["hair_strokes"] for r in rs))
         times = [r["estimate_s"] for r in rs]
-        rows.append(f"| {group} ({len(rs)} photos, {sum(y)} bearded of {len(y)} labelled) | {aucs['draw']:.2f} | "
+        rows.append(f"| {group} ({len(rs)} photos, {sum(y)} bearded of {len(y)} labelled) | {aucs['draw']:.2f} "
+                    f"({low:.2f}–{high:.2f}) | "
                     f"{aucs['template']:.2f} | {aucs['sketch']:.2f} | {hair:.2f}× ({hair_template:.2f}×) | {short:.1%} | "
                     f"{np.mean(times):.1f} / {max(times):.1f} s | {np.median([r['strokes_s'] for r in rs]) * 1000:.0f} ms |")
-    lines += table(["photos", "beard AUC, `draw`", "beard AUC, template (before)", "beard AUC, `sketch`",
+    lines += table(["photos", "beard AUC, `draw` (bootstrap 95 % interval)", "beard AUC, template (before)", "beard AUC, `sketch`",
                     "hair ink vs the sketch's (template)", "hair strokes < 10 px", "estimated drawing, mean / worst",
                     "lines + likeness strokes, median (warm)"], rows)
     held = results["held-out"]

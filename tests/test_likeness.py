@@ -185,6 +185,20 @@ def test_auc_orders_the_attribute():
     assert np.isnan(auc([1, 1], [1.0, 2.0]))
 
 
+def test_auc_interval_is_wide_with_few_positives_and_holds_the_auc():
+    from robocodraw.evaluation.attributes import auc_interval
+
+    rng = np.random.default_rng(3)
+    labels = [1] * 3 + [0] * 18
+    values = list(rng.normal(2.0, 1.0, 3)) + list(rng.normal(0.0, 1.0, 18))
+    low, high = auc_interval(labels, values)
+    assert low <= auc(labels, values) <= high and high - low > 0.1
+    many = [1] * 60 + [0] * 60
+    wide_low, wide_high = auc_interval(many, list(rng.normal(2.0, 1.0, 60)) + list(rng.normal(0.0, 1.0, 60)))
+    assert wide_high - wide_low < high - low  # more photos, a narrower interval
+    assert all(np.isnan(auc_interval([1, 1], [1.0, 2.0])))
+
+
 def test_shading_hatches_dark_clothes_and_nothing_else(face):
     from robocodraw.drawing import Layer
     from robocodraw.pipeline.sketch import sketch_likeness

@@ -56,3 +56,36 @@ def auc(labels: list[int], values: list[float]) -> float:
         return float("nan")
     wins = (positive[:, None] > negative[None, :]).sum() + 0.5 * (positive[:, None] == negative[None, :]).sum()
     return float(wins / (len(positive) * len(negative)))
+
+
+def auc_interval(labels: list[int], values: list[float], level: float = 0.95, draws: int = 2000,
+                 seed: int = 0) -> tuple[float, float]:
+    """A bootstrap interval of :func:`auc`: the photos resampled with replacement within each label.
+
+    Parameters
+    ----------
+    labels, values : list
+        As for :func:`auc`.
+    level : float
+        The interval's coverage (0.95: the 2.5th and 97.5th percentiles of the resampled AUCs).
+    draws : int
+        Resamples.
+    seed : int
+
+    Returns
+    -------
+    (low, high) : tuple of float
+        NaN without both labels. With few positives the interval is wide: it says how little
+        three bearded faces can show.
+    """
+    y, v = np.asarray(labels), np.asarray(values, float)
+    positive, negative = v[y == 1], v[y == 0]
+    if len(positive) == 0 or len(negative) == 0:
+        return float("nan"), float("nan")
+    rng = np.random.default_rng(seed)
+    samples = [auc([1] * len(positive) + [0] * len(negative),
+                   list(rng.choice(positive, len(positive))) + list(rng.choice(negative, len(negative))))
+               for _ in range(draws)]
+    tail = 100 * (1 - level) / 2
+    return float(np.percentile(samples, tail)), float(np.percentile(samples, 100 - tail))
+
