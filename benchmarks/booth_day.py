@@ -52,7 +52,8 @@ STREAMS = 50
 DAY_H = 8.0
 DISK_MB = 192
 LOOK_S = (2.0, 6.0)  # how long a visitor looks at the photo before approving it (real time)
-DRAIN_S = 150.0  # after the last arrival, the time the last drawings get
+DRAIN_S = 150.0  # after the last arrival, the time the last drawings get (at most)
+BUDGET_S = 570.0  # the whole benchmark ends by then (restarts on a loaded machine may delay the day)
 START_S = 90.0  # the longest a server start may take
 START_UP_S = 15.0  # the day begins this long after the first start
 
@@ -96,12 +97,13 @@ class Server:
         self.memory: list[list[tuple[float, float]]] = []  # per process: (seconds since its start, RSS MB) samples
         self.born = 0.0
         self.kills: list[tuple[float, float]] = []  # (killed, answering again), time.time()
+        self.log = Path(tempfile.gettempdir()) / f"booth-day-server-{self.port}.log"
 
     def start(self) -> None:
         args = [sys.executable, __file__, "--serve", str(self.port), "--runs", str(self.runs), "--speed", str(self.speed),
                 "--faults", str(self.faults)]
-        self.process = subprocess.Popen(args, env=dict(os.environ, PYTHONPATH=str(ROOT / "src")),
-                                        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        with open(self.log, "a") as log:  # the server's warnings and errors, for the report
+            self.process = subprocess.Popen(args, env=dict(os.environ, PYTHONPATH=str(ROOT / "src")), stdout=log, stderr=log)
         end = time.monotonic() + START_S
         while time.monotonic() < end:
             try:
@@ -342,7 +344,7 @@ def run_day(args: argparse.Namespace, folder: Path, small: bool) -> tuple[Server
                 handle.write(b"\0" * max(0, stat.f_bavail * stat.f_frsize - 20 * 2**20))  # 20 MB left: under the 50 MB floor
         elif what == "free":
             filler.unlink(missing_ok=True)
-    drain(server, day)
+    drain(server, day, args.started + BUDGET_S)
     polling.set()
     day.answers = answers.recv()
     timer.join(10)
@@ -351,10 +353,10 @@ def run_day(args: argparse.Namespace, folder: Path, small: bool) -> tuple[Server
     return server, day, plan
 
 
-def drain(server: Server, day: Day) -> None:
-    """Wait for the last drawings (at most :data:`DRAIN_S`)."""
-    end = time.monotonic() + DRAIN_S
-    while time.monotonic() < end:
+def drain(server: Server, day: Day, deadline: float) -> None:
+    """Wait for the last drawings (at most :data:`DRAIN_S`, and not past ``deadline``, a ``time.time()``)."""
+    end = min(time.time() + DRAIN_S, deadline)
+    while time.time() < end:
         try:
             snap = httpx.get(server.base + "/api/operator/state", headers=AUTH, timeout=10).json()
             if not [v for v in snap["visits"] if v["approved"]]:
@@ -459,7 +461,8 @@ def main() -> None:
         return
     if args.visitors < 1 or args.compress <= 0:
         parser.exit(2, "booth_day: --visitors must be 1 or more and --compress positive\n")
-    started, folder = time.time(), Path(tempfile.mkdtemp(prefix="booth-day-"))
+    args.started = started = time.time()
+    folder = Path(tempfile.mkdtemp(prefix="booth-day-"))
     small = mount_small_disk(folder)
     try:
         server, day, plan = run_day(args, folder, small)

@@ -18,6 +18,7 @@ import pytest
 
 from robocodraw.booth import Booth, BoothConfig, OperatorAction, VisitState
 from robocodraw.booth.booth import NOT_PROPOSED, QUEUE_FILE, BoothRefusal
+from robocodraw.booth.compute import ENDS_FILE
 from robocodraw.files import read_json
 from robocodraw.images import load_rgb
 from robocodraw.robot.backends import FaultKind, FaultSchedule, TimedFault
@@ -98,6 +99,7 @@ def test_a_restart_keeps_a_proposal_its_approval_and_its_times(tmp_path):
     again = Booth(config)
     back = again.visit(proposal.id)
     assert back.state is VisitState.COMPUTED and not back.approved and back.times == proposal.times
+    assert back.stroke_ends_s == proposal.stroke_ends_s and (proposal.dir / ENDS_FILE).exists()  # read, not computed again
     assert not list(tmp_path.glob(f".{QUEUE_FILE}.*.tmp"))  # the torn temporary is removed, queue.json was whole
     again.start()
     try:

@@ -45,7 +45,7 @@ from PIL import Image
 
 from robocodraw.booth.changes import Changes
 from robocodraw.booth.compute import NO_FACE as NO_FACE
-from robocodraw.booth.compute import Computer, stroke_ends_s
+from robocodraw.booth.compute import Computer, kept_stroke_ends_s, stroke_ends_s
 from robocodraw.errors import RobocodrawError
 from robocodraw.files import read_json, write_json
 from robocodraw.images import MAX_PIXELS
@@ -318,7 +318,8 @@ class Booth:
 
     def __init__(self, config: BoothConfig) -> None:
         from robocodraw.robot import MotionModel, load_board
-        from robocodraw.robot.backends import parse_robot, robot_kind
+        from robocodraw.robot.backends import parse_robot
+        from robocodraw.robot.spec import robot_kind
 
         if config.speed < 0:
             raise RobocodrawError("`speed` must be 0 (as fast as possible) or positive")
@@ -395,7 +396,7 @@ class Booth:
         """
         with self._lock:
             self._drop_old_proposals()
-            waiting = sum(v.state in (VisitState.COMPUTING, VisitState.COMPUTED, VisitState.WAITING) for v in self._visits.values())
+            waiting = sum(v.state in (VisitState.COMPUTING, VisitState.WAITING) for v in self._visits.values())  # work to do
             if waiting >= self.config.max_waiting:
                 raise BoothRefusal(f"the queue is full ({waiting} visitors are waiting); please try again in a few minutes", 503)
             if shutil.disk_usage(self.config.runs).free < self.config.min_free_bytes:
@@ -606,7 +607,7 @@ class Booth:
 
     def _faulted_elsewhere(self, station: Station) -> Station | None:
         """Another robot of the same kind whose drawing a fault stopped (lock held), or None."""
-        from robocodraw.robot.backends import robot_kind
+        from robocodraw.robot.spec import robot_kind
 
         kind = robot_kind(station.robot)[0]
         return next((s for s in self.stations if s is not station and s.fault and s.current is not None
@@ -652,6 +653,8 @@ class Booth:
 
     def _compute(self, visit: Visit) -> None:
         outcome = self._computer.compute(visit.id, visit.photo, visit.dir)
+        if outcome.interrupted:  # closing: still computing in queue.json, so computed again at the next start
+            return
         with self._lock:
             visit.mark("computed")
             if visit.id not in self._visits:  # discarded while it was computed
@@ -737,7 +740,7 @@ class Booth:
 
     def _progress(self, station: Station, visit: Visit) -> Callable[[str, int], Any]:
         """A :data:`robocodraw.robot.job.Progress` that publishes each stroke and pauses when asked."""
-        from robocodraw.robot.backends import RobotFault
+        from robocodraw.robot.spec import RobotFault
 
         @contextmanager
         def progress(description: str, total: int) -> Iterator[Callable[[int, int], None]]:
@@ -833,7 +836,7 @@ class Booth:
             self._to_compute.append(visit)
             return
         visit.stages = list(SHOWN_STAGES)
-        visit.stroke_ends_s = stroke_ends_s(visit.dir, self.config)
+        visit.stroke_ends_s = kept_stroke_ends_s(visit.dir, self.config) or stroke_ends_s(visit.dir, self.config)
         visit.strokes_total = len(visit.stroke_ends_s)
         if (visit.dir / "job.json").exists():
             visit.strokes_done = load_job(visit.dir).strokes_done

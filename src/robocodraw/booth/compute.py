@@ -21,7 +21,7 @@ import sys
 import threading
 import time
 from collections.abc import Callable
-from concurrent.futures import BrokenExecutor, ProcessPoolExecutor
+from concurrent.futures import BrokenExecutor, CancelledError, ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -29,6 +29,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from robocodraw.errors import NoFaceError, RobocodrawError
+from robocodraw.files import read_json, write_json
 
 if TYPE_CHECKING:
     from robocodraw.booth.booth import BoothConfig
@@ -38,6 +39,7 @@ log = logging.getLogger("robocodraw.booth")
 NO_FACE = "We could not find a face in this photo. Look straight at the camera, come a little closer, and try again."
 INTERNAL = "Something went wrong with this photo; please try again."
 PR_SET_PDEATHSIG = 1  # prctl(2): the signal this process gets when the thread that started it ends
+ENDS_FILE = "booth-stroke-ends.json"  # in the run folder: the estimated end time of each stroke, s
 STAGE_POLL_S = 0.5  # how often the stage reader looks whether the booth is closing
 
 _stages: multiprocessing.Queue | None = None  # the worker's end of the stage queue
@@ -45,10 +47,12 @@ _stages: multiprocessing.Queue | None = None  # the worker's end of the stage qu
 
 @dataclass(frozen=True)
 class Outcome:
-    """What a computation gave: the strokes' estimated end times, or the sentence a visitor reads."""
+    """What a computation gave: the strokes' estimated end times, or the sentence a visitor reads; ``interrupted``:
+    none (the booth is closing), the visit is computed again at the next start."""
 
     ends_s: tuple[float, ...] = ()
     failure: str = ""
+    interrupted: bool = False
 
 
 def stroke_ends_s(run: Path, config: BoothConfig, robot: str | None = None) -> list[float]:
@@ -67,6 +71,18 @@ def stroke_ends_s(run: Path, config: BoothConfig, robot: str | None = None) -> l
     return out
 
 
+def kept_stroke_ends_s(run: Path, config: BoothConfig) -> list[float]:
+    """The stroke end times the compute worker kept in ``run`` (:data:`ENDS_FILE`) at this booth's pace; empty if
+    missing, made at another pace (``--speed``) or not such a list."""
+    try:
+        record = read_json(run / ENDS_FILE, "stroke end times")
+        ends = record["ends_s"] if record["pace"] == config.seconds_per_model_second(config.robots[0]) else None
+    except (RobocodrawError, KeyError, TypeError):
+        return []
+    ok = isinstance(ends, list) and all(isinstance(e, (int, float)) and not isinstance(e, bool) for e in ends)
+    return [float(e) for e in ends] if ok and ends == sorted(ends) else []
+
+
 def compute(visit_id: str, photo: np.ndarray, run: Path, config: BoothConfig) -> Outcome:
     """Every stage of ``run`` up to the robot program (in the worker); stages are sent as they finish."""
     from robocodraw.booth.booth import SHOWN_STAGES
@@ -78,7 +94,10 @@ def compute(visit_id: str, photo: np.ndarray, run: Path, config: BoothConfig) ->
 
     try:
         draw_photo(photo, run, config=config.draw_config(), stop_before_robot=True, on_stage=stage_done)
-        return Outcome(tuple(stroke_ends_s(run, config)))
+        ends = stroke_ends_s(run, config)
+        record = {"pace": config.seconds_per_model_second(config.robots[0]), "ends_s": ends}
+        write_json(run / ENDS_FILE, record)  # a restarted booth reads them instead of building the program again
+        return Outcome(tuple(ends))
     except NoFaceError:
         return Outcome(failure=NO_FACE)
     except RobocodrawError as exc:
@@ -166,8 +185,8 @@ class Computer:
                 log.error("a compute worker died (visit %s, attempt %d)", visit_id, attempt + 1)
                 with self._lock:
                     self._pool = None
-            except RuntimeError:  # the pool was shut down: the booth is closing
-                break
+            except (RuntimeError, CancelledError):  # the pool was shut down: the booth is closing
+                return Outcome(interrupted=True)
         return Outcome(failure=INTERNAL)
 
     def _read_stages(self) -> None:
