@@ -23,6 +23,17 @@ CHEEK_PATCHES = (118, 347, 101, 330)
 CHEEK_TEXTURE_FLOOR = 3.0
 
 
+#: The scale (Gaussian sigma, pixels) whose detail counts as fine texture: hairs and stubble, not
+#: the shading of the face.
+FINE_TEXTURE_SIGMA = 1.5
+
+
+def fine_texture(image: np.ndarray) -> np.ndarray:
+    """How much each pixel differs from its blurred neighbourhood (float32): the fine texture of hair."""
+    image = image.astype(np.float32)
+    return np.abs(image - cv2.GaussianBlur(image, (0, 0), FINE_TEXTURE_SIGMA))
+
+
 def _patch_mean(image: np.ndarray, point: np.ndarray, radius: int = 3) -> float:
     x, y = np.clip(np.round(point).astype(int), 0, np.array(image.shape[::-1]) - 1)
     return float(image[max(0, y - radius) : y + radius + 1, max(0, x - radius) : x + radius + 1].mean())
@@ -52,7 +63,7 @@ def beard_score(gray: np.ndarray, mesh) -> float:
     float
     """
     image = gray.astype(np.float32)
-    texture = np.abs(image - cv2.GaussianBlur(image, (0, 0), 1.5))
+    texture = fine_texture(image)
     xy = mesh.points[:, :2]
 
     def where(a: int, b: int, t: float) -> np.ndarray:
@@ -177,7 +188,7 @@ def beard_region(gray: np.ndarray, zones, mesh) -> tuple[np.ndarray, np.ndarray]
         ``searched`` (the nostrils' line, the lips, the face oval) is that border, not the beard's.
     """
     image = gray.astype(np.float32)
-    texture = cv2.GaussianBlur(np.abs(image - cv2.GaussianBlur(image, (0, 0), 1.5)), (0, 0), BEARD_TEXTURE_SIGMA)
+    texture = cv2.GaussianBlur(fine_texture(image), (0, 0), BEARD_TEXTURE_SIGMA)
     rows = np.arange(gray.shape[0])[:, None]
     # below the nostrils' shadow (a clean upper lip's texture is the nostrils' edges) and away from the lips
     below_nose = (zones.face & (rows > mesh.points[fm.SUBNASALE, 1] + NOSTRIL_SHADOW_PX)
