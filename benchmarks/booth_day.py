@@ -381,7 +381,7 @@ def latencies(day: Day, server: Server) -> dict[str, list[float]]:
         compute_wait = max(0.0, min(t["computing"], t["first_stroke"]) - max(t["approved"], t["accepted"]))
         system = t["first_stroke"] - t["approved"] - robot_wait - compute_wait
         out["system"].append(system)
-        if not any(t["approved"] - 1 < killed and back > t["approved"] for killed, back in server.kills):
+        if not any(killed < t["first_stroke"] and back > t["approved"] for killed, back in server.kills):
             out["calm"].append(system)  # no kill between approval and the first stroke
         out["robot_wait"].append(robot_wait)
         out["compute_wait"].append(max(0.0, t["computing"] - t["accepted"]))
