@@ -45,7 +45,7 @@ from PIL import Image
 
 from robocodraw.booth.changes import Changes
 from robocodraw.booth.compute import NO_FACE as NO_FACE
-from robocodraw.booth.compute import Computer, kept_stroke_ends_s, stroke_ends_s
+from robocodraw.booth.compute import SHOWN_STAGES, Computer, kept_stroke_ends_s, stroke_ends_s
 from robocodraw.errors import RobocodrawError
 from robocodraw.files import read_json, write_json
 from robocodraw.images import MAX_PIXELS
@@ -57,8 +57,6 @@ log = logging.getLogger("robocodraw.booth")
 
 #: Run folders (and visit ids): made by the server, never taken from a request.
 RUN_ID = re.compile(r"^\d{8}-\d{6}-[0-9a-f]{12}$")
-#: The stages a visitor sees, in order.
-SHOWN_STAGES = ("align", "contours", "strokes", "plan")  # the default drawing makes no avatar
 PAUSED = "paused by the operator"
 #: The queue, kept in the runs folder for a restart.
 QUEUE_FILE = "queue.json"

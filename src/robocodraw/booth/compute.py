@@ -31,10 +31,13 @@ import numpy as np
 from robocodraw.errors import NoFaceError, RobocodrawError
 from robocodraw.files import read_json, write_json
 
-if TYPE_CHECKING:
+if TYPE_CHECKING:  # booth.py imports this module to start the worker; here BoothConfig names a type only
     from robocodraw.booth.booth import BoothConfig
 
 log = logging.getLogger("robocodraw.booth")
+
+#: The stages a visitor sees, in order (the default drawing makes no avatar).
+SHOWN_STAGES = ("align", "contours", "strokes", "plan")
 
 NO_FACE = "We could not find a face in this photo. Look straight at the camera, come a little closer, and try again."
 INTERNAL = "Something went wrong with this photo; please try again."
@@ -85,7 +88,6 @@ def kept_stroke_ends_s(run: Path, config: BoothConfig) -> list[float]:
 
 def compute(visit_id: str, photo: np.ndarray, run: Path, config: BoothConfig) -> Outcome:
     """Every stage of ``run`` up to the robot program (in the worker); stages are sent as they finish."""
-    from robocodraw.booth.booth import SHOWN_STAGES
     from robocodraw.pipeline.draw import draw_photo
 
     def stage_done(stage: str) -> None:
