@@ -283,3 +283,27 @@ def test_curly_hair_gets_a_scalloped_outline_and_straight_hair_none(face):
     bumps = scalloped(line, np.array([100.0, 128.0]), 12.0, 3.0)
     assert bumps[:, 1].min() >= 60.0 - 3.0 - 1e-9 and bumps[:, 1].max() <= 60.0 + 1e-9
     assert np.allclose(bumps[0], line[0]) and np.allclose(bumps[-1], line[-1])
+
+
+def test_brows_are_drawn_as_dark_or_light_as_the_persons(face):
+    from robocodraw.face import mesh as fm
+    from robocodraw.parts import LIKENESS_PARTS, draw_parts
+    from robocodraw.pipeline.sketch import sketch_image
+
+    zones = face_zones(face.mesh, face.person)
+    skin = int(np.median(face.image[zones.skin]))
+    brows = np.zeros(face.image.shape, np.uint8)
+    for brow in (fm.BROW_IMAGE_LEFT, fm.BROW_IMAGE_RIGHT):
+        cv2.fillPoly(brows, [np.round(face.mesh.part(brow)).astype(np.int32)], 1)
+
+    def brow_strokes(grey: int):
+        image = face.image.copy()
+        image[brows.astype(bool)] = grey
+        painted = replace(face, image=image)
+        parts = draw_parts(None, sketch_image(image)[0], painted, LIKENESS_PARTS)
+        return [s for s, p in zip(parts.drawing.strokes, parts.parts) if p == "brow"]
+
+    heavy, light = brow_strokes(int(0.3 * skin)), brow_strokes(int(0.9 * skin))
+    closed = [bool(np.allclose(s[0], s[-1], atol=1.0)) for s in heavy]
+    assert len(heavy) == 4 and sum(closed) == 2  # two outlines and a line along each middle
+    assert len(light) == 2 and not any(np.allclose(s[0], s[-1], atol=1.0) for s in light)  # upper edges only

@@ -13,9 +13,10 @@ from robocodraw.parts.portrait import PartsConfig, PortraitParts, draw_parts
 from robocodraw.parts.snap import snap_to_lines
 from robocodraw.parts.zones import FaceZones, face_zones
 
-#: The part settings of the likeness drawing: no lid creases (the photo's lines draw the lids
-#: where they are strong; the time goes to the hair, a beard, glasses and clothes).
-LIKENESS_PARTS = PartsConfig(creases=False)
+#: The part settings of the likeness drawing: brows as dark or light as the person's, no lid
+#: creases (the photo's lines draw the lids where they are strong; the time goes to the hair, a
+#: beard, glasses and clothes).
+LIKENESS_PARTS = PartsConfig(creases=False, brow_tone=True)
 
 __all__ = ["LIKENESS_PARTS", "FaceZones", "FlowConfig", "Likeness", "LikenessConfig", "PartsConfig", "PortraitParts",
            "beard_score", "draw_parts", "face_zones", "flow_strokes", "glasses_score", "likeness_strokes", "snap_to_lines"]

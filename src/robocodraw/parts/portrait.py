@@ -21,7 +21,7 @@ from robocodraw.face import mesh as fm
 from robocodraw.face.align import AlignedFace
 from robocodraw.face.mesh import FaceMesh
 from robocodraw.parts.snap import line_distance, snap_to_lines
-from robocodraw.parts.zones import mouth_is_open, pixels
+from robocodraw.parts.zones import face_zones, mouth_is_open, pixels
 from robocodraw.strokes.extract import polyline_length, resample_polyline, simplify, smooth_polyline
 
 
@@ -39,6 +39,9 @@ class PartsConfig:
         Gaussian sigma (pixels) of the final smoothing along each stroke.
     simplify : float
         Douglas–Peucker tolerance of the final strokes.
+    brow_tone : bool
+        Draw each brow as dark or light as the photo's: a heavy brow (much darker than the skin)
+        with a line along its middle too, a light one as its upper edge only.
     pupils : bool
         Draw a filled pupil in each eye, where the photo's iris is darkest.
     pupil_size : float
@@ -70,6 +73,7 @@ class PartsConfig:
     outline_snap: float = 1.5
     smooth: float = 1.2
     simplify: float = 0.35
+    brow_tone: bool = False
     pupils: bool = True
     pupil_size: float = 0.4
     creases: bool = True
@@ -228,7 +232,9 @@ def draw_parts(avatar: np.ndarray | None, lines: np.ndarray, face: AlignedFace, 
     if not np.isfinite(xy).all() or xy[:, 0].min() < -width or xy[:, 0].max() > 2 * width:
         raise RobocodrawError("the face landmarks lie outside the frame")
     distance = line_distance(lines)
-    pieces = _face_parts(mesh, photo, distance, config)
+    skin = face_zones(mesh, person).skin if config.brow_tone else None
+    skin_grey = float(np.median(photo[skin])) if skin is not None and skin.any() else 255.0
+    pieces = _face_parts(mesh, photo, distance, config, skin_grey)
     jaw = pieces[0][0]
     allowed = drawable_area(inside, int(round(config.border)))
     pieces += _outline_parts(person, mesh, jaw, allowed, distance, config)
@@ -252,7 +258,33 @@ def draw_parts(avatar: np.ndarray | None, lines: np.ndarray, face: AlignedFace, 
 Piece = tuple[np.ndarray, str]
 
 
-def _face_parts(mesh: FaceMesh, photo: np.ndarray, distance: np.ndarray, config: PartsConfig) -> list[Piece]:
+#: Points of each mesh brow outline on its upper edge (the rest run back along the lower edge).
+BROW_EDGE = 5
+#: A brow's tone is its median grey over the skin's: under DARK_BROW it is drawn heavy (outline and
+#: a middle line), over LIGHT_BROW light (the upper edge only). On 13 held-out photos dark brows
+#: measured 0.39 to 0.42, fair ones 0.70 to 0.87 (and a dark skin's 0.91).
+DARK_BROW, LIGHT_BROW = 0.5, 0.69
+#: A brow is taken as light only on light skin (median grey over this; held-out light skins 141 to
+#: 171, dark ones 108 to 116): on dark skin a dark brow has little contrast and is drawn whole.
+LIGHT_SKIN_GREY = 125.0
+
+
+def _brow_tone(photo: np.ndarray, mesh: FaceMesh, skin_grey: float) -> float:
+    """The brows' median grey (both together) as a share of the skin's median grey; between the
+    two thresholds (drawn as outlines) on dark skin (see :data:`LIGHT_SKIN_GREY`)."""
+    mask = np.zeros(photo.shape, np.uint8)
+    for brow in (fm.BROW_IMAGE_LEFT, fm.BROW_IMAGE_RIGHT):
+        cv2.fillPoly(mask, [np.round(mesh.part(brow)).astype(np.int32)], 1)
+    inside = photo[mask.astype(bool)]
+    if not inside.size:
+        return 1.0
+    grey = float(np.median(inside))
+    tone = grey / max(skin_grey, 1.0)
+    return tone if tone < LIGHT_BROW or skin_grey > LIGHT_SKIN_GREY else (DARK_BROW + LIGHT_BROW) / 2
+
+
+def _face_parts(mesh: FaceMesh, photo: np.ndarray, distance: np.ndarray, config: PartsConfig,
+                skin_grey: float = 255.0) -> list[Piece]:
     """Jaw (first), eyes with creases and pupils, brows, nose, mouth: landmark curves snapped onto the avatar's lines."""
     xy = mesh.points[:, :2]
     feature = config.feature_snap
@@ -271,7 +303,16 @@ def _face_parts(mesh: FaceMesh, photo: np.ndarray, distance: np.ndarray, config:
         pupil = _pupil(photo, eye, xy[upper], xy[lower], config.pupil_size) if config.pupils else None
         if pupil is not None:
             pieces.append((pupil, "pupil"))
-    pieces += [snapped(mesh.part(brow), "brow", closed=True) for brow in (fm.BROW_IMAGE_LEFT, fm.BROW_IMAGE_RIGHT)]
+    tone = _brow_tone(photo, mesh, skin_grey) if config.brow_tone else None
+    for brow in (fm.BROW_IMAGE_LEFT, fm.BROW_IMAGE_RIGHT):
+        outline = mesh.part(brow)
+        upper, lower = outline[:BROW_EDGE], outline[BROW_EDGE:][::-1]  # both from the outer end inwards
+        if tone is not None and tone > LIGHT_BROW:  # a light brow: its upper edge only
+            pieces.append(snapped(upper, "brow"))
+            continue
+        pieces.append(snapped(outline, "brow", closed=True))
+        if tone is not None and tone < DARK_BROW:  # a dark, heavy brow: a line along its middle too
+            pieces.append(snapped((upper + lower) / 2, "brow"))
     pieces.append(snapped(mesh.part(fm.NOSE_BASE), "nose"))
     if config.nose_tip:
         pieces.append(snapped(mesh.part(fm.NOSE_TIP_CURVE), "nose"))
