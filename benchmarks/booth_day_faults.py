@@ -17,6 +17,9 @@ KILLS = 10
 KILLS_WHILE_WRITING = 2
 DISCONNECTS = 5
 ALARMS = 3
+#: Robot faults fall before this share of the day: one due while its robot is idle comes at that
+#: robot's next drawing, and late in the day there may be none (the fifth disconnect never came).
+ROBOT_FAULTS_BY = 0.75
 #: No robot fault is scheduled this close to a kill (seconds before, after): a restart drops the faults it missed.
 KILL_GUARD_S = (3.0, 20.0)
 WRITE_WAIT_S = 10.0  # how long a kill waits for the server to start writing queue.json
@@ -72,8 +75,8 @@ class FaultPlan:
         writing = set(rng.sample(range(KILLS), KILLS_WHILE_WRITING))
         faults: list[tuple[int, float, str]] = []
         for kind in ["connection"] * DISCONNECTS + ["protective_stop"] * ALARMS:
-            while True:
-                at = rng.uniform(0.05 * day_s, 0.95 * day_s)
+            while True:  # by three quarters of the day: a fault due while its robot is idle waits for its next drawing
+                at = rng.uniform(0.05 * day_s, ROBOT_FAULTS_BY * day_s)
                 if all(not (k - KILL_GUARD_S[0] < at < k + KILL_GUARD_S[1]) for k in kills):
                     break
             faults.append((rng.randrange(robots), at, kind))
