@@ -186,14 +186,14 @@ WEIGHTS = {"glasses": 6.0, "beard": 3.0, "detail-mouth": 3.0, "hair": 2.0, "hair
 #: turn), before the rest compete for the budget: a hood, a collar, a beard or the hair is not
 #: crowded out by another part's long strokes.
 QUOTAS = {"glasses": 4, "beard": 4, "clothes": 3, "hair": 3, "hair-flow": 3, "detail-mouth": 2}
-def _photo_candidates(photo_strokes: list[np.ndarray], zones: FaceZones, drawn: np.ndarray, allowed: np.ndarray,
+def _photo_candidates(photo_strokes: list[np.ndarray], zones: FaceZones, near_drawn: np.ndarray, allowed: np.ndarray,
                       beard: bool, glasses: bool, mouth_open: bool, config: LikenessConfig,
                       beard_lines: bool = True) -> list[_Candidate]:
     """The photo's lines that say something about the person, each with its part and a score (a
-    beard's only with ``beard_lines``: where its patches were found, their edge draws it instead)."""
-    near_drawn = cv2.distanceTransform((~drawn).astype(np.uint8), cv2.DIST_L2, 3)
+    beard's only with ``beard_lines``: where its patches were found, their edge draws it instead).
+    ``near_drawn``: each pixel's distance to the strokes already drawn."""
     names = ("hair", "beard", "eyes", "mouth", "clothes", "skin", "person")
-    bits = np.zeros(drawn.shape, np.uint16)  # one bit per zone, and one for "fresh and allowed"
+    bits = np.zeros(near_drawn.shape, np.uint16)  # one bit per zone, and one for "fresh and allowed"
     for bit, name in enumerate(names):
         bits |= getattr(zones, name).astype(np.uint16) << bit
     bits |= ((near_drawn > config.duplicate).astype(np.uint16) << len(names)) | (allowed.astype(np.uint16) << (len(names) + 1))
@@ -302,11 +302,11 @@ BEARD_EDGE_SMOOTH = 3.0
 BEARD_EDGE_CLEARANCE = 3.0
 
 
-def _beard_edges(beard_area: np.ndarray, searched: np.ndarray, drawn: np.ndarray, allowed: np.ndarray,
+def _beard_edges(beard_area: np.ndarray, searched: np.ndarray, near_drawn: np.ndarray, allowed: np.ndarray,
                  config: LikenessConfig) -> list[_Candidate]:
     """The outline of the beard's patches where it is the beard's own edge (not the border of where it
     was looked for) and not the jaw or the mouth already drawn: the beard's shape."""
-    clear = cv2.distanceTransform((~drawn).astype(np.uint8), cv2.DIST_L2, 3) > BEARD_EDGE_CLEARANCE
+    clear = near_drawn > BEARD_EDGE_CLEARANCE
     clear &= cv2.erode(searched.astype(np.uint8), np.ones((5, 5), np.uint8)).astype(bool)
     contours, _ = cv2.findContours(beard_area.astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
     out = []
@@ -411,6 +411,7 @@ def likeness_strokes(face, photo_lines: np.ndarray, photo_strokes: list[np.ndarr
     zones = zones if zones is not None else face_zones(mesh, face.person)
     allowed = np.ones(gray.shape, bool) if allowed is None else allowed
     drawn_mask = stroke_mask(drawn, gray.shape)
+    near_drawn = cv2.distanceTransform((~drawn_mask).astype(np.uint8), cv2.DIST_L2, 3)  # one map for every source
     beard, glasses = beard_score(gray, mesh), glasses_score(photo_lines, mesh)
     mouth_open = mouth_is_open(mesh)
     strength = beard_strength(beard, mouth_open, config)
@@ -418,10 +419,10 @@ def likeness_strokes(face, photo_lines: np.ndarray, photo_strokes: list[np.ndarr
     has_glasses = config.glasses and glasses >= 1
     beard_area, searched = beard_region(gray, zones, mesh) if has_beard else (None, None)
     patches = beard_area is not None and bool(beard_area.any())
-    candidates = _photo_candidates(photo_strokes, zones, drawn_mask, allowed, has_beard, has_glasses,
+    candidates = _photo_candidates(photo_strokes, zones, near_drawn, allowed, has_beard, has_glasses,
                                    mouth_open, config, beard_lines=not patches)
     if patches:
-        candidates += _beard_edges(beard_area, searched, drawn_mask, allowed, config)
+        candidates += _beard_edges(beard_area, searched, near_drawn, allowed, config)
     elif has_beard:  # no patch of texture (a dark beard on dark skin): its dark pixels, and the photo's lines
         beard_area = cv2.morphologyEx((zones.beard & (gray < 0.8 * _median(gray, zones.cheeks))).astype(np.uint8),
                                       cv2.MORPH_OPEN, np.ones((3, 3), np.uint8)).astype(bool)

@@ -22,7 +22,7 @@ from robocodraw.face.align import AlignedFace
 from robocodraw.face.mesh import FaceMesh
 from robocodraw.parts.features import BROW_EDGE, DARK_BROW, LIGHT_BROW, brow_tone, pupil_spiral
 from robocodraw.parts.snap import line_distance, snap_to_lines
-from robocodraw.parts.zones import face_zones, mouth_is_open, pixels
+from robocodraw.parts.zones import FaceZones, face_zones, mouth_is_open, pixels
 from robocodraw.strokes.extract import polyline_length, resample_polyline, simplify, smooth_polyline
 
 
@@ -163,7 +163,8 @@ def _silhouette(person: np.ndarray) -> np.ndarray | None:
     return smooth_polyline(resample_polyline(closed, 1.0), 2.0)[:-1]
 
 
-def draw_parts(avatar: np.ndarray | None, lines: np.ndarray, face: AlignedFace, config: PartsConfig = PartsConfig()) -> PortraitParts:
+def draw_parts(avatar: np.ndarray | None, lines: np.ndarray, face: AlignedFace, config: PartsConfig = PartsConfig(),
+               zones: FaceZones | None = None) -> PortraitParts:
     """Draw a portrait part by part from the face structure and the nearby lines of an avatar or of the photo.
 
     Parameters
@@ -180,6 +181,9 @@ def draw_parts(avatar: np.ndarray | None, lines: np.ndarray, face: AlignedFace, 
         The aligned photo the avatar was made from: its face mesh and person silhouette in the
         frame, and where the frame shows the photo; pupils go where its iris is darkest.
     config : PartsConfig
+    zones : FaceZones, optional
+        The face's zones (:func:`~robocodraw.parts.zones.face_zones`), whose skin the brows' tone is
+        read against (made when None and ``config.brow_tone`` asks for it).
 
     Returns
     -------
@@ -202,7 +206,7 @@ def draw_parts(avatar: np.ndarray | None, lines: np.ndarray, face: AlignedFace, 
     if not np.isfinite(xy).all() or xy[:, 0].min() < -width or xy[:, 0].max() > 2 * width:
         raise RobocodrawError("the face landmarks lie outside the frame")
     distance = line_distance(lines)
-    skin = face_zones(mesh, person).skin if config.brow_tone else None
+    skin = (zones if zones is not None else face_zones(mesh, person)).skin if config.brow_tone else None
     skin_grey = float(np.median(photo[skin])) if skin is not None and skin.any() else 255.0
     pieces = _face_parts(mesh, photo, distance, config, skin_grey)
     jaw = pieces[0][0]

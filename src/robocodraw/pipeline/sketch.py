@@ -233,13 +233,13 @@ def sketch_likeness(face, avatar=None, *, shading: bool = False, parts_config=No
     own = {}
     flow = edge_tangent_flow(face.image, FDoGConfig().etf)  # one flow for the lines and the hair's strokes
     lines, photo = sketch_image(face.image, source="the aligned photo", timings=own, flow=flow)
+    zones = face_zones(face.mesh, face.person)  # one set of zones for the parts, the curls and the likeness
     if avatar is not None:
         avatar_lines = dict(line_layers(avatar, fdog_config=avatar_fdog_config()))[Layer.CONTOURS]
-        parts = draw_parts(avatar, avatar_lines, face, parts_config)
+        parts = draw_parts(avatar, avatar_lines, face, parts_config, zones=zones)
     else:
-        parts = draw_parts(None, lines, face, parts_config)
+        parts = draw_parts(None, lines, face, parts_config, zones=zones)
     likeness_config = likeness_config or LikenessConfig()
-    zones = face_zones(face.mesh, face.person)
     drawn, coherence = curl_hair_outline(parts.drawing.strokes, parts.parts, face, zones.hair, likeness_config)
     likeness = likeness_strokes(face, lines, photo.strokes, drawn, likeness_config,
                                 allowed=drawable_area(face.inside, int(round(parts_config.border))), flow=flow, zones=zones)

@@ -90,7 +90,7 @@ def check_robot(spec: str) -> tuple[RobotKind, str]:
         try:
             ipaddress.ip_address(arg)
         except ValueError:
-            if re.fullmatch(r"[0-9.]+", arg) or not HOST_NAME.match(arg):
+            if not HOST_NAME.match(arg):  # a name has a letter: 999.1.1.1 is a bad address, not a name
                 raise RobocodrawError(f"'{arg}' is not a UR robot's address: give its IP address (e.g. ur:192.168.1.10) "
                                       "or host name") from None
     module, hint = BACKEND_MODULES.get(kind, (None, None))

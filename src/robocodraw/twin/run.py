@@ -10,6 +10,7 @@ import numpy as np
 
 from robocodraw.errors import RobocodrawError
 from robocodraw.files import read_json, write_json
+from robocodraw.pipeline.stages import SUMMARY
 from robocodraw.robot.board import BoardConfig, load_board
 from robocodraw.robot.job import JOB_FILE, load_job
 from robocodraw.robot.limits import UR5_LIMITS, SafetyLimits
@@ -27,7 +28,6 @@ from robocodraw.twin.workspace import GRID_STEP_M, WorkspaceMap, workspace_map
 CONTACT_FILE = "twin_contact.png"
 #: The map of ``twin --workspace``, in the run folder (beside the board file when given one).
 WORKSPACE_FILE = "twin_workspace.png"
-SUMMARY_FILE = "summary.json"
 
 
 @dataclass(frozen=True)
@@ -146,7 +146,7 @@ def _write_contact(sim: Simulation, out: Path) -> Path:
 
 def _write_summary(out: Path, report: TwinReport, preflight: str) -> Path:
     """``twin`` (and the program check's refusal, if any) into ``out/summary.json``, the rest of the file kept."""
-    path = out / SUMMARY_FILE
+    path = out / SUMMARY
     summary = read_json(path, "run summary") if path.exists() else {}
     if not isinstance(summary, dict):
         raise RobocodrawError(f"{path} is not a run summary (a JSON object)")

@@ -453,7 +453,7 @@ def timings(photos: Sequence[Path], model: Path | None, cold_runs: int, work: Pa
 
     from robocodraw.files import read_json
     from robocodraw.images import load_rgb
-    from robocodraw.pipeline.draw import DrawConfig, draw_photo
+    from robocodraw.pipeline.draw import SUMMARY, DrawConfig, draw_photo
 
     if not photos:
         raise RobocodrawError("no held-out photo to time")
@@ -481,7 +481,7 @@ def timings(photos: Sequence[Path], model: Path | None, cold_runs: int, work: Pa
         if done.returncode != 0:
             last = (done.stderr.strip().splitlines() or ["no output"])[-1]
             raise RobocodrawError(f"cold robocodraw draw failed: {last}")
-        cold_compute.append(float(read_json(out / "summary.json", "run summary")["compute_s"]))
+        cold_compute.append(float(read_json(out / SUMMARY, "run summary")["compute_s"]))
         say(f"cold process {i}/{cold_runs}{' (priming)' if i == 0 else ''}: {cold_wall[-1]:.2f} s wall")
     skip = 1 if prime else 0
     return Timings(len(images), summaries[0]["plan"]["solver"], stage_s, [x["compute_s"] for x in summaries],
