@@ -23,7 +23,7 @@ from avatar_fixtures import render_avatar  # noqa: E402
 
 from robocodraw.contours import fdog, xdog  # noqa: E402
 from robocodraw.pipeline.sketch import sketch_image  # noqa: E402
-from robocodraw.strokes import coverage, extract_strokes  # noqa: E402
+from robocodraw.strokes import StrokeConfig, coverage, extract_strokes  # noqa: E402
 
 EXAMPLE = ROOT / "src" / "robocodraw" / "data" / "examples" / "avatar.png"
 SEEDS = range(12)
@@ -66,11 +66,13 @@ def main() -> None:
         ("stroke extraction 256² (clean → strokes)", median_time(lambda: extract_strokes(lines), 11), 0.05),
         ("whole `robocodraw sketch` process, cold", cold_sketch(), 3.0),
     ]
-    quality = []
+    quality, coarse = [], []
     for seed in SEEDS:
         clean, drawing = sketch_image(render_avatar(seed))
         cov = coverage(clean, drawing, 1.5)
         quality.append((seed, len(drawing), drawing.n_points, cov.ink_covered, cov.strokes_on_ink))
+        clean, drawing = sketch_image(render_avatar(seed), stroke_config=StrokeConfig(simplify_tolerance=0.5))
+        coarse.append((drawing.n_points, coverage(clean, drawing, 1.5).ink_covered))
     body = [
         "## contours",
         "",
@@ -96,6 +98,10 @@ def main() -> None:
     counts = [q[1] for q in quality]
     inks = [q[3] for q in quality]
     body += ["", f"Strokes {min(counts)}–{max(counts)}; ink covered {min(inks):.1%}–{max(inks):.1%} (mean {statistics.mean(inks):.1%})."]
+    fewer = 1 - sum(c[0] for c in coarse) / sum(q[2] for q in quality)
+    coarse_inks = [c[1] for c in coarse]
+    body += [f"With `--simplify 0.5` (default 0.25): {fewer:.0%} fewer points in all, ink covered "
+             f"{min(coarse_inks):.1%}–{max(coarse_inks):.1%} (mean {statistics.mean(coarse_inks):.1%})."]
     path = write_section("contours", "\n".join(body))
     print("\n".join(body))
     print(f"\nwrote {path}")
