@@ -128,6 +128,32 @@ def glasses_row(row: dict) -> dict:
     return {"face": face, "drawing": sketch_likeness(face)[1], "sketch": sketch_image(face.image)[1]}
 
 
+def cross_sheets(held: list[dict], training: list[dict], faces: Path, out: Path) -> list[str]:
+    """Blind matching sheets c and d: each London person's neutral photo drawn (``draw``, ``draw`` with the
+    template's brows, nose and mouth, ``sketch``), their *smiling* photo below (another photo of them, as in
+    the press test): the held-out people first, then training people up to 20."""
+    from robocodraw.evaluation.matching import write_matching_sheet
+    from robocodraw.face import align_face
+    from robocodraw.images import load_rgb
+    from robocodraw.parts import LikenessConfig
+    from robocodraw.pipeline.sketch import sketch_likeness
+
+    london = [r for r in held + training if r["name"].startswith("london/neutral/")][:20]
+    template = LikenessConfig(own_features=False)
+    smiling = [align_face(load_rgb(photo_path(faces, r["name"].replace("neutral", "smiling").replace("_03", "_08")))).image
+               for r in london]
+    kinds = {"drawing": [render_drawing(r["drawing"]) for r in london],
+             "template": [render_drawing(sketch_likeness(r["face"], likeness_config=template)[1]) for r in london],
+             "sketch": [render_drawing(r["sketch"]) for r in london]}
+    for group, people in (("c", slice(0, 10)), ("d", slice(10, 20))):
+        for kind, drawings in kinds.items():
+            write_matching_sheet(out, f"sheet-{group}-{kind}", drawings[people], smiling[people],
+                                 [r["name"] for r in london[people]], seed=sum(map(ord, group + kind)))
+    return [f"Cross sheets c and d ({len(london)} London people, {sum(r in held for r in london)} held-out): the drawing of "
+            "each neutral photo, their smiling photo below; `draw`, `draw` with the template's brows, nose and mouth "
+            f"(sheet-*-template), `sketch`: {out}/sheet-[cd]-*.png."]
+
+
 def figure(rows: list[dict]) -> np.ndarray:
     from robocodraw.evaluation.matching import _cell
 
@@ -331,6 +357,7 @@ def main() -> None:
                                  seed=sum(map(ord, group + kind)))
     lines += ["", f"Blind matching sheets of held-out people (a: the first 10, b: the next 10), `draw` and `sketch`: "
               f"{args.sheets}/sheet-*.png, keys in *-key.json (score an answer file with `robocodraw score-sheet KEY ANSWERS`)."]
+    lines += ["", *cross_sheets(held, results["training"], args.faces, args.sheets)]
     if args.wild is not None:
         lines += ["", *wild(args.wild, args.sheets)]
     chosen = [next(r for r in held if r["name"] == name) for name in FIGURE_PEOPLE if any(r["name"] == name for r in held)]

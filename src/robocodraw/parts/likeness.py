@@ -57,6 +57,10 @@ class LikenessConfig:
     details : bool
         Lines near the features that the template lacks (the teeth of an open mouth, a lower lid,
         a deep smile line), and strong lines on the skin (wrinkles only where strong).
+    own_features : bool
+        The person's own brows, nose and mouth: the photo's lines round them in place of the
+        template's curves, part by part where the photo has enough of them
+        (:func:`~robocodraw.parts.own.own_features`; with an avatar, its lines shape them instead).
     min_length : float
         Shortest photo line kept (pixels; features and the mouth: half of it).
     duplicate : float
@@ -96,6 +100,7 @@ class LikenessConfig:
     glasses: bool = True
     clothes: int = 5
     details: bool = True
+    own_features: bool = True
     min_length: float = 10.0
     duplicate: float = 2.5
     budget_s: float = 28.5

@@ -223,7 +223,9 @@ def sketch_likeness(face, avatar=None, *, shading: bool = False, parts_config=No
     from robocodraw.contours import FDoGConfig, edge_tangent_flow
     from robocodraw.drawing import Drawing, Layer
     from robocodraw.parts import LIKENESS_PARTS, LikenessConfig, draw_parts, face_zones, likeness_strokes
+    from robocodraw.parts.attributes import glasses_score
     from robocodraw.parts.curls import curl_hair_outline
+    from robocodraw.parts.own import own_features
     from robocodraw.parts.portrait import drawable_area
     from robocodraw.strokes import strokes_from_clean
     from robocodraw.strokes.thinning import medial_thin
@@ -234,12 +236,15 @@ def sketch_likeness(face, avatar=None, *, shading: bool = False, parts_config=No
     flow = edge_tangent_flow(face.image, FDoGConfig().etf)  # one flow for the lines and the hair's strokes
     lines, photo = sketch_image(face.image, source="the aligned photo", timings=own, flow=flow)
     zones = face_zones(face.mesh, face.person)  # one set of zones for the parts, the curls and the likeness
+    likeness_config = likeness_config or LikenessConfig()
     if avatar is not None:
         avatar_lines = dict(line_layers(avatar, fdog_config=avatar_fdog_config()))[Layer.CONTOURS]
         parts = draw_parts(avatar, avatar_lines, face, parts_config, zones=zones)
     else:
         parts = draw_parts(None, lines, face, parts_config, zones=zones)
-    likeness_config = likeness_config or LikenessConfig()
+        if likeness_config.own_features:  # the person's brows, nose and mouth from the photo's lines
+            glasses = likeness_config.glasses and glasses_score(lines, face.mesh) >= 1  # their frames stay theirs
+            parts = own_features(parts, photo.strokes, face.mesh, avoid=zones.eyes if glasses else None)
     drawn, coherence = curl_hair_outline(parts.drawing.strokes, parts.parts, face, zones.hair, likeness_config)
     likeness = likeness_strokes(face, lines, photo.strokes, drawn, likeness_config,
                                 allowed=drawable_area(face.inside, int(round(parts_config.border))), flow=flow, zones=zones)
