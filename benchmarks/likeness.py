@@ -259,12 +259,20 @@ def wild(folder: Path, out: Path) -> list[str]:
             row[f"{kind}_located"] = reference is not None and readability(d, reference).located
             if models is not None and reference is not None:
                 row[f"{kind}_descriptor"] = _descriptor(render_drawing(d), reference[0], models)
+        row["aligned"] = face.image
         rows.append(row)
         cells.append(np.hstack([np.asarray(Image.fromarray(face.image).convert("RGB").resize((256, 256))),
                                 np.dstack([render_drawing(drawing)[::2, ::2]] * 3), np.dstack([render_drawing(sketch)[::2, ::2]] * 3)]))
     if cells:
         out.mkdir(parents=True, exist_ok=True)
         Image.fromarray(np.vstack(cells)).save(out / "wild.png")
+    from robocodraw.evaluation.matching import write_matching_sheet
+
+    pairs = [(ps[1], ps[0]) for ps in ({r["person"]: [q for q in rows if q["person"] == r["person"]] for r in rows}).values()
+             if len(ps) > 1]  # each person's second photo drawn, their first below
+    for kind in ("drawing", "sketch") if len(pairs) > 1 else ():
+        write_matching_sheet(out, f"sheet-press-{kind}", [render_drawing(a[kind]) for a, _ in pairs], [b["aligned"] for _, b in pairs],
+                             [a["person"] for a, _ in pairs], seed=sum(map(ord, "press" + kind)))
     judged = [r for r in rows if r["reference"] is not None]
     times = [r["estimate_s"] for r in rows]
     bearded = ", ".join(f"{r['person']}/{r['name']}" for r in rows if r["beard"])

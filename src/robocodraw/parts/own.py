@@ -82,7 +82,7 @@ def part_zones(mesh: FaceMesh, shape: tuple[int, ...]) -> dict[str, np.ndarray]:
 
 
 def own_features(parts: PortraitParts, photo_strokes: list[np.ndarray], mesh: FaceMesh,
-                 avoid: np.ndarray | None = None) -> PortraitParts:
+                 avoid: np.ndarray | None = None, replace: tuple[str, ...] = OWN_PARTS) -> PortraitParts:
     """The part-aware drawing with the photo's own lines in place of the template's brows, nose and mouth.
 
     Parameters
@@ -97,6 +97,8 @@ def own_features(parts: PortraitParts, photo_strokes: list[np.ndarray], mesh: Fa
     avoid : ndarray of bool, optional
         Where the photo's lines are something else's (round the eyes when glasses are worn: their
         frames are drawn as glasses, :func:`~robocodraw.parts.likeness.likeness_strokes`).
+    replace : tuple of str
+        The template's parts that may be replaced (some of :data:`OWN_PARTS`).
 
     Returns
     -------
@@ -127,7 +129,7 @@ def own_features(parts: PortraitParts, photo_strokes: list[np.ndarray], mesh: Fa
             found[part].append(inside)
     found = {part: sorted(lines, key=polyline_length, reverse=True)[: MOST[part]] for part, lines in found.items()}
     replaced = set()
-    for part in OWN_PARTS:
+    for part in replace:
         template = sum(polyline_length(s) for s, p in zip(parts.drawing.strokes, parts.parts) if p == part)
         if sum(polyline_length(s) for s in found[part]) >= MIN_SHARE * template:
             replaced.add(part)

@@ -225,8 +225,9 @@ def sketch_likeness(face, avatar=None, *, shading: bool = False, parts_config=No
     from robocodraw.parts import LIKENESS_PARTS, LikenessConfig, draw_parts, face_zones, likeness_strokes
     from robocodraw.parts.attributes import glasses_score
     from robocodraw.parts.curls import curl_hair_outline
-    from robocodraw.parts.own import own_features
+    from robocodraw.parts.own import OWN_PARTS, own_features
     from robocodraw.parts.portrait import drawable_area
+    from robocodraw.parts.zones import mouth_is_open
     from robocodraw.strokes import strokes_from_clean
     from robocodraw.strokes.thinning import medial_thin
 
@@ -244,7 +245,9 @@ def sketch_likeness(face, avatar=None, *, shading: bool = False, parts_config=No
         parts = draw_parts(None, lines, face, parts_config, zones=zones)
         if likeness_config.own_features:  # the person's brows, nose and mouth from the photo's lines
             glasses = likeness_config.glasses and glasses_score(lines, face.mesh) >= 1  # their frames stay theirs
-            parts = own_features(parts, photo.strokes, face.mesh, avoid=zones.eyes if glasses else None)
+            # an open mouth keeps the template's lips and teeth: the photo's lines of a smile are a tangle
+            kept = OWN_PARTS if not mouth_is_open(face.mesh) else tuple(p for p in OWN_PARTS if p != "mouth")
+            parts = own_features(parts, photo.strokes, face.mesh, avoid=zones.eyes if glasses else None, replace=kept)
     drawn, coherence = curl_hair_outline(parts.drawing.strokes, parts.parts, face, zones.hair, likeness_config)
     likeness = likeness_strokes(face, lines, photo.strokes, drawn, likeness_config,
                                 allowed=drawable_area(face.inside, int(round(parts_config.border))), flow=flow, zones=zones)
