@@ -1,13 +1,12 @@
 """What makes a portrait the person's own: the hair's flow and texture, a beard, glasses, clothes, expression lines.
 
-The part-aware drawing (:func:`~robocodraw.parts.draw_parts`) gives every face the same clean
-features. Here the photo's own lines (FDoG of the aligned photo, traced as ``robocodraw sketch``
-traces them) are sorted by the zone they lie in (:func:`~robocodraw.parts.zones.face_zones`) and
-kept where they say who the person is: curls, a fringe or a parting inside the hair, a beard or a
-moustache, the frames of glasses, a collar, a neckline or a tie, the teeth of an open mouth, deep
-smile lines. Dark hair (and a dark beard) is also filled with strokes along its own flow
-(:func:`~robocodraw.parts.flow.flow_strokes`). Everything is spent within a drawing-time budget,
-the most telling strokes first.
+The photo's own lines (FDoG of the aligned photo, traced as ``robocodraw sketch`` traces them) are
+sorted by the zone they lie in (:func:`~robocodraw.parts.zones.face_zones`) and kept where they say
+who the person is: curls, a fringe or a parting, a beard, the frames of glasses, a collar or a tie,
+the teeth of an open mouth, deep smile lines. Dark hair (and a dark beard) is also filled with
+strokes along its own flow (:func:`~robocodraw.parts.flow.flow_strokes`). Everything is spent
+within a drawing-time budget, the most telling strokes first (the brows, nose and mouth:
+:mod:`robocodraw.parts.own`).
 """
 
 from __future__ import annotations
@@ -58,9 +57,7 @@ class LikenessConfig:
         Lines near the features that the template lacks (the teeth of an open mouth, a lower lid,
         a deep smile line), and strong lines on the skin (wrinkles only where strong).
     own_features : bool
-        The person's own brows, nose and mouth: the photo's lines round them in place of the
-        template's curves, part by part where the photo has enough of them
-        (:func:`~robocodraw.parts.own.own_features`; with an avatar, its lines shape them instead).
+        The person's own brows, nose and mouth, from the photo's lines (:func:`~robocodraw.parts.own.own_features`).
     min_length : float
         Shortest photo line kept (pixels; features and the mouth: half of it).
     duplicate : float
@@ -187,9 +184,8 @@ class _Candidate:
 
 #: How much a pixel of each part's line says about the person (the selection's weights).
 WEIGHTS = {"glasses": 6.0, "beard": 3.0, "detail-mouth": 3.0, "hair": 2.0, "hair-flow": 2.0, "clothes": 1.5, "detail": 1.0}
-#: Strokes of each part chosen first (the best by score per second, one part after the other in
-#: turn), before the rest compete for the budget: a hood, a collar, a beard or the hair is not
-#: crowded out by another part's long strokes.
+#: Strokes of each part chosen first (the best by score per second, one part after the other in turn),
+#: before the rest compete for the budget: no part is crowded out by another part's long strokes.
 QUOTAS = {"glasses": 4, "beard": 4, "clothes": 3, "hair": 3, "hair-flow": 3, "detail-mouth": 2}
 def _photo_candidates(photo_strokes: list[np.ndarray], zones: FaceZones, near_drawn: np.ndarray, allowed: np.ndarray,
                       beard: bool, glasses: bool, mouth_open: bool, config: LikenessConfig,
@@ -300,8 +296,7 @@ def _flow_candidates(gray: np.ndarray, zones: FaceZones, avoid: np.ndarray, bear
 BEARD_FLOOR = 0.3
 #: A beard's edge is worth this much more per pixel than a line inside it: its shape is the beard.
 BEARD_EDGE_WEIGHT = 1.5
-#: Gaussian sigma (pixels) of the smoothing along the beard's edge: the texture's ragged border
-#: drawn as an illustrator's clean line.
+#: Gaussian sigma (pixels) of the smoothing along the beard's edge: a ragged border drawn as a clean line.
 BEARD_EDGE_SMOOTH = 3.0
 #: The beard's edge is drawn only this far (pixels) from the strokes already drawn (the jaw, the mouth).
 BEARD_EDGE_CLEARANCE = 3.0
