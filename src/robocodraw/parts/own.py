@@ -42,9 +42,6 @@ SIMPLIFY = 0.35
 #: time, that the hair's strokes would otherwise get): one per brow, the nose's side and wings,
 #: the lips' line and edges, a lower lid or fold round each eye.
 MOST = {"eye": 2, "brow": 2, "nose": 3, "mouth": 3}
-#: A template curve of a replaced part stays unless the photo's lines run within COVER_PX pixels of
-#: at least COVER_SHARE of it (a brow whose photo line is only its inner half keeps its outline).
-COVER_PX, COVER_SHARE = 2.0, 0.5
 #: A photo line with more than this share of it in ``avoid`` (the frames of glasses) is not a feature's.
 AVOID_SHARE = 0.3
 #: A part is drawn from the photo only where the photo's lines in its zone are at least this share
@@ -136,15 +133,8 @@ def own_features(parts: PortraitParts, photo_strokes: list[np.ndarray], mesh: Fa
         template = sum(polyline_length(s) for s, p in zip(parts.drawing.strokes, parts.parts) if p == part)
         if sum(polyline_length(s) for s in found[part]) >= MIN_SHARE * template:
             replaced.add(part)
-    near = {part: cv2.distanceTransform((~stroke_mask(found[part], shape)).astype(np.uint8), cv2.DIST_L2, 3)
-            for part in replaced}
-
-    def covered(stroke: np.ndarray, part: str) -> bool:  # the photo's lines run along most of this template curve
-        return bool((near[part][pixels(resample_polyline(stroke, 1.0), shape)] <= COVER_PX).mean() >= COVER_SHARE)
-
     out = PortraitParts(type(parts.drawing)(parts.drawing.width, parts.drawing.height))
-    kept = [(s, layer, p) for s, layer, p in zip(parts.drawing.strokes, parts.drawing.layers, parts.parts)
-            if p not in replaced or not covered(s, p)]
+    kept = [(s, layer, p) for s, layer, p in zip(parts.drawing.strokes, parts.drawing.layers, parts.parts) if p not in replaced]
     added = [(s, 1, part) for part in ("eye", *sorted(replaced)) for s in found[part]]
     for stroke, layer, part in kept + added:
         out.drawing.strokes.append(stroke)
