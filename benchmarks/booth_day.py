@@ -14,7 +14,8 @@ simulated robots, its runs folder on a small tmpfs (mounted when run as root; el
 and faults on a seeded schedule: 10 server kills (``kill -9``, two of them at the moment the server
 creates a temporary file of ``queue.json``, i.e. while writing it), 5 robot disconnects and 3 alarms
 (protective stops) raised by the simulators at their scheduled times, and a full disk for one
-simulated hour. An operator thread resumes every stopped robot and notes each fault's sentence.
+simulated hour (another program's file that takes back, every half second, whatever the booth's
+retention frees, so the disk stays full while it lasts). An operator thread resumes every stopped robot and notes each fault's sentence.
 
 Bounded (about 8 minutes) and loopback only. Run: ``.venv/bin/python benchmarks/booth_day.py
 [--visitors N] [--compress F] [--no-write]``; writes the ``booth-day`` section of docs/benchmarks.md.
@@ -161,6 +162,9 @@ class Day:
         self.stops: set[tuple[str, int]] = set()  # (operator's sentence, visit number) of each stopped robot seen
         self.resumed: set[int] = set()  # visit numbers the operator resumed
         self.stop = threading.Event()
+        self.filling = threading.Event()  # the injected full disk is scheduled now
+        self.disk_full = threading.Event()  # the injected full disk is on (until its file is deleted)
+        self.full_outside = 0  # "disk is full" refusals while the injected full disk was off
 
 
 def post(server: Server, day: Day, path: str, body: bytes | None = None) -> httpx.Response | None:
@@ -181,6 +185,7 @@ def refuse(day: Day, response: httpx.Response) -> None:
     reason = f"{response.status_code} {response.json().get('error', '')}"
     with day.lock:
         day.refused[reason] = day.refused.get(reason, 0) + 1
+        day.full_outside += response.status_code == 507 and not day.disk_full.is_set()
 
 
 def take_photo(server: Server, day: Day, rng: random.Random, retakes: int) -> tuple[str, int] | None:
@@ -339,11 +344,11 @@ def run_day(args: argparse.Namespace, folder: Path, small: bool) -> tuple[Server
         elif what in ("kill", "kill-writing"):
             plan.torn += server.kill(what == "kill-writing", lambda: plan.write(server.faults, begin, day.stops))
         elif what == "fill":
-            stat = os.statvfs(folder)
-            with open(filler, "wb") as handle:
-                handle.write(b"\0" * max(0, stat.f_bavail * stat.f_frsize - 20 * 2**20))  # 20 MB left: under the 50 MB floor
+            day.filling.set()
+            day.disk_full.set()
+            threading.Thread(target=fill_disk, args=(filler, day), daemon=True).start()
         elif what == "free":
-            filler.unlink(missing_ok=True)
+            day.filling.clear()
     drain(server, day, args.started + BUDGET_S)
     polling.set()
     day.answers = answers.recv()
@@ -351,6 +356,19 @@ def run_day(args: argparse.Namespace, folder: Path, small: bool) -> tuple[Server
     day.stop.set()
     server.stop()
     return server, day, plan
+
+
+def fill_disk(filler: Path, day: Day) -> None:
+    """Another program fills the disk while ``day.filling`` is set: 20 MB left (under the booth's 50 MB floor), taken
+    again every half second from what the booth frees; the file is deleted at the end."""
+    with open(filler, "ab") as handle:
+        while day.filling.is_set() and not day.stop.is_set():
+            stat = os.statvfs(filler.parent)
+            handle.write(b"\0" * max(0, stat.f_bavail * stat.f_frsize - 20 * 2**20))
+            handle.flush()
+            time.sleep(0.5)
+    filler.unlink(missing_ok=True)
+    day.disk_full.clear()
 
 
 def drain(server: Server, day: Day, deadline: float) -> None:
@@ -424,6 +442,7 @@ def report(args: argparse.Namespace, server: Server, day: Day, plan: FaultPlan, 
         f"| visitors accepted / refused / finished / lost | {len(day.accepted)} / {sum(day.refused.values())} / {finished} / "
         f"{len(day.accepted) - finished} | 0 lost |",
         f"| refusal reasons | {'; '.join(f'{n} × {r}' for r, n in sorted(day.refused.items())) or 'none'} | a sentence each |",
+        f"| “disk is full” refusals outside the injected full hour | {day.full_outside} | 0 |",
         f"| requests retried while the server restarted / approvals sent again after a restart | {day.retried} / {day.proposals_lost} | – |",
         f"| finished strokes drawn twice | {twice} | 0 |",
         f"| system latency (approval → first stroke, less the waits below), p50 / p95 | {percentiles(times['system'])} | p95 ≤ 2 s |",

@@ -126,7 +126,8 @@ def test_a_photo_is_drawn_to_an_ordinary_run_folder_with_downloads(client):
     assert visit["strokes_done"] == visit["strokes_total"] > 10
     run = client.booth.visit(visit_id).dir
     summary = read_json(run / "summary.json")
-    assert {"align", "plan", "program", "robot", "report"} <= set(summary["finished"])
+    assert {"align", "plan", "program", "robot"} <= set(summary["finished"])
+    assert not (run / "report.png").exists() and not (run / "preview.png").exists()  # not shown: not made, or deleted once drawn
     assert read_json(run / "job.json")["status"] == "done"
     plan = client.get(f"/api/visits/{visit_id}/plan").json()
     assert len(plan["strokes"]) == len(plan["ends_s"]) == visit["strokes_total"]

@@ -3,8 +3,12 @@ robot that fails (a plotter's cable pulled mid-stroke) leaves its drawing stoppe
 
 from __future__ import annotations
 
+import os
+import subprocess
 import sys
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 import pytest
@@ -138,18 +142,22 @@ def test_a_full_disk_refuses_new_visitors_and_recovers(tmp_path):
     assert booth.add_photo(photo).number == 2
 
 
-def test_a_disk_that_fills_while_the_photo_is_written_leaves_nothing_behind(tmp_path):
-    import os
-    import subprocess
-
-    mount = tmp_path / "small"
+@contextmanager
+def small_disk(folder: Path, size: str) -> Iterator[Path]:
+    """``folder/small``, a tmpfs of ``size`` (``256k``, ``6m``); the test is skipped without root."""
+    mount = folder / "small"
     mount.mkdir()
-    if os.geteuid() != 0 or subprocess.run(["mount", "-t", "tmpfs", "-o", "size=256k", "tmpfs", str(mount)]).returncode != 0:
+    if os.geteuid() != 0 or subprocess.run(["mount", "-t", "tmpfs", "-o", f"size={size}", "tmpfs", str(mount)]).returncode != 0:
         pytest.skip("mounting a small tmpfs needs root")
     try:
+        yield mount
+    finally:
+        subprocess.run(["umount", "-l", str(mount)])
+
+
+def test_a_disk_that_fills_while_the_photo_is_written_leaves_nothing_behind(tmp_path):
+    with small_disk(tmp_path, "256k") as mount:
         booth = Booth(BoothConfig(runs=mount, warm_up=False, min_free_bytes=0))
         with pytest.raises(BoothRefusal, match="disk is full"):
             booth.add_photo(load_rgb(SAMPLE))  # its PNG is larger than the disk
         assert [p.name for p in mount.iterdir() if p.is_dir()] == []
-    finally:
-        subprocess.run(["umount", str(mount)])

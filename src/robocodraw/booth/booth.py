@@ -22,6 +22,10 @@ The queue is kept in ``RUNS/queue.json`` at every change, so a restarted booth (
 cut, a new version) takes its visitors back: photos being computed are computed again, computed
 ones wait for the robot as before, and the drawing that was at the robot comes back stopped,
 resumable from its first unfinished stroke; finished drawings come back to the gallery.
+
+A visit drawn to the end loses the files nothing reads any more, and when the runs folder's disk has
+less than :attr:`BoothConfig.keep_free_bytes` free, the finished visits, oldest first, keep only
+what the gallery shows (:mod:`robocodraw.booth.retention`); the operator reads one sentence in the log.
 """
 
 from __future__ import annotations
@@ -46,6 +50,7 @@ from PIL import Image
 from robocodraw.booth.changes import Changes
 from robocodraw.booth.compute import NO_FACE as NO_FACE
 from robocodraw.booth.compute import SHOWN_STAGES, Computer, kept_stroke_ends_s, stroke_ends_s
+from robocodraw.booth.retention import disk_free, prune, trim_drawn
 from robocodraw.errors import RobocodrawError
 from robocodraw.files import read_json, write_json
 from robocodraw.images import MAX_PIXELS
@@ -66,6 +71,8 @@ MAX_CACHED_SNAPSHOTS = 512
 #: A proposed photo that is neither approved nor retaken within this time is dropped (the visitor left).
 PROPOSAL_TTL_S = 600.0
 NOT_PROPOSED = "this photo was already approved, or it is gone"
+#: How often the booth looks at the runs folder's free space (it also looks after each drawing and each refusal).
+RETENTION_CHECK_S = 2.0
 DISK_FULL = "the booth's disk is full, so it takes no new visitors for now (those waiting are still drawn); please try again later"
 
 
@@ -141,9 +148,15 @@ class BoothConfig:
     limits : SafetyLimits
         The UR's absolute limits of every visit's board and program (default the UR5's).
     min_free_bytes : int
-        Free space the runs folder's disk must have for a new visitor (a visit takes about 1 MB);
-        below it uploads are refused with a sentence, the visitors accepted are still drawn, and
-        uploads are taken again once space returns.
+        Free space the runs folder's disk must have for a new visitor (a visit takes about 1 MB while
+        it is computed and drawn); below it uploads are refused with a sentence, the visitors accepted
+        are still drawn, and uploads are taken again once space returns.
+    keep_free_bytes : int
+        Retention: when the runs folder's disk has less than this free, the booth deletes from its
+        finished visits, oldest first, every file but what the gallery shows and the drawing's record
+        (:data:`robocodraw.booth.retention.GALLERY_FILES`: about 50 kB of the 550 kB a drawn visit
+        keeps; the photo goes too) until this much is free again, and says so in one sentence of its
+        log. Visits waiting, drawing, paused or stopped are never touched. 0: never.
     compute_workers : int
         Worker processes computing photos (each holds the models, about 300 MB).
     faults : tuple of (int, TimedFault)
@@ -162,6 +175,7 @@ class BoothConfig:
     warm_up: bool = True
     limits: SafetyLimits = UR5_LIMITS
     min_free_bytes: int = 50 * 2**20
+    keep_free_bytes: int = 100 * 2**20
     compute_workers: int = 1
     faults: tuple[tuple[int, TimedFault], ...] = ()
 
@@ -321,6 +335,8 @@ class Booth:
 
         if config.speed < 0:
             raise RobocodrawError("`speed` must be 0 (as fast as possible) or positive")
+        if config.keep_free_bytes < 0 or config.min_free_bytes < 0:
+            raise RobocodrawError("`min_free_bytes` and `keep_free_bytes` must be 0 or more")
         if config.compute_workers < 1:
             raise RobocodrawError("the booth needs at least one compute worker")
         if not config.robots:
@@ -347,6 +363,10 @@ class Booth:
         self._threads: list[threading.Thread] = []
         self._computer: Computer | None = None
         self._snapshots: dict[tuple[str | None, bool], tuple[int, str]] = {}
+        self._retention = threading.Event()  # set: look at the free space now
+        self._pruning = threading.Lock()
+        self._pruned: set[str] = set()  # finished visits that keep only the gallery's files
+        self._told_short = False  # the sentence that nothing is left to delete was logged
         self._remove_stale_temporaries()
         self._load_finished_runs()
         self._load_queue()
@@ -357,7 +377,8 @@ class Booth:
         """Start the compute workers (a thread each, feeding a worker process) and one worker per robot."""
         self._computer = Computer(self.config, self._stage_done)
         workers = [(f"booth-compute-{k}", self._compute_loop, ()) for k in range(self.config.compute_workers)] + [
-            (f"booth-robot-{s.index}", self._robot_loop, (s,)) for s in self.stations]
+            (f"booth-robot-{s.index}", self._robot_loop, (s,)) for s in self.stations] + [
+            ("booth-retention", self._retention_loop, ())]
         for name, target, args in workers:
             thread = threading.Thread(target=target, args=args, name=name, daemon=True)
             thread.start()
@@ -370,6 +391,7 @@ class Booth:
             for station in self.stations:
                 station.halt.set()
             self._lock.notify_all()
+        self._retention.set()
         if self._computer is not None:
             self._computer.close()
         for thread in self._threads:
@@ -397,7 +419,8 @@ class Booth:
             waiting = sum(v.state in (VisitState.COMPUTING, VisitState.WAITING) for v in self._visits.values())  # work to do
             if waiting >= self.config.max_waiting:
                 raise BoothRefusal(f"the queue is full ({waiting} visitors are waiting); please try again in a few minutes", 503)
-            if shutil.disk_usage(self.config.runs).free < self.config.min_free_bytes:
+            if disk_free(self.config.runs) < self.config.min_free_bytes:
+                self._retention.set()
                 raise BoothRefusal(DISK_FULL, 507)
             visit_id = f"{time.strftime('%Y%m%d-%H%M%S')}-{secrets.token_hex(6)}"
             number = max((v.number for v in self._visits.values()), default=0) + 1
@@ -714,7 +737,8 @@ class Booth:
                 ends = stroke_ends_s(visit.dir, self.config, station.robot)
                 with self._lock:
                     visit.stroke_ends_s = ends
-            draw_photo(visit.photo, visit.dir, config=self.config.draw_config(station.robot), resume=True, execute=execute)
+            draw_photo(visit.photo, visit.dir, config=self.config.draw_config(station.robot), resume=True, execute=execute,
+                       report=False)  # the booth shows no report
         except RobocodrawError as exc:
             with self._lock:
                 paused = station.pausing and not station.halt.is_set()
@@ -734,7 +758,50 @@ class Booth:
             log.exception("drawing %s failed", visit.id)
             self._set(visit, VisitState.FAILED, "The drawing stopped because of an internal error.")
             return
+        trim_drawn(visit.dir)
         self._set(visit, VisitState.DONE)
+        self._retention.set()
+
+    # ------------------------------------------------------------------ retention
+
+    def _retention_loop(self) -> None:
+        while not self._closing:
+            try:
+                self.free_space()
+            except OSError as exc:  # the runs folder unreadable for a moment: look again later
+                log.error("cannot look at the free space of %s: %s", self.config.runs, exc)
+            self._retention.wait(RETENTION_CHECK_S)
+            self._retention.clear()
+
+    def free_space(self) -> int:
+        """With less than :attr:`BoothConfig.keep_free_bytes` free on the runs folder's disk, delete what the gallery
+        does not show from the finished visits, oldest first, until that much is free; the bytes deleted."""
+        keep, runs = self.config.keep_free_bytes, self.config.runs
+        with self._pruning:
+            free = before = disk_free(runs)
+            if free >= keep:
+                self._told_short = False
+                return 0
+            with self._lock:
+                finished = [v for v in self._visits.values() if v.state is VisitState.DONE and v.id not in self._pruned]
+            freed, pruned = 0, 0
+            for visit in finished:  # in arrival order: the oldest first
+                if free >= keep:
+                    break
+                freed += prune(visit.dir)
+                self._pruned.add(visit.id)
+                pruned += 1
+                free = disk_free(runs)
+        mb = 2**20
+        if freed:
+            log.warning("The runs folder's disk had %.0f MB free, under the %.0f MB the booth keeps free, so the %d oldest "
+                        "finished visits kept only what the gallery shows (their photos and stage pictures deleted, %.1f MB); "
+                        "%.0f MB are free now.", before / mb, keep / mb, pruned, freed / mb, free / mb)
+        elif free < self.config.min_free_bytes and not self._told_short:
+            log.warning("The runs folder's disk has %.0f MB free and the finished visits have nothing left that the gallery "
+                        "does not show, so new visitors are refused until space returns.", free / mb)
+            self._told_short = True
+        return freed
 
     def _progress(self, station: Station, visit: Visit) -> Callable[[str, int], Any]:
         """A :data:`robocodraw.robot.job.Progress` that publishes each stroke and pauses when asked."""

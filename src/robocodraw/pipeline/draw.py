@@ -173,6 +173,7 @@ def draw_photo(
     execute: ExecuteJob | None = None,
     on_stage: Callable[[str], None] | None = None,
     stop_before_robot: bool = False,
+    report: bool = True,
 ) -> DrawResult:
     """Photo to drawing: align, avatar, contours, strokes, plan, robot program, drawing, report.
 
@@ -202,6 +203,8 @@ def draw_photo(
     stop_before_robot : bool
         Return after the robot program: nothing is drawn and no report is made (a later call
         with ``resume=True`` draws; the booth computes while the robot draws someone else).
+    report : bool
+        Make ``report.png`` at the end (False: the run ends with the robot stage; the booth shows no report).
 
     Returns
     -------
@@ -232,7 +235,8 @@ def draw_photo(
     try:
         with folder_lock(out, "run folder"):
             work = Work(photo, config, board, {}, out, execute, resume)
-            return _draw_locked(work, resume, say, options, on_stage, stop_before_robot)
+            last = "program" if stop_before_robot else PIPELINE[-1 if report else -2].name
+            return _draw_locked(work, resume, say, options, on_stage, last)
     finally:
         if made and out.is_dir() and [p.name for p in out.iterdir()] == [LOCK_FILE]:
             (out / LOCK_FILE).unlink(missing_ok=True)
@@ -295,7 +299,7 @@ def _check_same_options(out: Path, before: Any, now: dict[str, Any]) -> None:
         raise RobocodrawError(f"{out} was run with another {names}; resume with the same options, or start again with `resume=False`")
 
 
-def _draw_locked(work: Work, resume: bool, say, options: dict[str, Any], on_stage, stop_before_robot: bool) -> DrawResult:
+def _draw_locked(work: Work, resume: bool, say, options: dict[str, Any], on_stage, last: str) -> DrawResult:
     out = work.out
     created = not out.exists() or not any(p.name != LOCK_FILE for p in out.iterdir())
     work.summary = _load_summary(out, photo_digest(work.photo), resume)
@@ -304,7 +308,7 @@ def _draw_locked(work: Work, resume: bool, say, options: dict[str, Any], on_stag
     work.summary["options"] = options
     work.summary["config"] = _config_record(work.config)
     try:
-        return _result(run_stages(work, say, on_stage, "program" if stop_before_robot else PIPELINE[-1].name))
+        return _result(run_stages(work, say, on_stage, last))
     except BaseException as exc:
         finished = work.summary["finished"]
         if created and not finished:

@@ -382,7 +382,7 @@ def run_stages(work: Work, say: Callable[[str], None], on_stage: Callable[[str],
         if stage.name == last:
             break
     summary["compute_s"] = _compute_s(seconds)
-    if out is not None and last == PIPELINE[-1].name:
+    if out is not None and any(stage.needs_folder and stage.name == last for stage in PIPELINE):  # the run ended in the folder
         write_json(out / SUMMARY, summary)
     return work
 
