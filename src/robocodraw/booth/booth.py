@@ -794,9 +794,10 @@ class Booth:
                 free = disk_free(runs)
         mb = 2**20
         if freed:
-            log.warning("The runs folder's disk had %.0f MB free, under the %.0f MB the booth keeps free, so the %d oldest "
-                        "finished visits kept only what the gallery shows (their photos and stage pictures deleted, %.1f MB); "
-                        "%.0f MB are free now.", before / mb, keep / mb, pruned, freed / mb, free / mb)
+            visits = "oldest finished visit" if pruned == 1 else f"{pruned} oldest finished visits"
+            log.warning("The runs folder's disk had %.0f MB free, under the %.0f MB the booth keeps free, so the %s kept only "
+                        "what the gallery shows (their photos and stage pictures deleted, %.1f MB); %.0f MB are free now.",
+                        before / mb, keep / mb, visits, freed / mb, free / mb)
         elif free < self.config.min_free_bytes and not self._told_short:
             log.warning("The runs folder's disk has %.0f MB free and the finished visits have nothing left that the gallery "
                         "does not show, so new visitors are refused until space returns.", free / mb)
