@@ -37,6 +37,8 @@ NEEDS_THE_READERS = {
     "robocodraw run run/plan.json --robot grbl:/dev/ttyUSB0 --page a4 --out job/": "error: the plotter on /dev/ttyUSB0 would move",
     "robocodraw resume job/ --robot grbl:/dev/ttyUSB0": "error: the plotter on /dev/ttyUSB0 would move",
     "robocodraw train --faces my_photos/ --avatars avatars/ --preset small --out runs/mine": "error: face photo folder not found: my_photos",
+    "robocodraw train --faces my_photos/ --avatars avatars/ --cyclegan --steps 3000 --out runs/cyclegan-small":
+        "error: face photo folder not found: my_photos",
     "robocodraw train --faces my_photos/ --avatars avatars/ --preset small --out runs/mine --resume":
         "error: checkpoint description not found: runs/mine/checkpoint.json",
     "robocodraw eval-gan --model runs/mine --faces my_photos/ --avatars avatars/": "error: model not found: runs/mine",
