@@ -44,7 +44,7 @@ def variants() -> dict[str, tuple[FDoGConfig, CentreLineConfig, StrokeConfig, Sh
     rho995 = dataclasses.replace(fdog, rho=0.995)
     return {
         "before (FDoG rho 0.99, no centre lines, no smoothing)": (kang, off, old, None),
-        "+ centre lines (<= 4 px)": (kang, centre, old, None),
+        f"+ centre lines (<= {centre.max_width} px)": (kang, centre, old, None),
         "+ smoothing sigma 1.5, join 3 px": (kang, centre, smooth, None),
         "+ fragments merged, gaps bridged": (kang, centre, strokes, None),
         "+ FDoG rho 0.995": (rho995, centre, strokes, None),
@@ -55,7 +55,7 @@ def variants() -> dict[str, tuple[FDoGConfig, CentreLineConfig, StrokeConfig, Sh
         "default, prune below 15 px": (fdog, centre, strokes, dataclasses.replace(short, min_length=15.0)),
         "default, short strokes kept only if 45 grey levels of contrast": (fdog, centre, strokes, dataclasses.replace(short, min_contrast=45.0)),
         "default, no short-stroke pruning": (fdog, centre, strokes, None),
-        "default, centre lines <= 5 px": (fdog, dataclasses.replace(centre, max_width=5), strokes, short),
+        "default, centre lines <= 4 px": (fdog, dataclasses.replace(centre, max_width=4), strokes, short),
         "default, no centre lines": (fdog, off, strokes, short),
         "default, FDoG sigma_c 1.2": (dataclasses.replace(fdog, sigma_c=1.2), centre, strokes, short),
         "default, FDoG tau 0.8": (dataclasses.replace(fdog, tau=0.8), centre, strokes, short),
