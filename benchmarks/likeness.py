@@ -62,6 +62,11 @@ def photo_path(faces: Path, name: str) -> Path:
     return faces / f"{name}.jpg"
 
 
+def smiling(name: str) -> str:
+    """The London set's smiling photo of the person in a neutral one (``london/neutral/NNN_03`` -> ``london/smiling/NNN_08``)."""
+    return name.replace("neutral", "smiling").replace("_03", "_08")
+
+
 def estimate_s(drawing) -> float:
     from robocodraw.planning import DEFAULT_SOLVER, PlanConfig
     from robocodraw.planning.layers import plan_layers
@@ -140,14 +145,13 @@ def cross_sheets(held: list[dict], training: list[dict], faces: Path, out: Path)
 
     london = [r for r in held + training if r["name"].startswith("london/neutral/")][:20]
     template = LikenessConfig(own_features=False)
-    smiling = [align_face(load_rgb(photo_path(faces, r["name"].replace("neutral", "smiling").replace("_03", "_08")))).image
-               for r in london]
+    others = [align_face(load_rgb(photo_path(faces, smiling(r["name"])))).image for r in london]
     kinds = {"drawing": [render_drawing(r["drawing"]) for r in london],
              "template": [render_drawing(sketch_likeness(r["face"], likeness_config=template)[1]) for r in london],
              "sketch": [render_drawing(r["sketch"]) for r in london]}
     for group, people in (("c", slice(0, 10)), ("d", slice(10, 20))):
         for kind, drawings in kinds.items():
-            write_matching_sheet(out, f"sheet-{group}-{kind}", drawings[people], smiling[people],
+            write_matching_sheet(out, f"sheet-{group}-{kind}", drawings[people], others[people],
                                  [r["name"] for r in london[people]], seed=sum(map(ord, group + kind)))
     return [f"Cross sheets c and d ({len(london)} London people, {sum(r in held for r in london)} held-out): the drawing of "
             "each neutral photo, their smiling photo below; `draw`, `draw` with the template's brows, nose and mouth "
@@ -207,11 +211,10 @@ def recognition(held: list[dict], faces: Path) -> dict[str, tuple[int, int]] | N
     models = _recognition_models()
     if models is None:
         return None
-    people = [r for r in held if r["name"].startswith("london/neutral/")
-              and (faces / r["name"].replace("neutral", "smiling").replace("_03", "_08")).with_suffix(".jpg").exists()]
+    people = [r for r in held if r["name"].startswith("london/neutral/") and photo_path(faces, smiling(r["name"])).exists()]
     gallery, probes = [], {"photo": [], "drawing": [], "sketch": []}
     for r in people:
-        other = load_rgb((faces / r["name"].replace("neutral", "smiling").replace("_03", "_08")).with_suffix(".jpg"))
+        other = load_rgb(photo_path(faces, smiling(r["name"])))
         reference = photo_reference(r["face"].image)
         if reference is None:
             continue
@@ -268,8 +271,10 @@ def wild(folder: Path, out: Path) -> list[str]:
         Image.fromarray(np.vstack(cells)).save(out / "wild.png")
     from robocodraw.evaluation.matching import write_matching_sheet
 
-    pairs = [(ps[1], ps[0]) for ps in ({r["person"]: [q for q in rows if q["person"] == r["person"]] for r in rows}).values()
-             if len(ps) > 1]  # each person's second photo drawn, their first below
+    by_person: dict[str, list[dict]] = {}
+    for r in rows:  # in the folder's order
+        by_person.setdefault(r["person"], []).append(r)
+    pairs = [(ps[1], ps[0]) for ps in by_person.values() if len(ps) > 1]  # each person's second photo drawn, their first below
     for kind in ("drawing", "sketch") if len(pairs) > 1 else ():
         write_matching_sheet(out, f"sheet-press-{kind}", [render_drawing(a[kind]) for a, _ in pairs], [b["aligned"] for _, b in pairs],
                              [a["person"] for a, _ in pairs], seed=sum(map(ord, "press" + kind)))

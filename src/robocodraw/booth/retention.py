@@ -17,15 +17,18 @@ import os
 import shutil
 from pathlib import Path
 
+from robocodraw.booth.compute import ENDS_FILE
 from robocodraw.errors import RobocodrawError
 from robocodraw.files import LOCK_FILE, folder_lock
+from robocodraw.pipeline.stages import SUMMARY
+from robocodraw.robot.job import JOB_FILE
 
 #: Files a finished visit keeps: its record (``summary.json``, which puts it in the gallery of a restarted booth,
 #: and ``job.json``), the plan its SVG and G-code downloads are made from, and those downloads once made.
-GALLERY_FILES = ("summary.json", "job.json", "plan.json", "drawing.png", "drawing.svg", "drawing.gcode", LOCK_FILE)
+GALLERY_FILES = (SUMMARY, JOB_FILE, "plan.json", "drawing.png", "drawing.svg", "drawing.gcode", LOCK_FILE)
 #: What nothing reads once a visit is drawn: the program is made again by every resume, the end times are
 #: read only when a restarted booth takes back a visit not yet drawn.
-DRAWN_UNREAD = ("program.urscript", "booth-stroke-ends.json", "report.png", "drawing.gif")
+DRAWN_UNREAD = ("program.urscript", ENDS_FILE, "report.png", "drawing.gif")
 
 
 def disk_free(folder: Path) -> int:

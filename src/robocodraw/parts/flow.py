@@ -18,6 +18,7 @@ import numpy as np
 from robocodraw.contours.etf import TangentField
 from robocodraw.parts.zones import pixels
 from robocodraw.strokes.extract import polyline_length
+from robocodraw.strokes.geometry import longest_true_run
 
 
 @dataclass(frozen=True)
@@ -131,7 +132,7 @@ def flow_strokes(field: TangentField, region: np.ndarray, config: FlowConfig = F
     kept: list[np.ndarray] = []
     for line in candidates:
         free = blocked[pixels(line, blocked.shape)] == 0
-        best = _longest_run(free)
+        best = longest_true_run(free)
         if best is None:
             continue
         piece = line[best[0] : best[1]]
@@ -143,12 +144,3 @@ def flow_strokes(field: TangentField, region: np.ndarray, config: FlowConfig = F
             break
     return kept
 
-
-def _longest_run(free: np.ndarray) -> tuple[int, int] | None:
-    """(start, stop) of the longest run of True values, or None."""
-    edges = np.flatnonzero(np.diff(np.concatenate([[0], free.astype(np.int8), [0]])))
-    if len(edges) == 0:
-        return None
-    starts, stops = edges[::2], edges[1::2]
-    i = int(np.argmax(stops - starts))
-    return int(starts[i]), int(stops[i])

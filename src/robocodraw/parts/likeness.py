@@ -22,7 +22,7 @@ from robocodraw.parts.flow import FlowConfig, flow_strokes
 from robocodraw.parts.zones import FaceZones, face_zones, mouth_is_open, pixels
 from robocodraw.robot.curves import segments, turn_cosines
 from robocodraw.strokes.extract import polyline_length, resample_polyline, simplify, smooth_polyline
-from robocodraw.strokes.geometry import hub_rays
+from robocodraw.strokes.geometry import hub_rays, true_runs
 from robocodraw.strokes.render import stroke_mask
 
 
@@ -313,8 +313,7 @@ def _beard_edges(beard_area: np.ndarray, searched: np.ndarray, near_drawn: np.nd
     for contour in contours:
         points = contour[:, 0, :].astype(np.float64)
         keep = _at(clear & allowed, points)
-        cuts = np.flatnonzero(np.diff(np.concatenate([[0], keep.astype(np.int8), [0]])))
-        for start, stop in zip(cuts[::2], cuts[1::2]):
+        for start, stop in true_runs(keep):
             piece = simplify(smooth_polyline(points[start:stop], BEARD_EDGE_SMOOTH), 0.35)
             if len(piece) >= 2 and polyline_length(piece) >= config.min_length:
                 out.append(_Candidate(piece, "beard", BEARD_EDGE_WEIGHT * WEIGHTS["beard"] * polyline_length(piece)))

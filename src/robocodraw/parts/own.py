@@ -7,9 +7,9 @@ the lips' line. Here they take the template's place, part by part, where the pho
 them; the template's eyes and pupils stay (the photo's lines round a 25 px eye are a tangle), and
 the photo's other lines round the eyes (a lower lid, a fold) join them.
 
-Measured by blind matching (benchmarks/likeness.py --cross): drawings of each person's neutral
-photo matched to their smiling photo, 18 of 20 with the photo's features against 14 of 20 with
-the template's (docs/portraits.md).
+Measured by blind matching (the cross sheets of ``benchmarks/likeness.py``: each person's neutral
+photo drawn, matched to their smiling photo): 52 of 60 with the photo's features against 44 of 60
+with the template's, over three rounds of judges (docs/portraits.md).
 """
 
 from __future__ import annotations
@@ -22,6 +22,7 @@ from robocodraw.face.mesh import FaceMesh
 from robocodraw.parts.portrait import PortraitParts
 from robocodraw.parts.zones import pixels
 from robocodraw.strokes.extract import polyline_length, resample_polyline, simplify
+from robocodraw.strokes.geometry import longest_true_run
 from robocodraw.strokes.render import stroke_mask
 
 #: The template's parts that the photo's lines may replace.
@@ -57,13 +58,10 @@ def _zone(mesh: FaceMesh, shape: tuple[int, ...], outlines: tuple[tuple[int, ...
     return cv2.dilate(mask, kernel).astype(bool)
 
 
-def _longest_run(samples: np.ndarray, keep: np.ndarray) -> np.ndarray | None:
-    """The longest run of consecutive kept points of a polyline (1 px apart), simplified; None if none is kept."""
-    cuts = np.flatnonzero(np.diff(np.concatenate([[0], keep.astype(np.int8), [0]])))
-    if not len(cuts):
-        return None
-    start, stop = max(zip(cuts[::2], cuts[1::2]), key=lambda run: run[1] - run[0])
-    return simplify(samples[start:stop], SIMPLIFY) if stop - start >= 2 else None
+def _inside(samples: np.ndarray, keep: np.ndarray) -> np.ndarray | None:
+    """The longest run of a polyline's kept points (1 px apart), simplified; None if none is kept."""
+    run = longest_true_run(keep)
+    return simplify(samples[run[0] : run[1]], SIMPLIFY) if run is not None and run[1] - run[0] >= 2 else None
 
 
 def part_zones(mesh: FaceMesh, shape: tuple[int, ...]) -> dict[str, np.ndarray]:
@@ -124,7 +122,7 @@ def own_features(parts: PortraitParts, photo_strokes: list[np.ndarray], mesh: Fa
         if avoid is not None and avoid[at].mean() > AVOID_SHARE:
             continue
         part = names[int(np.argmax([zones[name][at].mean() for name in names]))]
-        inside = _longest_run(samples, zones[part][at])  # a brow's line stops where the brow does
+        inside = _inside(samples, zones[part][at])  # a brow's line stops where the brow does
         if inside is not None and polyline_length(inside) >= MIN_LENGTH:
             found[part].append(inside)
     found = {part: sorted(lines, key=polyline_length, reverse=True)[: MOST[part]] for part, lines in found.items()}

@@ -24,6 +24,7 @@ from robocodraw.parts.features import BROW_EDGE, DARK_BROW, LIGHT_BROW, brow_ton
 from robocodraw.parts.snap import line_distance, snap_to_lines
 from robocodraw.parts.zones import FaceZones, face_zones, mouth_is_open, pixels
 from robocodraw.strokes.extract import polyline_length, resample_polyline, simplify, smooth_polyline
+from robocodraw.strokes.geometry import true_runs
 
 
 @dataclass(frozen=True)
@@ -307,8 +308,8 @@ def _outline_parts(person: np.ndarray, mesh: FaceMesh, jaw: np.ndarray, allowed:
     for run in _runs(keep):
         piece = outline[run]
         for below in (False, True):
-            for sub in _runs_open((piece[:, 1] > chin_y) == below):
-                segment = piece[sub]
+            for start, stop in true_runs((piece[:, 1] > chin_y) == below):
+                segment = piece[start:stop]
                 length = polyline_length(segment)
                 if length < config.min_outline:
                     continue
@@ -404,9 +405,3 @@ def _face_below_brows(mesh: FaceMesh, shape: tuple[int, ...]) -> np.ndarray:
     brow_top = _brow_top(mesh)
     face[: int(np.clip(np.floor(brow_top), 0, shape[0]))] = 0
     return face.astype(bool)
-
-
-def _runs_open(keep: np.ndarray) -> list[np.ndarray]:
-    """Index runs of consecutive True values along an open sequence."""
-    edges = np.flatnonzero(np.diff(np.concatenate([[0], keep.astype(np.int8), [0]])))
-    return [np.arange(a, b) for a, b in zip(edges[::2], edges[1::2])]

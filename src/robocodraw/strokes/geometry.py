@@ -21,6 +21,17 @@ def close_pairs(points: np.ndarray, distance: float) -> np.ndarray:
     return np.column_stack([i, j]).astype(np.int64)
 
 
+def true_runs(keep: np.ndarray) -> list[tuple[int, int]]:
+    """``(start, stop)`` (stop exclusive) of each run of consecutive True values of a 1-d mask, in order."""
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], np.asarray(keep).astype(np.int8), [0]])))
+    return [(int(start), int(stop)) for start, stop in zip(edges[::2], edges[1::2])]
+
+
+def longest_true_run(keep: np.ndarray) -> tuple[int, int] | None:
+    """``(start, stop)`` of the longest run of True values of a 1-d mask (the first of equals), or None."""
+    return max(true_runs(keep), key=lambda run: run[1] - run[0], default=None)
+
+
 def polyline_length(points: np.ndarray) -> float:
     """Length of a polyline in pixels."""
     return float(np.linalg.norm(np.diff(points, axis=0), axis=1).sum()) if len(points) > 1 else 0.0
