@@ -249,7 +249,7 @@ def test_beard_strength_grows_from_stubble_to_a_full_beard():
 
 def test_curly_hair_gets_a_scalloped_outline_and_straight_hair_none(face):
     from robocodraw.parts import LIKENESS_PARTS, draw_parts
-    from robocodraw.parts.attributes import CURLY_COHERENCE, hair_coherence
+    from robocodraw.parts.attributes import CURL_DARK_SHARE, CURLY_COHERENCE, dark_hair_share, hair_coherence
     from robocodraw.parts.curls import curl_hair_outline, scalloped
     from robocodraw.pipeline.sketch import sketch_image
     from robocodraw.strokes.render import stroke_mask
@@ -257,19 +257,26 @@ def test_curly_hair_gets_a_scalloped_outline_and_straight_hair_none(face):
     zones = face_zones(face.mesh, face.person)
     assert hair_coherence(face.image, zones.hair) > CURLY_COHERENCE  # the sample's waves are combed one way at the top
     _, _, wavy = _likeness(face)
-    # the same head with tight curls: small dark rings all over the hair
+    # the same head with tight dark curls: small black rings all over dark hair
     rng = np.random.default_rng(1)
-    curls = np.full(face.image.shape, 150, np.uint8)
+    curls = np.full(face.image.shape, 90, np.uint8)
     for x, y in rng.uniform(0, face.image.shape[0], (900, 2)).astype(int):
-        cv2.circle(curls, (int(x), int(y)), int(rng.integers(2, 4)), 40, 1)
+        cv2.circle(curls, (int(x), int(y)), int(rng.integers(2, 4)), 10, 1)
     curly = face.image.copy()
     curly[zones.hair] = curls[zones.hair]
     _, _, likeness = _likeness(replace(face, image=curly))
     assert wavy.hair_coherence > CURLY_COHERENCE > likeness.hair_coherence
     parts = draw_parts(None, sketch_image(curly)[0], replace(face, image=curly), LIKENESS_PARTS)
-    curled, _ = curl_hair_outline(parts.drawing.strokes, parts.parts, replace(face, image=curly), zones.hair)
-    unchanged, _ = curl_hair_outline(parts.drawing.strokes, parts.parts, face, zones.hair)
+    curled, _ = curl_hair_outline(parts.drawing.strokes, parts.parts, replace(face, image=curly), zones)
+    unchanged, _ = curl_hair_outline(parts.drawing.strokes, parts.parts, face, zones)
     assert unchanged is parts.drawing.strokes and "hair" in parts.parts  # not curly: the same strokes
+    # the same rings pale on white (thin white hair on a light background turns every way, as curls
+    # do): lighter than the skin, it is not drawn as curls
+    white = face.image.copy()
+    white[zones.hair] = np.where(curls[zones.hair] < 50, 0.95 * np.median(face.image[zones.skin]), 250)
+    assert dark_hair_share(white, zones.hair, zones.skin) < CURL_DARK_SHARE < dark_hair_share(curly, zones.hair, zones.skin)
+    flat, coherence = curl_hair_outline(parts.drawing.strokes, parts.parts, replace(face, image=white), zones)
+    assert coherence < CURLY_COHERENCE and flat is parts.drawing.strokes
     turning = LikenessConfig(stroke_s=0, pixel_s=0, turn_s=1)  # prices radians of turning
     for before, after, part in zip(parts.drawing.strokes, curled, parts.parts):
         if part == "hair":

@@ -123,18 +123,24 @@ def glasses_score(lines: np.ndarray, mesh) -> int:
 COHERENCE_SIGMA = 4.0
 #: Fewest hair-zone pixels worth measuring (a bald head's zone is a thin band: nothing to say).
 MIN_HAIR_PIXELS = 200
-#: Hair whose mean coherence is under this is curly. On the labelled photos curls scored 0.47 to
-#: 0.56 (training) and 0.47 to 0.62 (held-out), straight, wavy and cropped hair 0.55 to 0.9; a
-#: shaved head with dark stubble 0.53.
-CURLY_COHERENCE = 0.545
+#: Hair whose coherence (weighted by the gradients' energy) is under this is curly. On the labelled
+#: training photos curls scored 0.43 to 0.62 (all but one under 0.60), straight, wavy and cropped
+#: hair 0.61 to 0.9 (held-out: curls 0.53 to 0.63, the rest 0.64 and up); the threshold lies between.
+CURLY_COHERENCE = 0.605
+#: Curls show as hair darker than the skin (under this share of the skin's median grey) over at
+#: least :data:`CURL_DARK_SHARE` of the hair zone; curly heads on the labelled photos 0.34 to 0.76.
+#: Thin white hair on a light background is flat: its noise turns every way, as curls do.
+CURL_DARK, CURL_DARK_SHARE = 0.8, 0.25
 
 
 def hair_coherence(gray: np.ndarray, hair: np.ndarray) -> float:
-    """How much the hair runs one way: the mean coherence of the photo's structure tensor in the hair zone.
+    """How much the hair runs one way: the coherence of the photo's structure tensor in the hair zone.
 
     Coherence is ``sqrt((Jxx - Jyy)² + 4 Jxy²) / (Jxx + Jyy)`` of the gradients' tensor averaged
     over :data:`COHERENCE_SIGMA`: 1 where every gradient points one way (straight or wavy hair
     combed in one direction), lower where the directions turn within a few pixels (curls, coils).
+    Its mean over the zone is weighted by the tensor's energy ``Jxx + Jyy``: the hair's strands
+    count, flat background and skin (whose noise points every way) hardly.
 
     Parameters
     ----------
@@ -153,8 +159,16 @@ def hair_coherence(gray: np.ndarray, hair: np.ndarray) -> float:
     image = gray.astype(np.float32)
     gx, gy = cv2.Sobel(image, cv2.CV_32F, 1, 0), cv2.Sobel(image, cv2.CV_32F, 0, 1)
     jxx, jyy, jxy = (cv2.GaussianBlur(a, (0, 0), COHERENCE_SIGMA) for a in (gx * gx, gy * gy, gx * gy))
-    coherence = np.sqrt((jxx - jyy) ** 2 + 4 * jxy**2) / (jxx + jyy + 1e-6)
-    return round(float(coherence[hair].mean()), 3)
+    energy = jxx + jyy
+    anisotropy = np.sqrt((jxx - jyy) ** 2 + 4 * jxy**2)  # coherence × energy
+    return round(float(anisotropy[hair].sum() / (energy[hair].sum() + 1e-6)), 3)
+
+
+def dark_hair_share(gray: np.ndarray, hair: np.ndarray, skin: np.ndarray) -> float:
+    """The share of the hair zone darker than :data:`CURL_DARK` times the skin's median grey (0 when either is empty)."""
+    if not hair.any() or not skin.any():
+        return 0.0
+    return float((gray[hair] < CURL_DARK * float(np.median(gray[skin]))).mean())
 
 
 #: Gaussian scale (pixels) over which the beard's fine texture is averaged before it is thresholded.

@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from robocodraw.face import mesh as fm
-from robocodraw.parts.attributes import CURLY_COHERENCE, hair_coherence
+from robocodraw.parts.attributes import CURL_DARK_SHARE, CURLY_COHERENCE, dark_hair_share, hair_coherence
 from robocodraw.parts.likeness import LikenessConfig
 from robocodraw.strokes.extract import resample_polyline
 
@@ -45,7 +45,7 @@ def scalloped(points: np.ndarray, away_from: np.ndarray, width: float, height: f
     return np.vstack(out + [line[-1:]])
 
 
-def curl_hair_outline(strokes: list[np.ndarray], parts: list[str], face, hair: np.ndarray,
+def curl_hair_outline(strokes: list[np.ndarray], parts: list[str], face, zones,
                       config: LikenessConfig = LikenessConfig()) -> tuple[list[np.ndarray], float]:
     """The part-aware strokes with the hair's outline above the ears scalloped, when the hair is curly.
 
@@ -54,19 +54,23 @@ def curl_hair_outline(strokes: list[np.ndarray], parts: list[str], face, hair: n
     strokes, parts : list
         The part-aware drawing's strokes and their parts (:class:`~robocodraw.parts.PortraitParts`).
     face : AlignedFace
-    hair : ndarray of bool
-        The hair zone.
+    zones : FaceZones
+        The face's zones (:func:`~robocodraw.parts.zones.face_zones`): the hair's and the skin's.
     config : LikenessConfig
 
     Returns
     -------
     (strokes, coherence)
         The strokes (the same list when the hair is not curly or ``config.curls`` is off) and the
-        hair's :func:`~robocodraw.parts.attributes.hair_coherence`.
+        hair's :func:`~robocodraw.parts.attributes.hair_coherence`. Curly is a coherence under
+        :data:`~robocodraw.parts.attributes.CURLY_COHERENCE`, hair standing off the skull
+        (:data:`MIN_CURL_HEIGHT`) and darker than the skin over a share of the zone
+        (:data:`~robocodraw.parts.attributes.CURL_DARK_SHARE`).
     """
-    coherence = hair_coherence(face.image, hair)
+    coherence = hair_coherence(face.image, zones.hair)
     xy = face.mesh.points[:, :2]
-    if not config.curls or coherence >= CURLY_COHERENCE or _hair_height(face.person, xy) < MIN_CURL_HEIGHT:
+    if (not config.curls or coherence >= CURLY_COHERENCE or _hair_height(face.person, xy) < MIN_CURL_HEIGHT
+            or dark_hair_share(face.image, zones.hair, zones.skin) < CURL_DARK_SHARE):
         return strokes, coherence
     centre, ear_y = xy.mean(axis=0), float(xy[list(fm.EARS), 1].mean())
     out = []

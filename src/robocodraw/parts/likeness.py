@@ -11,12 +11,14 @@ within a drawing-time budget, the most telling strokes first (the brows, nose an
 
 from __future__ import annotations
 
+import heapq
 from dataclasses import dataclass, field, replace
 
 import cv2
 import numpy as np
 
 from robocodraw.contours.etf import ETFConfig, TangentField, edge_tangent_flow
+from robocodraw.face import mesh as fm
 from robocodraw.parts.attributes import beard_region, beard_score, glasses_score
 from robocodraw.parts.flow import FlowConfig, flow_strokes
 from robocodraw.parts.zones import FaceZones, face_zones, mouth_is_open, pixels
@@ -159,10 +161,15 @@ def _median(gray: np.ndarray, zone: np.ndarray, default: float = 160.0) -> float
     return float(np.median(gray[zone])) if zone.any() else default
 
 
+#: Gaussian sigma (pixels) the photo is blurred by before its dark hair is found: cropped hair's dark
+#: strands with skin between them read as one mass (not as specks that the opening removes).
+HAIR_BLUR = 1.5
+
+
 def _hair_flow_region(gray: np.ndarray, zones: FaceZones, config: LikenessConfig) -> tuple[np.ndarray, float]:
     """Dark hair pixels (inside the hair zone, away from the silhouette's edge) and their spacing."""
     skin = _median(gray, zones.skin)
-    dark = (gray < config.hair_dark * skin) & zones.hair
+    dark = (cv2.GaussianBlur(gray, (0, 0), HAIR_BLUR) < config.hair_dark * skin) & zones.hair
     dark = cv2.morphologyEx(dark.astype(np.uint8), cv2.MORPH_OPEN, np.ones((5, 5), np.uint8))
     dark = cv2.erode(dark, np.ones((3, 3), np.uint8)).astype(bool)
     count, labels, stats, _ = cv2.connectedComponentsWithStats(dark.astype(np.uint8), connectivity=8)
@@ -183,16 +190,32 @@ class _Candidate:
 
 
 #: How much a pixel of each part's line says about the person (the selection's weights).
-WEIGHTS = {"glasses": 6.0, "beard": 3.0, "detail-mouth": 3.0, "hair": 2.0, "hair-flow": 2.0, "clothes": 1.5, "detail": 1.0}
+WEIGHTS = {"glasses": 6.0, "beard": 3.0, "detail-mouth": 3.0, "hair": 2.0, "hair-flow": 2.0, "clothes": 2.0, "detail": 1.0}
 #: Strokes of each part chosen first (the best by score per second, one part after the other in turn),
 #: before the rest compete for the budget: no part is crowded out by another part's long strokes.
 QUOTAS = {"glasses": 4, "beard": 4, "clothes": 3, "hair": 3, "hair-flow": 3, "detail-mouth": 2}
+#: A clothes line's worth falls off with its distance from the body's middle (a Gaussian of this many
+#: eye distances): the neckline, the collar, a tie and the lapels say more than the sleeves' folds.
+CLOTHES_SPREAD = 1.0
+
+
+def _clothes_worth(samples: np.ndarray, middle_x: float, eye_distance: float) -> float:
+    """How much a line below the chin says (0 to 1): the nearer the body's middle, the more."""
+    offset = float(np.abs(samples[:, 0] - middle_x).mean()) / max(CLOTHES_SPREAD * eye_distance, 1.0)
+    return float(np.exp(-0.5 * offset**2))
+
+
 def _photo_candidates(photo_strokes: list[np.ndarray], zones: FaceZones, near_drawn: np.ndarray, allowed: np.ndarray,
                       beard: bool, glasses: bool, mouth_open: bool, config: LikenessConfig,
-                      beard_lines: bool = True) -> list[_Candidate]:
+                      beard_lines: bool = True, mesh=None) -> list[_Candidate]:
     """The photo's lines that say something about the person, each with its part and a score (a
     beard's only with ``beard_lines``: where its patches were found, their edge draws it instead).
-    ``near_drawn``: each pixel's distance to the strokes already drawn."""
+    ``near_drawn``: each pixel's distance to the strokes already drawn; ``mesh`` places the body's
+    middle, which clothes lines near it are worth more (:func:`_clothes_worth`)."""
+    if mesh is not None:
+        xy = mesh.points[:, :2]
+        middle_x = float(xy[fm.CHIN, 0])
+        eye_distance = float(np.linalg.norm(xy[fm.OUTER_EYE_CORNERS[0]] - xy[fm.OUTER_EYE_CORNERS[1]]))
     names = ("hair", "beard", "eyes", "mouth", "clothes", "skin", "person")
     bits = np.zeros(near_drawn.shape, np.uint16)  # one bit per zone, and one for "fresh and allowed"
     for bit, name in enumerate(names):
@@ -217,7 +240,7 @@ def _photo_candidates(photo_strokes: list[np.ndarray], zones: FaceZones, near_dr
             part = "hair"
         elif beard and shares["beard"] >= 0.6:
             if not beard_lines:
-                continue  # a beard's texture lines scribble; its edge and its flow draw it (:func:`_beard_edges`)
+                continue  # a beard's texture lines scribble; its edge and its flow draw it (:func:`_patch_edges`)
             part = "beard"
         elif config.details and mouth_open and shares["mouth"] >= 0.6:
             part = "detail-mouth"
@@ -226,17 +249,23 @@ def _photo_candidates(photo_strokes: list[np.ndarray], zones: FaceZones, near_dr
         elif config.details and shares["skin"] + shares["beard"] >= 0.7 and length >= 2.5 * config.min_length:
             part = "detail"  # a deep smile line, a strong wrinkle
         if part is not None:
-            out.append(_Candidate(stroke, part, WEIGHTS[part] * length))
+            worth = _clothes_worth(samples, middle_x, eye_distance) if part == "clothes" and mesh is not None else 1.0
+            out.append(_Candidate(stroke, part, WEIGHTS[part] * length * worth))
     clothes = sorted((c for c in out if c.part == "clothes"), key=lambda c: c.score, reverse=True)[: config.clothes]
     return [c for c in out if c.part != "clothes"] + clothes
+
+
+#: A chain of hair (or beard) strokes stops growing at this length (pixels): longer, it would be one
+#: tangle bought whole or not at all, where its pieces should compete for the budget one by one.
+CHAIN_MAX_LENGTH = 150.0
 
 
 def _chained(candidates: list[_Candidate], zone: np.ndarray, reach: float) -> list[_Candidate]:
     """Candidates joined end to end, pen down, where an end lies within ``reach`` of another's and the
     straight join runs inside ``zone`` (the hair, the beard): one stroke where there were several.
 
-    Longest first, each chain grows at its tail, then at its head, by the nearest free end; a chain
-    keeps its first stroke's part.
+    Longest first, each chain grows at its tail, then at its head, by the nearest free end, up to
+    :data:`CHAIN_MAX_LENGTH`; a chain keeps its first stroke's part.
     """
     pool = sorted(candidates, key=lambda c: polyline_length(c.points), reverse=True)
     free = [True] * len(pool)
@@ -257,7 +286,7 @@ def _chained(candidates: list[_Candidate], zone: np.ndarray, reach: float) -> li
                 nxt = np.asarray(pool[j].points, np.float64)
                 nxt = nxt if side == 0 else nxt[::-1]
                 bridge = np.linspace(chain[-1], nxt[0], max(2, int(np.ceil(gaps[j, side])) + 1))
-                if not _at(zone, bridge).all():
+                if not _at(zone, bridge).all() or polyline_length(chain) + polyline_length(nxt) > CHAIN_MAX_LENGTH:
                     break
                 chain, score = np.vstack([chain, nxt]), score + pool[j].score
                 free[j] = False
@@ -277,15 +306,30 @@ def _price(strokes: list[np.ndarray], config: LikenessConfig) -> float:
     return sum(config.stroke_s + config.pixel_s * polyline_length(s) + config.turn_s * _turning(s) for s in strokes)
 
 
-def _flow_candidates(gray: np.ndarray, zones: FaceZones, avoid: np.ndarray, beard_area: np.ndarray | None,
-                     field_: TangentField, config: LikenessConfig) -> list[_Candidate]:
-    """Strokes along the flow of dark hair and, in ``beard_area`` (None: no beard), of a beard."""
+#: Dark hair's edge and this many bands inside it (each ``spacing`` further in) are candidates too: a
+#: cropped cap, too thin for streamlines along its strands, is drawn as lines along its hairline.
+HAIR_BANDS = 3
+
+
+def _disc(radius: float) -> np.ndarray:
+    size = 2 * int(round(radius)) + 1
+    return cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (size, size))
+
+
+def _flow_candidates(gray: np.ndarray, zones: FaceZones, near_drawn: np.ndarray, allowed: np.ndarray,
+                     beard_area: np.ndarray | None, field_: TangentField, config: LikenessConfig) -> list[_Candidate]:
+    """Strokes along the flow of dark hair and its edge inside the hair zone (the hairline: cropped
+    hair is a thin cap, too short for streamlines), and in ``beard_area`` (None: no beard) of a beard."""
+    avoid = (near_drawn <= 0) | ~allowed  # on a stroke drawn, or out of bounds
     out = []
     if config.hair_flow:
         region, spacing = _hair_flow_region(gray, zones, config)
         if spacing > 0:
             flow = replace(config.flow, spacing=spacing, separation=0.65 * spacing)
             out += [_Candidate(s, "hair-flow", WEIGHTS["hair-flow"] * polyline_length(s)) for s in flow_strokes(field_, region, flow, avoid)]
+            for step in range(HAIR_BANDS):  # its edge, then bands inside it ``spacing`` apart: a cropped cap filled
+                band = cv2.erode(region.astype(np.uint8), _disc(step * spacing)).astype(bool) if step else region
+                out += _patch_edges(band, zones.hair, near_drawn, allowed, "hair-flow", config)
     if beard_area is not None:
         flow = replace(config.flow, min_length=8.0, max_length=30.0)
         out += [_Candidate(s, "beard", WEIGHTS["beard"] * polyline_length(s)) for s in flow_strokes(field_, beard_area, flow, avoid)]
@@ -294,29 +338,31 @@ def _flow_candidates(gray: np.ndarray, zones: FaceZones, avoid: np.ndarray, bear
 
 #: The share of ``beard_s`` that even a little stubble gets (its edge and a stroke or two inside).
 BEARD_FLOOR = 0.3
-#: A beard's edge is worth this much more per pixel than a line inside it: its shape is the beard.
-BEARD_EDGE_WEIGHT = 1.5
-#: Gaussian sigma (pixels) of the smoothing along the beard's edge: a ragged border drawn as a clean line.
-BEARD_EDGE_SMOOTH = 3.0
-#: The beard's edge is drawn only this far (pixels) from the strokes already drawn (the jaw, the mouth).
-BEARD_EDGE_CLEARANCE = 3.0
+#: A patch's edge (a beard's, dark hair's) is worth this much more per pixel than a line inside it:
+#: its shape is the beard, or the hairline.
+EDGE_WEIGHT = 1.5
+#: Gaussian sigma (pixels) of the smoothing along a patch's edge: a ragged border drawn as a clean line.
+EDGE_SMOOTH = 3.0
+#: A patch's edge is drawn only this far (pixels) from the strokes already drawn (the jaw, the mouth,
+#: the head's outline).
+EDGE_CLEARANCE = 3.0
 
 
-def _beard_edges(beard_area: np.ndarray, searched: np.ndarray, near_drawn: np.ndarray, allowed: np.ndarray,
+def _patch_edges(area: np.ndarray, searched: np.ndarray, near_drawn: np.ndarray, allowed: np.ndarray, part: str,
                  config: LikenessConfig) -> list[_Candidate]:
-    """The outline of the beard's patches where it is the beard's own edge (not the border of where it
-    was looked for) and not the jaw or the mouth already drawn: the beard's shape."""
-    clear = near_drawn > BEARD_EDGE_CLEARANCE
+    """The outline of ``area``'s patches where it is their own edge (not the border of ``searched``,
+    where they were looked for) and not a stroke already drawn: a beard's shape, dark hair's hairline."""
+    clear = near_drawn > EDGE_CLEARANCE
     clear &= cv2.erode(searched.astype(np.uint8), np.ones((5, 5), np.uint8)).astype(bool)
-    contours, _ = cv2.findContours(beard_area.astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+    contours, _ = cv2.findContours(area.astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
     out = []
     for contour in contours:
         points = contour[:, 0, :].astype(np.float64)
         keep = _at(clear & allowed, points)
         for start, stop in true_runs(keep):
-            piece = simplify(smooth_polyline(points[start:stop], BEARD_EDGE_SMOOTH), 0.35)
+            piece = simplify(smooth_polyline(points[start:stop], EDGE_SMOOTH), 0.35)
             if len(piece) >= 2 and polyline_length(piece) >= config.min_length:
-                out.append(_Candidate(piece, "beard", BEARD_EDGE_WEIGHT * WEIGHTS["beard"] * polyline_length(piece)))
+                out.append(_Candidate(piece, part, EDGE_WEIGHT * WEIGHTS[part] * polyline_length(piece)))
     return out
 
 
@@ -343,36 +389,68 @@ def beard_strength(score: float, mouth_open: bool, config: LikenessConfig = Like
     return float(np.clip((score - low) / (high - low), 0.0, 1.0))
 
 
-def _select(ranked: list[_Candidate], costs: dict[int, float], budget: float, quotas: dict[str, int],
-            reserves: dict[str, float]) -> tuple[list[_Candidate], float]:
-    """The candidates drawn, best value per second first, and the seconds left of ``budget``.
+#: A candidate is worth only its share farther than this (pixels) from the strokes drawn or chosen
+#: before it: a second line beside the first says little more (the telling lines of each region,
+#: not the densest region's every line, as a ponytail or a collar beside a crown of texture).
+NOVELTY_PX = 4.0
+#: A candidate with less than this share of it new is left out (it would repeat what is drawn).
+MIN_NOVELTY = 0.25
 
-    First each reserve (the seconds a beard or glasses added to the budget) goes to its own part's
-    candidates; then the best of each part in turn up to its quota (none crowded out by another
-    part's long strokes); then the rest compete for what is left.
+
+def _select(ranked: list[_Candidate], costs: dict[int, float], budget: float, quotas: dict[str, int],
+            reserves: dict[str, float], near_drawn: np.ndarray, duplicate: float) -> tuple[list[_Candidate], float]:
+    """The candidates drawn, best new value per second first, and the seconds left of ``budget``.
+
+    A candidate's value is its score times its share that is new (farther than ``duplicate`` from
+    the strokes drawn, ``near_drawn`` being each pixel's distance to them, and than :data:`NOVELTY_PX`
+    from those chosen before it), found
+    lazily (a value only falls as more is chosen). First each reserve (the seconds a beard or
+    glasses added to the budget) goes to its own part's candidates; then the best of each part in
+    turn up to its quota (none crowded out by another part's long strokes); then the rest compete
+    for what is left.
     """
+    covered = (near_drawn <= duplicate).astype(np.uint8)
+    at = {id(c): pixels(_samples(c.points), covered.shape) for c in ranked}
     chosen: list[_Candidate] = []
     taken: set[int] = set()
+
+    def ratio(candidate: _Candidate) -> float:
+        new = 1.0 - float(covered[at[id(candidate)]].mean())
+        return candidate.score * new / costs[id(candidate)] if new >= MIN_NOVELTY else 0.0
+
+    def pick(pool: list[_Candidate], limit: float) -> _Candidate | None:
+        heap = [(-candidate.score / costs[id(candidate)], order, candidate) for order, candidate in enumerate(pool)
+                if id(candidate) not in taken and costs[id(candidate)] <= limit]
+        heapq.heapify(heap)
+        while heap:
+            _, order, candidate = heapq.heappop(heap)
+            value = ratio(candidate)
+            if value <= 0:
+                continue
+            if not heap or value >= -heap[0][0]:
+                return candidate
+            heapq.heappush(heap, (-value, order, candidate))
+        return None
 
     def take(candidate: _Candidate) -> None:
         nonlocal budget
         chosen.append(candidate)
         taken.add(id(candidate))
         budget -= costs[id(candidate)]
+        cv2.polylines(covered, [np.round(candidate.points).astype(np.int32)], False, 1, int(2 * NOVELTY_PX + 1))
 
     for part, reserve in reserves.items():
-        for candidate in (c for c in ranked if c.part == part):
-            if costs[id(candidate)] <= min(reserve, budget):
-                reserve -= costs[id(candidate)]
-                take(candidate)
-    by_part = {part: [c for c in ranked if c.part == part and id(c) not in taken][:count] for part, count in quotas.items()}
-    for turn in range(max(quotas.values())):
-        for part in quotas:
-            if turn < len(by_part[part]) and costs[id(by_part[part][turn])] <= budget:
-                take(by_part[part][turn])
-    for candidate in ranked:
-        if id(candidate) not in taken and costs[id(candidate)] <= budget:
+        own = [c for c in ranked if c.part == part]
+        while (candidate := pick(own, min(reserve, budget))) is not None:
+            reserve -= costs[id(candidate)]
             take(candidate)
+    by_part = {part: [c for c in ranked if c.part == part] for part in quotas}
+    for turn in range(max(quotas.values())):
+        for part, count in quotas.items():
+            if turn < count and (candidate := pick(by_part[part], budget)) is not None:
+                take(candidate)
+    while (candidate := pick(ranked, budget)) is not None:
+        take(candidate)
     return chosen, budget
 
 
@@ -419,15 +497,15 @@ def likeness_strokes(face, photo_lines: np.ndarray, photo_strokes: list[np.ndarr
     beard_area, searched = beard_region(gray, zones, mesh) if has_beard else (None, None)
     patches = beard_area is not None and bool(beard_area.any())
     candidates = _photo_candidates(photo_strokes, zones, near_drawn, allowed, has_beard, has_glasses,
-                                   mouth_open, config, beard_lines=not patches)
+                                   mouth_open, config, beard_lines=not patches, mesh=mesh)
     if patches:
-        candidates += _beard_edges(beard_area, searched, near_drawn, allowed, config)
+        candidates += _patch_edges(beard_area, searched, near_drawn, allowed, "beard", config)
     elif has_beard:  # no patch of texture (a dark beard on dark skin): its dark pixels, and the photo's lines
         beard_area = cv2.morphologyEx((zones.beard & (gray < 0.8 * _median(gray, zones.cheeks))).astype(np.uint8),
                                       cv2.MORPH_OPEN, np.ones((3, 3), np.uint8)).astype(bool)
     if config.hair_flow or has_beard:
         field_ = flow if flow is not None else edge_tangent_flow(gray, ETFConfig())
-        candidates += _flow_candidates(gray, zones, drawn_mask | ~allowed, beard_area, field_, config)
+        candidates += _flow_candidates(gray, zones, near_drawn, allowed, beard_area, field_, config)
     if config.chain > 0:  # hair and beard strokes joined pen-down across the hair: fewer lifts, more hair
         hair_zone = cv2.dilate(zones.hair.astype(np.uint8), np.ones((3, 3), np.uint8)).astype(bool) & allowed
         beard_zone = zones.beard & ~zones.mouth
@@ -442,7 +520,7 @@ def likeness_strokes(face, photo_lines: np.ndarray, photo_strokes: list[np.ndarr
     ranked = sorted(candidates, key=lambda c: c.score / costs[id(c)], reverse=True)
     quotas = dict(QUOTAS, beard=int(np.ceil(QUOTAS["beard"] * strength)))  # stubble: a stroke or two
     reserves = {"beard": beard_s, "glasses": config.glasses_s * has_glasses}
-    chosen, budget = _select(ranked, costs, budget, quotas, reserves)
+    chosen, budget = _select(ranked, costs, budget, quotas, reserves, near_drawn, config.duplicate)
     return Likeness(strokes=[np.asarray(c.points, np.float64) for c in chosen],
                     parts=[c.part.split("-mouth")[0] for c in chosen], beard=beard, beard_strength=round(strength, 3),
                     glasses=glasses,

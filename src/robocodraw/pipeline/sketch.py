@@ -248,7 +248,7 @@ def sketch_likeness(face, avatar=None, *, shading: bool = False, parts_config=No
             # an open mouth keeps the template's lips and teeth: the photo's lines of a smile are a tangle
             kept = OWN_PARTS if not mouth_is_open(face.mesh) else tuple(p for p in OWN_PARTS if p != "mouth")
             parts = own_features(parts, photo.strokes, face.mesh, avoid=zones.eyes if glasses else None, replace=kept)
-    drawn, coherence = curl_hair_outline(parts.drawing.strokes, parts.parts, face, zones.hair, likeness_config)
+    drawn, coherence = curl_hair_outline(parts.drawing.strokes, parts.parts, face, zones, likeness_config)
     likeness = likeness_strokes(face, lines, photo.strokes, drawn, likeness_config,
                                 allowed=drawable_area(face.inside, int(round(parts_config.border))), flow=flow, zones=zones)
     likeness.hair_coherence = coherence
