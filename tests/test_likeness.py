@@ -157,6 +157,13 @@ def test_a_matching_sheet_hides_its_key_and_scores_answers(tmp_path):
     wrong = {n: ("A" if letter != "A" else "B") for n, letter in key.items()}
     answers.write_text("".join(f"{n} {letter}\n" for n, letter in wrong.items()))
     assert score_answers(key_path, answers)[0] < 4
+    answers.write_text("# judge 1\n1 ?\n\n2 A\n")  # comments, blank and unanswered lines are allowed
+    assert score_answers(key_path, answers) == (key["2"] == "A", 4)
+    for bad, message in (("1 A B\n", "expected 'NUMBER LETTER'"), ("5 A\n", "number 1 to 4"), ("1 Z\n", "letter A to D"),
+                         ("1 A\n1 B\n", "answered twice")):
+        answers.write_text(bad)
+        with pytest.raises(RobocodrawError, match=message):
+            score_answers(key_path, answers)
     (tmp_path / "bad.json").write_text("[1, 2]")
     with pytest.raises(RobocodrawError, match="not a matching sheet"):
         score_answers(tmp_path / "bad.json", answers)

@@ -82,6 +82,10 @@ def write_matching_sheet(out: str | os.PathLike, name: str, drawings: list[np.nd
 def score_answers(key_file: str | os.PathLike, answers_file: str | os.PathLike) -> tuple[int, int]:
     """Score an answer file (one ``NUMBER LETTER`` per line) against a sheet's key.
 
+    Blank lines, ``#`` comments and ``NUMBER ?`` (not answered: the template that
+    :func:`write_matching_sheet` writes) are allowed; anything else that is not a drawing's number
+    and a photo's letter of this sheet is refused, as is a drawing answered twice.
+
     Returns
     -------
     (correct, total)
@@ -93,12 +97,20 @@ def score_answers(key_file: str | os.PathLike, answers_file: str | os.PathLike) 
         raise RobocodrawError(f"{key_file} is a matching sheet's key with no drawings in it")
     try:
         lines = Path(answers_file).read_text(encoding="utf-8").splitlines()
-    except OSError as exc:
-        raise RobocodrawError(f"cannot read the answers {answers_file}: {exc.strerror or exc}") from None
-    answers = {}
-    for line in lines:
-        parts = line.split()
-        if len(parts) == 2:
-            answers[parts[0]] = parts[1].upper()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise RobocodrawError(f"cannot read the answers {answers_file}: {getattr(exc, 'strerror', None) or exc}") from None
+    letters = set(key["key"].values())
+    answers: dict[str, str] = {}
+    for number, line in enumerate(lines, 1):
+        parts = line.split("#")[0].split()
+        if not parts or (len(parts) == 2 and parts[1] == "?"):
+            continue
+        where = f"{answers_file} line {number} ({line.strip()!r})"
+        if len(parts) != 2 or parts[0] not in key["key"] or parts[1].upper() not in letters:
+            raise RobocodrawError(f"{where}: expected 'NUMBER LETTER' with a drawing's number 1 to {len(key['key'])} "
+                                  f"and a photo's letter {min(letters)} to {max(letters)}")
+        if parts[0] in answers:
+            raise RobocodrawError(f"{where}: drawing {parts[0]} is answered twice")
+        answers[parts[0]] = parts[1].upper()
     return sum(answers.get(n) == letter for n, letter in key["key"].items()), len(key["key"])
 
