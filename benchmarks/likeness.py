@@ -359,10 +359,13 @@ def main() -> None:
     if named is None:
         lines += ["", "Face recognition: skipped (`pip install face_recognition_models` for dlib's ResNet descriptor)."]
     else:
+        everyone = recognition(held + results["training"], args.faces)  # ``draw`` learns from none of them: more probes
         lines += ["", "Face recognition (dlib's ResNet descriptor, which the pipeline never uses): the person picked from "
                   f"their other (smiling) photo among {named['photo'][1]} held-out people of the London set, given "
                   + ", ".join(f"{k} {c} of {n} ({c / n:.0%})" for k, (c, n) in named.items())
-                  + f" (chance {1 / named['photo'][1]:.0%})."]
+                  + f" (chance {1 / named['photo'][1]:.0%}); among all {everyone['photo'][1]} London people labelled here "
+                  "(held-out and training: `draw` is tuned on the training labels but learns nothing from their faces), "
+                  + ", ".join(f"{k} {c} of {n} ({c / n:.0%})" for k, (c, n) in everyone.items()) + "."]
     for group, people in (("a", held[:10]), ("b", held[10:20])):
         for kind in ("drawing", "sketch"):
             write_matching_sheet(args.sheets, f"sheet-{group}-{kind}", [render_drawing(r[kind]) for r in people],

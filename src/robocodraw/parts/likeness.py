@@ -306,16 +306,6 @@ def _price(strokes: list[np.ndarray], config: LikenessConfig) -> float:
     return sum(config.stroke_s + config.pixel_s * polyline_length(s) + config.turn_s * _turning(s) for s in strokes)
 
 
-#: Dark hair's edge and this many bands inside it (each ``spacing`` further in) are candidates too: a
-#: cropped cap, too thin for streamlines along its strands, is drawn as lines along its hairline.
-HAIR_BANDS = 3
-
-
-def _disc(radius: float) -> np.ndarray:
-    size = 2 * int(round(radius)) + 1
-    return cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (size, size))
-
-
 def _flow_candidates(gray: np.ndarray, zones: FaceZones, near_drawn: np.ndarray, allowed: np.ndarray,
                      beard_area: np.ndarray | None, field_: TangentField, config: LikenessConfig) -> list[_Candidate]:
     """Strokes along the flow of dark hair and its edge inside the hair zone (the hairline: cropped
@@ -327,9 +317,7 @@ def _flow_candidates(gray: np.ndarray, zones: FaceZones, near_drawn: np.ndarray,
         if spacing > 0:
             flow = replace(config.flow, spacing=spacing, separation=0.65 * spacing)
             out += [_Candidate(s, "hair-flow", WEIGHTS["hair-flow"] * polyline_length(s)) for s in flow_strokes(field_, region, flow, avoid)]
-            for step in range(HAIR_BANDS):  # its edge, then bands inside it ``spacing`` apart: a cropped cap filled
-                band = cv2.erode(region.astype(np.uint8), _disc(step * spacing)).astype(bool) if step else region
-                out += _patch_edges(band, zones.hair, near_drawn, allowed, "hair-flow", config)
+            out += _patch_edges(region, zones.hair, near_drawn, allowed, "hair-flow", config)  # the hairline
     if beard_area is not None:
         flow = replace(config.flow, min_length=8.0, max_length=30.0)
         out += [_Candidate(s, "beard", WEIGHTS["beard"] * polyline_length(s)) for s in flow_strokes(field_, beard_area, flow, avoid)]
@@ -343,6 +331,9 @@ BEARD_FLOOR = 0.3
 EDGE_WEIGHT = 1.5
 #: Gaussian sigma (pixels) of the smoothing along a patch's edge: a ragged border drawn as a clean line.
 EDGE_SMOOTH = 3.0
+#: Gaussian sigma (pixels) by which a patch's shape is blurred (and thresholded at a half) before its
+#: outline is taken: a blocky, notched texture patch outlined as the shape an illustrator would see.
+EDGE_SHAPE_SIGMA = 3.0
 #: A patch's edge is drawn only this far (pixels) from the strokes already drawn (the jaw, the mouth,
 #: the head's outline).
 EDGE_CLEARANCE = 3.0
@@ -354,7 +345,8 @@ def _patch_edges(area: np.ndarray, searched: np.ndarray, near_drawn: np.ndarray,
     where they were looked for) and not a stroke already drawn: a beard's shape, dark hair's hairline."""
     clear = near_drawn > EDGE_CLEARANCE
     clear &= cv2.erode(searched.astype(np.uint8), np.ones((5, 5), np.uint8)).astype(bool)
-    contours, _ = cv2.findContours(area.astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+    shape = cv2.GaussianBlur(area.astype(np.float32), (0, 0), EDGE_SHAPE_SIGMA) > 0.5  # notches and specks go
+    contours, _ = cv2.findContours(shape.astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
     out = []
     for contour in contours:
         points = contour[:, 0, :].astype(np.float64)
