@@ -321,3 +321,33 @@ def test_brows_are_drawn_as_dark_or_light_as_the_persons(face):
     closed = [bool(np.allclose(s[0], s[-1], atol=1.0)) for s in heavy]
     assert len(heavy) == 4 and sum(closed) == 2  # two outlines and a line along each middle
     assert len(light) == 2 and not any(np.allclose(s[0], s[-1], atol=1.0) for s in light)  # upper edges only
+
+
+def test_an_ear_beside_the_face_is_drawn_as_an_ear_joined_to_the_jaw_and_hair_there_is_not(face):
+    from robocodraw.face import mesh as fm
+    from robocodraw.parts import LIKENESS_PARTS, draw_parts
+    from robocodraw.parts.zones import _fill
+    from robocodraw.pipeline.sketch import sketch_image
+
+    xy = face.mesh.points[:, :2]
+    oval = _fill(face.image.shape, face.mesh.part(fm.FACE_OVAL))
+    head = cv2.dilate(oval.astype(np.uint8), np.ones((9, 9), np.uint8))  # a close crop round the face
+    for i in fm.EARS:  # an ear standing out on each side, at the height of the eyes and nose
+        x, y = xy[i]
+        cv2.ellipse(head, (int(x + (8 if x > xy[:, 0].mean() else -8)), int(y)), (9, 16), 0, 0, 360, 1, -1)
+    body = np.zeros_like(head)
+    body[int(xy[fm.CHIN, 1]) + 10 :, 20:-20] = 1
+    body[int(xy[fm.CHIN, 1]) - 10 :, int(xy[fm.CHIN, 0]) - 20 : int(xy[fm.CHIN, 0]) + 20] = 1  # the neck
+    person = np.maximum(head, body).astype(np.float32)
+    skin = float(np.median(face.image[oval]))
+    eared = face.image.copy()
+    eared[(head > 0) & ~oval] = int(skin)  # the ears are skin
+    haired = face.image.copy()
+    haired[(head > 0) & ~oval] = int(0.3 * skin)  # dark hair there instead
+    for image, expect_ears in ((eared, True), (haired, False)):
+        case = replace(face, image=image, person=person)
+        parts = draw_parts(None, sketch_image(image)[0], case, LIKENESS_PARTS)
+        jaw = parts.drawing.strokes[parts.parts.index("jaw")]
+        joined = [s for s, p in zip(parts.drawing.strokes, parts.parts)  # a C joined to the jaw at both ends
+                  if p == "ear" and max(np.min(np.linalg.norm(jaw - end, axis=1)) for end in (s[0], s[-1])) <= 4.0]
+        assert len(joined) == (2 if expect_ears else 0), parts.parts

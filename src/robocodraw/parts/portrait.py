@@ -22,7 +22,7 @@ from robocodraw.face.align import AlignedFace
 from robocodraw.face.mesh import FaceMesh
 from robocodraw.parts.features import BROW_EDGE, DARK_BROW, LIGHT_BROW, brow_tone, pupil_spiral
 from robocodraw.parts.snap import line_distance, snap_to_lines
-from robocodraw.parts.zones import FaceZones, face_zones, mouth_is_open, pixels
+from robocodraw.parts.zones import NOSE_WINGS, FaceZones, face_zones, mouth_is_open, pixels
 from robocodraw.strokes.extract import polyline_length, resample_polyline, simplify, smooth_polyline
 from robocodraw.strokes.geometry import true_runs
 
@@ -212,7 +212,7 @@ def draw_parts(avatar: np.ndarray | None, lines: np.ndarray, face: AlignedFace, 
     pieces = _face_parts(mesh, photo, distance, config, skin_grey)
     jaw = pieces[0][0]
     allowed = drawable_area(inside, int(round(config.border)))
-    pieces += _outline_parts(person, mesh, jaw, allowed, distance, config)
+    pieces += _outline_parts(person, mesh, jaw, allowed, distance, config, photo, skin_grey)
     drawn = [stroke for stroke, part in pieces if part in ("hair", "jaw", "ear")]
     if avatar is not None:
         hairline = _hairline(avatar, person, mesh, drawn, allowed, distance, config) if config.hairline else []
@@ -295,15 +295,19 @@ EAR_REACH, MAX_EAR_LENGTH = 0.6, 60.0
 
 
 def _outline_parts(person: np.ndarray, mesh: FaceMesh, jaw: np.ndarray, allowed: np.ndarray, distance: np.ndarray,
-                   config: PartsConfig) -> list[Piece]:
-    """The silhouette: hair and ears above the chin, neck and shoulders below; never over the jaw or the padding."""
+                   config: PartsConfig, photo: np.ndarray | None = None, skin_grey: float = 255.0) -> list[Piece]:
+    """The silhouette: hair and ears above the chin, neck and shoulders below; never over the jaw or the padding.
+
+    With the photo, where the silhouette beside the face is an ear (:func:`_ears`), that run is
+    drawn as an ear joined to the jaw, not as hair falling to it."""
     outline = _silhouette(person)
     if outline is None:
         return []
     xy = mesh.points[:, :2]
     chin_y = float(xy[fm.CHIN, 1])
     ear_y = float(xy[list(fm.EARS), 1].mean())
-    keep = allowed[pixels(outline, allowed.shape)] & ~_near(outline, _distance_to([jaw], allowed.shape), JAW_CLEARANCE)
+    jaw_distance = _distance_to([jaw], allowed.shape)
+    keep = allowed[pixels(outline, allowed.shape)] & ~_near(outline, jaw_distance, JAW_CLEARANCE)
     pieces: list[Piece] = []
     for run in _runs(keep):
         piece = outline[run]
@@ -318,8 +322,57 @@ def _outline_parts(person: np.ndarray, mesh: FaceMesh, jaw: np.ndarray, allowed:
                     continue
                 moved = snap_to_lines(segment, distance, config.outline_snap)[0]
                 is_ear = segment[:, 1].min() > ear_y - EAR_REACH * (chin_y - ear_y) and length < MAX_EAR_LENGTH
-                pieces.append((moved, "ear" if is_ear else "hair"))
+                if is_ear or photo is None:
+                    pieces.append((moved, "ear" if is_ear else "hair"))
+                else:
+                    pieces += [p for p in _ears(moved, jaw, jaw_distance, mesh, photo, skin_grey)
+                               if polyline_length(p[0]) >= config.min_outline]
     return pieces
+
+
+#: An ear stands out of the jaw line at most this many eye distances (outer corners), between the
+#: brows' height and a quarter of the way from the nose's wings to the chin.
+EAR_OUT = 0.4
+#: The band between the silhouette and the jaw there is an ear's skin, not hair: its median grey is
+#: at least this share of the skin's.
+EAR_SKIN = 0.8
+#: Shortest run of silhouette (pixels) taken for an ear; shorter breaks in one (points) are closed.
+MIN_EAR_RUN, EAR_GAP = 10.0, 6
+#: Gaussian sigma (pixels) that rounds the ear's corners where it is joined to the jaw.
+EAR_ROUND = 2.5
+
+
+def _ears(segment: np.ndarray, jaw: np.ndarray, jaw_distance: np.ndarray, mesh: FaceMesh, photo: np.ndarray,
+          skin_grey: float) -> list[Piece]:
+    """A piece of the hair's outline split where it runs round an ear (near the jaw, skin between):
+    the ear joined to the jaw at both its ends (one C-shaped stroke), the hair above and below it."""
+    xy = mesh.points[:, :2]
+    eye_distance = float(np.linalg.norm(xy[fm.OUTER_EYE_CORNERS[0]] - xy[fm.OUTER_EYE_CORNERS[1]]))
+    top = float(xy[list(fm.BROW_IMAGE_LEFT) + list(fm.BROW_IMAGE_RIGHT), 1].mean())
+    wing_y, chin_y = float(xy[list(NOSE_WINGS), 1].mean()), float(xy[fm.CHIN, 1])
+    bottom = wing_y + 0.25 * (chin_y - wing_y)
+    rows, cols = pixels(segment, jaw_distance.shape)
+    close = (segment[:, 1] >= top) & (segment[:, 1] <= bottom) & (jaw_distance[rows, cols] <= EAR_OUT * eye_distance)
+    dense_jaw = resample_polyline(np.asarray(jaw, np.float64), 1.0)
+    nearest = dense_jaw[np.argmin(np.linalg.norm(segment[:, None, :] - dense_jaw[None, :, :], axis=2), axis=1)]
+    t = np.linspace(0.2, 0.8, 5)[None, :, None]
+    between = segment[:, None, :] + t * (nearest - segment)[:, None, :]
+    band = np.median(photo[pixels(between.reshape(-1, 2), photo.shape)].reshape(len(segment), -1), axis=1)
+    ear = close & (band >= EAR_SKIN * skin_grey)
+    for start, stop in true_runs(~ear):  # an ear's run broken for a few pixels is one ear
+        if 0 < start and stop < len(ear) and stop - start <= EAR_GAP:
+            ear[start:stop] = True
+    pieces: list[Piece] = []
+    done = 0
+    for start, stop in true_runs(ear):
+        if polyline_length(segment[start:stop]) < MIN_EAR_RUN:
+            continue
+        pieces.append((segment[done : start + 1], "hair"))
+        joined = resample_polyline(np.vstack([nearest[start], segment[start:stop], nearest[stop - 1]]), 1.0)
+        pieces.append((smooth_polyline(joined, EAR_ROUND), "ear"))
+        done = stop - 1
+    pieces.append((segment[done:], "hair"))
+    return [(points, part) for points, part in pieces if len(points) >= 2]
 
 
 #: Mesh points at the temples: the hairline is looked for between them.
