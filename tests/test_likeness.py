@@ -13,7 +13,7 @@ from robocodraw.contours.etf import TangentField
 from robocodraw.errors import RobocodrawError
 from robocodraw.evaluation.attributes import auc, with_glasses
 from robocodraw.parts import FlowConfig, LikenessConfig, face_zones, flow_strokes
-from robocodraw.parts.likeness import _price
+from robocodraw.parts.budget import price
 from robocodraw.strokes.extract import polyline_length
 
 EXAMPLE = Path(__file__).resolve().parent.parent / "src/robocodraw/data/examples/photo.jpg"
@@ -115,7 +115,7 @@ def test_the_drawing_keeps_its_time_budget(face):
     for budget in (24.0, 32.0):
         config = LikenessConfig(budget_s=budget)
         _, drawing, likeness = sketch_likeness(face, likeness_config=config)
-        priced = config.start_s + _price(drawing.strokes, config)
+        priced = config.start_s + price(drawing.strokes, config.stroke_s, config.pixel_s, config.turn_s)
         assert priced <= budget + 1e-6
         assert likeness.estimate_s == pytest.approx(priced, abs=0.05)
     small = sketch_likeness(face, likeness_config=LikenessConfig(budget_s=24.0))[1]
@@ -225,19 +225,19 @@ def test_shading_hatches_dark_clothes_and_nothing_else(face):
 
 
 def test_hair_strokes_join_pen_down_only_across_the_hair():
-    from robocodraw.parts.likeness import _Candidate, _chained
+    from robocodraw.parts.budget import Candidate, chained
 
-    a = _Candidate(np.array([[10.0, 10.0], [40.0, 10.0]]), "hair", 60.0)
-    b = _Candidate(np.array([[45.0, 12.0], [80.0, 12.0]]), "hair-flow", 70.0)
+    a = Candidate(np.array([[10.0, 10.0], [40.0, 10.0]]), "hair", 60.0)
+    b = Candidate(np.array([[45.0, 12.0], [80.0, 12.0]]), "hair-flow", 70.0)
     hair = np.zeros((30, 100), bool)
     hair[5:20, 5:95] = True
-    joined = _chained([a, b], hair, reach=8.0)
+    joined = chained([a, b], hair, reach=8.0)
     assert len(joined) == 1 and joined[0].part == "hair-flow" and joined[0].score == 130.0
     assert polyline_length(joined[0].points) == pytest.approx(30 + np.hypot(5, 2) + 35)
     gap = hair.copy()
     gap[:, 41:45] = False  # skin between them: no pen-down join across it
-    assert len(_chained([a, b], gap, reach=8.0)) == 2
-    assert len(_chained([a, b], hair, reach=3.0)) == 2
+    assert len(chained([a, b], gap, reach=8.0)) == 2
+    assert len(chained([a, b], hair, reach=3.0)) == 2
 
 
 def test_beard_strength_grows_from_stubble_to_a_full_beard():
@@ -284,10 +284,9 @@ def test_curly_hair_gets_a_scalloped_outline_and_straight_hair_none(face):
     assert dark_hair_share(white, zones.hair, zones.skin) < CURL_DARK_SHARE < dark_hair_share(curly, zones.hair, zones.skin)
     flat, coherence = curl_hair_outline(parts.drawing.strokes, parts.parts, replace(face, image=white), zones)
     assert coherence < CURLY_COHERENCE and flat is parts.drawing.strokes
-    turning = LikenessConfig(stroke_s=0, pixel_s=0, turn_s=1)  # prices radians of turning
     for before, after, part in zip(parts.drawing.strokes, curled, parts.parts):
         if part == "hair":
-            assert _price([after], turning) > _price([before], turning)  # bumps
+            assert price([after], 0, 0, 1) > price([before], 0, 0, 1)  # bumps: more radians of turning
             near = cv2.distanceTransform(255 - stroke_mask([before], curly.shape).astype(np.uint8) * 255, cv2.DIST_L2, 3)
             assert near[np.clip(np.round(after[:, 1]).astype(int), 0, 255), np.clip(np.round(after[:, 0]).astype(int), 0, 255)].max() <= 4.5
         else:

@@ -11,7 +11,6 @@ within a drawing-time budget, the most telling strokes first (the brows, nose an
 
 from __future__ import annotations
 
-import heapq
 from dataclasses import dataclass, field, replace
 
 import cv2
@@ -20,9 +19,9 @@ import numpy as np
 from robocodraw.contours.etf import ETFConfig, TangentField, edge_tangent_flow
 from robocodraw.face import mesh as fm
 from robocodraw.parts.attributes import beard_region, beard_score, glasses_score
+from robocodraw.parts.budget import Candidate, chained, price, select
 from robocodraw.parts.flow import FlowConfig, flow_strokes
 from robocodraw.parts.zones import FaceZones, face_zones, mouth_is_open, pixels
-from robocodraw.robot.curves import segments, turn_cosines
 from robocodraw.strokes.extract import polyline_length, resample_polyline, simplify, smooth_polyline
 from robocodraw.strokes.geometry import hub_rays, true_runs
 from robocodraw.strokes.render import stroke_mask
@@ -182,13 +181,6 @@ def _hair_flow_region(gray: np.ndarray, zones: FaceZones, config: LikenessConfig
     return dark, spacing
 
 
-@dataclass
-class _Candidate:
-    points: np.ndarray
-    part: str
-    score: float
-
-
 #: How much a pixel of each part's line says about the person (the selection's weights).
 WEIGHTS = {"glasses": 6.0, "beard": 3.0, "detail-mouth": 3.0, "hair": 2.0, "hair-flow": 2.0, "clothes": 2.0, "detail": 1.0}
 #: Strokes of each part chosen first (the best by score per second, one part after the other in turn),
@@ -207,7 +199,7 @@ def _clothes_worth(samples: np.ndarray, middle_x: float, eye_distance: float) ->
 
 def _photo_candidates(photo_strokes: list[np.ndarray], zones: FaceZones, near_drawn: np.ndarray, allowed: np.ndarray,
                       beard: bool, glasses: bool, mouth_open: bool, config: LikenessConfig,
-                      beard_lines: bool = True, mesh=None) -> list[_Candidate]:
+                      beard_lines: bool = True, mesh=None) -> list[Candidate]:
     """The photo's lines that say something about the person, each with its part and a score (a
     beard's only with ``beard_lines``: where its patches were found, their edge draws it instead).
     ``near_drawn``: each pixel's distance to the strokes already drawn; ``mesh`` places the body's
@@ -250,64 +242,18 @@ def _photo_candidates(photo_strokes: list[np.ndarray], zones: FaceZones, near_dr
             part = "detail"  # a deep smile line, a strong wrinkle
         if part is not None:
             worth = _clothes_worth(samples, middle_x, eye_distance) if part == "clothes" and mesh is not None else 1.0
-            out.append(_Candidate(stroke, part, WEIGHTS[part] * length * worth))
+            out.append(Candidate(stroke, part, WEIGHTS[part] * length * worth))
     clothes = sorted((c for c in out if c.part == "clothes"), key=lambda c: c.score, reverse=True)[: config.clothes]
     return [c for c in out if c.part != "clothes"] + clothes
 
 
-#: A chain of hair (or beard) strokes stops growing at this length (pixels): longer, it would be one
-#: tangle bought whole or not at all, where its pieces should compete for the budget one by one.
-CHAIN_MAX_LENGTH = 150.0
-
-
-def _chained(candidates: list[_Candidate], zone: np.ndarray, reach: float) -> list[_Candidate]:
-    """Candidates joined end to end, pen down, where an end lies within ``reach`` of another's and the
-    straight join runs inside ``zone`` (the hair, the beard): one stroke where there were several.
-
-    Longest first, each chain grows at its tail, then at its head, by the nearest free end, up to
-    :data:`CHAIN_MAX_LENGTH`; a chain keeps its first stroke's part.
-    """
-    pool = sorted(candidates, key=lambda c: polyline_length(c.points), reverse=True)
-    free = [True] * len(pool)
-    ends = np.array([[c.points[0], c.points[-1]] for c in pool], np.float64).reshape(-1, 2, 2)
-    out = []
-    for i, seed in enumerate(pool):
-        if not free[i]:
-            continue
-        free[i] = False
-        chain, score = np.asarray(seed.points, np.float64), seed.score
-        for _ in range(2):  # the tail, then (reversed) the head
-            while True:
-                gaps = np.linalg.norm(ends - chain[-1], axis=2)
-                gaps[~np.array(free)] = np.inf
-                j, side = np.unravel_index(int(np.argmin(gaps)), gaps.shape)
-                if not np.isfinite(gaps[j, side]) or gaps[j, side] > reach:
-                    break
-                nxt = np.asarray(pool[j].points, np.float64)
-                nxt = nxt if side == 0 else nxt[::-1]
-                bridge = np.linspace(chain[-1], nxt[0], max(2, int(np.ceil(gaps[j, side])) + 1))
-                if not _at(zone, bridge).all() or polyline_length(chain) + polyline_length(nxt) > CHAIN_MAX_LENGTH:
-                    break
-                chain, score = np.vstack([chain, nxt]), score + pool[j].score
-                free[j] = False
-            chain = chain[::-1]
-        out.append(_Candidate(chain, seed.part, score))
-    return out
-
-
-def _turning(stroke: np.ndarray) -> float:
-    """Total absolute turn (radians) along a polyline (its zero-length steps skipped)."""
-    length, unit = segments(np.asarray(stroke, np.float64))
-    return float(np.arccos(turn_cosines(unit[length > 1e-9])).sum())
-
-
-def _price(strokes: list[np.ndarray], config: LikenessConfig) -> float:
-    """Estimated seconds of drawing some strokes (the budget's price model, without ``start_s``)."""
-    return sum(config.stroke_s + config.pixel_s * polyline_length(s) + config.turn_s * _turning(s) for s in strokes)
+def _seconds(strokes: list[np.ndarray], config: LikenessConfig) -> float:
+    """The budget's price of some strokes (:func:`~robocodraw.parts.budget.price`, without ``start_s``)."""
+    return price(strokes, config.stroke_s, config.pixel_s, config.turn_s)
 
 
 def _flow_candidates(gray: np.ndarray, zones: FaceZones, near_drawn: np.ndarray, allowed: np.ndarray,
-                     beard_area: np.ndarray | None, field_: TangentField, config: LikenessConfig) -> list[_Candidate]:
+                     beard_area: np.ndarray | None, field_: TangentField, config: LikenessConfig) -> list[Candidate]:
     """Strokes along the flow of dark hair and its edge inside the hair zone (the hairline: cropped
     hair is a thin cap, too short for streamlines), and in ``beard_area`` (None: no beard) of a beard."""
     avoid = (near_drawn <= 0) | ~allowed  # on a stroke drawn, or out of bounds
@@ -316,11 +262,11 @@ def _flow_candidates(gray: np.ndarray, zones: FaceZones, near_drawn: np.ndarray,
         region, spacing = _hair_flow_region(gray, zones, config)
         if spacing > 0:
             flow = replace(config.flow, spacing=spacing, separation=0.65 * spacing)
-            out += [_Candidate(s, "hair-flow", WEIGHTS["hair-flow"] * polyline_length(s)) for s in flow_strokes(field_, region, flow, avoid)]
+            out += [Candidate(s, "hair-flow", WEIGHTS["hair-flow"] * polyline_length(s)) for s in flow_strokes(field_, region, flow, avoid)]
             out += _patch_edges(region, zones.hair, near_drawn, allowed, "hair-flow", config)  # the hairline
     if beard_area is not None:
         flow = replace(config.flow, min_length=8.0, max_length=30.0)
-        out += [_Candidate(s, "beard", WEIGHTS["beard"] * polyline_length(s)) for s in flow_strokes(field_, beard_area, flow, avoid)]
+        out += [Candidate(s, "beard", WEIGHTS["beard"] * polyline_length(s)) for s in flow_strokes(field_, beard_area, flow, avoid)]
     return out
 
 
@@ -333,14 +279,14 @@ EDGE_WEIGHT = 1.5
 EDGE_SMOOTH = 3.0
 #: Gaussian sigma (pixels) by which a patch's shape is blurred (and thresholded at a half) before its
 #: outline is taken: a blocky, notched texture patch outlined as the shape an illustrator would see.
-EDGE_SHAPE_SIGMA = 3.0
+EDGE_SHAPE_SIGMA = 1.5
 #: A patch's edge is drawn only this far (pixels) from the strokes already drawn (the jaw, the mouth,
 #: the head's outline).
 EDGE_CLEARANCE = 3.0
 
 
 def _patch_edges(area: np.ndarray, searched: np.ndarray, near_drawn: np.ndarray, allowed: np.ndarray, part: str,
-                 config: LikenessConfig) -> list[_Candidate]:
+                 config: LikenessConfig) -> list[Candidate]:
     """The outline of ``area``'s patches where it is their own edge (not the border of ``searched``,
     where they were looked for) and not a stroke already drawn: a beard's shape, dark hair's hairline."""
     clear = near_drawn > EDGE_CLEARANCE
@@ -354,7 +300,7 @@ def _patch_edges(area: np.ndarray, searched: np.ndarray, near_drawn: np.ndarray,
         for start, stop in true_runs(keep):
             piece = simplify(smooth_polyline(points[start:stop], EDGE_SMOOTH), 0.35)
             if len(piece) >= 2 and polyline_length(piece) >= config.min_length:
-                out.append(_Candidate(piece, part, EDGE_WEIGHT * WEIGHTS[part] * polyline_length(piece)))
+                out.append(Candidate(piece, part, EDGE_WEIGHT * WEIGHTS[part] * polyline_length(piece)))
     return out
 
 
@@ -379,71 +325,6 @@ def beard_strength(score: float, mouth_open: bool, config: LikenessConfig = Like
     low = config.beard_contrast + config.beard_open * mouth_open
     high = max(config.beard_full + config.beard_open * mouth_open, low + 1e-6)
     return float(np.clip((score - low) / (high - low), 0.0, 1.0))
-
-
-#: A candidate is worth only its share farther than this (pixels) from the strokes drawn or chosen
-#: before it: a second line beside the first says little more (the telling lines of each region,
-#: not the densest region's every line, as a ponytail or a collar beside a crown of texture).
-NOVELTY_PX = 4.0
-#: A candidate with less than this share of it new is left out (it would repeat what is drawn).
-MIN_NOVELTY = 0.25
-
-
-def _select(ranked: list[_Candidate], costs: dict[int, float], budget: float, quotas: dict[str, int],
-            reserves: dict[str, float], near_drawn: np.ndarray, duplicate: float) -> tuple[list[_Candidate], float]:
-    """The candidates drawn, best new value per second first, and the seconds left of ``budget``.
-
-    A candidate's value is its score times its share that is new (farther than ``duplicate`` from
-    the strokes drawn, ``near_drawn`` being each pixel's distance to them, and than :data:`NOVELTY_PX`
-    from those chosen before it), found
-    lazily (a value only falls as more is chosen). First each reserve (the seconds a beard or
-    glasses added to the budget) goes to its own part's candidates; then the best of each part in
-    turn up to its quota (none crowded out by another part's long strokes); then the rest compete
-    for what is left.
-    """
-    covered = (near_drawn <= duplicate).astype(np.uint8)
-    at = {id(c): pixels(_samples(c.points), covered.shape) for c in ranked}
-    chosen: list[_Candidate] = []
-    taken: set[int] = set()
-
-    def ratio(candidate: _Candidate) -> float:
-        new = 1.0 - float(covered[at[id(candidate)]].mean())
-        return candidate.score * new / costs[id(candidate)] if new >= MIN_NOVELTY else 0.0
-
-    def pick(pool: list[_Candidate], limit: float) -> _Candidate | None:
-        heap = [(-candidate.score / costs[id(candidate)], order, candidate) for order, candidate in enumerate(pool)
-                if id(candidate) not in taken and costs[id(candidate)] <= limit]
-        heapq.heapify(heap)
-        while heap:
-            _, order, candidate = heapq.heappop(heap)
-            value = ratio(candidate)
-            if value <= 0:
-                continue
-            if not heap or value >= -heap[0][0]:
-                return candidate
-            heapq.heappush(heap, (-value, order, candidate))
-        return None
-
-    def take(candidate: _Candidate) -> None:
-        nonlocal budget
-        chosen.append(candidate)
-        taken.add(id(candidate))
-        budget -= costs[id(candidate)]
-        cv2.polylines(covered, [np.round(candidate.points).astype(np.int32)], False, 1, int(2 * NOVELTY_PX + 1))
-
-    for part, reserve in reserves.items():
-        own = [c for c in ranked if c.part == part]
-        while (candidate := pick(own, min(reserve, budget))) is not None:
-            reserve -= costs[id(candidate)]
-            take(candidate)
-    by_part = {part: [c for c in ranked if c.part == part] for part in quotas}
-    for turn in range(max(quotas.values())):
-        for part, count in quotas.items():
-            if turn < count and (candidate := pick(by_part[part], budget)) is not None:
-                take(candidate)
-    while (candidate := pick(ranked, budget)) is not None:
-        take(candidate)
-    return chosen, budget
 
 
 def likeness_strokes(face, photo_lines: np.ndarray, photo_strokes: list[np.ndarray], drawn: list[np.ndarray],
@@ -502,17 +383,17 @@ def likeness_strokes(face, photo_lines: np.ndarray, photo_strokes: list[np.ndarr
         hair_zone = cv2.dilate(zones.hair.astype(np.uint8), np.ones((3, 3), np.uint8)).astype(bool) & allowed
         beard_zone = zones.beard & ~zones.mouth
         candidates = ([c for c in candidates if c.part not in ("hair", "hair-flow", "beard")]
-                      + _chained([c for c in candidates if c.part in ("hair", "hair-flow")], hair_zone, config.chain)
-                      + _chained([c for c in candidates if c.part == "beard"], beard_zone, config.chain))
+                      + chained([c for c in candidates if c.part in ("hair", "hair-flow")], hair_zone, config.chain)
+                      + chained([c for c in candidates if c.part == "beard"], beard_zone, config.chain))
     beard_s = config.beard_s * (BEARD_FLOOR + (1 - BEARD_FLOOR) * strength) if has_beard else 0.0
     total = config.budget_s + beard_s + config.glasses_s * has_glasses
-    budget = total - config.start_s - _price(drawn, config)
+    budget = total - config.start_s - _seconds(drawn, config)
     candidates = [replace(c, score=c.score * strength) if c.part == "beard" else c for c in candidates]  # stubble: worth less
-    costs = {id(c): _price([c.points], config) for c in candidates}  # priced once
+    costs = {id(c): _seconds([c.points], config) for c in candidates}  # priced once
     ranked = sorted(candidates, key=lambda c: c.score / costs[id(c)], reverse=True)
     quotas = dict(QUOTAS, beard=int(np.ceil(QUOTAS["beard"] * strength)))  # stubble: a stroke or two
     reserves = {"beard": beard_s, "glasses": config.glasses_s * has_glasses}
-    chosen, budget = _select(ranked, costs, budget, quotas, reserves, near_drawn, config.duplicate)
+    chosen, budget = select(ranked, costs, budget, quotas, reserves, near_drawn, config.duplicate)
     return Likeness(strokes=[np.asarray(c.points, np.float64) for c in chosen],
                     parts=[c.part.split("-mouth")[0] for c in chosen], beard=beard, beard_strength=round(strength, 3),
                     glasses=glasses,

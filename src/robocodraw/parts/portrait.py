@@ -20,9 +20,10 @@ from robocodraw.errors import RobocodrawError
 from robocodraw.face import mesh as fm
 from robocodraw.face.align import AlignedFace
 from robocodraw.face.mesh import FaceMesh
+from robocodraw.parts.ears import Piece, ear_pieces
 from robocodraw.parts.features import BROW_EDGE, DARK_BROW, LIGHT_BROW, brow_tone, pupil_spiral
 from robocodraw.parts.snap import line_distance, snap_to_lines
-from robocodraw.parts.zones import NOSE_WINGS, FaceZones, face_zones, mouth_is_open, pixels
+from robocodraw.parts.zones import FaceZones, face_zones, mouth_is_open, pixels
 from robocodraw.strokes.extract import polyline_length, resample_polyline, simplify, smooth_polyline
 from robocodraw.strokes.geometry import true_runs
 
@@ -229,10 +230,6 @@ def draw_parts(avatar: np.ndarray | None, lines: np.ndarray, face: AlignedFace, 
     return out
 
 
-#: One part's stroke before finishing: (points, part name).
-Piece = tuple[np.ndarray, str]
-
-
 def _face_parts(mesh: FaceMesh, photo: np.ndarray, distance: np.ndarray, config: PartsConfig,
                 skin_grey: float = 255.0) -> list[Piece]:
     """Jaw (first), eyes with creases and pupils, brows, nose, mouth: landmark curves snapped onto the avatar's lines."""
@@ -298,8 +295,8 @@ def _outline_parts(person: np.ndarray, mesh: FaceMesh, jaw: np.ndarray, allowed:
                    config: PartsConfig, photo: np.ndarray | None = None, skin_grey: float = 255.0) -> list[Piece]:
     """The silhouette: hair and ears above the chin, neck and shoulders below; never over the jaw or the padding.
 
-    With the photo, where the silhouette beside the face is an ear (:func:`_ears`), that run is
-    drawn as an ear joined to the jaw, not as hair falling to it."""
+    With the photo, where the silhouette beside the face is an ear, that run is
+    drawn as an ear joined to the jaw (:func:`~robocodraw.parts.ears.ear_pieces`), not as hair falling to it."""
     outline = _silhouette(person)
     if outline is None:
         return []
@@ -325,54 +322,9 @@ def _outline_parts(person: np.ndarray, mesh: FaceMesh, jaw: np.ndarray, allowed:
                 if is_ear or photo is None:
                     pieces.append((moved, "ear" if is_ear else "hair"))
                 else:
-                    pieces += [p for p in _ears(moved, jaw, jaw_distance, mesh, photo, skin_grey)
+                    pieces += [p for p in ear_pieces(moved, jaw, jaw_distance, mesh, photo, skin_grey)
                                if polyline_length(p[0]) >= config.min_outline]
     return pieces
-
-
-#: An ear stands out of the jaw line at most this many eye distances (outer corners), between the
-#: brows' height and a quarter of the way from the nose's wings to the chin.
-EAR_OUT = 0.4
-#: The band between the silhouette and the jaw there is an ear's skin, not hair: its median grey is
-#: at least this share of the skin's.
-EAR_SKIN = 0.8
-#: Shortest run of silhouette (pixels) taken for an ear; shorter breaks in one (points) are closed.
-MIN_EAR_RUN, EAR_GAP = 10.0, 6
-#: Gaussian sigma (pixels) that rounds the ear's corners where it is joined to the jaw.
-EAR_ROUND = 2.5
-
-
-def _ears(segment: np.ndarray, jaw: np.ndarray, jaw_distance: np.ndarray, mesh: FaceMesh, photo: np.ndarray,
-          skin_grey: float) -> list[Piece]:
-    """A piece of the hair's outline split where it runs round an ear (near the jaw, skin between):
-    the ear joined to the jaw at both its ends (one C-shaped stroke), the hair above and below it."""
-    xy = mesh.points[:, :2]
-    eye_distance = float(np.linalg.norm(xy[fm.OUTER_EYE_CORNERS[0]] - xy[fm.OUTER_EYE_CORNERS[1]]))
-    top = float(xy[list(fm.BROW_IMAGE_LEFT) + list(fm.BROW_IMAGE_RIGHT), 1].mean())
-    wing_y, chin_y = float(xy[list(NOSE_WINGS), 1].mean()), float(xy[fm.CHIN, 1])
-    bottom = wing_y + 0.25 * (chin_y - wing_y)
-    rows, cols = pixels(segment, jaw_distance.shape)
-    close = (segment[:, 1] >= top) & (segment[:, 1] <= bottom) & (jaw_distance[rows, cols] <= EAR_OUT * eye_distance)
-    dense_jaw = resample_polyline(np.asarray(jaw, np.float64), 1.0)
-    nearest = dense_jaw[np.argmin(np.linalg.norm(segment[:, None, :] - dense_jaw[None, :, :], axis=2), axis=1)]
-    t = np.linspace(0.2, 0.8, 5)[None, :, None]
-    between = segment[:, None, :] + t * (nearest - segment)[:, None, :]
-    band = np.median(photo[pixels(between.reshape(-1, 2), photo.shape)].reshape(len(segment), -1), axis=1)
-    ear = close & (band >= EAR_SKIN * skin_grey)
-    for start, stop in true_runs(~ear):  # an ear's run broken for a few pixels is one ear
-        if 0 < start and stop < len(ear) and stop - start <= EAR_GAP:
-            ear[start:stop] = True
-    pieces: list[Piece] = []
-    done = 0
-    for start, stop in true_runs(ear):
-        if polyline_length(segment[start:stop]) < MIN_EAR_RUN:
-            continue
-        pieces.append((segment[done : start + 1], "hair"))
-        joined = resample_polyline(np.vstack([nearest[start], segment[start:stop], nearest[stop - 1]]), 1.0)
-        pieces.append((smooth_polyline(joined, EAR_ROUND), "ear"))
-        done = stop - 1
-    pieces.append((segment[done:], "hair"))
-    return [(points, part) for points, part in pieces if len(points) >= 2]
 
 
 #: Mesh points at the temples: the hairline is looked for between them.
