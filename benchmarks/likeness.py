@@ -19,7 +19,7 @@ template of before 2026-12-22 (snapped onto the avatar, hairline and strands fro
   and a figure of held-out people with beards, curls, a bald head and drawn-on glasses
   (docs/images/likeness.png).
 
-Run: ``.venv/bin/python benchmarks/likeness.py [--sheets DIR] [--no-write]``; writes the
+Run: ``.venv/bin/python benchmarks/likeness.py [--wild DIR [DIR ...]] [--sheets DIR] [--no-write]``; writes the
 ``likeness`` section of docs/benchmarks.md.
 """
 
@@ -232,7 +232,7 @@ def recognition(held: list[dict], faces: Path) -> dict[str, tuple[int, int]] | N
             for kind, ds in probes.items()}
 
 
-def wild(folder: Path, out: Path) -> list[str]:
+def wild(folder: Path, out: Path, sheet: str = "press") -> list[str]:
     """Press photos of public figures (``folder/PERSON/*.jpg``): drawn or refused, located by dlib on the strokes
     alone, beards and glasses found, drawing time, and dlib's face recognition of each person from their first
     photo given the drawing or the sketch of another; a figure in ``out`` (not in docs: the photos' rights vary)."""
@@ -268,7 +268,7 @@ def wild(folder: Path, out: Path) -> list[str]:
                                 np.dstack([render_drawing(drawing)[::2, ::2]] * 3), np.dstack([render_drawing(sketch)[::2, ::2]] * 3)]))
     if cells:
         out.mkdir(parents=True, exist_ok=True)
-        Image.fromarray(np.vstack(cells)).save(out / "wild.png")
+        Image.fromarray(np.vstack(cells)).save(out / ("wild.png" if sheet == "press" else f"wild-{sheet}.png"))
     from robocodraw.evaluation.matching import write_matching_sheet
 
     by_person: dict[str, list[dict]] = {}
@@ -276,8 +276,8 @@ def wild(folder: Path, out: Path) -> list[str]:
         by_person.setdefault(r["person"], []).append(r)
     pairs = [(ps[1], ps[0]) for ps in by_person.values() if len(ps) > 1]  # each person's second photo drawn, their first below
     for kind in ("drawing", "sketch") if len(pairs) > 1 else ():
-        write_matching_sheet(out, f"sheet-press-{kind}", [render_drawing(a[kind]) for a, _ in pairs], [b["aligned"] for _, b in pairs],
-                             [a["person"] for a, _ in pairs], seed=sum(map(ord, "press" + kind)))
+        write_matching_sheet(out, f"sheet-{sheet}-{kind}", [render_drawing(a[kind]) for a, _ in pairs], [b["aligned"] for _, b in pairs],
+                             [a["person"] for a, _ in pairs], seed=sum(map(ord, sheet + kind)))
     judged = [r for r in rows if r["reference"] is not None]
     times = [r["estimate_s"] for r in rows]
     bearded = ", ".join(f"{r['person']}/{r['name']}" for r in rows if r["beard"])
@@ -308,11 +308,13 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--faces", type=Path, default=FACES)
     parser.add_argument("--sheets", type=Path, default=Path("out/likeness-sheets"))
-    parser.add_argument("--wild", type=Path, default=None, help="A folder of press photos, one subfolder per person.")
+    parser.add_argument("--wild", type=Path, nargs="+", default=[], help="Folders of press photos, one subfolder per person "
+                        "in each (a blind sheet each: press, press2, ...).")
     parser.add_argument("--no-write", action="store_true")
     args = parser.parse_args()
-    if args.wild is not None and not any(args.wild.glob("*/*")):
-        parser.error(f"--wild {args.wild}: no photos in it (one subfolder per person, with that person's photos)")
+    for folder in args.wild:
+        if not any(folder.glob("*/*")):
+            parser.error(f"--wild {folder}: no photos in it (one subfolder per person, with that person's photos)")
     from PIL import Image
 
     from robocodraw.evaluation.matching import write_matching_sheet
@@ -374,8 +376,8 @@ def main() -> None:
     lines += ["", f"Blind matching sheets of held-out people (a: the first 10, b: the next 10), `draw` and `sketch`: "
               f"{args.sheets}/sheet-*.png, keys in *-key.json (score an answer file with `robocodraw score-sheet KEY ANSWERS`)."]
     lines += ["", *cross_sheets(held, results["training"], args.faces, args.sheets)]
-    if args.wild is not None:
-        lines += ["", *wild(args.wild, args.sheets)]
+    for number, folder in enumerate(args.wild, 1):
+        lines += ["", *wild(folder, args.sheets, "press" if number == 1 else f"press{number}")]
     chosen = [next(r for r in held if r["name"] == name) for name in FIGURE_PEOPLE if any(r["name"] == name for r in held)]
     chosen.append(glasses_row(next(r for r in held if r["name"] == GLASSES_PERSON)))
     if not args.no_write:
