@@ -108,6 +108,29 @@ def test_glasses_are_drawn_only_when_worn(face):
     assert _inside(frames, cv2.dilate(zones.eyes.astype(np.uint8), np.ones((5, 5), np.uint8)).astype(bool), 0.5)
 
 
+def test_thick_frames_are_found_where_the_seed_falls_on_their_rim(face):
+    from robocodraw.face import mesh as fm
+    from robocodraw.parts.attributes import glasses_score
+
+    def line_image(frames: bool) -> np.ndarray:
+        """Each eye's outline, a line under it where the usual seed falls (a thick rim's, or a fold's), and the frames."""
+        lines = np.zeros(face.image.shape, np.uint8)
+        for eye, (_, lower) in ((fm.EYE_IMAGE_LEFT, fm.LIDS_IMAGE_LEFT), (fm.EYE_IMAGE_RIGHT, fm.LIDS_IMAGE_RIGHT)):
+            points = face.mesh.part(eye)
+            width, centre = float(np.ptp(points[:, 0])), points.mean(axis=0)
+            cv2.polylines(lines, [np.round(points).astype(np.int32)], True, 1, 1)
+            rim = int(round(float(face.mesh.points[lower, 1]) + 0.25 * width))
+            left, right = int(centre[0] - 0.8 * width), int(centre[0] + 0.8 * width)
+            cv2.line(lines, (left + 2, rim), (right - 2, rim), 1, 1)  # under the eye: a rim, or a fold
+            if frames:  # the rim's two edges, 3 px apart, all round a lens taller than the eye
+                for grow in (0, 3):
+                    cv2.rectangle(lines, (left - grow, int(centre[1] - 0.7 * width) - grow), (right + grow, rim + grow), 1, 1)
+        return lines.astype(bool)
+
+    assert glasses_score(line_image(frames=True), face.mesh) == 2
+    assert glasses_score(line_image(frames=False), face.mesh) == 0  # a fold under a bare eye is no frame
+
+
 def test_the_drawing_keeps_its_time_budget(face):
     from robocodraw.drawing import Drawing
     from robocodraw.pipeline.sketch import sketch_likeness

@@ -87,6 +87,8 @@ def glasses_score(lines: np.ndarray, mesh) -> int:
     stays inside. On 59 training photos (none with glasses) no eye was shut in; with thin frames
     drawn onto them (:func:`robocodraw.evaluation.attributes.with_glasses`) nearly all had one
     (a seed 0.18 eye widths under the lid found 57 % of them, 0.25 nearly all, with no false one).
+    Where that seed falls on a line (a thick frame's rim), one in the lens just under the lid counts
+    when what shuts it in is as wide as a lens (:data:`GLASSES_LENS_AREA`).
 
     Parameters
     ----------
@@ -105,18 +107,36 @@ def glasses_score(lines: np.ndarray, mesh) -> int:
     for eye, (_, lower) in ((fm.EYE_IMAGE_LEFT, fm.LIDS_IMAGE_LEFT), (fm.EYE_IMAGE_RIGHT, fm.LIDS_IMAGE_RIGHT)):
         points = mesh.part(eye)
         width, centre = float(np.ptp(points[:, 0])), points.mean(axis=0)
-        seed = xy[lower] + np.array([0.0, 0.25 * width])  # a quarter of the eye width under the lower lid
         x0, x1 = int(max(0, centre[0] - 1.3 * width)), int(min(w, centre[0] + 1.3 * width))
         y0, y1 = int(max(0, centre[1] - 1.0 * width)), int(min(h, centre[1] + 1.1 * width))
-        box = walls[y0:y1, x0:x1].copy()
-        sx, sy = int(round(seed[0])) - x0, int(round(seed[1])) - y0
-        if not (0 <= sx < box.shape[1] and 0 <= sy < box.shape[0]) or box[sy, sx]:
-            continue
-        fill = np.zeros((box.shape[0] + 2, box.shape[1] + 2), np.uint8)
-        cv2.floodFill(box, fill, (sx, sy), 2, flags=4)
-        filled = fill[1:-1, 1:-1].astype(bool)
-        count += not (filled[0].any() or filled[-1].any() or filled[:, 0].any() or filled[:, -1].any())
+        box = walls[y0:y1, x0:x1]
+        shut = _shut_in(box, xy[lower] + np.array([0.0, 0.25 * width]) - [x0, y0])  # a quarter of the eye width under the lid
+        if shut is None:  # on a line there, as on a thick frame's lower rim: the lens above it, if it is a wide one
+            lens = _shut_in(box, xy[lower] + np.array([0.0, GLASSES_LENS_SEED * width]) - [x0, y0])
+            shut = lens is not None and lens >= GLASSES_LENS_AREA * width**2
+        count += bool(shut)
     return count
+
+
+#: Where a thick frame's lower rim lies under the seed, a seed this share of the eye's width under the
+#: lower lid (in the lens) is tried; its shut-in area counts as a lens from this many eye widths²
+#: up. Under bare eyes such a seed is shut in by the lid and a fold at most 0.28 eye widths² on the
+#: 157 labelled and press photos; a real pair's lens (one press photo with thick frames) 0.5 and 0.72.
+GLASSES_LENS_SEED, GLASSES_LENS_AREA = 0.1, 0.4
+
+
+def _shut_in(walls: np.ndarray, seed: np.ndarray) -> float | bool | None:
+    """The area (pixels) that a flood fill from ``seed`` covers when the walls shut it in, False when
+    it runs out to the box's edge, None when the seed lies on a wall or outside the box."""
+    sx, sy = int(round(float(seed[0]))), int(round(float(seed[1])))
+    if not (0 <= sx < walls.shape[1] and 0 <= sy < walls.shape[0]) or walls[sy, sx]:
+        return None
+    fill = np.zeros((walls.shape[0] + 2, walls.shape[1] + 2), np.uint8)
+    cv2.floodFill(walls.copy(), fill, (sx, sy), 2, flags=4)
+    filled = fill[1:-1, 1:-1].astype(bool)
+    if filled[0].any() or filled[-1].any() or filled[:, 0].any() or filled[:, -1].any():
+        return False
+    return float(filled.sum())
 
 
 #: Gaussian scale (pixels of the 256² frame) over which the hair's local orientation is averaged.
