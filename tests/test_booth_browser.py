@@ -1,6 +1,7 @@
 """The booth in a real browser: Debian's Chromium driven by Playwright, with a fake camera showing the sample photo.
 
-One server (simulated robot, 8x real time) and one browser serve the whole module. Set
+One browser serves the whole module, with three booths: a simulated robot at 8x real time for
+most tests, one at the robot's own speed for the operator's stop, and two simulated GRBL plotters. Set
 ``ROBOCODRAW_SCREENSHOTS=docs`` to refresh ``docs/images/booth-*.png``.
 """
 

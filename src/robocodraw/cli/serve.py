@@ -26,7 +26,7 @@ LOCAL_HOSTS = ("127.0.0.1", "localhost")
               help="Folder of the run folders, one per visitor.")
 @click.option("--token", default=None, help="Operator token (default: a new one, printed at start).")
 @click.option("--speed", default=1.0, show_default=True, type=SIM_SPEED, help="Simulator speed: 1 real time, 5 five times faster.")
-@click.option("--hold", is_flag=True, help="Each drawing waits for the operator's Start (to change the paper); always so with ur:IP.")
+@click.option("--hold", is_flag=True, help="Each drawing waits for the operator's Start (to change the paper); always so with ur:IP and grbl:PORT.")
 @click.option("--max-upload-mb", default=12.0, show_default=True, type=FiniteFloat(0.0, 100.0, low_open=True), help="Largest photo upload accepted.")
 @click.option("--tls-cert", type=click.Path(path_type=Path), default=None,
               help="PEM certificate: serve HTTPS (a camera on another machine needs it); with --tls-key.")
