@@ -47,6 +47,8 @@ HERE = Path(__file__).resolve().parent
 FACES = HERE.parent.parent / "shared/data/faces"
 FIGURE = HERE.parent / "docs/images/likeness.png"
 LABELS = {"held-out": HERE / "labels/held-out-attributes.csv", "training": HERE / "labels/training-attributes.csv"}
+#: Beards and glasses of the press photos (``PERSON/FILE`` inside a ``--wild`` folder), labelled by eye.
+PRESS_LABELS = HERE / "labels/press-attributes.csv"
 FIGURE_PEOPLE = ("london/neutral/096_03", "london/neutral/143_03", "canada/020f", "london/neutral/013_03",
                  "london/neutral/061_03", "london/neutral/017_03")
 #: The held-out person shown with drawn-on glasses (none of the photos has a pair).
@@ -242,6 +244,7 @@ def wild(folder: Path, out: Path, sheet: str = "press") -> list[str]:
     from robocodraw.evaluation.readability import photo_reference, readability
     from robocodraw.face import align_face
     from robocodraw.images import load_rgb
+    from robocodraw.parts import face_zones
     from robocodraw.pipeline.sketch import sketch_image, sketch_likeness
 
     models = _recognition_models()
@@ -255,8 +258,10 @@ def wild(folder: Path, out: Path, sheet: str = "press") -> list[str]:
         _, drawing, found = sketch_likeness(face)
         sketch = sketch_image(face.image)[1]
         reference = photo_reference(face.image)
+        zones = face_zones(face.mesh, face.person)
         row = {"name": path.name, "person": path.parent.name, "photo": load_rgb(path),
-               "beard": "beard" in found.parts, "glasses": "glasses" in found.parts,
+               "beard": "beard" in found.parts, "glasses": "glasses" in found.parts, "beard_score": found.beard,
+               "beard_ink": ink_in(drawing.strokes, zones.beard),
                "estimate_s": estimate_s(drawing), "drawing": drawing, "sketch": sketch, "reference": reference}
         for kind, d in (("drawing", drawing), ("sketch", sketch)):
             row[f"{kind}_located"] = reference is not None and readability(d, reference).located
@@ -288,6 +293,18 @@ def wild(folder: Path, out: Path, sheet: str = "press") -> list[str]:
              + (f" ({len(rows) - len(judged)} photos on which dlib finds no face are not judged)" if len(rows) > len(judged) else "") + "; "
              f"beard strokes drawn on {bearded or 'none'}; "
              f"glasses on {sum(r['glasses'] for r in rows)}; estimated drawing {np.mean(times):.1f} s mean, {max(times):.1f} s worst."]
+    labels = {r["photo"]: r for r in read_labels(PRESS_LABELS)}
+    labelled = [(r, labels[f"{r['person']}/{r['name']}"]) for r in rows if f"{r['person']}/{r['name']}" in labels]
+    y = [int(label["beard"]) for _, label in labelled]
+    if 0 < sum(y) < len(y):
+        lines[-1] += (f" Labelled ({len(labelled)} photos, {sum(y)} bearded; benchmarks/labels/press-attributes.csv): "
+                      f"beard score AUC {auc(y, [r['beard_score'] for r, _ in labelled]):.2f}, beard-zone ink AUC "
+                      f"{auc(y, [r['beard_ink'] for r, _ in labelled]):.2f}; beard strokes on "
+                      f"{sum(r['beard'] for r, label in labelled if label['beard'] == '1')} of {sum(y)} bearded and on "
+                      f"{sum(r['beard'] for r, label in labelled if label['beard'] == '0')} of {len(y) - sum(y)} shaven")
+        worn = [r for r, label in labelled if label["glasses"] == "1"]
+        lines[-1] += (f"; glasses drawn on {sum(r['glasses'] for r in worn)} of {len(worn)} with glasses and on "
+                      f"{sum(r['glasses'] for r, label in labelled if label['glasses'] == '0')} of {len(labelled) - len(worn)} without.")
     if models is not None:
         first: dict[str, int] = {}  # each person's first photo is the gallery, the others are probes
         for i, r in enumerate(judged):
@@ -357,6 +374,18 @@ def main() -> None:
     lines += ["", f"Glasses (thin frames drawn onto the {len(held)} held-out aligned photos): at least half of the frames drawn "
               f"on {sum(f >= 0.5 for f, _ in found)} of {len(held)} (mean share of the frames drawn {np.mean([f for f, _ in found]):.0%}); "
               f"taken for glasses without them: {sum(w for _, w in found)} of {len(held)}."]
+    from robocodraw.parts.attributes import CURLY_COHERENCE
+
+    curls = []
+    for group, rs in results.items():
+        hair = [r for r in rs if r["hair_label"].strip() in ("curly", "other", "bald")]
+        y = [int(r["hair_label"].strip() == "curly") for r in hair]
+        coherence = [r["likeness"].hair_coherence for r in hair]
+        curls.append(f"{group} AUC {auc(y, [-c for c in coherence]):.2f}, under {CURLY_COHERENCE}: "
+                     f"{sum(c < CURLY_COHERENCE for c, t in zip(coherence, y) if t)} of {sum(y)} curly heads and "
+                     f"{sum(c < CURLY_COHERENCE for c, t in zip(coherence, y) if not t)} of {len(y) - sum(y)} others")
+    lines += ["", "Curls: the hair's coherence (`hair_coherence`, energy-weighted), curly against the rest of the labelled "
+              "photos: " + "; ".join(curls) + " (a curly outline also needs hair standing off the skull and darker than the skin)."]
     named = recognition(held, args.faces)
     if named is None:
         lines += ["", "Face recognition: skipped (`pip install face_recognition_models` for dlib's ResNet descriptor)."]
