@@ -374,6 +374,11 @@ def main() -> None:
     lines += ["", f"Glasses (thin frames drawn onto the {len(held)} held-out aligned photos): at least half of the frames drawn "
               f"on {sum(f >= 0.5 for f, _ in found)} of {len(held)} (mean share of the frames drawn {np.mean([f for f, _ in found]):.0%}); "
               f"taken for glasses without them: {sum(w for _, w in found)} of {len(held)}."]
+    every = [r for rs in results.values() for r in rs]
+    errors = np.array([r["likeness"].estimate_s - r["estimate_s"] for r in every])
+    lines += ["", f"The budget's price model (`LikenessConfig` start_s, stroke_s, pixel_s, turn_s) against the UR5 estimate "
+              f"of the same {len(every)} drawings: mean error {errors.mean():+.2f} s, mean |error| {np.abs(errors).mean():.2f} s, "
+              f"worst {np.abs(errors).max():.2f} s."]
     from robocodraw.parts.attributes import CURLY_COHERENCE
 
     curls = []
