@@ -98,6 +98,19 @@ def test_no_beard_on_a_shaven_face_and_a_beard_where_one_grows(face):
     assert beard_region(face.image, zones, face.mesh)[0].sum() < 0.5 * patch.sum()
 
 
+def test_a_full_beard_up_the_cheeks_is_still_a_beard(face):
+    from robocodraw.parts.attributes import beard_score
+
+    zones = face_zones(face.mesh, face.person)
+    rng = np.random.default_rng(0)
+    full = face.image.astype(np.float32)
+    grow = (zones.beard | zones.cheeks) & ~zones.mouth  # the beard grows up to the eyes: the cheeks are hair too
+    full[grow] = full[grow] * 0.55 + rng.normal(0, 28, grow.sum())
+    score = beard_score(np.clip(full, 0, 255).astype(np.uint8), face.mesh)
+    assert score >= LikenessConfig().beard_full  # its texture against the nose's bridge, the skin left bare
+    assert beard_score(face.image, face.mesh) < LikenessConfig().beard_contrast
+
+
 def test_glasses_are_drawn_only_when_worn(face):
     zones = face_zones(face.mesh, face.person)
     _, _, plain = _likeness(face)

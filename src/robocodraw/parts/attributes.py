@@ -21,6 +21,10 @@ BEARD_PATCHES = {"lip": ((2, 0, 0.5), (98, 39, 0.5), (327, 269, 0.5)),
 CHEEK_PATCHES = (118, 347, 101, 330)
 #: Least cheek texture (grey levels) that the beard's is divided by.
 CHEEK_TEXTURE_FLOOR = 3.0
+#: Mesh points on the nose's bridge and the forehead's middle: skin where no beard grows. A full beard
+#: can grow up the cheeks (their texture is then the beard's), so the beard's texture is divided by
+#: the smoother of the cheeks' and these.
+BRIDGE_PATCHES = (6, 197, 168, 9, 151)
 
 
 #: The scale (Gaussian sigma, pixels) whose detail counts as fine texture: hairs and stubble, not
@@ -44,8 +48,9 @@ def beard_score(gray: np.ndarray, mesh) -> float:
     the upper lip's darkness.
 
     The mean, over the upper lip, the chin and the lower cheeks, of the ratio of their fine texture
-    (mean absolute difference from a Gaussian blur of σ 1.5 px) to the cheeks', plus how much darker
-    than the cheeks the upper lip is (a share). On 93 labelled training photos (neutral) a shaven
+    (mean absolute difference from a Gaussian blur of σ 1.5 px) to the skin's (the smoother of the
+    upper cheeks and the nose's bridge: a full beard grows up the cheeks), plus how much darker than
+    the cheeks the upper lip is (a share). On 93 labelled training photos (neutral) a shaven
     face scores 1.0 to 2.4, a beard, moustache, goatee or heavy stubble 1.7 to 4.5 (AUC 0.98); on the
     same people smiling (77 photos) AUC 0.95, a shaven face up to 2.7, and 3.4 with the mouth open
     (press photos of people speaking showed it:
@@ -72,8 +77,9 @@ def beard_score(gray: np.ndarray, mesh) -> float:
     cheek_grey = float(np.median([_patch_mean(image, xy[i]) for i in CHEEK_PATCHES]))
     # floored near the 5th percentile of 93 training photos' cheeks (2.7): a made-up, very smooth cheek
     # would otherwise make any texture below the nose look like a beard
-    cheek_texture = max(float(np.median([_patch_mean(texture, xy[i]) for i in CHEEK_PATCHES])), CHEEK_TEXTURE_FLOOR)
-    ratios = [np.mean([_patch_mean(texture, where(*p)) for p in patches]) / cheek_texture for patches in BEARD_PATCHES.values()]
+    skin_texture = max(min(float(np.median([_patch_mean(texture, xy[i]) for i in patches]))
+                           for patches in (CHEEK_PATCHES, BRIDGE_PATCHES)), CHEEK_TEXTURE_FLOOR)
+    ratios = [np.mean([_patch_mean(texture, where(*p)) for p in patches]) / skin_texture for patches in BEARD_PATCHES.values()]
     lip_dark = 1.0 - np.mean([_patch_mean(image, where(*p)) for p in BEARD_PATCHES["lip"]]) / max(cheek_grey, 1.0)
     return round(float(np.mean(ratios) + lip_dark), 3)
 
