@@ -94,11 +94,11 @@ def select(ranked: list[Candidate], costs: dict[int, float], budget: float, quot
 
     A candidate's value is its score times its share that is new (farther than ``duplicate`` from
     the strokes drawn, ``near_drawn`` being each pixel's distance to them, and than :data:`NOVELTY_PX`
-    from those chosen before it), found
-    lazily (a value only falls as more is chosen). First each reserve (the seconds a beard or
-    glasses added to the budget) goes to its own part's candidates; then the best of each part in
-    turn up to its quota (none crowded out by another part's long strokes); then the rest compete
-    for what is left.
+    from those chosen before it), found lazily (a value only falls as more is chosen). First each
+    reserve (the seconds a beard or glasses added to the budget) goes to its own part's candidates;
+    then the best of each part in turn up to its quota (none crowded out by another part's long
+    strokes); then the rest compete for what is left. ``costs`` holds each candidate's price in
+    seconds, by ``id``.
     """
     covered = (near_drawn <= duplicate).astype(np.uint8)
     at = {id(c): pixels(resample_polyline(np.asarray(c.points, np.float64), 1.0), covered.shape) for c in ranked}

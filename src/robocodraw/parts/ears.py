@@ -34,9 +34,28 @@ EAR_ROUND = 2.5
 
 
 def ear_pieces(segment: np.ndarray, jaw: np.ndarray, jaw_distance: np.ndarray, mesh: FaceMesh, photo: np.ndarray,
-          skin_grey: float) -> list[Piece]:
-    """A piece of the hair's outline split where it runs round an ear (near the jaw, skin between):
-    the ear joined to the jaw at both its ends (one C-shaped stroke), the hair above and below it."""
+               skin_grey: float) -> list[Piece]:
+    """A piece of the hair's outline split where it runs round an ear (near the jaw, skin between).
+
+    Parameters
+    ----------
+    segment : ndarray, shape (n, 2)
+        A run of the silhouette above the chin (the frame's pixels).
+    jaw : ndarray, shape (m, 2)
+        The jaw's curve; ``jaw_distance`` is each pixel's distance to it.
+    jaw_distance : ndarray of float, shape (S, S)
+    mesh : FaceMesh
+    photo : ndarray of uint8, shape (S, S)
+        The aligned photo, whose grey between the silhouette and the jaw tells skin from hair.
+    skin_grey : float
+        The skin's median grey.
+
+    Returns
+    -------
+    list of (points, part)
+        The hair above and below each ear (``"hair"``) and each ear joined to the jaw at both its
+        ends, one rounded C (``"ear"``); the whole segment as hair when it runs round no ear.
+    """
     xy = mesh.points[:, :2]
     eye_distance = float(np.linalg.norm(xy[fm.OUTER_EYE_CORNERS[0]] - xy[fm.OUTER_EYE_CORNERS[1]]))
     top = float(xy[list(fm.BROW_IMAGE_LEFT) + list(fm.BROW_IMAGE_RIGHT), 1].mean())
