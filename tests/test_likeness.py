@@ -361,11 +361,11 @@ def test_brows_are_drawn_as_dark_or_light_as_the_persons(face):
 def test_an_ear_beside_the_face_is_drawn_as_an_ear_joined_to_the_jaw_and_hair_there_is_not(face):
     from robocodraw.face import mesh as fm
     from robocodraw.parts import LIKENESS_PARTS, draw_parts
-    from robocodraw.parts.zones import _fill
+    from robocodraw.parts.zones import fill_polygons
     from robocodraw.pipeline.sketch import sketch_image
 
     xy = face.mesh.points[:, :2]
-    oval = _fill(face.image.shape, face.mesh.part(fm.FACE_OVAL))
+    oval = fill_polygons(face.image.shape, face.mesh.part(fm.FACE_OVAL))
     head = cv2.dilate(oval.astype(np.uint8), np.ones((9, 9), np.uint8))  # a close crop round the face
     for i in fm.EARS:  # an ear standing out on each side, at the height of the eyes and nose
         x, y = xy[i]

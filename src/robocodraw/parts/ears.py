@@ -63,6 +63,8 @@ def ear_pieces(segment: np.ndarray, jaw: np.ndarray, jaw_distance: np.ndarray, m
     bottom = wing_y + EAR_LOBE * (chin_y - wing_y)
     rows, cols = pixels(segment, jaw_distance.shape)
     close = (segment[:, 1] >= top) & (segment[:, 1] <= bottom) & (jaw_distance[rows, cols] <= EAR_OUT * eye_distance)
+    if not close.any():  # the crown, or hair far from the jaw: no ear to look for
+        return [(segment, "hair")]
     dense_jaw = resample_polyline(np.asarray(jaw, np.float64), 1.0)
     nearest = dense_jaw[np.argmin(np.linalg.norm(segment[:, None, :] - dense_jaw[None, :, :], axis=2), axis=1)]
     t = np.linspace(*EAR_BAND, 5)[None, :, None]  # five samples across the band, its two edges left out

@@ -199,15 +199,14 @@ def _clothes_worth(samples: np.ndarray, middle_x: float, eye_distance: float) ->
 
 def _photo_candidates(photo_strokes: list[np.ndarray], zones: FaceZones, near_drawn: np.ndarray, allowed: np.ndarray,
                       beard: bool, glasses: bool, mouth_open: bool, config: LikenessConfig,
-                      beard_lines: bool = True, mesh=None) -> list[Candidate]:
+                      mesh, beard_lines: bool = True) -> list[Candidate]:
     """The photo's lines that say something about the person, each with its part and a score (a
     beard's only with ``beard_lines``: where its patches were found, their edge draws it instead).
     ``near_drawn``: each pixel's distance to the strokes already drawn; ``mesh`` places the body's
     middle, which clothes lines near it are worth more (:func:`_clothes_worth`)."""
-    if mesh is not None:
-        xy = mesh.points[:, :2]
-        middle_x = float(xy[fm.CHIN, 0])
-        eye_distance = float(np.linalg.norm(xy[fm.OUTER_EYE_CORNERS[0]] - xy[fm.OUTER_EYE_CORNERS[1]]))
+    xy = mesh.points[:, :2]
+    middle_x = float(xy[fm.CHIN, 0])
+    eye_distance = float(np.linalg.norm(xy[fm.OUTER_EYE_CORNERS[0]] - xy[fm.OUTER_EYE_CORNERS[1]]))
     names = ("hair", "beard", "eyes", "mouth", "clothes", "skin", "person")
     bits = np.zeros(near_drawn.shape, np.uint16)  # one bit per zone, and one for "fresh and allowed"
     for bit, name in enumerate(names):
@@ -241,7 +240,7 @@ def _photo_candidates(photo_strokes: list[np.ndarray], zones: FaceZones, near_dr
         elif config.details and shares["skin"] + shares["beard"] >= 0.7 and length >= 2.5 * config.min_length:
             part = "detail"  # a deep smile line, a strong wrinkle
         if part is not None:
-            worth = _clothes_worth(samples, middle_x, eye_distance) if part == "clothes" and mesh is not None else 1.0
+            worth = _clothes_worth(samples, middle_x, eye_distance) if part == "clothes" else 1.0
             out.append(Candidate(stroke, part, WEIGHTS[part] * length * worth))
     clothes = sorted((c for c in out if c.part == "clothes"), key=lambda c: c.score, reverse=True)[: config.clothes]
     return [c for c in out if c.part != "clothes"] + clothes
@@ -370,7 +369,7 @@ def likeness_strokes(face, photo_lines: np.ndarray, photo_strokes: list[np.ndarr
     beard_area, searched = beard_region(gray, zones, mesh) if has_beard else (None, None)
     patches = beard_area is not None and bool(beard_area.any())
     candidates = _photo_candidates(photo_strokes, zones, near_drawn, allowed, has_beard, has_glasses,
-                                   mouth_open, config, beard_lines=not patches, mesh=mesh)
+                                   mouth_open, config, mesh, beard_lines=not patches)
     if patches:
         candidates += _patch_edges(beard_area, searched, near_drawn, allowed, "beard", config)
     elif has_beard:  # no patch of texture (a dark beard on dark skin): its dark pixels, and the photo's lines

@@ -20,7 +20,7 @@ import numpy as np
 from robocodraw.face import mesh as fm
 from robocodraw.face.mesh import FaceMesh
 from robocodraw.parts.portrait import PortraitParts
-from robocodraw.parts.zones import pixels
+from robocodraw.parts.zones import fill_polygons, grow_mask, pixels
 from robocodraw.strokes.extract import polyline_length, resample_polyline, simplify
 from robocodraw.strokes.geometry import longest_true_run
 from robocodraw.strokes.render import stroke_mask
@@ -50,14 +50,6 @@ AVOID_SHARE = 0.3
 MIN_SHARE = 0.25
 
 
-def _zone(mesh: FaceMesh, shape: tuple[int, ...], outlines: tuple[tuple[int, ...], ...], reach: int) -> np.ndarray:
-    mask = np.zeros(shape[:2], np.uint8)
-    for outline in outlines:
-        cv2.fillPoly(mask, [np.round(mesh.part(outline)).astype(np.int32)], 1)
-    kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * reach + 1, 2 * reach + 1))
-    return cv2.dilate(mask, kernel).astype(bool)
-
-
 def _inside(samples: np.ndarray, keep: np.ndarray) -> np.ndarray | None:
     """The longest run of a polyline's kept points (1 px apart), simplified; None if none is kept."""
     run = longest_true_run(keep)
@@ -73,10 +65,9 @@ def part_zones(mesh: FaceMesh, shape: tuple[int, ...]) -> dict[str, np.ndarray]:
     eye_distance = float(np.linalg.norm(xy[fm.OUTER_EYE_CORNERS[0]] - xy[fm.OUTER_EYE_CORNERS[1]]))
     reach = max(2, int(round(ZONE_REACH * eye_distance)))
     nose = fm.NOSE_BASE + fm.NOSE_SIDE_IMAGE_RIGHT[::-1] + fm.NOSE_SIDE_IMAGE_LEFT
-    return {"eye": _zone(mesh, shape, (fm.EYE_IMAGE_LEFT, fm.EYE_IMAGE_RIGHT), reach),
-            "brow": _zone(mesh, shape, (fm.BROW_IMAGE_LEFT, fm.BROW_IMAGE_RIGHT), reach),
-            "nose": _zone(mesh, shape, (nose,), reach),
-            "mouth": _zone(mesh, shape, (fm.LIPS_OUTER,), reach)}
+    outlines = {"eye": (fm.EYE_IMAGE_LEFT, fm.EYE_IMAGE_RIGHT), "brow": (fm.BROW_IMAGE_LEFT, fm.BROW_IMAGE_RIGHT),
+                "nose": (nose,), "mouth": (fm.LIPS_OUTER,)}
+    return {part: grow_mask(fill_polygons(shape[:2], *(mesh.part(o) for o in parts)), reach) for part, parts in outlines.items()}
 
 
 def own_features(parts: PortraitParts, photo_strokes: list[np.ndarray], mesh: FaceMesh,

@@ -292,11 +292,12 @@ EAR_REACH, MAX_EAR_LENGTH = 0.6, 60.0
 
 
 def _outline_parts(person: np.ndarray, mesh: FaceMesh, jaw: np.ndarray, allowed: np.ndarray, distance: np.ndarray,
-                   config: PartsConfig, photo: np.ndarray | None = None, skin_grey: float = 255.0) -> list[Piece]:
+                   config: PartsConfig, photo: np.ndarray, skin_grey: float) -> list[Piece]:
     """The silhouette: hair and ears above the chin, neck and shoulders below; never over the jaw or the padding.
 
-    With the photo, where the silhouette beside the face is an ear, that run is
-    drawn as an ear joined to the jaw (:func:`~robocodraw.parts.ears.ear_pieces`), not as hair falling to it."""
+    Where the silhouette beside the face runs round an ear (the photo's skin between it and the jaw),
+    that run is drawn as an ear joined to the jaw (:func:`~robocodraw.parts.ears.ear_pieces`), not as
+    hair falling to it."""
     outline = _silhouette(person)
     if outline is None:
         return []
@@ -319,8 +320,8 @@ def _outline_parts(person: np.ndarray, mesh: FaceMesh, jaw: np.ndarray, allowed:
                     continue
                 moved = snap_to_lines(segment, distance, config.outline_snap)[0]
                 is_ear = segment[:, 1].min() > ear_y - EAR_REACH * (chin_y - ear_y) and length < MAX_EAR_LENGTH
-                if is_ear or photo is None:
-                    pieces.append((moved, "ear" if is_ear else "hair"))
+                if is_ear:
+                    pieces.append((moved, "ear"))
                 else:
                     pieces += [p for p in ear_pieces(moved, jaw, jaw_distance, mesh, photo, skin_grey)
                                if polyline_length(p[0]) >= config.min_outline]

@@ -75,14 +75,16 @@ class FaceZones:
     brow_y: float
 
 
-def _fill(shape: tuple[int, int], *polygons: np.ndarray) -> np.ndarray:
+def fill_polygons(shape: tuple[int, int], *polygons: np.ndarray) -> np.ndarray:
+    """A bool mask of ``shape`` with the polygons (points in pixels) filled."""
     mask = np.zeros(shape, np.uint8)
     for polygon in polygons:
         cv2.fillPoly(mask, [np.round(polygon).astype(np.int32)], 1)
     return mask.astype(bool)
 
 
-def _grow(mask: np.ndarray, pixels: int) -> np.ndarray:
+def grow_mask(mask: np.ndarray, pixels: int) -> np.ndarray:
+    """A bool mask dilated by a disc of ``pixels`` radius (the mask itself for 0)."""
     if pixels <= 0:
         return mask
     kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * pixels + 1, 2 * pixels + 1))
@@ -109,20 +111,20 @@ def face_zones(mesh: FaceMesh, person: np.ndarray) -> FaceZones:
     eye_distance = float(np.linalg.norm(xy[fm.OUTER_EYE_CORNERS[0]] - xy[fm.OUTER_EYE_CORNERS[1]]))
     unit = max(2, int(round(0.08 * eye_distance)))  # about 5 px at the default alignment
     silhouette = person > 0.5
-    face = _fill(shape, mesh.part(fm.FACE_OVAL))
+    face = fill_polygons(shape, mesh.part(fm.FACE_OVAL))
     brow_y = float(xy[list(fm.BROW_IMAGE_LEFT) + list(fm.BROW_IMAGE_RIGHT), 1].min())
     chin_y = float(xy[fm.CHIN, 1])
-    eyes_only = _fill(shape, mesh.part(fm.EYE_IMAGE_LEFT), mesh.part(fm.EYE_IMAGE_RIGHT))
-    brows = _fill(shape, mesh.part(fm.BROW_IMAGE_LEFT), mesh.part(fm.BROW_IMAGE_RIGHT))
-    lips = _fill(shape, mesh.part(fm.LIPS_OUTER))
-    nose = _fill(shape, mesh.part(fm.NOSE_BASE + fm.NOSE_SIDE_IMAGE_RIGHT[::-1] + fm.NOSE_SIDE_IMAGE_LEFT))
-    features = _grow(eyes_only | brows | lips | nose, unit)
+    eyes_only = fill_polygons(shape, mesh.part(fm.EYE_IMAGE_LEFT), mesh.part(fm.EYE_IMAGE_RIGHT))
+    brows = fill_polygons(shape, mesh.part(fm.BROW_IMAGE_LEFT), mesh.part(fm.BROW_IMAGE_RIGHT))
+    lips = fill_polygons(shape, mesh.part(fm.LIPS_OUTER))
+    nose = fill_polygons(shape, mesh.part(fm.NOSE_BASE + fm.NOSE_SIDE_IMAGE_RIGHT[::-1] + fm.NOSE_SIDE_IMAGE_LEFT))
+    features = grow_mask(eyes_only | brows | lips | nose, unit)
     below_brows = face & (rows >= brow_y)
     skin = below_brows & ~features
     hair = silhouette & (rows < chin_y) & ~below_brows
     wing_y = float(xy[list(NOSE_WINGS), 1].mean())
-    beard = face & (rows > wing_y) & ~_grow(lips, max(1, unit // 2))
-    cheeks = _fill(shape, *(xy[list(points)] for points in CHEEK_POINTS))
+    beard = face & (rows > wing_y) & ~grow_mask(lips, max(1, unit // 2))
+    cheeks = fill_polygons(shape, *(xy[list(points)] for points in CHEEK_POINTS))
     ring = np.zeros(shape, np.uint8)
     for eye in (fm.EYE_IMAGE_LEFT, fm.EYE_IMAGE_RIGHT):  # where a frame goes: 1.25 eye widths across, 0.9 down
         points = mesh.part(eye)
@@ -134,8 +136,8 @@ def face_zones(mesh: FaceMesh, person: np.ndarray) -> FaceZones:
     eye_y = float(xy[list(fm.LIDS_IMAGE_LEFT + fm.LIDS_IMAGE_RIGHT), 1].mean())
     cols = np.arange(shape[1])[None, :] * np.ones((shape[0], 1))
     bridge = (cols > left + 1) & (cols < right - 1) & (np.abs(rows - eye_y) < 1.6 * unit + 0.15 * eye_distance)
-    eyes = (ring | bridge) & ~_grow(eyes_only, 1) & ~brows
-    clothes = silhouette & (rows > chin_y) & ~_grow(face, unit)
+    eyes = (ring | bridge) & ~grow_mask(eyes_only, 1) & ~brows
+    clothes = silhouette & (rows > chin_y) & ~grow_mask(face, unit)
     return FaceZones(person=silhouette, face=face, skin=skin, features=features, hair=hair, beard=beard,
                      cheeks=cheeks & ~features, eyes=eyes, bridge=bridge, mouth=lips, clothes=clothes,
                      chin_y=chin_y, brow_y=brow_y)
